@@ -1,0 +1,66 @@
+// collision-v3: workgroup shared-memory tiles. Atoms are cut into tiles of WG atoms; each
+// workgroup owns one tile pair (ti, tj) with ti <= tj of the upper triangle of tiles, so all
+// T(T+1)/2 workgroups do the same WG x WG tests (balanced, unlike v1). Thread l holds atom
+// ti*WG + l in registers and the workgroup stages tile tj in workgroup memory: each position
+// is read from global memory once per workgroup instead of once per test.
+// Slots past N hold a sentinel far outside any box, so the inner loop needs no bounds test.
+
+var<workgroup> tile: array<vec4<f32>, WG>;
+
+// Maps a linear index over the lower triangle (a >= b) to (a, b). f32 sqrt gives a first
+// guess that the two loops correct exactly.
+fn triangle_coords(w: u32) -> vec2<u32> {
+    var a = u32((sqrt(8.0 * f32(w) + 1.0) - 1.0) * 0.5);
+    loop {
+        if (a * (a + 1u) / 2u <= w) { break; }
+        a = a - 1u;
+    }
+    loop {
+        if ((a + 1u) * (a + 2u) / 2u > w) { break; }
+        a = a + 1u;
+    }
+    return vec2<u32>(a, w - a * (a + 1u) / 2u);
+}
+
+@compute @workgroup_size(WG)
+fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
+        @builtin(local_invocation_index) local: u32) {
+    let w = linear_group(wg_id, n_wg);
+    let n_pairs_of_tiles = params.n_tiles * (params.n_tiles + 1u) / 2u;
+    // Whole workgroups past the triangle leave together, before any barrier.
+    if (w >= n_pairs_of_tiles) {
+        return;
+    }
+    let ab = triangle_coords(w);
+    let tj = ab.x;
+    let ti = ab.y;
+    let n = params.n_atoms;
+    let i = ti * WG + local;
+    let j_load = tj * WG + local;
+    var a = vec3<f32>(-1.0e30);
+    if (i < n) {
+        a = load_pos(i);
+    }
+    if (j_load < n) {
+        tile[local] = vec4<f32>(load_pos(j_load), 0.0);
+    } else {
+        tile[local] = vec4<f32>(1.0e30);
+    }
+    workgroupBarrier();
+    let threshold2 = collision_threshold2();
+    let j0 = tj * WG;
+    if (ti == tj) {
+        // Diagonal tile: only j > i, i.e. k > local.
+        for (var k = local + 1u; k < WG; k++) {
+            if (is_colliding(a, tile[k].xyz, threshold2)) {
+                record_hit(i, j0 + k);
+            }
+        }
+    } else {
+        for (var k = 0u; k < WG; k++) {
+            if (is_colliding(a, tile[k].xyz, threshold2)) {
+                record_hit(i, j0 + k);
+            }
+        }
+    }
+}

@@ -1,0 +1,65 @@
+// Shared declarations for every atoms-bench kernel. The host prepends this module to each
+// kernel (see src/kernels/shader.rs); a kernel binds only the resources it uses, because
+// pipelines use the automatic layout.
+//
+// Data layout (the assignment's): positions and speeds are structure-of-arrays, an x block,
+// a y block, then a z block, each ROUND(N) = (N + 15) & !15 floats long. Component c of atom i
+// lives at buf[i + c * round_n]. Speeds are displacements per step.
+
+struct Params {
+    n_atoms: u32,
+    round_n: u32,
+    vertices_per_atom: u32,
+    step: u32,
+    min_ext: vec4<f32>,
+    max_ext: vec4<f32>,
+    radius: f32,
+    gravity: f32,
+    pair_capacity: u32,
+    half_rows: u32,
+    n_tiles: u32,
+    eating_amplitude: f32,
+    eating_period: u32,
+    pad0: u32,
+}
+
+// Workgroup size (and tile size for tiled kernels), set per pipeline by the host.
+override WG: u32 = 64u;
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read_write> pos: array<f32>;
+@group(0) @binding(2) var<storage, read_write> speed: array<f32>;
+@group(0) @binding(3) var<storage, read_write> vbo: array<f32>;
+// One flag per atom: non-zero when the atom took part in a collision this step.
+@group(0) @binding(4) var<storage, read_write> flags: array<atomic<u32>>;
+// Colliding pairs (i, j) with i < j, appended in scheduling order; the host sorts them.
+@group(0) @binding(5) var<storage, read_write> pairs: array<vec2<u32>>;
+// counters[0]: number of pairs found (may exceed pair_capacity: the host then reports overflow).
+@group(0) @binding(6) var<storage, read_write> counters: array<atomic<u32>>;
+
+// Linear invocation index of a dispatch that the host may have folded into 2-D.
+fn linear_id(wg_id: vec3<u32>, n_wg: vec3<u32>, local: u32) -> u32 {
+    return (wg_id.x + wg_id.y * n_wg.x) * WG + local;
+}
+
+// Linear workgroup index of a folded dispatch.
+fn linear_group(wg_id: vec3<u32>, n_wg: vec3<u32>) -> u32 {
+    return wg_id.x + wg_id.y * n_wg.x;
+}
+
+fn load_pos(i: u32) -> vec3<f32> {
+    let r = params.round_n;
+    return vec3<f32>(pos[i], pos[i + r], pos[i + 2u * r]);
+}
+
+fn load_speed(i: u32) -> vec3<f32> {
+    let r = params.round_n;
+    return vec3<f32>(speed[i], speed[i + r], speed[i + 2u * r]);
+}
+
+fn store_speed(i: u32, v: vec3<f32>) {
+    let r = params.round_n;
+    speed[i] = v.x;
+    speed[i + r] = v.y;
+    speed[i + 2u * r] = v.z;
+}

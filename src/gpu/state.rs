@@ -1,0 +1,285 @@
+//! The simulation state on the GPU, in the assignment's layout, and the uniform parameters.
+
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+use super::{GpuContext, GpuError};
+use crate::kernels::slot;
+
+/// ROUND(N) of the assignment: the SoA block length, N rounded up to a multiple of 16.
+pub fn round_n(n: usize) -> usize {
+    (n + 15) & !15
+}
+
+/// Mirror of `struct Params` in `shaders/common.wgsl`; a test checks the layout with naga.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuParams {
+    pub n_atoms: u32,
+    pub round_n: u32,
+    pub vertices_per_atom: u32,
+    pub step: u32,
+    pub min_ext: [f32; 4],
+    pub max_ext: [f32; 4],
+    pub radius: f32,
+    pub gravity: f32,
+    pub pair_capacity: u32,
+    pub half_rows: u32,
+    pub n_tiles: u32,
+    pub eating_amplitude: f32,
+    pub eating_period: u32,
+    pub pad0: u32,
+}
+
+/// Host copy of an f32 state in SoA layout, as it lives on the GPU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SoaState {
+    pub n_atoms: usize,
+    pub pos: Vec<f32>,
+    pub speed: Vec<f32>,
+}
+
+impl SoaState {
+    /// Rounds atom positions/speeds (f64 AoS) to f32 SoA with ROUND(N) padding.
+    pub fn from_aos(pos: &[[f64; 3]], speed: &[[f64; 3]]) -> Self {
+        let n = pos.len();
+        let r = round_n(n);
+        let mut p = vec![0.0f32; 3 * r];
+        let mut v = vec![0.0f32; 3 * r];
+        for i in 0..n {
+            for c in 0..3 {
+                p[i + c * r] = pos[i][c] as f32;
+                v[i + c * r] = speed[i][c] as f32;
+            }
+        }
+        Self { n_atoms: n, pos: p, speed: v }
+    }
+    pub fn pos_of(&self, i: usize) -> [f32; 3] {
+        let r = round_n(self.n_atoms);
+        [self.pos[i], self.pos[i + r], self.pos[i + 2 * r]]
+    }
+    pub fn speed_of(&self, i: usize) -> [f32; 3] {
+        let r = round_n(self.n_atoms);
+        [self.speed[i], self.speed[i + r], self.speed[i + 2 * r]]
+    }
+    pub fn pos_aos(&self) -> Vec<[f64; 3]> {
+        (0..self.n_atoms).map(|i| self.pos_of(i).map(|x| x as f64)).collect()
+    }
+    pub fn speed_aos(&self) -> Vec<[f64; 3]> {
+        (0..self.n_atoms).map(|i| self.speed_of(i).map(|x| x as f64)).collect()
+    }
+}
+
+pub struct StateDesc {
+    pub min_ext: [f64; 3],
+    pub max_ext: [f64; 3],
+    pub radius: f64,
+    pub gravity: f64,
+    /// Whether to allocate the sphere-mesh vertex buffer (212 vertices per atom).
+    pub with_mesh: bool,
+    pub pair_capacity: u32,
+    pub eating_amplitude: f64,
+    pub eating_period: u32,
+}
+
+pub struct GpuState {
+    pub n_atoms: u32,
+    pub round_n: u32,
+    pub vertices_per_atom: u32,
+    pub params: GpuParams,
+    pub params_buf: wgpu::Buffer,
+    pub pos: wgpu::Buffer,
+    pub speed: wgpu::Buffer,
+    /// Interleaved xyz vertex positions; usable as a storage buffer by compute kernels and
+    /// as a vertex buffer by the renderer (the wgpu counterpart of the shared CL/GL buffer).
+    pub vbo: wgpu::Buffer,
+    pub flags: wgpu::Buffer,
+    pub pairs: wgpu::Buffer,
+    pub counters: wgpu::Buffer,
+}
+
+fn storage(ctx: &GpuContext, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytes,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST | extra,
+    })
+}
+
+impl GpuState {
+    /// Uploads `soa` (and, if asked, a sphere mesh around each atom). Every size is checked
+    /// against the adapter's limits before anything is allocated.
+    pub fn new(ctx: &GpuContext, soa: &SoaState, desc: &StateDesc) -> Result<Self, GpuError> {
+        let n = soa.n_atoms;
+        let r = round_n(n);
+        let vpa = crate::mesh::VERTICES_PER_ATOM;
+        let soa_bytes = (3 * r * 4) as u64;
+        ctx.check_storage_binding(&format!("positions of {n} atoms"), soa_bytes)?;
+        let mesh_bytes = if desc.with_mesh { (n * vpa * 12) as u64 } else { 16 };
+        ctx.check_storage_binding(&format!("sphere mesh of {n} atoms x {vpa} vertices"), mesh_bytes)?;
+        let pair_bytes = desc.pair_capacity.max(1) as u64 * 8;
+        ctx.check_storage_binding(&format!("pair list of {} pairs", desc.pair_capacity), pair_bytes)?;
+        let tiles_guess = 0;
+        let params = GpuParams {
+            n_atoms: n as u32,
+            round_n: r as u32,
+            vertices_per_atom: vpa as u32,
+            step: 0,
+            min_ext: [desc.min_ext[0] as f32, desc.min_ext[1] as f32, desc.min_ext[2] as f32, 0.0],
+            max_ext: [desc.max_ext[0] as f32, desc.max_ext[1] as f32, desc.max_ext[2] as f32, 0.0],
+            radius: desc.radius as f32,
+            gravity: desc.gravity as f32,
+            pair_capacity: desc.pair_capacity,
+            half_rows: n.div_ceil(2) as u32,
+            n_tiles: tiles_guess,
+            eating_amplitude: desc.eating_amplitude as f32,
+            eating_period: desc.eating_period.max(1),
+            pad0: 0,
+        };
+        let params_buf = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("atoms:params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let pos = storage(ctx, "atoms:pos", bytemuck::cast_slice(&soa.pos), wgpu::BufferUsages::empty());
+        let speed = storage(ctx, "atoms:speed", bytemuck::cast_slice(&soa.speed), wgpu::BufferUsages::empty());
+        let vbo_data: Vec<f32> = if desc.with_mesh {
+            let sphere = crate::mesh::unit_sphere();
+            let mut v = Vec::with_capacity(n * vpa * 3);
+            for i in 0..n {
+                let c = soa.pos_of(i);
+                for s in &sphere {
+                    for k in 0..3 {
+                        v.push(c[k] + (s[k] * desc.radius) as f32);
+                    }
+                }
+            }
+            v
+        } else {
+            vec![0.0; 4]
+        };
+        let vbo = storage(ctx, "atoms:vbo", bytemuck::cast_slice(&vbo_data), wgpu::BufferUsages::VERTEX);
+        let flags = storage(ctx, "atoms:flags", &vec![0u8; r.max(1) * 4], wgpu::BufferUsages::empty());
+        let pairs = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("atoms:pairs"),
+            size: pair_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let counters = storage(ctx, "atoms:counters", &[0u8; 16], wgpu::BufferUsages::empty());
+        Ok(Self {
+            n_atoms: n as u32,
+            round_n: r as u32,
+            vertices_per_atom: vpa as u32,
+            params,
+            params_buf,
+            pos,
+            speed,
+            vbo,
+            flags,
+            pairs,
+            counters,
+        })
+    }
+
+    pub fn buffer(&self, slot_index: u32) -> &wgpu::Buffer {
+        match slot_index {
+            slot::PARAMS => &self.params_buf,
+            slot::POS => &self.pos,
+            slot::SPEED => &self.speed,
+            slot::VBO => &self.vbo,
+            slot::FLAGS => &self.flags,
+            slot::PAIRS => &self.pairs,
+            slot::COUNTERS => &self.counters,
+            _ => unreachable!("binding slot {slot_index} is not declared in common.wgsl"),
+        }
+    }
+
+    /// Sets the tile count used by tiled kernels for workgroup size `wg` and the step number,
+    /// then uploads the parameters (takes effect at the next submission).
+    pub fn set_params(&mut self, ctx: &GpuContext, wg: u32, step: u32) {
+        self.params.n_tiles = self.n_atoms.div_ceil(wg.max(1));
+        self.params.step = step;
+        ctx.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+    }
+
+    /// Reads positions and speeds back.
+    pub fn read_soa(&self, ctx: &GpuContext) -> Result<SoaState, GpuError> {
+        let pos = read_buffer::<f32>(ctx, &self.pos, "positions")?;
+        let speed = read_buffer::<f32>(ctx, &self.speed, "speeds")?;
+        Ok(SoaState { n_atoms: self.n_atoms as usize, pos, speed })
+    }
+
+    pub fn read_vbo(&self, ctx: &GpuContext) -> Result<Vec<f32>, GpuError> {
+        read_buffer::<f32>(ctx, &self.vbo, "sphere vertices")
+    }
+
+    pub fn read_flags(&self, ctx: &GpuContext) -> Result<Vec<u32>, GpuError> {
+        let mut f = read_buffer::<u32>(ctx, &self.flags, "collision flags")?;
+        f.truncate(self.n_atoms as usize);
+        Ok(f)
+    }
+
+    /// Reads the pair list, sorted; Err(count) when the pair list overflowed its capacity.
+    pub fn read_pairs(&self, ctx: &GpuContext) -> Result<Result<Vec<(u32, u32)>, u32>, GpuError> {
+        let counters = read_buffer::<u32>(ctx, &self.counters, "pair counter")?;
+        let count = counters[0];
+        if count > self.params.pair_capacity {
+            return Ok(Err(count));
+        }
+        let raw = read_buffer::<u32>(ctx, &self.pairs, "pair list")?;
+        let mut pairs: Vec<(u32, u32)> = raw[..2 * count as usize].chunks(2).map(|c| (c[0], c[1])).collect();
+        pairs.sort_unstable();
+        Ok(Ok(pairs))
+    }
+
+    /// Clears the pair counter and flags (recorded into `encoder`, outside any timed pass).
+    pub fn encode_clear_detection(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.clear_buffer(&self.counters, 0, None);
+        encoder.clear_buffer(&self.flags, 0, None);
+    }
+
+    pub fn write_soa(&self, ctx: &GpuContext, soa: &SoaState) {
+        ctx.queue.write_buffer(&self.pos, 0, bytemuck::cast_slice(&soa.pos));
+        ctx.queue.write_buffer(&self.speed, 0, bytemuck::cast_slice(&soa.speed));
+    }
+}
+
+/// Copies a GPU buffer into a mappable one in a new submission, waits, and reads it.
+pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, what: &str) -> Result<Vec<T>, GpuError> {
+    let size = buffer.size();
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("atoms:readback"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:readback") });
+    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
+    ctx.queue.submit([encoder.finish()]);
+    map_and_read(ctx, &staging, what)
+}
+
+/// Maps a MAP_READ buffer, waits for the GPU, and copies its contents out.
+pub fn map_and_read<T: Pod>(ctx: &GpuContext, staging: &wgpu::Buffer, what: &str) -> Result<Vec<T>, GpuError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| GpuError::Readback { what: what.into(), message: e.to_string() })?;
+    match rx.recv() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(GpuError::Readback { what: what.into(), message: e.to_string() }),
+        Err(e) => return Err(GpuError::Readback { what: what.into(), message: e.to_string() }),
+    }
+    let data = {
+        let view = staging
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Readback { what: what.into(), message: e.to_string() })?;
+        bytemuck::cast_slice::<u8, T>(&view).to_vec()
+    };
+    staging.unmap();
+    Ok(data)
+}

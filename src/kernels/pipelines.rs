@@ -1,0 +1,166 @@
+//! Compiled pipelines, cached by (kernel, workgroup size, shader checks), and the encoding of
+//! one dispatch into a compute pass.
+
+use std::collections::HashMap;
+
+use super::shader::ShaderChecks;
+use super::KernelId;
+use crate::gpu::{GpuContext, GpuError, GpuState};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    pub kernel: KernelId,
+    pub workgroup: u32,
+    pub checks: ShaderChecks,
+}
+
+pub struct Pipelines {
+    pipelines: HashMap<PipelineKey, wgpu::ComputePipeline>,
+}
+
+/// Timestamp queries to write at the start and end of a pass.
+#[derive(Clone, Copy)]
+pub struct PassTimestamps<'a> {
+    pub query_set: &'a wgpu::QuerySet,
+    pub begin: Option<u32>,
+    pub end: Option<u32>,
+}
+
+impl Default for Pipelines {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Pipelines {
+    pub fn new() -> Self {
+        Self {
+            pipelines: HashMap::new(),
+        }
+    }
+
+    /// Compiles (once) the pipeline for `key`, checking the workgroup against the limits
+    /// first. WGSL and validation errors come back as errors naming the kernel.
+    pub fn get(&mut self, ctx: &GpuContext, key: PipelineKey) -> Result<&wgpu::ComputePipeline, GpuError> {
+        if !self.pipelines.contains_key(&key) {
+            let pipeline = compile(ctx, key)?;
+            self.pipelines.insert(key, pipeline);
+        }
+        Ok(&self.pipelines[&key])
+    }
+
+    /// Records one dispatch of `key` over `state` in its own compute pass.
+    pub fn encode(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        key: PipelineKey,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) -> Result<(), GpuError> {
+        let groups = key.kernel.workgroups(state.n_atoms, state.round_n, state.vertices_per_atom, key.workgroup);
+        let dims = ctx.fold_dispatch(key.kernel.name(), groups)?;
+        let pipeline = self.get(ctx, key)?;
+        let layout = pipeline.get_bind_group_layout(0);
+        let entries: Vec<wgpu::BindGroupEntry> = key
+            .kernel
+            .bindings()
+            .iter()
+            .map(|&b| wgpu::BindGroupEntry {
+                binding: b,
+                resource: state.buffer(b).as_entire_binding(),
+            })
+            .collect();
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&format!("atoms:bind:{}", key.kernel.name())),
+            layout: &layout,
+            entries: &entries,
+        });
+        let timestamp_writes = timestamps.map(|t| wgpu::ComputePassTimestampWrites {
+            query_set: t.query_set,
+            beginning_of_pass_write_index: t.begin,
+            end_of_pass_write_index: t.end,
+        });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(&format!("atoms:pass:{}", key.kernel.name())),
+            timestamp_writes,
+        });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        if dims[0] > 0 {
+            pass.dispatch_workgroups(dims[0], dims[1], dims[2]);
+        }
+        Ok(())
+    }
+}
+
+fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, GpuError> {
+    let kernel = key.kernel;
+    if key.workgroup == 0 || key.workgroup > ctx.caps.max_invocations_per_workgroup.min(1024) {
+        return Err(GpuError::Limit {
+            what: format!("kernel {} with workgroup size {}", kernel.name(), key.workgroup),
+            limit: "max_compute_invocations_per_workgroup",
+            needed: key.workgroup as u64,
+            available: ctx.caps.max_invocations_per_workgroup as u64,
+        });
+    }
+    ctx.check_workgroup(kernel.name(), key.workgroup, kernel.workgroup_bytes(key.workgroup))?;
+    if key.checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {
+        return Err(GpuError::Kernel {
+            kernel: kernel.name().into(),
+            message: "unchecked (trusted) shader modules are only allowed for kernels whose indexing the contract tests cover".into(),
+        });
+    }
+    let source = kernel.shader().source();
+    let label = format!("atoms:pipeline:{}:wg{}:{}", kernel.name(), key.workgroup, key.checks);
+    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let desc = wgpu::ShaderModuleDescriptor {
+        label: Some(&label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    };
+    let module = match key.checks {
+        ShaderChecks::Checked => ctx.device.create_shader_module(desc),
+        // SAFETY: only kernels with `allows_unchecked` reach here; their indexing is bounded
+        // by construction (loops stop at N, tiles pad with sentinels) and covered by the
+        // contract tests at odd sizes and tile edges.
+        ShaderChecks::Unchecked => unsafe {
+            ctx.device
+                .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
+        },
+    };
+    let constants = [("WG", key.workgroup as f64)];
+    let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(&label),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants: &constants,
+            zero_initialize_workgroup_memory: false,
+        },
+        cache: None,
+    });
+    if let Some(err) = pollster::block_on(scope.pop()) {
+        return Err(GpuError::Validation {
+            context: label,
+            message: err.to_string(),
+        });
+    }
+    Ok(pipeline)
+}
+
+/// Runs one kernel once on `state` and waits for it: the building block of contract tests.
+/// Detection kernels get their pair counter and flags cleared first.
+pub fn dispatch_once(ctx: &GpuContext, pipelines: &mut Pipelines, state: &mut GpuState, key: PipelineKey) -> Result<(), GpuError> {
+    state.set_params(ctx, key.workgroup, state.params.step);
+    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:once") });
+    if key.kernel.family() == "collision" {
+        state.encode_clear_detection(&mut encoder);
+    }
+    pipelines.encode(ctx, &mut encoder, state, key, None)?;
+    ctx.queue.submit([encoder.finish()]);
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| GpuError::Readback { what: key.kernel.name().into(), message: e.to_string() })?;
+    Ok(())
+}

@@ -1,0 +1,389 @@
+//! A scene's step pipeline: which kernels its physics needs, in which order, on the GPU and
+//! on the CPU twin. A scene runs no kernel it does not need.
+
+use crate::cpu::{self, CpuState};
+use crate::gpu::{GpuContext, GpuError, GpuState, SoaState, StateDesc};
+use crate::kernels::pipelines::{PipelineKey, Pipelines};
+use crate::kernels::shader::ShaderChecks;
+use crate::kernels::KernelId;
+use crate::scene::{Boundary, Physics, Response, Scene, ATOM_RADIUS};
+
+/// The assignment's eating demo: 0.01 per step along y, direction flips every 9 steps.
+pub const EATING_AMPLITUDE: f64 = 0.01;
+pub const EATING_PERIOD: u32 = 9;
+
+#[derive(Clone, Debug)]
+pub struct SimOptions {
+    /// Detection kernel used when the physics has a collision response.
+    pub detection: KernelId,
+    pub workgroup: u32,
+    pub checks: ShaderChecks,
+    /// Steps recorded into one submission (ignored, i.e. 1, when a kernel needs the step number).
+    pub steps_per_submit: u32,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            detection: KernelId::CollisionV3,
+            workgroup: 64,
+            checks: ShaderChecks::Checked,
+            steps_per_submit: 32,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error("scene {scene}: {message}")]
+    Unsupported { scene: String, message: String },
+}
+
+/// The ordered kernels of one step for `physics`: forces first, then collisions, then walls,
+/// then the position update, then the mesh.
+pub fn plan(physics: &Physics, detection: KernelId, scene_name: &str) -> Result<Vec<KernelId>, SimError> {
+    let unsupported = |m: String| SimError::Unsupported { scene: scene_name.into(), message: m };
+    if physics.lj.is_some() {
+        return Err(unsupported("Lennard-Jones forces are not implemented yet; override the scene physics or pick another scene".into()));
+    }
+    if physics.boundary == Boundary::Periodic {
+        return Err(unsupported("periodic boundaries are not implemented yet (they come with the LJ liquid)".into()));
+    }
+    let mut k = Vec::new();
+    if physics.gravity != 0.0 {
+        k.push(KernelId::Gravity);
+    }
+    match physics.response {
+        Response::None => {}
+        Response::Freeze => {
+            if detection.family() != "collision" {
+                return Err(unsupported(format!("{} is not a collision-detection kernel", detection.name())));
+            }
+            k.push(detection);
+            k.push(KernelId::Freeze);
+        }
+        Response::ElasticRotation | Response::ElasticProjection => {
+            return Err(unsupported(format!(
+                "collision response {} is not implemented yet; override it with --response freeze or --response none",
+                physics.response
+            )))
+        }
+    }
+    k.push(KernelId::Border);
+    k.push(KernelId::UpdatePosition);
+    if physics.move_vertices {
+        k.push(KernelId::MoveVertices);
+    }
+    if physics.eating {
+        k.push(KernelId::Eating);
+    }
+    Ok(k)
+}
+
+fn needs_mesh(kernels: &[KernelId]) -> bool {
+    kernels.iter().any(|k| matches!(k, KernelId::MoveVertices | KernelId::Eating))
+}
+
+/// Initial f32 state of a scene and the f64 twin state built from the *same* f32 values, so
+/// that twin comparisons measure arithmetic, not input rounding.
+pub fn initial_states(scene: &Scene, with_mesh: bool) -> (SoaState, CpuState) {
+    let soa = SoaState::from_aos(&scene.pos, &scene.speed);
+    let pos = soa.pos_aos();
+    let speed = soa.speed_aos();
+    let twin = if with_mesh {
+        CpuState::with_mesh(pos, speed, ATOM_RADIUS)
+    } else {
+        CpuState::without_mesh(pos, speed)
+    };
+    (soa, twin)
+}
+
+pub struct Simulation<'a> {
+    ctx: &'a GpuContext,
+    pub state: GpuState,
+    pub kernels: Vec<KernelId>,
+    pipelines: Pipelines,
+    opts: SimOptions,
+    pub step: u32,
+}
+
+impl<'a> Simulation<'a> {
+    pub fn new(ctx: &'a GpuContext, scene: &Scene, opts: SimOptions) -> Result<Self, SimError> {
+        let kernels = plan(&scene.physics, opts.detection, &scene.name)?;
+        let (soa, _) = initial_states(scene, false);
+        let n = scene.n_atoms();
+        let state = GpuState::new(
+            ctx,
+            &soa,
+            &StateDesc {
+                min_ext: scene.min_ext,
+                max_ext: scene.max_ext,
+                radius: ATOM_RADIUS,
+                gravity: scene.physics.gravity,
+                with_mesh: needs_mesh(&kernels),
+                pair_capacity: (4 * n).max(1024) as u32,
+                eating_amplitude: EATING_AMPLITUDE,
+                eating_period: EATING_PERIOD,
+            },
+        )?;
+        let mut sim = Self { ctx, state, kernels, pipelines: Pipelines::new(), opts, step: 0 };
+        // Compile everything up front so that errors surface before the first step.
+        for &k in &sim.kernels.clone() {
+            sim.pipelines.get(ctx, sim.key(k))?;
+        }
+        Ok(sim)
+    }
+
+    fn key(&self, kernel: KernelId) -> PipelineKey {
+        let checks = if kernel.allows_unchecked() { self.opts.checks } else { ShaderChecks::Checked };
+        PipelineKey { kernel, workgroup: self.opts.workgroup, checks }
+    }
+
+    /// Advances `steps` steps on the GPU.
+    pub fn run(&mut self, steps: u32) -> Result<(), SimError> {
+        let needs_step = self.kernels.contains(&KernelId::Eating);
+        let batch = if needs_step { 1 } else { self.opts.steps_per_submit.max(1) };
+        let mut done = 0;
+        while done < steps {
+            let this = batch.min(steps - done);
+            self.state.set_params(self.ctx, self.opts.workgroup, self.step);
+            let mut encoder = self
+                .ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:steps") });
+            for _ in 0..this {
+                for &k in &self.kernels.clone() {
+                    if k.family() == "collision" {
+                        self.state.encode_clear_detection(&mut encoder);
+                    }
+                    let key = self.key(k);
+                    self.pipelines.encode(self.ctx, &mut encoder, &self.state, key, None)?;
+                }
+            }
+            self.ctx.queue.submit([encoder.finish()]);
+            done += this;
+            self.step += this;
+        }
+        Ok(())
+    }
+}
+
+/// Rounds a constant the way the GPU sees it. The twin takes the same inputs as the kernels,
+/// and the uniform parameters are f32: with f64 constants a wall test such as
+/// `max_ext - y < radius` can flip on a different step than on the GPU.
+fn as_gpu(x: f64) -> f64 {
+    x as f32 as f64
+}
+
+/// Advances the CPU twin by `steps` steps of the same kernel sequence.
+pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, steps: u32) {
+    let min_ext = scene.min_ext.map(as_gpu);
+    let max_ext = scene.max_ext.map(as_gpu);
+    let radius = as_gpu(ATOM_RADIUS);
+    for _ in 0..steps {
+        for &k in kernels {
+            match k {
+                KernelId::Gravity => cpu::per_atom::gravity(twin, as_gpu(scene.physics.gravity)),
+                KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
+                    let sets = cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX);
+                    let mut flagged = vec![false; twin.n_atoms()];
+                    for &(i, j) in sets.certain.iter().chain(&sets.ambiguous) {
+                        flagged[i as usize] = true;
+                        flagged[j as usize] = true;
+                    }
+                    twin.flags = flagged;
+                }
+                KernelId::Freeze => {
+                    let flagged = std::mem::take(&mut twin.flags);
+                    cpu::per_atom::freeze(twin, &flagged);
+                }
+                KernelId::Border => cpu::per_atom::border(twin, min_ext, max_ext, radius),
+                KernelId::UpdatePosition => cpu::per_atom::update_position(twin),
+                KernelId::MoveVertices => cpu::per_atom::move_vertices(twin),
+                KernelId::Eating => cpu::per_atom::eating(twin, as_gpu(EATING_AMPLITUDE), EATING_PERIOD),
+            }
+        }
+        twin.step += 1;
+    }
+}
+
+/// A state summary printed and recorded by `run`.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct Summary {
+    pub n_atoms: usize,
+    pub step: u32,
+    /// FNV-1a 64 over the f32 bits of the N positions then the N speeds, x/y/z blocks in order.
+    pub checksum: String,
+    /// Sum of |v|^2 / 2 with unit masses, in (length/step)^2.
+    pub kinetic_energy: f64,
+    pub momentum: [f64; 3],
+    pub bbox_min: [f64; 3],
+    pub bbox_max: [f64; 3],
+    pub non_finite: usize,
+}
+
+pub fn summarize(soa: &SoaState, step: u32) -> Summary {
+    let n = soa.n_atoms;
+    let r = crate::gpu::round_n(n);
+    let mut hash: u64 = 0xcbf29ce484222325;
+    for buf in [&soa.pos, &soa.speed] {
+        for c in 0..3 {
+            for x in &buf[c * r..c * r + n] {
+                for b in x.to_bits().to_le_bytes() {
+                    hash ^= b as u64;
+                    hash = hash.wrapping_mul(0x100000001b3);
+                }
+            }
+        }
+    }
+    let mut ke = 0.0;
+    let mut mom = [0.0; 3];
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut non_finite = 0;
+    for i in 0..n {
+        let p = soa.pos_of(i);
+        let v = soa.speed_of(i);
+        if p.iter().chain(&v).any(|x| !x.is_finite()) {
+            non_finite += 1;
+        }
+        for c in 0..3 {
+            let vc = v[c] as f64;
+            ke += 0.5 * vc * vc;
+            mom[c] += vc;
+            lo[c] = lo[c].min(p[c] as f64);
+            hi[c] = hi[c].max(p[c] as f64);
+        }
+    }
+    Summary {
+        n_atoms: n,
+        step,
+        checksum: format!("{hash:016x}"),
+        kinetic_energy: ke,
+        momentum: mom,
+        bbox_min: lo,
+        bbox_max: hi,
+        non_finite,
+    }
+}
+
+/// Largest deviations of a GPU state from the twin: positions, speeds, vertices.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct Deviation {
+    pub max_pos: f64,
+    pub max_speed: f64,
+    pub max_vertex: Option<f64>,
+    pub worst_atom: usize,
+}
+
+pub fn deviation(soa: &SoaState, vbo: Option<&[f32]>, twin: &CpuState) -> Deviation {
+    let mut d = Deviation::default();
+    for i in 0..soa.n_atoms {
+        let p = soa.pos_of(i);
+        let v = soa.speed_of(i);
+        for c in 0..3 {
+            let dp = (p[c] as f64 - twin.pos[i][c]).abs();
+            if dp > d.max_pos || dp.is_nan() {
+                d.max_pos = if dp.is_nan() { f64::INFINITY } else { dp };
+                d.worst_atom = i;
+            }
+            let dv = (v[c] as f64 - twin.speed[i][c]).abs();
+            d.max_speed = d.max_speed.max(if dv.is_nan() { f64::INFINITY } else { dv });
+        }
+    }
+    if let Some(vbo) = vbo {
+        let mut m: f64 = 0.0;
+        for (k, t) in twin.vbo.iter().enumerate() {
+            for c in 0..3 {
+                m = m.max((vbo[3 * k + c] as f64 - t[c]).abs());
+            }
+        }
+        d.max_vertex = Some(m);
+    }
+    d
+}
+
+/// Result of `run --check`: the GPU against its twin in two ways.
+///
+/// * Lockstep: before every step the twin is set to the GPU's exact f32 state, advances one
+///   step in f64, and is compared with the GPU's next state. This checks that each kernel
+///   computes the twin's function, for any number of steps, chaotic or not.
+/// * Free run: the twin runs on its own from the same initial state. Discrete events (a wall
+///   flip, a collision) decided on the knife edge can fall on different steps in f32 and f64,
+///   after which the trajectories part; the check reports for how many steps they agreed.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct TwinCheck {
+    pub steps: u32,
+    /// Largest one-step deviation of positions, speeds and vertices in lockstep.
+    pub lockstep_max: f64,
+    pub lockstep_worst_step: u32,
+    pub lockstep_tolerance: f64,
+    pub lockstep_ok: bool,
+    /// Deviation of the free-running twin after the last step.
+    pub free_final: Deviation,
+    /// Tolerance of the free run: `lockstep_tolerance` per step.
+    pub free_tolerance_per_step: f64,
+    /// The last step up to which the free run stayed within tolerance (== steps when it never left it).
+    pub free_agrees_until: u32,
+}
+
+/// One-step tolerance: the f32 rounding of one update of coordinates of size `scale`, with
+/// room for the few operations a step chains (8 ulps of the largest coordinate).
+pub fn lockstep_tolerance(scene: &Scene) -> f64 {
+    let scale = scene.min_ext.iter().chain(&scene.max_ext).fold(1.0f64, |m, x| m.max(x.abs()));
+    8.0 * f32::EPSILON as f64 * scale
+}
+
+fn max_dev(d: &Deviation) -> f64 {
+    d.max_pos.max(d.max_speed).max(d.max_vertex.unwrap_or(0.0))
+}
+
+/// Runs `steps` steps on the GPU, one submission each, checking against the twin.
+pub fn run_checked(ctx: &GpuContext, sim: &mut Simulation<'_>, scene: &Scene, steps: u32) -> Result<(SoaState, TwinCheck), SimError> {
+    let kernels = sim.kernels.clone();
+    let with_mesh = needs_mesh(&kernels);
+    let (_, mut free) = initial_states(scene, with_mesh);
+    let tol = lockstep_tolerance(scene);
+    let mut check = TwinCheck {
+        steps,
+        lockstep_tolerance: tol,
+        free_tolerance_per_step: tol,
+        free_agrees_until: steps,
+        ..Default::default()
+    };
+    let mut gpu = sim.state.read_soa(ctx)?;
+    let mut gpu_vbo = if with_mesh { Some(sim.state.read_vbo(ctx)?) } else { None };
+    let mut free_left = false;
+    for k in 0..steps {
+        let mut lock = CpuState {
+            pos: gpu.pos_aos(),
+            speed: gpu.speed_aos(),
+            vbo: gpu_vbo
+                .as_ref()
+                .map(|v| v.chunks(3).map(|c| [c[0] as f64, c[1] as f64, c[2] as f64]).collect())
+                .unwrap_or_default(),
+            step: sim.step,
+            flags: Vec::new(),
+        };
+        sim.run(1)?;
+        gpu = sim.state.read_soa(ctx)?;
+        gpu_vbo = if with_mesh { Some(sim.state.read_vbo(ctx)?) } else { None };
+        run_twin(&mut lock, &kernels, scene, 1);
+        run_twin(&mut free, &kernels, scene, 1);
+        let d = max_dev(&deviation(&gpu, gpu_vbo.as_deref(), &lock));
+        if d > check.lockstep_max || d.is_nan() {
+            check.lockstep_max = if d.is_nan() { f64::INFINITY } else { d };
+            check.lockstep_worst_step = k + 1;
+        }
+        let fd = deviation(&gpu, gpu_vbo.as_deref(), &free);
+        if !free_left && max_dev(&fd) > tol * (k + 1) as f64 {
+            free_left = true;
+            check.free_agrees_until = k;
+        }
+        check.free_final = fd;
+    }
+    check.lockstep_ok = check.lockstep_max <= tol;
+    Ok((gpu, check))
+}

@@ -1,0 +1,71 @@
+//! The binary's contract: bad input exits non-zero with a message naming the file and line;
+//! `run --dump` writes a scene that `run` reads back.
+
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_atoms-bench"))
+}
+
+fn write(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("atoms-bench-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `run FILE` and asserts exit code 2 and that stderr contains each fragment.
+fn check_bad(name: &str, text: &str, fragments: &[&str]) {
+    let p = write(name, text);
+    let out = bin().args(["run", p.to_str().unwrap(), "--steps", "1"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{name}: exit code, stderr: {err}");
+    for f in fragments {
+        assert!(err.contains(f), "{name}: stderr lacks {f:?}: {err}");
+    }
+}
+
+#[test]
+fn bad_scenes_exit_2_with_file_and_line() {
+    check_bad("trunc.conf", "2\n0 5 0 5 0 5\n1\n1 1 1 0 0 0\n", &["trunc.conf:4", "ends too early"]);
+    check_bad("token.conf", "1\n0 5 0 5\n0 x5\n0\n1 1 1\n", &["token.conf:3", "'x5'"]);
+    check_bad("more.conf", "1\n0 5 0 5 0 5\n0\n1 1 1\n2 2 2\n", &["more.conf:5", "more atoms than N"]);
+    check_bad("minmax.conf", "1\n0 5 3 3 0 5\n0\n1 1 1\n", &["minmax.conf:2", "y range"]);
+    check_bad("outside.conf", "1\n0 5 0 5 0 5\n0\n1 9 1\n", &["outside.conf:4", "outside the box"]);
+    check_bad("nan.conf", "1\n0 5 0 5 0 5\n0\nNaN 1 1\n", &["nan.conf:4", "NaN"]);
+    check_bad("neg.conf", "-3\n0 5 0 5 0 5\n0\n", &["neg.conf:1"]);
+}
+
+#[test]
+fn unknown_kernel_and_scene_are_input_errors() {
+    let out = bin().args(["run", "default", "--kernels", "collision-v9"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("collision-v9"));
+    let out = bin().args(["run", "no-such-scene"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no-such-scene"));
+}
+
+#[test]
+fn dump_round_trips_through_run() {
+    if crate::gpu().is_none() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("atoms-bench-dump-{}", std::process::id()));
+    let dump = dir.join("state.conf");
+    let out = bin()
+        .args(["run", "collide", "--steps", "20", "--response", "freeze", "--dump", dump.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Continuing 20 + 20 from the dump equals running 40 at once.
+    let cont = bin().args(["run", dump.to_str().unwrap(), "--steps", "20"]).output().unwrap();
+    let full = bin().args(["run", "collide", "--steps", "40", "--response", "freeze"]).output().unwrap();
+    let checksum = |o: &std::process::Output| {
+        String::from_utf8_lossy(&o.stdout).lines().find(|l| l.starts_with("checksum")).map(str::to_string)
+    };
+    assert!(cont.status.success(), "{}", String::from_utf8_lossy(&cont.stderr));
+    assert_eq!(checksum(&cont), checksum(&full));
+    assert!(checksum(&full).is_some());
+}

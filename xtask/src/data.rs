@@ -1,0 +1,294 @@
+//! Serde model of the sweep result document (docs/results-schema.md, schema version 1).
+//!
+//! Reading is lenient: every field has a default, so that absent or `null` optional fields and
+//! unknown extra fields do not break the report. Only a document that is not JSON, or whose
+//! fields have the wrong type, is an error, and the error names the file.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Deserializer};
+
+/// `null` becomes the type's default, like an absent field (with `#[serde(default)]`).
+fn null_default<'de, D, T>(de: D) -> Result<T, D::Error>
+where
+    D: Deserializer<'de>,
+    T: Default + Deserialize<'de>,
+{
+    Ok(Option::<T>::deserialize(de)?.unwrap_or_default())
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct SweepDoc {
+    pub schema_version: Option<u64>,
+    pub kind: Option<String>,
+    #[serde(deserialize_with = "null_default")]
+    pub tool: Tool,
+    pub created_utc: Option<String>,
+    pub updated_utc: Option<String>,
+    #[serde(deserialize_with = "null_default")]
+    pub host: Host,
+    #[serde(deserialize_with = "null_default")]
+    pub command_line: Vec<String>,
+    #[serde(deserialize_with = "null_default")]
+    pub adapter: Adapter,
+    pub wgpu_version: Option<String>,
+    #[serde(deserialize_with = "null_default")]
+    pub settings: Settings,
+    /// Optional device ceilings keyed `<unit with '-' as '_'>_per_s`, e.g. `pair_tests_per_s`.
+    #[serde(deserialize_with = "null_default")]
+    pub device_ceilings: BTreeMap<String, Ceiling>,
+    #[serde(deserialize_with = "null_default")]
+    pub points: Vec<Point>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct Tool {
+    pub name: Option<String>,
+    pub version: Option<String>,
+    pub git_commit: Option<String>,
+    pub git_dirty: Option<bool>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct Host {
+    pub hostname: Option<String>,
+    pub os: Option<String>,
+    pub arch: Option<String>,
+    pub cpu_threads: Option<u64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct Adapter {
+    pub name: Option<String>,
+    pub vendor: Option<u64>,
+    pub device: Option<u64>,
+    pub device_type: Option<String>,
+    pub driver: Option<String>,
+    pub driver_info: Option<String>,
+    pub backend: Option<String>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct Settings {
+    pub warmup: Option<u64>,
+    pub min_samples: Option<u64>,
+    pub max_samples: Option<u64>,
+    pub target_rel_noise: Option<f64>,
+    pub budget_s: Option<f64>,
+    pub check_cap: Option<u64>,
+}
+
+/// A device ceiling: `{"value": 3.7e12, "source": "..."}` or a bare number.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum Ceiling {
+    Full {
+        value: f64,
+        #[serde(default)]
+        source: Option<String>,
+    },
+    Bare(f64),
+}
+
+impl Ceiling {
+    pub fn value(&self) -> f64 {
+        match self {
+            Ceiling::Full { value, .. } => *value,
+            Ceiling::Bare(v) => *v,
+        }
+    }
+    pub fn source(&self) -> Option<&str> {
+        match self {
+            Ceiling::Full { source, .. } => source.as_deref(),
+            Ceiling::Bare(_) => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct Point {
+    #[serde(deserialize_with = "null_default")]
+    pub id: String,
+    #[serde(deserialize_with = "null_default")]
+    pub kernel: String,
+    #[serde(deserialize_with = "null_default")]
+    pub family: String,
+    #[serde(deserialize_with = "null_default")]
+    pub scene: String,
+    #[serde(deserialize_with = "null_default")]
+    pub n_atoms: u64,
+    #[serde(deserialize_with = "null_default")]
+    pub workgroup: u64,
+    #[serde(deserialize_with = "null_default")]
+    pub shader_checks: String,
+    pub seed: Option<u64>,
+    #[serde(deserialize_with = "null_default")]
+    pub status: String,
+    pub reason: Option<String>,
+    pub timing: Option<Timing>,
+    pub work: Option<Work>,
+    pub correctness: Option<Correctness>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct Timing {
+    pub method: Option<String>,
+    pub warmup: Option<u64>,
+    /// Samples in ns; `null` entries (NaN written by serde_json) are dropped.
+    #[serde(deserialize_with = "lenient_f64_vec")]
+    pub samples_ns: Vec<f64>,
+    pub n_invalid: Option<u64>,
+    pub median_ns: Option<f64>,
+    pub min_ns: Option<f64>,
+    pub mean_ns: Option<f64>,
+    pub mad_ns: Option<f64>,
+    pub stdev_ns: Option<f64>,
+    pub rel_noise: Option<f64>,
+    pub n_samples: Option<u64>,
+    pub wall_s: Option<f64>,
+}
+
+fn lenient_f64_vec<'de, D: Deserializer<'de>>(de: D) -> Result<Vec<f64>, D::Error> {
+    let v: Option<Vec<Option<f64>>> = Option::deserialize(de)?;
+    Ok(v.unwrap_or_default()
+        .into_iter()
+        .flatten()
+        .filter(|x| x.is_finite())
+        .collect())
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct Work {
+    pub unit: Option<String>,
+    pub per_call: Option<f64>,
+    pub per_s: Option<f64>,
+    pub bytes_per_call: Option<f64>,
+    pub gb_per_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct Correctness {
+    pub metric: Option<String>,
+    pub ok: Option<bool>,
+    pub checked_atoms: Option<u64>,
+    pub cap: Option<u64>,
+    pub missing: Option<u64>,
+    pub extra: Option<u64>,
+    pub ambiguous: Option<u64>,
+    pub value: Option<f64>,
+    pub tolerance: Option<f64>,
+}
+
+/// One file of `report/data/`.
+#[derive(Debug, Clone)]
+pub enum DataFile {
+    /// A sweep document (no `kind` field, or `kind == "sweep"`).
+    Sweep { file: String, doc: Box<SweepDoc> },
+    /// A document of another kind (e.g. a later study); listed, not drawn yet.
+    Other { file: String, kind: String },
+}
+
+/// Parses one data document; `file` is only used in error messages and the result.
+pub fn parse(file: &str, bytes: &[u8]) -> Result<DataFile> {
+    let value: serde_json::Value =
+        serde_json::from_slice(bytes).with_context(|| format!("{file}: not valid JSON"))?;
+    let Some(obj) = value.as_object() else {
+        bail!("{file}: the top level is not a JSON object");
+    };
+    match obj.get("kind") {
+        None | Some(serde_json::Value::Null) => {}
+        Some(serde_json::Value::String(k)) if k == "sweep" => {}
+        Some(serde_json::Value::String(k)) => {
+            return Ok(DataFile::Other {
+                file: file.to_string(),
+                kind: k.clone(),
+            })
+        }
+        Some(other) => bail!("{file}: field `kind` is not a string: {other}"),
+    }
+    let doc: SweepDoc = serde_json::from_value(value)
+        .with_context(|| format!("{file}: does not match the sweep results schema"))?;
+    Ok(DataFile::Sweep {
+        file: file.to_string(),
+        doc: Box::new(doc),
+    })
+}
+
+/// The `*.json` files directly in `dir`, sorted by file name. A missing directory is empty.
+pub fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    if !dir.exists() {
+        return Ok(Vec::new());
+    }
+    let mut files = Vec::new();
+    for entry in
+        std::fs::read_dir(dir).with_context(|| format!("reading directory {}", dir.display()))?
+    {
+        let path = entry
+            .with_context(|| format!("reading directory {}", dir.display()))?
+            .path();
+        if path.is_file() && path.extension().is_some_and(|e| e == "json") {
+            files.push(path);
+        }
+    }
+    files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
+    Ok(files)
+}
+
+/// Reads and parses every `*.json` file of `dir`, sorted by file name.
+pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
+    let mut out = Vec::new();
+    for path in json_files(dir)? {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+        out.push(parse(&name, &bytes).with_context(|| format!("in {}", path.display()))?);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lenient_parsing() {
+        let doc = br#"{"schema_version":1,"future_field":{"x":1},"adapter":null,
+            "points":[{"kernel":"collision-v1","family":"collision","n_atoms":1024,
+            "status":"ok","timing":{"samples_ns":[1.0,null,2.0],"median_ns":null},
+            "work":null,"correctness":{"ok":true,"new":3}}]}"#;
+        let DataFile::Sweep { doc, .. } = parse("a.json", doc).unwrap() else {
+            panic!("expected a sweep")
+        };
+        assert_eq!(doc.points.len(), 1);
+        let t = doc.points[0].timing.as_ref().unwrap();
+        assert_eq!(t.samples_ns, vec![1.0, 2.0]);
+        assert!(t.median_ns.is_none());
+    }
+
+    #[test]
+    fn errors_name_the_file() {
+        let e = parse("broken.json", b"{\"points\": 3}").unwrap_err();
+        assert!(format!("{e:#}").contains("broken.json"), "{e:#}");
+        let e = parse("bad.json", b"{nope").unwrap_err();
+        assert!(format!("{e:#}").contains("bad.json"), "{e:#}");
+    }
+
+    #[test]
+    fn other_kinds_are_listed() {
+        let f = parse("s.json", br#"{"kind":"study","whatever":[1]}"#).unwrap();
+        assert!(matches!(f, DataFile::Other { ref kind, .. } if kind == "study"));
+    }
+}

@@ -1,0 +1,113 @@
+//! Workspace tasks. `cargo xtask report [--check]` (the alias runs this crate in release).
+//!
+//! - `report`: reads `report/data/*.json` and writes `report/README.md` and
+//!   `report/figures/*.{svg,png}`.
+//! - `report --check`: regenerates in memory and exits 1, listing the files under `report/`
+//!   that differ from what the data would produce, are missing, or are stale figures.
+//!
+//! `--data DIR` and `--out DIR` override the default directories (for experiments).
+
+mod collision;
+mod data;
+mod figures;
+mod model;
+mod report;
+mod stats;
+mod text;
+
+#[cfg(test)]
+mod tests;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{bail, Result};
+
+pub use report::generate;
+
+const USAGE: &str = "usage: cargo xtask report [--check] [--data DIR] [--out DIR]";
+
+/// The workspace's `report/` directory.
+pub fn default_report_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(|p| p.join("report"))
+        .unwrap_or_else(|| PathBuf::from("report"))
+}
+
+fn run() -> Result<ExitCode> {
+    let mut args = std::env::args().skip(1);
+    let Some(cmd) = args.next() else {
+        bail!("{USAGE}");
+    };
+    if cmd == "-h" || cmd == "--help" || cmd == "help" {
+        println!("{USAGE}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    if cmd != "report" {
+        bail!("unknown task `{cmd}`\n{USAGE}");
+    }
+    let mut check = false;
+    let mut out: Option<PathBuf> = None;
+    let mut data_dir: Option<PathBuf> = None;
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--check" => check = true,
+            "--out" => match args.next() {
+                Some(v) => out = Some(v.into()),
+                None => bail!("--out needs a directory\n{USAGE}"),
+            },
+            "--data" => match args.next() {
+                Some(v) => data_dir = Some(v.into()),
+                None => bail!("--data needs a directory\n{USAGE}"),
+            },
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                return Ok(ExitCode::SUCCESS);
+            }
+            other => bail!("unknown argument `{other}`\n{USAGE}"),
+        }
+    }
+    let out = out.unwrap_or_else(default_report_dir);
+    let data_dir = data_dir.unwrap_or_else(|| out.join("data"));
+    if check {
+        let problems = report::check(&data_dir, &out)?;
+        if problems.is_empty() {
+            println!(
+                "{} is up to date with {}",
+                out.display(),
+                data_dir.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        } else {
+            eprintln!(
+                "{} is out of date with {} (run `cargo xtask report`):",
+                out.display(),
+                data_dir.display()
+            );
+            for p in &problems {
+                eprintln!("  {p}");
+            }
+            Ok(ExitCode::from(1))
+        }
+    } else {
+        let (written, removed) = report::write(&data_dir, &out)?;
+        println!(
+            "report: {} file(s) written, {} stale figure(s) removed, in {}",
+            written,
+            removed,
+            out.display()
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,428 @@
+//! The data regrouped for the report: devices (one per sweep file), families, variants and
+//! rows (one per point, with the statistics the report uses), and the rankings built on them
+//! (winner per atom count, ranges of N with the same winner, crossovers).
+
+use std::cmp::Ordering;
+use std::collections::BTreeMap;
+
+use crate::data::{Ceiling, DataFile, Point, SweepDoc};
+use crate::stats::{self, natural_cmp, positive, slugify, MAD_TO_SIGMA};
+
+/// One sweep file; the report treats each file as one device.
+pub struct Device<'a> {
+    pub file: &'a str,
+    pub doc: &'a SweepDoc,
+    /// `adapter.name (adapter.backend)`.
+    pub label: String,
+    /// File-name-safe form of the label, unique among the devices.
+    pub slug: String,
+}
+
+impl Device<'_> {
+    /// The ceiling for a throughput unit (`pair-tests` → `pair_tests_per_s`), when the data has it.
+    pub fn ceiling(&self, unit: &str) -> Option<&Ceiling> {
+        self.doc
+            .device_ceilings
+            .get(&ceiling_key(unit))
+            .filter(|c| c.value().is_finite() && c.value() > 0.0)
+    }
+}
+
+pub fn ceiling_key(unit: &str) -> String {
+    format!("{}_per_s", unit.replace('-', "_"))
+}
+
+/// Axis / prose name of a throughput unit: `pair-tests` → `pair tests / s`.
+pub fn unit_per_s(unit: &str) -> String {
+    format!("{} / s", unit.replace(['-', '_'], " "))
+}
+
+/// What a line in a figure stands for: one kernel with one set of launch settings.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Variant {
+    pub kernel: String,
+    pub workgroup: u64,
+    pub checks: String,
+    /// The scene's kind (the part of the scene spec before `:`), e.g. `gas`.
+    pub scene_kind: String,
+}
+
+impl Ord for Variant {
+    fn cmp(&self, o: &Self) -> Ordering {
+        natural_cmp(&self.kernel, &o.kernel)
+            .then(self.workgroup.cmp(&o.workgroup))
+            .then_with(|| self.checks.cmp(&o.checks))
+            .then_with(|| self.scene_kind.cmp(&o.scene_kind))
+    }
+}
+impl PartialOrd for Variant {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl Variant {
+    /// `collision-v3 wg=128 unchecked`, plus the scene kind when a family mixes scenes.
+    pub fn label(&self, show_scene: bool) -> String {
+        let mut s = format!("{} wg={}", self.kernel, self.workgroup);
+        if !self.checks.is_empty() {
+            s.push(' ');
+            s.push_str(&self.checks);
+        }
+        if show_scene && !self.scene_kind.is_empty() {
+            s.push_str(&format!(" [{}]", self.scene_kind));
+        }
+        s
+    }
+    /// The settings without the kernel: `wg=128 unchecked`.
+    pub fn settings(&self) -> String {
+        let mut s = format!("wg={}", self.workgroup);
+        if !self.checks.is_empty() {
+            s.push(' ');
+            s.push_str(&self.checks);
+        }
+        s
+    }
+}
+
+/// One measured point with the figures the report derives from it.
+pub struct Row<'a> {
+    pub point: &'a Point,
+    pub variant: Variant,
+    pub n: u64,
+    pub median_ns: Option<f64>,
+    /// 1.4826·MAD of the samples, in ns.
+    pub spread_ns: Option<f64>,
+    pub min_ns: Option<f64>,
+    /// Relative noise of the median, 1.4826·MAD / (median·√n).
+    pub rel_noise: Option<f64>,
+    pub n_samples: Option<u64>,
+    pub per_s: Option<f64>,
+    pub unit: Option<String>,
+    /// Status `ok` with a positive median time.
+    pub ok: bool,
+}
+
+impl<'a> Row<'a> {
+    fn new(point: &'a Point) -> Self {
+        let t = point.timing.as_ref();
+        let samples: &[f64] = t.map(|t| t.samples_ns.as_slice()).unwrap_or(&[]);
+        let median_ns = positive(t.and_then(|t| t.median_ns)).or_else(|| stats::median(samples));
+        let mad = t
+            .and_then(|t| t.mad_ns)
+            .filter(|x| x.is_finite() && *x >= 0.0)
+            .or_else(|| stats::mad(samples));
+        let spread_ns = mad.map(|m| MAD_TO_SIGMA * m);
+        let min_ns = positive(t.and_then(|t| t.min_ns)).or_else(|| {
+            samples
+                .iter()
+                .copied()
+                .filter(|x| *x > 0.0)
+                .min_by(|a, b| a.total_cmp(b))
+        });
+        let n_samples = t
+            .and_then(|t| t.n_samples)
+            .or((!samples.is_empty()).then_some(samples.len() as u64));
+        let rel_noise = t
+            .and_then(|t| t.rel_noise)
+            .filter(|x| x.is_finite() && *x >= 0.0)
+            .or_else(|| match (spread_ns, median_ns, n_samples) {
+                (Some(s), Some(m), Some(n)) if n > 0 => Some(s / (m * (n as f64).sqrt())),
+                _ => None,
+            });
+        let work = point.work.as_ref();
+        let per_s = positive(work.and_then(|w| w.per_s)).or_else(|| {
+            match (positive(work.and_then(|w| w.per_call)), median_ns) {
+                (Some(c), Some(m)) => Some(c / (m * 1e-9)),
+                _ => None,
+            }
+        });
+        let unit = work.and_then(|w| w.unit.clone()).filter(|u| !u.is_empty());
+        let scene_kind = point.scene.split(':').next().unwrap_or("").to_string();
+        Row {
+            point,
+            variant: Variant {
+                kernel: point.kernel.clone(),
+                workgroup: point.workgroup,
+                checks: point.shader_checks.clone(),
+                scene_kind,
+            },
+            n: point.n_atoms,
+            ok: point.status == "ok" && median_ns.is_some(),
+            median_ns,
+            spread_ns,
+            min_ns,
+            rel_noise,
+            n_samples,
+            per_s,
+            unit,
+        }
+    }
+
+    pub fn median(&self) -> f64 {
+        self.median_ns.unwrap_or(f64::NAN)
+    }
+}
+
+/// One family's rows on one device, sorted by variant, N, seed and id.
+pub struct DeviceFamily<'a> {
+    pub device: usize,
+    pub rows: Vec<Row<'a>>,
+}
+
+impl DeviceFamily<'_> {
+    pub fn ok_rows(&self) -> impl Iterator<Item = &Row<'_>> {
+        self.rows.iter().filter(|r| r.ok)
+    }
+    /// Throughput units of the ok points, most frequent first (ties by name).
+    pub fn units(&self) -> Vec<String> {
+        let mut count: BTreeMap<String, usize> = BTreeMap::new();
+        for r in self.ok_rows() {
+            if let (Some(u), Some(_)) = (&r.unit, r.per_s) {
+                *count.entry(u.clone()).or_default() += 1;
+            }
+        }
+        let mut v: Vec<(String, usize)> = count.into_iter().collect();
+        v.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        v.into_iter().map(|(u, _)| u).collect()
+    }
+}
+
+pub struct Family<'a> {
+    pub name: String,
+    /// Every variant of the family on any device, sorted (used for consistent colours).
+    pub variants: Vec<Variant>,
+    /// Whether the family mixes scene kinds (then labels name the scene).
+    pub show_scene: bool,
+    pub per_device: Vec<DeviceFamily<'a>>,
+}
+
+pub struct Report<'a> {
+    pub files: &'a [DataFile],
+    pub devices: Vec<Device<'a>>,
+    pub families: BTreeMap<String, Family<'a>>,
+}
+
+/// The family of a point: its `family` field, else the kernel name without a `-vN` suffix.
+fn family_of(p: &Point) -> String {
+    if !p.family.is_empty() {
+        return p.family.clone();
+    }
+    match p.kernel.rsplit_once("-v") {
+        Some((head, tail)) if !tail.is_empty() && tail.chars().all(|c| c.is_ascii_digit()) => {
+            head.to_string()
+        }
+        _ if !p.kernel.is_empty() => p.kernel.clone(),
+        _ => "unknown".into(),
+    }
+}
+
+impl<'a> Report<'a> {
+    pub fn build(files: &'a [DataFile]) -> Self {
+        let mut devices: Vec<Device<'a>> = Vec::new();
+        for f in files {
+            let DataFile::Sweep { file, doc } = f else {
+                continue;
+            };
+            let name = doc
+                .adapter
+                .name
+                .clone()
+                .filter(|s| !s.is_empty())
+                .unwrap_or_else(|| "unknown adapter".into());
+            let label = match doc.adapter.backend.as_deref().filter(|s| !s.is_empty()) {
+                Some(b) => format!("{name} ({b})"),
+                None => name,
+            };
+            let mut slug = slugify(&label);
+            if devices.iter().any(|d| d.slug == slug) {
+                let stem = file.strip_suffix(".json").unwrap_or(file);
+                slug = format!("{slug}-{}", slugify(stem));
+            }
+            let mut k = 2;
+            let base = slug.clone();
+            while devices.iter().any(|d| d.slug == slug) {
+                slug = format!("{base}-{k}");
+                k += 1;
+            }
+            devices.push(Device {
+                file: file.as_str(),
+                doc,
+                label,
+                slug,
+            });
+        }
+
+        let mut families: BTreeMap<String, Family<'a>> = BTreeMap::new();
+        for (di, d) in devices.iter().enumerate() {
+            let mut by_family: BTreeMap<String, Vec<Row<'a>>> = BTreeMap::new();
+            for p in &d.doc.points {
+                by_family.entry(family_of(p)).or_default().push(Row::new(p));
+            }
+            for (name, mut rows) in by_family {
+                rows.sort_by(|a, b| {
+                    a.variant
+                        .cmp(&b.variant)
+                        .then(a.n.cmp(&b.n))
+                        .then(a.point.seed.cmp(&b.point.seed))
+                        .then_with(|| a.point.id.cmp(&b.point.id))
+                        .then_with(|| a.point.status.cmp(&b.point.status))
+                });
+                let fam = families.entry(name.clone()).or_insert_with(|| Family {
+                    name,
+                    variants: Vec::new(),
+                    show_scene: false,
+                    per_device: Vec::new(),
+                });
+                for r in &rows {
+                    if !fam.variants.contains(&r.variant) {
+                        fam.variants.push(r.variant.clone());
+                    }
+                }
+                fam.per_device.push(DeviceFamily { device: di, rows });
+            }
+        }
+        for fam in families.values_mut() {
+            fam.variants.sort();
+            let first = fam.variants.first().map(|v| v.scene_kind.clone());
+            fam.show_scene = fam
+                .variants
+                .iter()
+                .any(|v| Some(&v.scene_kind) != first.as_ref());
+        }
+        Report {
+            files,
+            devices,
+            families,
+        }
+    }
+}
+
+/// At one atom count: the best ok row of each key, fastest first.
+pub struct Standing<'r, 'a, K> {
+    pub n: u64,
+    pub ranked: Vec<(K, &'r Row<'a>)>,
+}
+
+impl<'r, 'a, K: PartialEq> Standing<'r, 'a, K> {
+    pub fn get(&self, key: &K) -> Option<&'r Row<'a>> {
+        self.ranked.iter().find(|(k, _)| k == key).map(|(_, r)| *r)
+    }
+    /// Runner-up median over winner median, minus one.
+    pub fn lead(&self) -> Option<f64> {
+        match self.ranked.as_slice() {
+            [(_, a), (_, b), ..] => Some(b.median() / a.median() - 1.0),
+            _ => None,
+        }
+    }
+}
+
+/// For each atom count with ok rows, the fastest row of each key (by median time).
+pub fn standings<'r, 'a, K: Ord + Clone>(
+    rows: impl IntoIterator<Item = &'r Row<'a>>,
+    key: impl Fn(&Row<'a>) -> K,
+) -> Vec<Standing<'r, 'a, K>>
+where
+    'a: 'r,
+{
+    let mut best: BTreeMap<u64, BTreeMap<K, &'r Row<'a>>> = BTreeMap::new();
+    for r in rows {
+        if !r.ok {
+            continue;
+        }
+        let slot = best.entry(r.n).or_default();
+        let k = key(r);
+        match slot.get(&k) {
+            Some(old) if old.median() <= r.median() => {}
+            _ => {
+                slot.insert(k, r);
+            }
+        }
+    }
+    best.into_iter()
+        .map(|(n, m)| {
+            let mut ranked: Vec<(K, &Row)> = m.into_iter().collect();
+            ranked.sort_by(|a, b| a.1.median().total_cmp(&b.1.median()).then(a.0.cmp(&b.0)));
+            Standing { n, ranked }
+        })
+        .collect()
+}
+
+/// A contiguous run of atom counts with the same winner.
+pub struct WinRange<K> {
+    pub key: K,
+    pub ns: Vec<u64>,
+    /// Smallest and largest lead over the runner-up in the run, when there was one.
+    pub lead: Option<(f64, f64)>,
+}
+
+pub fn win_ranges<K: Clone + PartialEq>(st: &[Standing<'_, '_, K>]) -> Vec<WinRange<K>> {
+    let mut out: Vec<WinRange<K>> = Vec::new();
+    for s in st {
+        let Some((k, _)) = s.ranked.first() else {
+            continue;
+        };
+        let lead = s.lead();
+        match out.last_mut() {
+            Some(last) if &last.key == k => {
+                last.ns.push(s.n);
+                if let Some(l) = lead {
+                    last.lead = Some(match last.lead {
+                        Some((a, b)) => (a.min(l), b.max(l)),
+                        None => (l, l),
+                    });
+                }
+            }
+            _ => out.push(WinRange {
+                key: k.clone(),
+                ns: vec![s.n],
+                lead: lead.map(|l| (l, l)),
+            }),
+        }
+    }
+    out
+}
+
+/// Where the winner changes between two measured atom counts.
+pub struct Crossover<K> {
+    pub from: K,
+    pub to: K,
+    pub n_before: u64,
+    pub n_after: u64,
+    /// Where the two curves cross, interpolating log time linearly in log N.
+    pub estimate: Option<f64>,
+}
+
+pub fn crossovers<K: Clone + PartialEq>(st: &[Standing<'_, '_, K>]) -> Vec<Crossover<K>> {
+    let mut out = Vec::new();
+    for w in st.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let (Some((ka, _)), Some((kb, _))) = (a.ranked.first(), b.ranked.first()) else {
+            continue;
+        };
+        if ka == kb {
+            continue;
+        }
+        let estimate = match (a.get(ka), a.get(kb), b.get(ka), b.get(kb)) {
+            (Some(a_old), Some(a_new), Some(b_old), Some(b_new)) => {
+                let da = a_old.median().ln() - a_new.median().ln();
+                let db = b_old.median().ln() - b_new.median().ln();
+                let (la, lb) = ((a.n as f64).ln(), (b.n as f64).ln());
+                if da < 0.0 && db > 0.0 {
+                    Some((la + (lb - la) * (-da) / (db - da)).exp())
+                } else {
+                    None
+                }
+            }
+            _ => None,
+        };
+        out.push(Crossover {
+            from: ka.clone(),
+            to: kb.clone(),
+            n_before: a.n,
+            n_after: b.n,
+            estimate,
+        });
+    }
+    out
+}

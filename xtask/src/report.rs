@@ -1,0 +1,167 @@
+//! The report as a whole: which figures to draw, generating every output file in memory, and
+//! writing or checking them against `report/`.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+use crate::data;
+use crate::figures::{self, Plot};
+use crate::model::Report;
+use crate::stats::slugify;
+use crate::text;
+
+/// The figure stems (file names under `figures/` without extension) that were drawn.
+#[derive(Default)]
+pub struct FigureIndex {
+    /// (family, device index) → time figure.
+    pub time: BTreeMap<(String, usize), String>,
+    /// (family, device index, unit) → throughput figure.
+    pub throughput: BTreeMap<(String, usize, String), String>,
+    /// (family, unit) → across-devices figure.
+    pub devices: BTreeMap<(String, String), String>,
+}
+
+/// Decides every figure and builds its plot description.
+fn plan(report: &Report) -> (FigureIndex, Vec<(String, Plot)>) {
+    let mut index = FigureIndex::default();
+    let mut plots = Vec::new();
+    for fam in report.families.values() {
+        let fslug = slugify(&fam.name);
+        let mut family_units: BTreeSet<String> = BTreeSet::new();
+        for df in &fam.per_device {
+            let dev = &report.devices[df.device];
+            if let Some(p) = figures::time_plot(fam, dev, df) {
+                let stem = format!("{fslug}-time-{}", dev.slug);
+                index
+                    .time
+                    .insert((fam.name.clone(), df.device), stem.clone());
+                plots.push((stem, p));
+            }
+            let units = df.units();
+            for unit in &units {
+                family_units.insert(unit.clone());
+                if let Some(p) = figures::throughput_plot(fam, dev, df, unit) {
+                    let stem = if units.len() == 1 {
+                        format!("{fslug}-throughput-{}", dev.slug)
+                    } else {
+                        format!("{fslug}-throughput-{}-{}", slugify(unit), dev.slug)
+                    };
+                    index
+                        .throughput
+                        .insert((fam.name.clone(), df.device, unit.clone()), stem.clone());
+                    plots.push((stem, p));
+                }
+            }
+        }
+        for unit in &family_units {
+            if let Some(p) = figures::devices_plot(fam, &report.devices, unit) {
+                let stem = if family_units.len() == 1 {
+                    format!("{fslug}-devices")
+                } else {
+                    format!("{fslug}-devices-{}", slugify(unit))
+                };
+                index
+                    .devices
+                    .insert((fam.name.clone(), unit.clone()), stem.clone());
+                plots.push((stem, p));
+            }
+        }
+    }
+    (index, plots)
+}
+
+/// Generates the whole report from the `*.json` files of `data_dir`: `README.md` and
+/// `figures/*.svg` + `figures/*.png`, as (path under `out_dir`, contents), sorted by path.
+pub fn generate(data_dir: &Path, out_dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>)>> {
+    let files = data::load_dir(data_dir)?;
+    let report = Report::build(&files);
+    let (index, plots) = plan(&report);
+    let mut out = Vec::new();
+    for (stem, plot) in &plots {
+        let fig = figures::render(stem, plot).with_context(|| format!("figure {stem}"))?;
+        out.push((out_dir.join(format!("figures/{stem}.svg")), fig.svg));
+        out.push((out_dir.join(format!("figures/{stem}.png")), fig.png));
+    }
+    let readme = text::readme(&report, &index);
+    out.push((out_dir.join("README.md"), readme.into_bytes()));
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(out)
+}
+
+/// Figure files in `out_dir/figures` that the report would not produce.
+fn stale_figures(out_dir: &Path, produced: &BTreeSet<PathBuf>) -> Result<Vec<PathBuf>> {
+    let dir = out_dir.join("figures");
+    if !dir.is_dir() {
+        return Ok(Vec::new());
+    }
+    let mut stale = Vec::new();
+    for entry in std::fs::read_dir(&dir).with_context(|| format!("reading {}", dir.display()))? {
+        let path = entry
+            .with_context(|| format!("reading {}", dir.display()))?
+            .path();
+        let is_figure = path.extension().is_some_and(|e| e == "svg" || e == "png");
+        if path.is_file() && is_figure && !produced.contains(&path) {
+            stale.push(path);
+        }
+    }
+    stale.sort();
+    Ok(stale)
+}
+
+/// `path` as it reads from the directory above `out_dir` (`report/README.md`).
+fn show(path: &Path, out_dir: &Path) -> String {
+    out_dir
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .and_then(|p| path.strip_prefix(p).ok())
+        .unwrap_or(path)
+        .display()
+        .to_string()
+}
+
+/// Compares what the data would produce with `out_dir`; returns one line per problem.
+pub fn check(data_dir: &Path, out_dir: &Path) -> Result<Vec<String>> {
+    let files = generate(data_dir, out_dir)?;
+    let mut problems = Vec::new();
+    let produced: BTreeSet<PathBuf> = files.iter().map(|(p, _)| p.clone()).collect();
+    for (path, bytes) in &files {
+        match std::fs::read(path) {
+            Ok(old) if &old == bytes => {}
+            Ok(_) => problems.push(format!("differs: {}", show(path, out_dir))),
+            Err(_) => problems.push(format!("missing: {}", show(path, out_dir))),
+        }
+    }
+    for path in stale_figures(out_dir, &produced)? {
+        problems.push(format!(
+            "not produced by the data (stale): {}",
+            show(&path, out_dir)
+        ));
+    }
+    Ok(problems)
+}
+
+/// Writes the report into `out_dir`, leaving unchanged files untouched and removing figure
+/// files that the data no longer produces. Returns the number of files written and removed.
+pub fn write(data_dir: &Path, out_dir: &Path) -> Result<(usize, usize)> {
+    let files = generate(data_dir, out_dir)?;
+    let produced: BTreeSet<PathBuf> = files.iter().map(|(p, _)| p.clone()).collect();
+    let mut written = 0;
+    for (path, bytes) in &files {
+        if std::fs::read(path).ok().as_deref() == Some(bytes.as_slice()) {
+            continue;
+        }
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("creating {}", parent.display()))?;
+        }
+        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+        written += 1;
+    }
+    let stale = stale_figures(out_dir, &produced)?;
+    for path in &stale {
+        std::fs::remove_file(path).with_context(|| format!("removing {}", path.display()))?;
+    }
+    Ok((written, stale.len()))
+}
