@@ -36,6 +36,9 @@ override WG: u32 = 64u;
 @group(0) @binding(5) var<storage, read_write> pairs: array<vec2<u32>>;
 // counters[0]: number of pairs found (may exceed pair_capacity: the host then reports overflow).
 @group(0) @binding(6) var<storage, read_write> counters: array<atomic<u32>>;
+// Scratch buffers of the calibration kernels (calib-fma, calib-copy).
+@group(0) @binding(7) var<storage, read_write> scratch_a: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> scratch_b: array<vec4<f32>>;
 
 // Linear invocation index of a dispatch that the host may have folded into 2-D.
 fn linear_id(wg_id: vec3<u32>, n_wg: vec3<u32>, local: u32) -> u32 {

@@ -3,6 +3,7 @@
 //! A scene (`scene`) becomes GPU buffers (`gpu`), WGSL kernels run on them (`kernels`), and
 //! every result is checked against an f64 CPU twin (`cpu`) that never calls wgpu.
 
+pub mod bench;
 pub mod cpu;
 pub mod gpu;
 pub mod kernels;

@@ -126,6 +126,7 @@ impl<'a> Simulation<'a> {
                 pair_capacity: (4 * n).max(1024) as u32,
                 eating_amplitude: EATING_AMPLITUDE,
                 eating_period: EATING_PERIOD,
+                scratch_bytes: 0,
             },
         )?;
         let mut sim = Self { ctx, state, kernels, pipelines: Pipelines::new(), opts, step: 0 };
@@ -203,6 +204,8 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, steps:
                 KernelId::UpdatePosition => cpu::per_atom::update_position(twin),
                 KernelId::MoveVertices => cpu::per_atom::move_vertices(twin),
                 KernelId::Eating => cpu::per_atom::eating(twin, as_gpu(EATING_AMPLITUDE), EATING_PERIOD),
+                // Calibration kernels never appear in a step plan.
+                KernelId::CalibFma | KernelId::CalibCopy => {}
             }
         }
         twin.step += 1;

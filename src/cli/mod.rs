@@ -1,7 +1,9 @@
 //! Command-line interface: `list`, `run`, `sweep`, `compare`.
 
+mod compare;
 mod list;
 mod run;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 
@@ -18,6 +20,10 @@ pub enum Command {
     List,
     /// Run a scene's step pipeline for a number of steps.
     Run(run::RunArgs),
+    /// Time kernels over atom counts, workgroup sizes and shader-check modes; write JSON.
+    Sweep(sweep::SweepArgs),
+    /// Compare two sweep results; exit 1 on a clear slowdown or worse correctness.
+    Compare(compare::CompareArgs),
 }
 
 /// Marks errors caused by the user's input (exit code 2).
@@ -31,7 +37,10 @@ pub struct InputError(pub String);
 pub struct CheckFailed(pub String);
 
 pub fn exit_code_for(err: &anyhow::Error) -> i32 {
-    if err.downcast_ref::<crate::scene::SceneError>().is_some() || err.downcast_ref::<InputError>().is_some() {
+    if err.downcast_ref::<crate::scene::SceneError>().is_some()
+        || err.downcast_ref::<InputError>().is_some()
+        || err.downcast_ref::<crate::bench::results::ResultsError>().is_some()
+    {
         2
     } else if err.downcast_ref::<CheckFailed>().is_some() {
         3
@@ -45,5 +54,7 @@ pub fn main() -> anyhow::Result<i32> {
     match cli.command {
         Command::List => list::list(),
         Command::Run(args) => run::run(args),
+        Command::Sweep(args) => sweep::sweep(args),
+        Command::Compare(args) => compare::compare(args),
     }
 }

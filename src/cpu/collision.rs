@@ -74,3 +74,81 @@ pub fn check_pairs(gpu_sorted: &[(u32, u32)], twin: &PairSets, limit_rows: usize
     check.missing = certain.iter().filter(|p| !seen.contains(p)).count() as u64;
     check
 }
+
+/// The same sets as [`colliding_pairs`] over all rows, found through a uniform grid of cells
+/// at least one threshold wide, so that large N can be checked exhaustively in O(N). Only the
+/// search is different: every candidate pair goes through the same f64 test.
+pub fn colliding_pairs_grid(pos: &[[f64; 3]], radius: f64) -> PairSets {
+    use std::collections::HashMap;
+    let threshold2 = (2.0 * radius) * (2.0 * radius);
+    let band = AMBIGUOUS_REL * threshold2;
+    // Wide enough that every pair within the band of the threshold is in neighbouring cells.
+    let cell = (threshold2 + band).sqrt() * (1.0 + 1e-9);
+    let key = |p: &[f64; 3]| [(p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64, (p[2] / cell).floor() as i64];
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    for (i, p) in pos.iter().enumerate() {
+        grid.entry(key(p)).or_default().push(i as u32);
+    }
+    let mut out = PairSets::default();
+    for (i, a) in pos.iter().enumerate() {
+        let k = key(a);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(cell_atoms) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) else { continue };
+                    for &j in cell_atoms {
+                        if (j as usize) <= i {
+                            continue;
+                        }
+                        let b = pos[j as usize];
+                        let d2 = (b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2);
+                        if (d2 - threshold2).abs() <= band {
+                            out.ambiguous.push((i as u32, j));
+                        } else if d2 < threshold2 {
+                            out.certain.push((i as u32, j));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out.certain.sort_unstable();
+    out.ambiguous.sort_unstable();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_search_finds_the_same_sets_as_all_pairs() {
+        let mut rng = crate::scene::SplitMix64::new(11);
+        for n in [0usize, 1, 2, 50, 700] {
+            let side = (n as f64 / 3.0).cbrt().max(0.5);
+            let pos: Vec<[f64; 3]> = (0..n).map(|_| [rng.next_f64() * side - 0.3, rng.next_f64() * side, rng.next_f64() * side]).collect();
+            let a = colliding_pairs(&pos, 0.2, usize::MAX);
+            let b = colliding_pairs_grid(&pos, 0.2);
+            assert_eq!(a, b, "n = {n}");
+            if n == 700 {
+                assert!(a.certain.len() > 100);
+            }
+        }
+    }
+
+    #[test]
+    fn pairs_on_the_threshold_are_ambiguous_and_accepted_either_way() {
+        let pos = [[0.0, 0.0, 0.0], [0.4, 0.0, 0.0], [2.0, 0.0, 0.0], [2.3, 0.0, 0.0]];
+        let s = colliding_pairs(&pos, 0.2, usize::MAX);
+        assert_eq!(s.ambiguous, vec![(0, 1)]);
+        assert_eq!(s.certain, vec![(2, 3)]);
+        assert!(check_pairs(&[(0, 1), (2, 3)], &s, usize::MAX).ok());
+        assert!(check_pairs(&[(2, 3)], &s, usize::MAX).ok());
+        let missing = check_pairs(&[(0, 1)], &s, usize::MAX);
+        assert_eq!(missing.missing, 1);
+        let extra = check_pairs(&[(0, 2), (2, 3)], &s, usize::MAX);
+        assert_eq!(extra.extra, 1);
+        let dup = check_pairs(&[(2, 3), (2, 3)], &s, usize::MAX);
+        assert_eq!(dup.duplicates, 1);
+    }
+}

@@ -80,6 +80,8 @@ pub struct StateDesc {
     pub pair_capacity: u32,
     pub eating_amplitude: f64,
     pub eating_period: u32,
+    /// Bytes of each calibration scratch buffer (16 when unused).
+    pub scratch_bytes: u64,
 }
 
 pub struct GpuState {
@@ -96,6 +98,8 @@ pub struct GpuState {
     pub flags: wgpu::Buffer,
     pub pairs: wgpu::Buffer,
     pub counters: wgpu::Buffer,
+    pub scratch_a: wgpu::Buffer,
+    pub scratch_b: wgpu::Buffer,
 }
 
 fn storage(ctx: &GpuContext, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -167,6 +171,18 @@ impl GpuState {
             mapped_at_creation: false,
         });
         let counters = storage(ctx, "atoms:counters", &[0u8; 16], wgpu::BufferUsages::empty());
+        let scratch_bytes = desc.scratch_bytes.max(16).next_multiple_of(16);
+        ctx.check_storage_binding("calibration scratch buffer", scratch_bytes)?;
+        let scratch = |label| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: scratch_bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        };
+        let scratch_a = scratch("atoms:scratch-a");
+        let scratch_b = scratch("atoms:scratch-b");
         Ok(Self {
             n_atoms: n as u32,
             round_n: r as u32,
@@ -179,7 +195,30 @@ impl GpuState {
             flags,
             pairs,
             counters,
+            scratch_a,
+            scratch_b,
         })
+    }
+
+    /// A state for the calibration kernels: `threads` vec4 slots in each scratch buffer and
+    /// no atoms (the atom buffers are minimal; `n_atoms` carries the thread count).
+    pub fn calibration(ctx: &GpuContext, threads: u32) -> Result<Self, GpuError> {
+        let soa = SoaState { n_atoms: 1, pos: vec![0.0; 48], speed: vec![0.0; 48] };
+        let desc = StateDesc {
+            min_ext: [0.0; 3],
+            max_ext: [1.0; 3],
+            radius: 0.2,
+            gravity: 0.0,
+            with_mesh: false,
+            pair_capacity: 1,
+            eating_amplitude: 0.0,
+            eating_period: 1,
+            scratch_bytes: threads as u64 * 16,
+        };
+        let mut s = Self::new(ctx, &soa, &desc)?;
+        s.n_atoms = threads;
+        s.params.n_atoms = threads;
+        Ok(s)
     }
 
     pub fn buffer(&self, slot_index: u32) -> &wgpu::Buffer {
@@ -191,6 +230,8 @@ impl GpuState {
             slot::FLAGS => &self.flags,
             slot::PAIRS => &self.pairs,
             slot::COUNTERS => &self.counters,
+            slot::SCRATCH_A => &self.scratch_a,
+            slot::SCRATCH_B => &self.scratch_b,
             _ => unreachable!("binding slot {slot_index} is not declared in common.wgsl"),
         }
     }

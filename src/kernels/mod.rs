@@ -16,6 +16,8 @@ pub mod slot {
     pub const FLAGS: u32 = 4;
     pub const PAIRS: u32 = 5;
     pub const COUNTERS: u32 = 6;
+    pub const SCRATCH_A: u32 = 7;
+    pub const SCRATCH_B: u32 = 8;
 }
 
 /// Every kernel atoms-bench can dispatch.
@@ -31,6 +33,8 @@ pub enum KernelId {
     CollisionV1,
     CollisionV2,
     CollisionV3,
+    CalibFma,
+    CalibCopy,
 }
 
 /// How many threads a kernel launches, in terms of the state it runs on.
@@ -51,7 +55,7 @@ pub enum Threads {
 }
 
 impl KernelId {
-    pub const ALL: [KernelId; 9] = [
+    pub const ALL: [KernelId; 11] = [
         KernelId::UpdatePosition,
         KernelId::Border,
         KernelId::Gravity,
@@ -61,6 +65,8 @@ impl KernelId {
         KernelId::CollisionV1,
         KernelId::CollisionV2,
         KernelId::CollisionV3,
+        KernelId::CalibFma,
+        KernelId::CalibCopy,
     ];
 
     pub fn name(self) -> &'static str {
@@ -74,6 +80,8 @@ impl KernelId {
             KernelId::CollisionV1 => "collision-v1",
             KernelId::CollisionV2 => "collision-v2",
             KernelId::CollisionV3 => "collision-v3",
+            KernelId::CalibFma => "calib-fma",
+            KernelId::CalibCopy => "calib-copy",
         }
     }
 
@@ -85,6 +93,7 @@ impl KernelId {
         match self {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => "collision",
             KernelId::Freeze => "response",
+            KernelId::CalibFma | KernelId::CalibCopy => "calibration",
             _ => "per-atom",
         }
     }
@@ -100,6 +109,8 @@ impl KernelId {
             KernelId::CollisionV1 => "detection, N threads, thread i tests j > i",
             KernelId::CollisionV2 => "detection, ceil(N/2) threads, rows i and N-1-i",
             KernelId::CollisionV3 => "detection, workgroup tiles in shared memory, one workgroup per tile pair",
+            KernelId::CalibFma => "calibration: f32 FMA issue rate (the compute ceiling, and the reference of compare)",
+            KernelId::CalibCopy => "calibration: copy bandwidth (the memory ceiling)",
         }
     }
 
@@ -114,6 +125,8 @@ impl KernelId {
             KernelId::CollisionV1 => shader!("collision_v1", ["common", "pair_test"]),
             KernelId::CollisionV2 => shader!("collision_v2", ["common", "pair_test"]),
             KernelId::CollisionV3 => shader!("collision_v3", ["common", "pair_test"]),
+            KernelId::CalibFma => shader!("calib_fma", ["common"]),
+            KernelId::CalibCopy => shader!("calib_copy", ["common"]),
         }
     }
 
@@ -130,6 +143,8 @@ impl KernelId {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
                 &[PARAMS, POS, FLAGS, PAIRS, COUNTERS]
             }
+            KernelId::CalibFma => &[PARAMS, SCRATCH_A],
+            KernelId::CalibCopy => &[PARAMS, SCRATCH_A, SCRATCH_B],
         }
     }
 

@@ -53,10 +53,11 @@ struct Generator {
 const GENERATORS: &[Generator] = &[
     Generator {
         name: "gas",
-        usage: "gas:n=N[,density=D][,seed=S] — N atoms at number density D \
+        usage: "gas:n=N[,density=D][,layout=grid|random][,seed=S] — N atoms at number density D \
                 (default 0.8, the default scene's) on a jittered grid with no \
-                overlap, random speeds; walls, freeze",
-        keys: &["n", "density", "seed"],
+                overlap (layout=random: uniform positions, overlaps allowed, a \
+                snapshot with collisions for detection benchmarks), random speeds; walls, freeze",
+        keys: &["n", "density", "layout", "seed"],
         build: gas,
     },
     Generator {
@@ -330,6 +331,25 @@ fn gas(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
         .ok_or_else(|| params.missing("n"))?;
     let density = params.positive("density", DEFAULT_DENSITY, false)?;
     let l = (n as f64 / density).cbrt();
+    let physics = Physics {
+        boundary: Boundary::Walls,
+        response: Response::Freeze,
+        ..Physics::default()
+    };
+    match params.raw("layout") {
+        None | Some("grid") => {}
+        Some("random") => {
+            // Uniform centres at least one radius inside the box; pairs may overlap, as in a
+            // gas caught mid-collision: detection kernels then have real pairs to find.
+            let mut rng = SplitMix64::stream(seed, STREAM_POSITIONS);
+            let span = (l - 2.0 * ATOM_RADIUS).max(0.0);
+            let pos = (0..n)
+                .map(|_| [0; 3].map(|_| ATOM_RADIUS + rng.uniform(0.0, span)))
+                .collect();
+            return Ok(cube_scene(params, seed, l, pos, random_speeds(n, seed), physics));
+        }
+        Some(other) => return Err(params.bad("layout", other, "grid or random")),
+    }
     let m = cube_side(n);
     let h = l / m as f64;
     let diameter = 2.0 * ATOM_RADIUS;
@@ -369,11 +389,6 @@ fn gas(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
             idx.map(|i| (i as f64 + 0.5) * h + rng.uniform(-jitter, jitter))
         })
         .collect();
-    let physics = Physics {
-        boundary: Boundary::Walls,
-        response: Response::Freeze,
-        ..Physics::default()
-    };
     Ok(cube_scene(
         params,
         seed,

@@ -25,6 +25,7 @@ fn detect(pos: &[[f64; 3]], kernel: KernelId, wg: u32, checks: ShaderChecks) -> 
         pair_capacity: (8 * pos.len()).max(64) as u32,
         eating_amplitude: 0.0,
         eating_period: 1,
+        scratch_bytes: 0,
     };
     let mut state = GpuState::new(ctx, &soa, &desc).unwrap();
     let mut p = Pipelines::new();

@@ -18,6 +18,7 @@ fn desc(with_mesh: bool) -> StateDesc {
         pair_capacity: 64,
         eating_amplitude: 0.0625,
         eating_period: 9,
+        scratch_bytes: 0,
     }
 }
 

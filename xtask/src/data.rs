@@ -254,7 +254,7 @@ pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-        out.push(parse(&name, &bytes).with_context(|| format!("in {}", path.display()))?);
+        out.push(parse(&name, &bytes).with_context(|| format!("in {}", dir.display()))?);
     }
     Ok(out)
 }

@@ -176,7 +176,7 @@ where
     // Rows come sorted by (variant, N, seed, id): keep the first ok row of each N.
     let mut out: Vec<&Row> = Vec::new();
     for r in rows {
-        if out.last().is_some_and(|l| l.n == r.n) {
+        if r.n == 0 || out.last().is_some_and(|l| l.n == r.n) {
             continue;
         }
         out.push(r);
@@ -451,10 +451,10 @@ fn log2_ticks(lo: f64, hi: f64) -> (Vec<Tick>, Vec<f64>) {
         if (k - a) % step == 0 {
             major.push(Tick {
                 value: v,
-                label: if k >= 4 {
-                    format!("2^{k}")
+                label: if (0..4).contains(&k) {
+                    fmt_dec_exp(1 << k, 0)
                 } else {
-                    fmt_dec_exp(1 << k.max(0), 0)
+                    format!("2^{k}")
                 },
             });
         } else {

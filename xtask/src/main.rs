@@ -6,6 +6,14 @@
 //!   that differ from what the data would produce, are missing, or are stale figures.
 //!
 //! `--data DIR` and `--out DIR` override the default directories (for experiments).
+//!
+//! Layout: `data` (serde model of the results schema), `model` (devices, families, variants,
+//! rankings), `stats` (statistics and fixed-precision formatting), `figures` (plot descriptions
+//! and the plotters renderer), `text` (README.md), `collision` (the v1/v2/v3 question), and
+//! `report` (`generate`, `check`, `write`). To add a family-specific analysis, write a module
+//! like `collision` and register it in `text::analysis_for`; to draw a new kind of data file
+//! (a top-level `kind` other than `sweep`, listed as "not yet drawn" for now), extend
+//! `data::DataFile` and `report::plan`.
 
 mod collision;
 mod data;

@@ -293,6 +293,21 @@ fn device_section(
         peaks(s, fam, dev, df);
     }
     not_ok(s, df);
+    let wrong: Vec<String> = df
+        .rows
+        .iter()
+        .filter(|r| r.point.correctness.as_ref().and_then(|c| c.ok) == Some(false))
+        .map(|r| format!("{} at N = {}", r.variant.label(fam.show_scene), fmt_n(r.n)))
+        .collect();
+    if !wrong.is_empty() {
+        let _ = writeln!(
+            s,
+            "**Correctness failures** against the CPU twin ({}): {}. Their times are still drawn \
+             and ranked; do not trust them until the kernel is fixed.\n",
+            wrong.len(),
+            wrong.join("; ")
+        );
+    }
     points_table(s, fam, df);
 }
 
@@ -591,7 +606,7 @@ fn points_table(s: &mut String, fam: &Family, df: &DeviceFamily) {
             (Some(v), None) => fmt_sci(v),
             _ => "—".into(),
         };
-        let status = if p.status == "ok" {
+        let status = if r.ok {
             "ok".to_string()
         } else {
             let mut st = format!("**{}**", status_word(p));

@@ -1,0 +1,226 @@
+//! The results document (docs/results-schema.md), written incrementally and atomically.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::timing::{TimingMethod, TimingSettings};
+use crate::gpu::AdapterRecord;
+
+pub const SCHEMA_VERSION: u32 = 1;
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Document {
+    pub schema_version: u32,
+    #[serde(default = "default_kind")]
+    pub kind: String,
+    pub tool: Tool,
+    pub created_utc: String,
+    pub updated_utc: String,
+    pub host: Host,
+    pub command_line: Vec<String>,
+    pub adapter: AdapterRecord,
+    pub wgpu_version: String,
+    pub settings: Settings,
+    #[serde(default)]
+    pub device_ceilings: serde_json::Map<String, serde_json::Value>,
+    pub points: Vec<Point>,
+}
+
+fn default_kind() -> String {
+    "sweep".into()
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Tool {
+    pub name: String,
+    pub version: String,
+    pub git_commit: Option<String>,
+    pub git_dirty: Option<bool>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Host {
+    pub hostname: String,
+    pub os: String,
+    pub arch: String,
+    pub cpu_threads: usize,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Settings {
+    #[serde(flatten)]
+    pub timing: TimingSettings,
+    pub check_cap: u64,
+    pub wall_clock: bool,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Point {
+    pub id: String,
+    pub kernel: String,
+    pub family: String,
+    pub scene: String,
+    pub n_atoms: u64,
+    pub workgroup: u32,
+    pub shader_checks: String,
+    pub seed: u64,
+    pub status: Status,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<Timing>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub work: Option<Work>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correctness: Option<Correctness>,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum Status {
+    Ok,
+    Unstable,
+    Skipped,
+    Failed,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Timing {
+    pub method: TimingMethod,
+    pub warmup: u32,
+    pub samples_ns: Vec<f64>,
+    pub n_invalid: u32,
+    pub median_ns: f64,
+    pub min_ns: f64,
+    pub mean_ns: f64,
+    pub mad_ns: f64,
+    pub stdev_ns: f64,
+    pub rel_noise: f64,
+    pub n_samples: usize,
+    /// Wall time of the whole point: set-up, measurement and the twin check.
+    pub wall_s: f64,
+    /// Wall time of the sampling loop over the GPU time it measured, minus one: the harness's
+    /// own overhead relative to the kernel time.
+    pub overhead_frac: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Work {
+    pub unit: String,
+    pub per_call: f64,
+    pub per_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bytes_per_call: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gb_per_s: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Correctness {
+    pub metric: String,
+    pub ok: bool,
+    pub checked_atoms: u64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cap: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub missing: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extra: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ambiguous: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ResultsError {
+    #[error("reading {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: not a results document (line {line}, column {column}): {message}")]
+    Parse { path: PathBuf, line: usize, column: usize, message: String },
+    #[error("{path}: schema version {found}, this build reads version {SCHEMA_VERSION}")]
+    Version { path: PathBuf, found: u32 },
+}
+
+impl Document {
+    pub fn load(path: &Path) -> Result<Document, ResultsError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ResultsError::Io { path: path.into(), source })?;
+        let doc: Document = serde_json::from_str(&text).map_err(|e| ResultsError::Parse {
+            path: path.into(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })?;
+        if doc.schema_version != SCHEMA_VERSION {
+            return Err(ResultsError::Version { path: path.into(), found: doc.schema_version });
+        }
+        Ok(doc)
+    }
+
+    /// Rewrites the whole document atomically (temporary file, then rename).
+    pub fn save(&mut self, path: &Path) -> std::io::Result<()> {
+        self.updated_utc = now_utc();
+        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        crate::io::write_atomic(path, text.as_bytes())
+    }
+}
+
+/// RFC 3339 UTC time from the system clock (no time-zone database needed).
+pub fn now_utc() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    let days = secs.div_euclid(86_400);
+    let rem = secs.rem_euclid(86_400);
+    // Civil-from-days (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
+    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+pub fn host() -> Host {
+    let hostname = std::fs::read_to_string("/etc/hostname")
+        .ok()
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .unwrap_or_else(|| "unknown".into());
+    Host {
+        hostname,
+        os: std::env::consts::OS.into(),
+        arch: std::env::consts::ARCH.into(),
+        cpu_threads: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+    }
+}
+
+/// The commit the binary runs from: the build-time value if any, else `git` in the cwd.
+pub fn tool() -> Tool {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let commit = option_env!("ATOMS_BENCH_GIT_COMMIT").map(str::to_string).or_else(|| git(&["rev-parse", "HEAD"]));
+    let dirty = if option_env!("ATOMS_BENCH_GIT_COMMIT").is_some() {
+        None
+    } else {
+        git(&["status", "--porcelain", "--untracked-files=no"]).map(|s| !s.is_empty())
+    };
+    Tool { name: "atoms-bench".into(), version: env!("CARGO_PKG_VERSION").into(), git_commit: commit, git_dirty: dirty }
+}

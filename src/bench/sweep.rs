@@ -1,0 +1,416 @@
+//! The sweep: the cartesian product of kernels x atom counts x workgroup sizes x shader-check
+//! modes, each point timed on the GPU and checked against the CPU twin on the same input.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use super::results::{self, Correctness, Document, Point, Settings, Status, Timing, Work};
+use super::timing::{self, TimingSettings};
+use crate::cpu::{self, CpuState};
+use crate::gpu::{GpuContext, GpuError, GpuState, SoaState, StateDesc};
+use crate::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
+use crate::kernels::shader::ShaderChecks;
+use crate::kernels::KernelId;
+use crate::scene::{self, ATOM_RADIUS};
+
+/// FP32-pipe instructions one pair test costs at best: 3 subtractions, a multiply and two
+/// FMAs for d^2, one compare, and about two for the shared-memory read and the loop once
+/// unrolled. The pair-test ceiling is the measured FMA issue rate divided by this.
+pub const PAIR_TEST_INSTRUCTIONS: f64 = 9.0;
+
+#[derive(Clone, Debug)]
+pub struct SweepConfig {
+    pub kernels: Vec<KernelId>,
+    /// Atom counts; empty means the scene's own size.
+    pub atoms: Vec<u64>,
+    pub scene: String,
+    pub workgroups: Vec<u32>,
+    pub checks: Vec<ShaderChecks>,
+    pub seed: u64,
+    pub timing: TimingSettings,
+    /// Atom counts up to this are checked against the twin exhaustively; above it, the check
+    /// covers the first `check_cap` atoms of each per-atom kernel (pair kernels use the grid
+    /// twin, which is exhaustive at any N).
+    pub check_cap: u64,
+    pub wall_clock: bool,
+    /// Points whose predicted time per call exceeds this are skipped, in seconds.
+    pub max_call_s: f64,
+    pub out: PathBuf,
+    pub resume: bool,
+    pub command_line: Vec<String>,
+}
+
+/// One point of the product, before it runs.
+#[derive(Clone, Debug)]
+pub struct PointSpec {
+    pub kernel: KernelId,
+    pub scene: String,
+    pub n_atoms: Option<u64>,
+    pub workgroup: u32,
+    pub checks: ShaderChecks,
+}
+
+impl PointSpec {
+    pub fn id(&self) -> String {
+        format!("{}/{}/wg={}/{}", self.kernel.name(), self.scene, self.workgroup, self.checks)
+    }
+}
+
+/// Expands the axes. Shader-check modes apply to kernels that allow unchecked modules; the
+/// calibration reference is always first so that `compare` can normalise by it.
+pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
+    let mut out = vec![PointSpec { kernel: KernelId::CalibFma, scene: "calibration".into(), n_atoms: None, workgroup: 256, checks: ShaderChecks::Checked }];
+    if cfg.kernels.iter().any(|k| k.family() == "per-atom") {
+        out.push(PointSpec { kernel: KernelId::CalibCopy, scene: "calibration".into(), n_atoms: None, workgroup: 256, checks: ShaderChecks::Checked });
+    }
+    let sizes: Vec<Option<u64>> = if cfg.atoms.is_empty() { vec![None] } else { cfg.atoms.iter().map(|&n| Some(n)).collect() };
+    for &kernel in cfg.kernels.iter().filter(|k| k.family() != "calibration") {
+        for &wg in &cfg.workgroups {
+            for &checks in &cfg.checks {
+                if checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {
+                    continue;
+                }
+                for &n in &sizes {
+                    let scene = match n {
+                        Some(n) => scene::with_atom_count(&cfg.scene, n as usize)?,
+                        None => cfg.scene.clone(),
+                    };
+                    out.push(PointSpec { kernel, scene, n_atoms: n, workgroup: wg, checks });
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+pub fn new_document(ctx: &GpuContext, cfg: &SweepConfig) -> Document {
+    let now = results::now_utc();
+    Document {
+        schema_version: results::SCHEMA_VERSION,
+        kind: "sweep".into(),
+        tool: results::tool(),
+        created_utc: now.clone(),
+        updated_utc: now,
+        host: results::host(),
+        command_line: cfg.command_line.clone(),
+        adapter: ctx.record.clone(),
+        wgpu_version: crate::WGPU_VERSION.into(),
+        settings: Settings { timing: cfg.timing.clone(), check_cap: cfg.check_cap, wall_clock: cfg.wall_clock },
+        device_ceilings: Default::default(),
+        points: Vec::new(),
+    }
+}
+
+/// Work done by one call, in the kernel's unit, and its minimum DRAM traffic where the kernel
+/// is memory bound.
+pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f64>) {
+    let nf = n as f64;
+    let vpa = crate::mesh::VERTICES_PER_ATOM as f64;
+    match kernel {
+        KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => ("pair-tests".into(), nf * (nf - 1.0) / 2.0, None),
+        KernelId::UpdatePosition => ("atom-steps".into(), nf, Some(36.0 * nf)),
+        KernelId::Border => ("atom-steps".into(), nf, Some(36.0 * nf)),
+        KernelId::Gravity => ("atom-steps".into(), nf, Some(8.0 * nf)),
+        KernelId::Freeze => ("atom-steps".into(), nf, Some(4.0 * nf)),
+        KernelId::MoveVertices => ("atom-steps".into(), nf, Some((24.0 * vpa + 12.0) * nf)),
+        KernelId::Eating => ("atom-steps".into(), nf, Some(24.0 * vpa * nf / 2.0)),
+        // 8 FMA chains x 4 lanes x 2 per iteration x 256 iterations.
+        KernelId::CalibFma => ("fma".into(), threads as f64 * 4.0 * 4.0 * 256.0, None),
+        KernelId::CalibCopy => ("bytes".into(), threads as f64 * 32.0, Some(threads as f64 * 32.0)),
+    }
+}
+
+/// Runs one point to a finished record; failures become records too, never panics.
+pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, predicted_s: Option<f64>) -> Point {
+    let t0 = Instant::now();
+    let mut point = Point {
+        id: spec.id(),
+        kernel: spec.kernel.name().into(),
+        family: spec.kernel.family().into(),
+        scene: spec.scene.clone(),
+        n_atoms: spec.n_atoms.unwrap_or(0),
+        workgroup: spec.workgroup,
+        shader_checks: spec.checks.to_string(),
+        seed: cfg.seed,
+        status: Status::Ok,
+        reason: None,
+        timing: None,
+        work: None,
+        correctness: None,
+    };
+    if let Some(p) = predicted_s {
+        if p > cfg.max_call_s {
+            point.status = Status::Skipped;
+            point.reason = Some(format!("predicted {p:.2} s per call from the previous size exceeds --max-call-s {}", cfg.max_call_s));
+            return point;
+        }
+    }
+    match run_point_inner(ctx, cfg, spec, pipelines, &mut point) {
+        Ok(()) => {}
+        Err(PointError::Skip(reason)) => {
+            point.status = Status::Skipped;
+            point.reason = Some(reason);
+        }
+        Err(PointError::Fail(reason)) => {
+            point.status = Status::Failed;
+            point.reason = Some(reason);
+        }
+    }
+    if let Some(t) = &mut point.timing {
+        t.wall_s = t0.elapsed().as_secs_f64();
+    }
+    point
+}
+
+enum PointError {
+    Skip(String),
+    Fail(String),
+}
+
+impl From<GpuError> for PointError {
+    fn from(e: GpuError) -> Self {
+        match e {
+            GpuError::Limit { .. } => PointError::Skip(e.to_string()),
+            other => PointError::Fail(other.to_string()),
+        }
+    }
+}
+
+fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, point: &mut Point) -> Result<(), PointError> {
+    let key = PipelineKey { kernel: spec.kernel, workgroup: spec.workgroup, checks: spec.checks };
+    let mut state = if spec.kernel.family() == "calibration" {
+        calibration_state(ctx, spec.kernel, pipelines, key)?
+    } else {
+        let sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
+        point.n_atoms = sc.n_atoms() as u64;
+        let (soa, twin) = crate::sim::initial_states(&sc, matches!(spec.kernel, KernelId::MoveVertices | KernelId::Eating));
+        let desc = StateDesc {
+            min_ext: sc.min_ext,
+            max_ext: sc.max_ext,
+            radius: ATOM_RADIUS,
+            gravity: if sc.physics.gravity != 0.0 { sc.physics.gravity } else { 0.005 },
+            with_mesh: !twin.vbo.is_empty(),
+            pair_capacity: (4 * sc.n_atoms()).max(1024) as u32,
+            eating_amplitude: crate::sim::EATING_AMPLITUDE,
+            eating_period: crate::sim::EATING_PERIOD,
+            scratch_bytes: 0,
+        };
+        let mut state = GpuState::new(ctx, &soa, &desc)?;
+        pipelines.get(ctx, key)?;
+        point.correctness = Some(check_point(ctx, cfg, spec.kernel, key, pipelines, &mut state, &soa, twin, desc.gravity)?);
+        state.write_soa(ctx, &soa);
+        state
+    };
+    state.set_params(ctx, spec.workgroup, 0);
+    let is_detection = spec.kernel.family() == "collision";
+    let measured = timing::measure(ctx, &cfg.timing, cfg.wall_clock, |enc, ts| {
+        if is_detection {
+            state.encode_clear_detection(enc);
+        }
+        pipelines.encode(ctx, enc, &state, key, ts)
+    })?;
+    let Some(sum) = measured.samples.summary() else {
+        return Err(PointError::Fail(format!("no valid timing sample ({} invalid)", measured.n_invalid)));
+    };
+    let gpu_total_s = measured.samples.as_slice().iter().sum::<f64>() * 1e-9;
+    point.timing = Some(Timing {
+        method: measured.method,
+        warmup: cfg.timing.warmup,
+        samples_ns: measured.samples.as_slice().to_vec(),
+        n_invalid: measured.n_invalid,
+        median_ns: sum.median,
+        min_ns: sum.min,
+        mean_ns: sum.mean,
+        mad_ns: sum.mad,
+        stdev_ns: sum.stdev,
+        rel_noise: sum.rel_noise,
+        n_samples: sum.n,
+        wall_s: 0.0,
+        overhead_frac: measured.loop_wall_s / gpu_total_s.max(1e-12) - 1.0,
+    });
+    let threads = state.n_atoms as u64;
+    if spec.kernel.family() == "calibration" {
+        point.n_atoms = threads;
+    }
+    let (unit, per_call, bytes) = work_of(spec.kernel, point.n_atoms, threads);
+    let secs = sum.median * 1e-9;
+    point.work = Some(Work {
+        unit,
+        per_call,
+        per_s: per_call / secs,
+        bytes_per_call: bytes,
+        gb_per_s: bytes.map(|b| b / secs * 1e-9),
+    });
+    if let Some(c) = &point.correctness {
+        if !c.ok {
+            point.status = if c.value.is_some_and(|v| !v.is_finite()) { Status::Unstable } else { Status::Failed };
+            point.reason = Some(format!("correctness: {}", c.detail.clone().unwrap_or_else(|| "check failed".into())));
+        }
+    }
+    Ok(())
+}
+
+/// Grows the calibration problem until one call takes at least 2 ms, so that launch overhead
+/// does not distort the ceiling.
+fn calibration_state(ctx: &GpuContext, kernel: KernelId, pipelines: &mut Pipelines, key: PipelineKey) -> Result<GpuState, PointError> {
+    let max_threads = (ctx.caps.max_storage_buffer_binding_size.min(256 << 20) / 16) as u32;
+    let mut threads = 1u32 << 16;
+    loop {
+        let mut state = GpuState::calibration(ctx, threads)?;
+        let t = Instant::now();
+        dispatch_once(ctx, pipelines, &mut state, key)?;
+        dispatch_once(ctx, pipelines, &mut state, key)?;
+        let per_call = t.elapsed().as_secs_f64() / 2.0;
+        let _ = kernel;
+        if per_call >= 2e-3 || threads >= max_threads || threads >= 1 << 24 {
+            return Ok(state);
+        }
+        threads = (threads * 2).min(max_threads);
+    }
+}
+
+/// Runs the kernel once on the point's input and compares with its twin.
+#[allow(clippy::too_many_arguments)]
+fn check_point(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    kernel: KernelId,
+    key: PipelineKey,
+    pipelines: &mut Pipelines,
+    state: &mut GpuState,
+    soa: &SoaState,
+    mut twin: CpuState,
+    gravity: f64,
+) -> Result<Correctness, PointError> {
+    let n = soa.n_atoms;
+    dispatch_once(ctx, pipelines, state, key)?;
+    if kernel.family() == "collision" {
+        let pairs = match state.read_pairs(ctx)? {
+            Ok(p) => p,
+            Err(count) => {
+                return Ok(Correctness {
+                    metric: "pair-set".into(),
+                    ok: false,
+                    checked_atoms: 0,
+                    cap: None,
+                    missing: None,
+                    extra: None,
+                    ambiguous: None,
+                    value: None,
+                    tolerance: None,
+                    detail: Some(format!("pair list overflow: {count} pairs > capacity {}", state.params.pair_capacity)),
+                })
+            }
+        };
+        let radius = ATOM_RADIUS as f32 as f64;
+        let sets = if (n as u64) <= cfg.check_cap {
+            cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX)
+        } else {
+            cpu::collision::colliding_pairs_grid(&twin.pos, radius)
+        };
+        let c = cpu::collision::check_pairs(&pairs, &sets, usize::MAX);
+        return Ok(Correctness {
+            metric: "pair-set".into(),
+            ok: c.ok(),
+            checked_atoms: n as u64,
+            cap: None,
+            missing: Some(c.missing),
+            extra: Some(c.extra),
+            ambiguous: Some(c.ambiguous),
+            value: Some(pairs.len() as f64),
+            tolerance: None,
+            detail: Some(format!(
+                "{} pairs found; twin: {} certain + {} within the ambiguity band; missing {}, extra {}, duplicates {}",
+                pairs.len(),
+                sets.certain.len(),
+                sets.ambiguous.len(),
+                c.missing,
+                c.extra,
+                c.duplicates
+            )),
+        });
+    }
+    // Per-atom kernels: one call against one twin call, on the first `check_cap` atoms.
+    let cap = (cfg.check_cap as usize).min(n);
+    let gpu = state.read_soa(ctx)?;
+    let vbo = if twin.vbo.is_empty() { None } else { Some(state.read_vbo(ctx)?) };
+    let f = |x: f64| x as f32 as f64;
+    let p = &state.params;
+    match kernel {
+        KernelId::UpdatePosition => cpu::per_atom::update_position(&mut twin),
+        KernelId::Border => cpu::per_atom::border(&mut twin, p.min_ext[..3].iter().map(|&x| x as f64).collect::<Vec<_>>().try_into().unwrap(), p.max_ext[..3].iter().map(|&x| x as f64).collect::<Vec<_>>().try_into().unwrap(), f(ATOM_RADIUS)),
+        KernelId::Gravity => cpu::per_atom::gravity(&mut twin, f(gravity)),
+        KernelId::MoveVertices => cpu::per_atom::move_vertices(&mut twin),
+        KernelId::Eating => cpu::per_atom::eating(&mut twin, f(crate::sim::EATING_AMPLITUDE), crate::sim::EATING_PERIOD),
+        KernelId::Freeze => {}
+        _ => return Err(PointError::Fail(format!("{} has no twin check", kernel.name()))),
+    }
+    twin.pos.truncate(cap);
+    twin.speed.truncate(cap);
+    twin.vbo.truncate(cap * crate::mesh::VERTICES_PER_ATOM);
+    let gpu_capped = SoaState { n_atoms: cap, pos: Vec::new(), speed: Vec::new() };
+    let _ = gpu_capped;
+    let mut max_err: f64 = 0.0;
+    for i in 0..cap {
+        let (gp, gv) = (gpu.pos_of(i), gpu.speed_of(i));
+        for c in 0..3 {
+            max_err = max_err.max((gp[c] as f64 - twin.pos[i][c]).abs()).max((gv[c] as f64 - twin.speed[i][c]).abs());
+        }
+    }
+    if let Some(v) = &vbo {
+        for (k, t) in twin.vbo.iter().enumerate() {
+            for c in 0..3 {
+                max_err = max_err.max((v[3 * k + c] as f64 - t[c]).abs());
+            }
+        }
+    }
+    if gpu.pos.iter().chain(&gpu.speed).any(|x| !x.is_finite()) {
+        max_err = f64::INFINITY;
+    }
+    let scale = state.params.max_ext.iter().chain(&state.params.min_ext).fold(1.0f64, |m, &x| m.max((x as f64).abs()));
+    let tol = 8.0 * f32::EPSILON as f64 * scale;
+    Ok(Correctness {
+        metric: "max-abs-err".into(),
+        ok: max_err <= tol,
+        checked_atoms: cap as u64,
+        cap: if cap < n { Some(cfg.check_cap) } else { None },
+        missing: None,
+        extra: None,
+        ambiguous: None,
+        value: Some(max_err),
+        tolerance: Some(tol),
+        detail: Some(format!("max |gpu - twin| over positions, speeds{} of {cap} atoms = {max_err:.3e} (tolerance {tol:.2e})", if vbo.is_some() { " and vertices" } else { "" })),
+    })
+}
+
+/// Fills the document's ceilings from its calibration points.
+pub fn update_ceilings(doc: &mut Document) {
+    let mut ceilings = serde_json::Map::new();
+    for p in doc.points.iter().filter(|p| p.status == Status::Ok) {
+        let Some(w) = &p.work else { continue };
+        match p.kernel.as_str() {
+            "calib-fma" => {
+                ceilings.insert("fma_per_s".into(), serde_json::json!({ "value": w.per_s, "source": "measured by calib-fma in this sweep" }));
+                ceilings.insert(
+                    "pair_tests_per_s".into(),
+                    serde_json::json!({ "value": w.per_s / PAIR_TEST_INSTRUCTIONS, "source": format!("calib-fma rate / {PAIR_TEST_INSTRUCTIONS} FP32 instructions per pair test") }),
+                );
+            }
+            "calib-copy" => {
+                if let Some(gb) = w.gb_per_s {
+                    ceilings.insert("gb_per_s".into(), serde_json::json!({ "value": gb, "source": "measured by calib-copy in this sweep" }));
+                }
+            }
+            _ => {}
+        }
+    }
+    doc.device_ceilings = ceilings;
+}
+
+/// Predicts the time per call at `n` from a finished smaller point of the same variant.
+pub fn predict(prev: &Point, kernel: KernelId, n: u64) -> Option<f64> {
+    let t = prev.timing.as_ref()?.median_ns * 1e-9;
+    let ratio = n as f64 / prev.n_atoms.max(1) as f64;
+    let exp = if kernel.family() == "collision" { 2.0 } else { 1.0 };
+    Some(t * ratio.powf(exp))
+}

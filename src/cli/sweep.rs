@@ -1,0 +1,278 @@
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+
+use super::InputError;
+use crate::bench::results::{Document, Status};
+use crate::bench::sweep::{self, SweepConfig};
+use crate::bench::timing::TimingSettings;
+use crate::gpu::GpuContext;
+use crate::kernels::pipelines::Pipelines;
+use crate::kernels::shader::ShaderChecks;
+use crate::kernels::{parse_kernel_list, KernelId};
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Kernels to sweep; `collision-v1,v2,v3` continues the family for a bare vK.
+    #[arg(long, default_value = "collision-v1,v2,v3")]
+    pub kernels: String,
+    /// Atom counts: a list (`1k,4k,16k`, k = 1024) or a power-of-two range (`2^10..2^20`).
+    #[arg(long, default_value = "2^8..2^12")]
+    pub atoms: String,
+    /// Scene generator whose size follows --atoms (gas, fcc, lj-liquid), or a fixed scene with
+    /// `--atoms scene`. The default is a gas snapshot with overlapping pairs, so that detection
+    /// kernels have pairs to find and the pair-set check is not vacuous.
+    #[arg(long, default_value = "gas:layout=random")]
+    pub scene: String,
+    /// Workgroup (tile) sizes.
+    #[arg(long, default_value = "64")]
+    pub workgroup: String,
+    /// Shader-check modes: checked, unchecked, or both (checked,unchecked).
+    #[arg(long, default_value = "checked")]
+    pub shader_checks: String,
+    #[arg(long, default_value = "out/sweep.json")]
+    pub out: PathBuf,
+    /// Continue an interrupted sweep in --out: finished points are kept, the rest run.
+    #[arg(long)]
+    pub resume: bool,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(long, default_value_t = 3)]
+    pub warmup: u32,
+    #[arg(long, default_value_t = 10)]
+    pub min_samples: u32,
+    #[arg(long, default_value_t = 2000)]
+    pub max_samples: u32,
+    /// Stop sampling once the relative noise of the median is below this.
+    #[arg(long, default_value_t = 0.005)]
+    pub target_noise: f64,
+    /// Time budget per point, in seconds.
+    #[arg(long, default_value_t = 2.0)]
+    pub budget_s: f64,
+    /// Check per-atom kernels on at most this many atoms; pair sets use the all-pairs twin up to
+    /// this N and the exhaustive grid twin above.
+    #[arg(long, default_value_t = 8192)]
+    pub check_cap: u64,
+    /// Skip sizes predicted to take longer than this per call, in seconds.
+    #[arg(long, default_value_t = 2.0)]
+    pub max_call_s: f64,
+    /// Time with the host clock even when the adapter has timestamps.
+    #[arg(long)]
+    pub wall_clock: bool,
+    #[arg(long)]
+    pub adapter: Option<String>,
+}
+
+/// Parses `1k,4k,16k`, `1000,2000`, `2^10..2^20` (every power of two) or `2^10..2^20:2` (every
+/// other power).
+pub fn parse_atoms(s: &str) -> Result<Vec<u64>, String> {
+    let one = |t: &str| -> Result<u64, String> {
+        let t = t.trim();
+        let v = if let Some(e) = t.strip_prefix("2^") {
+            let e: u32 = e.parse().map_err(|_| format!("bad exponent in {t:?}"))?;
+            if e > 40 {
+                return Err(format!("{t:?} is too large"));
+            }
+            1u64 << e
+        } else if let Some(k) = t.strip_suffix(['k', 'K']) {
+            k.parse::<u64>().map_err(|_| format!("bad atom count {t:?}"))? * 1024
+        } else if let Some(m) = t.strip_suffix(['m', 'M']) {
+            m.parse::<u64>().map_err(|_| format!("bad atom count {t:?}"))? << 20
+        } else {
+            t.parse().map_err(|_| format!("bad atom count {t:?}: expected e.g. 4096, 4k, 1M or 2^12"))?
+        };
+        if v == 0 {
+            return Err("an atom count must be at least 1".into());
+        }
+        Ok(v)
+    };
+    if let Some((a, b)) = s.split_once("..") {
+        let (b, stride) = match b.split_once(':') {
+            Some((b, st)) => (b, st.parse::<u32>().map_err(|_| format!("bad stride in {s:?}"))?.max(1)),
+            None => (b, 1),
+        };
+        let (lo, hi) = (one(a)?, one(b)?);
+        if !lo.is_power_of_two() || !hi.is_power_of_two() || lo > hi {
+            return Err(format!("range {s:?}: expected powers of two lo..hi with lo <= hi, e.g. 2^10..2^20"));
+        }
+        let mut out = Vec::new();
+        let mut e = lo.trailing_zeros();
+        while e <= hi.trailing_zeros() {
+            out.push(1u64 << e);
+            e += stride;
+        }
+        return Ok(out);
+    }
+    s.split(',').map(one).collect()
+}
+
+fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(flag: &str, s: &str) -> Result<Vec<T>, InputError> {
+    s.split(',').map(|t| t.trim().parse::<T>().map_err(|e| InputError(format!("--{flag} {s:?}: {e}")))).collect()
+}
+
+pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
+    let kernels = parse_kernel_list(&args.kernels).map_err(InputError)?;
+    let atoms = if args.atoms == "scene" { Vec::new() } else { parse_atoms(&args.atoms).map_err(|e| InputError(format!("--atoms: {e}")))? };
+    let workgroups: Vec<u32> = parse_list("workgroup", &args.workgroup)?;
+    let checks: Vec<ShaderChecks> = parse_list("shader-checks", &args.shader_checks)?;
+    if args.target_noise.is_nan() || args.target_noise <= 0.0 || args.budget_s.is_nan() || args.budget_s <= 0.0 {
+        return Err(InputError("--target-noise and --budget-s must be positive".into()).into());
+    }
+    let cfg = SweepConfig {
+        kernels,
+        atoms,
+        scene: args.scene.clone(),
+        workgroups,
+        checks,
+        seed: args.seed,
+        timing: TimingSettings {
+            warmup: args.warmup,
+            min_samples: args.min_samples.max(1),
+            max_samples: args.max_samples.max(args.min_samples.max(1)),
+            target_rel_noise: args.target_noise,
+            budget_s: args.budget_s,
+        },
+        check_cap: args.check_cap,
+        wall_clock: args.wall_clock,
+        max_call_s: args.max_call_s,
+        out: args.out.clone(),
+        resume: args.resume,
+        command_line: std::env::args().collect(),
+    };
+    let specs = sweep::expand(&cfg)?;
+    let ctx = GpuContext::new(args.adapter.as_deref())?;
+    let mut doc = if args.resume && args.out.exists() {
+        let d = Document::load(&args.out)?;
+        if d.adapter.name != ctx.record.name || d.adapter.backend != ctx.record.backend {
+            return Err(InputError(format!(
+                "--resume: {} was measured on {} ({}), this run would use {} ({}); pick that adapter or another --out",
+                args.out.display(),
+                d.adapter.name,
+                d.adapter.backend,
+                ctx.record.name,
+                ctx.record.backend
+            ))
+            .into());
+        }
+        if d.settings.timing != cfg.timing || d.settings.wall_clock != cfg.wall_clock {
+            return Err(InputError(format!("--resume: {} was measured with other timing settings; use the same flags or another --out", args.out.display())).into());
+        }
+        d
+    } else {
+        if args.out.exists() && !args.resume {
+            eprintln!("note: replacing {} (use --resume to continue it)", args.out.display());
+        }
+        sweep::new_document(&ctx, &cfg)
+    };
+    eprintln!(
+        "sweep: {} points on {} ({}), timing by {}, results in {}",
+        specs.len(),
+        ctx.record.name,
+        ctx.record.backend,
+        if ctx.caps.timestamps && !cfg.wall_clock { "GPU timestamps" } else { "wall clock" },
+        args.out.display()
+    );
+    let bar = indicatif::ProgressBar::new(specs.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} ETA {eta} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut pipelines = Pipelines::new();
+    for spec in &specs {
+        let id = spec.id();
+        bar.set_message(id.clone());
+        if doc.points.iter().any(|p| p.id == id && p.status != Status::Failed) {
+            bar.inc(1);
+            continue;
+        }
+        doc.points.retain(|p| p.id != id);
+        // Predict from the largest finished smaller size of the same variant.
+        let prefix = format!("{}/", spec.kernel.name());
+        let suffix = format!("/wg={}/{}", spec.workgroup, spec.checks);
+        let predicted = spec.n_atoms.and_then(|n| {
+            doc.points
+                .iter()
+                .filter(|p| p.id.starts_with(&prefix) && p.id.ends_with(&suffix) && p.status == Status::Ok && p.n_atoms < n)
+                .max_by_key(|p| p.n_atoms)
+                .and_then(|p| sweep::predict(p, spec.kernel, n))
+        });
+        let point = sweep::run_point(&ctx, &cfg, spec, &mut pipelines, predicted);
+        if point.status != Status::Ok {
+            bar.println(format!("{id}: {:?}: {}", point.status, point.reason.clone().unwrap_or_default()));
+        }
+        doc.points.push(point);
+        sweep::update_ceilings(&mut doc);
+        doc.save(&args.out).with_context(|| format!("saving {}", args.out.display()))?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!("{}", markdown_table(&doc));
+    let bad = doc.points.iter().filter(|p| matches!(p.status, Status::Failed | Status::Unstable)).count();
+    if bad > 0 {
+        eprintln!("{bad} point(s) failed or were unstable; see the table and {}", args.out.display());
+        return Ok(3);
+    }
+    let _ = KernelId::ALL;
+    Ok(0)
+}
+
+pub fn markdown_table(doc: &Document) -> String {
+    let mut s = format!("Device: {} ({}, {})\n\n", doc.adapter.name, doc.adapter.backend, doc.adapter.driver_info);
+    s.push_str("| kernel | N | wg | checks | median | ±MAD | samples | throughput | correctness | status |\n");
+    s.push_str("| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | --- | --- |\n");
+    for p in &doc.points {
+        let (med, mad, n) = p
+            .timing
+            .as_ref()
+            .map(|t| (fmt_time(t.median_ns), fmt_time(1.4826 * t.mad_ns), t.n_samples.to_string()))
+            .unwrap_or(("-".into(), "-".into(), "-".into()));
+        let thr = p.work.as_ref().map(|w| format!("{:.3e} {}/s", w.per_s, w.unit)).unwrap_or("-".into());
+        let corr = p
+            .correctness
+            .as_ref()
+            .map(|c| {
+                if c.metric == "pair-set" {
+                    format!("{} (ambiguous {})", if c.ok { "pairs equal" } else { "PAIRS DIFFER" }, c.ambiguous.unwrap_or(0))
+                } else {
+                    format!("{} {:.1e}", if c.ok { "ok" } else { "FAIL" }, c.value.unwrap_or(f64::NAN))
+                }
+            })
+            .unwrap_or("-".into());
+        let status = match (&p.status, &p.reason) {
+            (Status::Ok, _) => "ok".to_string(),
+            (st, Some(r)) => format!("{st:?}: {r}"),
+            (st, None) => format!("{st:?}"),
+        };
+        s.push_str(&format!("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", p.kernel, p.n_atoms, p.workgroup, p.shader_checks, med, mad, n, thr, corr, status));
+    }
+    s
+}
+
+fn fmt_time(ns: f64) -> String {
+    if ns >= 1e9 {
+        format!("{:.3} s", ns * 1e-9)
+    } else if ns >= 1e6 {
+        format!("{:.3} ms", ns * 1e-6)
+    } else if ns >= 1e3 {
+        format!("{:.2} µs", ns * 1e-3)
+    } else {
+        format!("{ns:.0} ns")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_atoms;
+
+    #[test]
+    fn atom_axes_parse() {
+        assert_eq!(parse_atoms("1k,4k,16k").unwrap(), vec![1024, 4096, 16384]);
+        assert_eq!(parse_atoms("2^10..2^12").unwrap(), vec![1024, 2048, 4096]);
+        assert_eq!(parse_atoms("2^10..2^14:2").unwrap(), vec![1024, 4096, 16384]);
+        assert_eq!(parse_atoms("1000,1M").unwrap(), vec![1000, 1 << 20]);
+        assert!(parse_atoms("0").is_err());
+        assert!(parse_atoms("2^12..2^10").is_err());
+        assert!(parse_atoms("abc").unwrap_err().contains("abc"));
+    }
+}
