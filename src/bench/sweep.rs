@@ -120,8 +120,12 @@ pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f
     }
 }
 
+/// Twin pair sets by scene spec: every detection variant of a sweep runs on the same inputs,
+/// so the (expensive at large N) twin runs once per scene.
+pub type TwinCache = std::collections::HashMap<String, std::sync::Arc<cpu::collision::PairSets>>;
+
 /// Runs one point to a finished record; failures become records too, never panics.
-pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, predicted_s: Option<f64>) -> Point {
+pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, predicted_s: Option<f64>) -> Point {
     let t0 = Instant::now();
     let mut point = Point {
         id: spec.id(),
@@ -145,7 +149,7 @@ pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeline
             return point;
         }
     }
-    match run_point_inner(ctx, cfg, spec, pipelines, &mut point) {
+    match run_point_inner(ctx, cfg, spec, pipelines, twins, &mut point) {
         Ok(()) => {}
         Err(PointError::Skip(reason)) => {
             point.status = Status::Skipped;
@@ -176,7 +180,7 @@ impl From<GpuError> for PointError {
     }
 }
 
-fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, point: &mut Point) -> Result<(), PointError> {
+fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, point: &mut Point) -> Result<(), PointError> {
     let key = PipelineKey { kernel: spec.kernel, workgroup: spec.workgroup, checks: spec.checks };
     let mut state = if spec.kernel.family() == "calibration" {
         calibration_state(ctx, spec.kernel, pipelines, key)?
@@ -197,7 +201,7 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
         };
         let mut state = GpuState::new(ctx, &soa, &desc)?;
         pipelines.get(ctx, key)?;
-        point.correctness = Some(check_point(ctx, cfg, spec.kernel, key, pipelines, &mut state, &soa, twin, desc.gravity)?);
+        point.correctness = Some(check_point(ctx, cfg, spec, key, pipelines, twins, &mut state, &soa, twin, desc.gravity)?);
         state.write_soa(ctx, &soa);
         state
     };
@@ -274,15 +278,17 @@ fn calibration_state(ctx: &GpuContext, kernel: KernelId, pipelines: &mut Pipelin
 fn check_point(
     ctx: &GpuContext,
     cfg: &SweepConfig,
-    kernel: KernelId,
+    spec: &PointSpec,
     key: PipelineKey,
     pipelines: &mut Pipelines,
+    twins: &mut TwinCache,
     state: &mut GpuState,
     soa: &SoaState,
     mut twin: CpuState,
     gravity: f64,
 ) -> Result<Correctness, PointError> {
     let n = soa.n_atoms;
+    let kernel = spec.kernel;
     dispatch_once(ctx, pipelines, state, key)?;
     if kernel.family() == "collision" {
         let pairs = match state.read_pairs(ctx)? {
@@ -303,11 +309,16 @@ fn check_point(
             }
         };
         let radius = ATOM_RADIUS as f32 as f64;
-        let sets = if (n as u64) <= cfg.check_cap {
-            cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX)
-        } else {
-            cpu::collision::colliding_pairs_grid(&twin.pos, radius)
-        };
+        let sets = twins
+            .entry(spec.scene.clone())
+            .or_insert_with(|| {
+                std::sync::Arc::new(if (n as u64) <= cfg.check_cap {
+                    cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX)
+                } else {
+                    cpu::collision::colliding_pairs_grid(&twin.pos, radius)
+                })
+            })
+            .clone();
         let c = cpu::collision::check_pairs(&pairs, &sets, usize::MAX);
         return Ok(Correctness {
             metric: "pair-set".into(),
@@ -348,8 +359,6 @@ fn check_point(
     twin.pos.truncate(cap);
     twin.speed.truncate(cap);
     twin.vbo.truncate(cap * crate::mesh::VERTICES_PER_ATOM);
-    let gpu_capped = SoaState { n_atoms: cap, pos: Vec::new(), speed: Vec::new() };
-    let _ = gpu_capped;
     let mut max_err: f64 = 0.0;
     for i in 0..cap {
         let (gp, gv) = (gpu.pos_of(i), gpu.speed_of(i));

@@ -10,7 +10,7 @@ use crate::bench::timing::TimingSettings;
 use crate::gpu::GpuContext;
 use crate::kernels::pipelines::Pipelines;
 use crate::kernels::shader::ShaderChecks;
-use crate::kernels::{parse_kernel_list, KernelId};
+use crate::kernels::parse_kernel_list;
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
@@ -179,6 +179,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut pipelines = Pipelines::new();
+    let mut twins = sweep::TwinCache::new();
     for spec in &specs {
         let id = spec.id();
         bar.set_message(id.clone());
@@ -197,7 +198,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
                 .max_by_key(|p| p.n_atoms)
                 .and_then(|p| sweep::predict(p, spec.kernel, n))
         });
-        let point = sweep::run_point(&ctx, &cfg, spec, &mut pipelines, predicted);
+        let point = sweep::run_point(&ctx, &cfg, spec, &mut pipelines, &mut twins, predicted);
         if point.status != Status::Ok {
             bar.println(format!("{id}: {:?}: {}", point.status, point.reason.clone().unwrap_or_default()));
         }
@@ -213,7 +214,6 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         eprintln!("{bad} point(s) failed or were unstable; see the table and {}", args.out.display());
         return Ok(3);
     }
-    let _ = KernelId::ALL;
     Ok(0)
 }
 
