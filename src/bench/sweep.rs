@@ -254,19 +254,21 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
     Ok(())
 }
 
-/// Grows the calibration problem until one call takes at least 2 ms, so that launch overhead
-/// does not distort the ceiling.
+/// Grows the calibration problem until one call takes at least 1 ms of GPU time (timed as
+/// the sweep times kernels), so that launch overhead and low occupancy do not lower the
+/// ceiling: a few thousand threads cannot fill a large GPU.
 fn calibration_state(ctx: &GpuContext, kernel: KernelId, pipelines: &mut Pipelines, key: PipelineKey) -> Result<GpuState, PointError> {
-    let max_threads = (ctx.caps.max_storage_buffer_binding_size.min(256 << 20) / 16) as u32;
+    let max_threads = (ctx.caps.max_storage_buffer_binding_size.min(64 << 20) / 16) as u32;
+    let probe = TimingSettings { warmup: 1, min_samples: 3, max_samples: 3, target_rel_noise: 1.0, budget_s: 0.2 };
     let mut threads = 1u32 << 16;
     loop {
         let mut state = GpuState::calibration(ctx, threads)?;
-        let t = Instant::now();
-        dispatch_once(ctx, pipelines, &mut state, key)?;
-        dispatch_once(ctx, pipelines, &mut state, key)?;
-        let per_call = t.elapsed().as_secs_f64() / 2.0;
-        let _ = kernel;
-        if per_call >= 2e-3 || threads >= max_threads || threads >= 1 << 24 {
+        state.set_params(ctx, key.workgroup, 0);
+        pipelines.get(ctx, key)?;
+        let m = timing::measure(ctx, &probe, false, |enc, ts| pipelines.encode(ctx, enc, &state, key, ts))?;
+        let median_s = m.samples.summary().map(|s| s.median * 1e-9).unwrap_or(0.0);
+        if median_s >= 1e-3 || threads >= max_threads {
+            let _ = kernel;
             return Ok(state);
         }
         threads = (threads * 2).min(max_threads);
