@@ -20,7 +20,14 @@ struct Params {
     n_tiles: u32,
     eating_amplitude: f32,
     eating_period: u32,
-    pad0: u32,
+    // Contacts kept per atom for the elastic response (at most MAX_CONTACTS).
+    contact_capacity: u32,
+    // 1: a pair responds only while approaching; 0: always (the sticking study).
+    approach_test: u32,
+    // 0: sequential matching rounds (energy-conserving); 1: one Jacobi pass (simultaneous impulses).
+    contact_scheme: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 // Workgroup size (and tile size for tiled kernels), set per pipeline by the host.
@@ -30,15 +37,25 @@ override WG: u32 = 64u;
 @group(0) @binding(1) var<storage, read_write> pos: array<f32>;
 @group(0) @binding(2) var<storage, read_write> speed: array<f32>;
 @group(0) @binding(3) var<storage, read_write> vbo: array<f32>;
-// One flag per atom: non-zero when the atom took part in a collision this step.
+// Per atom: the number of contacts found this step (non-zero: the atom collided).
 @group(0) @binding(4) var<storage, read_write> flags: array<atomic<u32>>;
 // Colliding pairs (i, j) with i < j, appended in scheduling order; the host sorts them.
 @group(0) @binding(5) var<storage, read_write> pairs: array<vec2<u32>>;
 // counters[0]: number of pairs found (may exceed pair_capacity: the host then reports overflow).
+// counters[1]: contacts dropped because an atom had more than contact_capacity of them.
 @group(0) @binding(6) var<storage, read_write> counters: array<atomic<u32>>;
 // Scratch buffers of the calibration kernels (calib-fma, calib-copy).
 @group(0) @binding(7) var<storage, read_write> scratch_a: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> scratch_b: array<vec4<f32>>;
+// Speeds at the start of the response pass: every atom reads its partners' speeds from here,
+// so no thread reads a speed another thread is writing.
+@group(0) @binding(9) var<storage, read> speed_prev: array<f32>;
+// Per-atom contact lists: atom i's partners at contacts[i * contact_capacity + k].
+@group(0) @binding(10) var<storage, read_write> contacts: array<u32>;
+// Per atom, the partner it selected in the current matching round (NO_PARTNER: none).
+@group(0) @binding(11) var<storage, read_write> choice: array<u32>;
+
+const NO_PARTNER: u32 = 0xffffffffu;
 
 // Linear invocation index of a dispatch that the host may have folded into 2-D.
 fn linear_id(wg_id: vec3<u32>, n_wg: vec3<u32>, local: u32) -> u32 {
@@ -58,6 +75,11 @@ fn load_pos(i: u32) -> vec3<f32> {
 fn load_speed(i: u32) -> vec3<f32> {
     let r = params.round_n;
     return vec3<f32>(speed[i], speed[i + r], speed[i + 2u * r]);
+}
+
+fn load_speed_prev(i: u32) -> vec3<f32> {
+    let r = params.round_n;
+    return vec3<f32>(speed_prev[i], speed_prev[i + r], speed_prev[i + 2u * r]);
 }
 
 fn store_speed(i: u32, v: vec3<f32>) {

@@ -11,12 +11,23 @@ fn is_colliding(a: vec3<f32>, b: vec3<f32>, threshold2: f32) -> bool {
     return dot(d, d) < threshold2;
 }
 
-// Records a hit: both atoms are flagged and the pair is appended for verification. Only
-// the rare hits pay for atomics; the response runs in a later pass over the flags, so the
-// outcome does not depend on which thread found the pair first.
+// Appends `partner` to atom `a`'s contact list; the slot order depends on scheduling, so the
+// response sorts each list before using it.
+fn push_contact(a: u32, partner: u32) {
+    let k = atomicAdd(&flags[a], 1u);
+    if (k < params.contact_capacity) {
+        contacts[a * params.contact_capacity + k] = partner;
+    } else {
+        atomicAdd(&counters[1], 1u);
+    }
+}
+
+// Records a hit: both atoms get the other in their contact list (their count is the flag)
+// and the pair is appended for verification. Only the rare hits pay for atomics; the response
+// runs in a later pass, so the outcome does not depend on which thread found the pair first.
 fn record_hit(i: u32, j: u32) {
-    atomicOr(&flags[i], 1u);
-    atomicOr(&flags[j], 1u);
+    push_contact(i, j);
+    push_contact(j, i);
     let slot = atomicAdd(&counters[0], 1u);
     if (slot < params.pair_capacity) {
         pairs[slot] = vec2<u32>(min(i, j), max(i, j));

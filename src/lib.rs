@@ -12,6 +12,7 @@ pub mod scene;
 pub mod sim;
 pub mod cli;
 pub mod io;
+pub mod render;
 
 /// The wgpu version this build links (recorded in every result file).
 pub const WGPU_VERSION: &str = "30.0.2";

@@ -12,6 +12,31 @@ use crate::scene::{Boundary, Physics, Response, Scene, ATOM_RADIUS};
 pub const EATING_AMPLITUDE: f64 = 0.01;
 pub const EATING_PERIOD: u32 = 9;
 
+/// How the contacts of one step are resolved (see `shaders/elastic_common.wgsl`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactScheme {
+    /// Matching rounds of two-body collisions: conserves kinetic energy.
+    Sequential,
+    /// One pass of simultaneous impulses: cheaper, does not conserve energy in clusters.
+    Jacobi,
+}
+
+impl std::str::FromStr for ContactScheme {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "sequential" => Ok(ContactScheme::Sequential),
+            "jacobi" => Ok(ContactScheme::Jacobi),
+            _ => Err(format!("unknown contact scheme {s:?}: expected sequential or jacobi")),
+        }
+    }
+}
+
+/// Matching rounds per step of the sequential scheme. A chain of k simultaneous contacts
+/// needs up to k rounds; pairs still approaching after the last round wait for the next step.
+pub const CONTACT_ROUNDS: u32 = 8;
+
 #[derive(Clone, Debug)]
 pub struct SimOptions {
     /// Detection kernel used when the physics has a collision response.
@@ -20,6 +45,10 @@ pub struct SimOptions {
     pub checks: ShaderChecks,
     /// Steps recorded into one submission (ignored, i.e. 1, when a kernel needs the step number).
     pub steps_per_submit: u32,
+    pub contact_scheme: ContactScheme,
+    pub contact_rounds: u32,
+    /// The elastic response's approach test (off only for the sticking study).
+    pub approach_test: bool,
 }
 
 impl Default for SimOptions {
@@ -29,6 +58,9 @@ impl Default for SimOptions {
             workgroup: 64,
             checks: ShaderChecks::Checked,
             steps_per_submit: 32,
+            contact_scheme: ContactScheme::Sequential,
+            contact_rounds: CONTACT_ROUNDS,
+            approach_test: true,
         }
     }
 }
@@ -44,6 +76,11 @@ pub enum SimError {
 /// The ordered kernels of one step for `physics`: forces first, then collisions, then walls,
 /// then the position update, then the mesh.
 pub fn plan(physics: &Physics, detection: KernelId, scene_name: &str) -> Result<Vec<KernelId>, SimError> {
+    plan_with(physics, &SimOptions { detection, ..SimOptions::default() }, scene_name)
+}
+
+pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Result<Vec<KernelId>, SimError> {
+    let detection = opts.detection;
     let unsupported = |m: String| SimError::Unsupported { scene: scene_name.into(), message: m };
     if physics.lj.is_some() {
         return Err(unsupported("Lennard-Jones forces are not implemented yet; override the scene physics or pick another scene".into()));
@@ -65,10 +102,20 @@ pub fn plan(physics: &Physics, detection: KernelId, scene_name: &str) -> Result<
             k.push(KernelId::Freeze);
         }
         Response::ElasticRotation | Response::ElasticProjection => {
-            return Err(unsupported(format!(
-                "collision response {} is not implemented yet; override it with --response freeze or --response none",
-                physics.response
-            )))
+            if detection.family() != "collision" {
+                return Err(unsupported(format!("{} is not a collision-detection kernel", detection.name())));
+            }
+            k.push(detection);
+            let response = if physics.response == Response::ElasticRotation { KernelId::ElasticRotation } else { KernelId::ElasticProjection };
+            match opts.contact_scheme {
+                ContactScheme::Jacobi => k.push(response),
+                ContactScheme::Sequential => {
+                    for _ in 0..opts.contact_rounds.max(1) {
+                        k.push(KernelId::ContactSelect);
+                        k.push(response);
+                    }
+                }
+            }
         }
     }
     k.push(KernelId::Border);
@@ -105,13 +152,13 @@ pub struct Simulation<'a> {
     pub state: GpuState,
     pub kernels: Vec<KernelId>,
     pipelines: Pipelines,
-    opts: SimOptions,
+    pub opts: SimOptions,
     pub step: u32,
 }
 
 impl<'a> Simulation<'a> {
     pub fn new(ctx: &'a GpuContext, scene: &Scene, opts: SimOptions) -> Result<Self, SimError> {
-        let kernels = plan(&scene.physics, opts.detection, &scene.name)?;
+        let kernels = plan_with(&scene.physics, &opts, &scene.name)?;
         let (soa, _) = initial_states(scene, false);
         let n = scene.n_atoms();
         let state = GpuState::new(
@@ -129,6 +176,12 @@ impl<'a> Simulation<'a> {
                 scratch_bytes: 0,
             },
         )?;
+        let mut state = state;
+        state.params.approach_test = opts.approach_test as u32;
+        state.params.contact_scheme = match opts.contact_scheme {
+            ContactScheme::Sequential => 0,
+            ContactScheme::Jacobi => 1,
+        };
         let mut sim = Self { ctx, state, kernels, pipelines: Pipelines::new(), opts, step: 0 };
         // Compile everything up front so that errors surface before the first step.
         for &k in &sim.kernels.clone() {
@@ -140,6 +193,23 @@ impl<'a> Simulation<'a> {
     fn key(&self, kernel: KernelId) -> PipelineKey {
         let checks = if kernel.allows_unchecked() { self.opts.checks } else { ShaderChecks::Checked };
         PipelineKey { kernel, workgroup: self.opts.workgroup, checks }
+    }
+
+    /// Runs the given kernels once, in order, in one submission, and waits (for tests and
+    /// studies that look between kernels). The step counter is not advanced.
+    pub fn run_kernels(&mut self, kernels: &[KernelId]) -> Result<(), SimError> {
+        self.state.set_params(self.ctx, self.opts.workgroup, self.step);
+        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:kernels") });
+        for &k in kernels {
+            if k.family() == "collision" {
+                self.state.encode_clear_detection(&mut encoder);
+            }
+            let key = self.key(k);
+            self.pipelines.encode(self.ctx, &mut encoder, &self.state, key, None)?;
+        }
+        self.ctx.queue.submit([encoder.finish()]);
+        crate::bench::timing::wait(self.ctx)?;
+        Ok(())
     }
 
     /// Advances `steps` steps on the GPU.
@@ -179,7 +249,9 @@ fn as_gpu(x: f64) -> f64 {
 }
 
 /// Advances the CPU twin by `steps` steps of the same kernel sequence.
-pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, steps: u32) {
+pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: &SimOptions, steps: u32) {
+    let capacity = crate::gpu::CONTACT_CAPACITY as usize;
+    let mut choice: Vec<u32> = Vec::new();
     let min_ext = scene.min_ext.map(as_gpu);
     let max_ext = scene.max_ext.map(as_gpu);
     let radius = as_gpu(ATOM_RADIUS);
@@ -188,17 +260,40 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, steps:
             match k {
                 KernelId::Gravity => cpu::per_atom::gravity(twin, as_gpu(scene.physics.gravity)),
                 KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
-                    let sets = cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX);
-                    let mut flagged = vec![false; twin.n_atoms()];
+                    let sets = if twin.n_atoms() > 4096 {
+                        cpu::collision::colliding_pairs_grid(&twin.pos, radius)
+                    } else {
+                        cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX)
+                    };
+                    let mut contacts = vec![Vec::new(); twin.n_atoms()];
                     for &(i, j) in sets.certain.iter().chain(&sets.ambiguous) {
-                        flagged[i as usize] = true;
-                        flagged[j as usize] = true;
+                        contacts[i as usize].push(j);
+                        contacts[j as usize].push(i);
                     }
-                    twin.flags = flagged;
+                    for c in &mut contacts {
+                        c.sort_unstable();
+                        c.truncate(capacity);
+                    }
+                    twin.contacts = contacts;
                 }
                 KernelId::Freeze => {
-                    let flagged = std::mem::take(&mut twin.flags);
+                    let flagged: Vec<bool> = std::mem::take(&mut twin.contacts).iter().map(|c| !c.is_empty()).collect();
                     cpu::per_atom::freeze(twin, &flagged);
+                }
+                KernelId::ContactSelect => choice = cpu::elastic::select(twin, &twin.contacts, opts.approach_test),
+                KernelId::ElasticRotation | KernelId::ElasticProjection => {
+                    let method = if k == KernelId::ElasticRotation { cpu::elastic::Method::Rotation } else { cpu::elastic::Method::Projection };
+                    match opts.contact_scheme {
+                        ContactScheme::Jacobi => {
+                            let contacts = std::mem::take(&mut twin.contacts);
+                            cpu::elastic::resolve(twin, &contacts, method, opts.approach_test, capacity);
+                        }
+                        ContactScheme::Sequential => {
+                            let mut contacts = std::mem::take(&mut twin.contacts);
+                            cpu::elastic::apply_matched(twin, &mut contacts, &choice, method);
+                            twin.contacts = contacts;
+                        }
+                    }
                 }
                 KernelId::Border => cpu::per_atom::border(twin, min_ext, max_ext, radius),
                 KernelId::UpdatePosition => cpu::per_atom::update_position(twin),
@@ -368,13 +463,14 @@ pub fn run_checked(ctx: &GpuContext, sim: &mut Simulation<'_>, scene: &Scene, st
                 .map(|v| v.chunks(3).map(|c| [c[0] as f64, c[1] as f64, c[2] as f64]).collect())
                 .unwrap_or_default(),
             step: sim.step,
-            flags: Vec::new(),
+            contacts: Vec::new(),
         };
         sim.run(1)?;
         gpu = sim.state.read_soa(ctx)?;
         gpu_vbo = if with_mesh { Some(sim.state.read_vbo(ctx)?) } else { None };
-        run_twin(&mut lock, &kernels, scene, 1);
-        run_twin(&mut free, &kernels, scene, 1);
+        let opts = sim.opts.clone();
+        run_twin(&mut lock, &kernels, scene, &opts, 1);
+        run_twin(&mut free, &kernels, scene, &opts, 1);
         let d = max_dev(&deviation(&gpu, gpu_vbo.as_deref(), &lock));
         if d > check.lockstep_max || d.is_nan() {
             check.lockstep_max = if d.is_nan() { f64::INFINITY } else { d };

@@ -112,6 +112,7 @@ pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f
         KernelId::Border => ("atom-steps".into(), nf, Some(36.0 * nf)),
         KernelId::Gravity => ("atom-steps".into(), nf, Some(8.0 * nf)),
         KernelId::Freeze => ("atom-steps".into(), nf, Some(4.0 * nf)),
+        KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => ("atom-steps".into(), nf, None),
         KernelId::MoveVertices => ("atom-steps".into(), nf, Some((24.0 * vpa + 12.0) * nf)),
         KernelId::Eating => ("atom-steps".into(), nf, Some(24.0 * vpa * nf / 2.0)),
         // 8 FMA chains x 4 lanes x 2 per iteration x 256 iterations.

@@ -2,6 +2,7 @@
 //! kernel, in double precision. Architecture invariant: nothing here calls wgpu.
 
 pub mod collision;
+pub mod elastic;
 pub mod per_atom;
 pub mod state;
 

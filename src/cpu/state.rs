@@ -7,8 +7,8 @@ pub struct CpuState {
     /// Interleaved vertex positions, `vertices_per_atom` per atom; empty when no mesh is kept.
     pub vbo: Vec<[f64; 3]>,
     pub step: u32,
-    /// Atoms flagged by detection in the current step, consumed by the response.
-    pub flags: Vec<bool>,
+    /// Per atom, its sorted contacts found by detection in the current step; consumed by the response.
+    pub contacts: Vec<Vec<u32>>,
 }
 
 impl CpuState {
@@ -25,10 +25,10 @@ impl CpuState {
                 vbo.push([c[0] + s[0] * radius, c[1] + s[1] * radius, c[2] + s[2] * radius]);
             }
         }
-        Self { pos, speed, vbo, step: 0, flags: Vec::new() }
+        Self { pos, speed, vbo, step: 0, contacts: Vec::new() }
     }
 
     pub fn without_mesh(pos: Vec<[f64; 3]>, speed: Vec<[f64; 3]>) -> Self {
-        Self { pos, speed, vbo: Vec::new(), step: 0, flags: Vec::new() }
+        Self { pos, speed, vbo: Vec::new(), step: 0, contacts: Vec::new() }
     }
 }

@@ -11,6 +11,10 @@ pub fn round_n(n: usize) -> usize {
     (n + 15) & !15
 }
 
+/// Contacts kept per atom for the elastic response; must not exceed MAX_CONTACTS in
+/// `shaders/elastic_common.wgsl`. An FCC crystal has 12 nearest neighbours.
+pub const CONTACT_CAPACITY: u32 = 16;
+
 /// Mirror of `struct Params` in `shaders/common.wgsl`; a test checks the layout with naga.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
@@ -28,7 +32,11 @@ pub struct GpuParams {
     pub n_tiles: u32,
     pub eating_amplitude: f32,
     pub eating_period: u32,
-    pub pad0: u32,
+    pub contact_capacity: u32,
+    pub approach_test: u32,
+    pub contact_scheme: u32,
+    pub pad1: u32,
+    pub pad2: u32,
 }
 
 /// Host copy of an f32 state in SoA layout, as it lives on the GPU.
@@ -100,6 +108,9 @@ pub struct GpuState {
     pub counters: wgpu::Buffer,
     pub scratch_a: wgpu::Buffer,
     pub scratch_b: wgpu::Buffer,
+    pub speed_prev: wgpu::Buffer,
+    pub contacts: wgpu::Buffer,
+    pub choice: wgpu::Buffer,
 }
 
 fn storage(ctx: &GpuContext, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -138,7 +149,11 @@ impl GpuState {
             n_tiles: tiles_guess,
             eating_amplitude: desc.eating_amplitude as f32,
             eating_period: desc.eating_period.max(1),
-            pad0: 0,
+            contact_capacity: CONTACT_CAPACITY,
+            approach_test: 1,
+            contact_scheme: 0,
+            pad1: 0,
+            pad2: 0,
         };
         let params_buf = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("atoms:params"),
@@ -181,6 +196,26 @@ impl GpuState {
                 mapped_at_creation: false,
             })
         };
+        let contact_bytes = (n.max(1) as u64) * CONTACT_CAPACITY as u64 * 4;
+        ctx.check_storage_binding(&format!("contact lists of {n} atoms x {CONTACT_CAPACITY}"), contact_bytes)?;
+        let contacts = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("atoms:contacts"),
+            size: contact_bytes,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let speed_prev = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("atoms:speed-prev"),
+            size: soa_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let choice = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("atoms:choice"),
+            size: (n.max(1) as u64) * 4,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         let scratch_a = scratch("atoms:scratch-a");
         let scratch_b = scratch("atoms:scratch-b");
         Ok(Self {
@@ -197,6 +232,9 @@ impl GpuState {
             counters,
             scratch_a,
             scratch_b,
+            speed_prev,
+            contacts,
+            choice,
         })
     }
 
@@ -232,6 +270,9 @@ impl GpuState {
             slot::COUNTERS => &self.counters,
             slot::SCRATCH_A => &self.scratch_a,
             slot::SCRATCH_B => &self.scratch_b,
+            slot::SPEED_PREV => &self.speed_prev,
+            slot::CONTACTS => &self.contacts,
+            slot::CHOICE => &self.choice,
             _ => unreachable!("binding slot {slot_index} is not declared in common.wgsl"),
         }
     }
@@ -272,6 +313,11 @@ impl GpuState {
         let mut pairs: Vec<(u32, u32)> = raw[..2 * count as usize].chunks(2).map(|c| (c[0], c[1])).collect();
         pairs.sort_unstable();
         Ok(Ok(pairs))
+    }
+
+    /// Contacts dropped since the last clear because an atom had more than CONTACT_CAPACITY.
+    pub fn read_contact_overflow(&self, ctx: &GpuContext) -> Result<u32, GpuError> {
+        Ok(read_buffer::<u32>(ctx, &self.counters, "contact overflow counter")?[1])
     }
 
     /// Clears the pair counter and flags (recorded into `encoder`, outside any timed pass).

@@ -18,6 +18,9 @@ pub mod slot {
     pub const COUNTERS: u32 = 6;
     pub const SCRATCH_A: u32 = 7;
     pub const SCRATCH_B: u32 = 8;
+    pub const SPEED_PREV: u32 = 9;
+    pub const CONTACTS: u32 = 10;
+    pub const CHOICE: u32 = 11;
 }
 
 /// Every kernel atoms-bench can dispatch.
@@ -33,6 +36,9 @@ pub enum KernelId {
     CollisionV1,
     CollisionV2,
     CollisionV3,
+    ContactSelect,
+    ElasticRotation,
+    ElasticProjection,
     CalibFma,
     CalibCopy,
 }
@@ -55,7 +61,7 @@ pub enum Threads {
 }
 
 impl KernelId {
-    pub const ALL: [KernelId; 11] = [
+    pub const ALL: [KernelId; 14] = [
         KernelId::UpdatePosition,
         KernelId::Border,
         KernelId::Gravity,
@@ -65,6 +71,9 @@ impl KernelId {
         KernelId::CollisionV1,
         KernelId::CollisionV2,
         KernelId::CollisionV3,
+        KernelId::ContactSelect,
+        KernelId::ElasticRotation,
+        KernelId::ElasticProjection,
         KernelId::CalibFma,
         KernelId::CalibCopy,
     ];
@@ -80,6 +89,9 @@ impl KernelId {
             KernelId::CollisionV1 => "collision-v1",
             KernelId::CollisionV2 => "collision-v2",
             KernelId::CollisionV3 => "collision-v3",
+            KernelId::ContactSelect => "contact-select",
+            KernelId::ElasticRotation => "elastic-rotation",
+            KernelId::ElasticProjection => "elastic-projection",
             KernelId::CalibFma => "calib-fma",
             KernelId::CalibCopy => "calib-copy",
         }
@@ -92,7 +104,7 @@ impl KernelId {
     pub fn family(self) -> &'static str {
         match self {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => "collision",
-            KernelId::Freeze => "response",
+            KernelId::Freeze | KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => "response",
             KernelId::CalibFma | KernelId::CalibCopy => "calibration",
             _ => "per-atom",
         }
@@ -109,6 +121,9 @@ impl KernelId {
             KernelId::CollisionV1 => "detection, N threads, thread i tests j > i",
             KernelId::CollisionV2 => "detection, ceil(N/2) threads, rows i and N-1-i",
             KernelId::CollisionV3 => "detection, workgroup tiles in shared memory, one workgroup per tile pair",
+            KernelId::ContactSelect => "response: one matching round of the sequential contact scheme (pick the smallest approaching pair)",
+            KernelId::ElasticRotation => "response: elastic exchange by the assignment's rotation matrix, per-atom contact lists",
+            KernelId::ElasticProjection => "response: elastic exchange by projection on the line of centres, per-atom contact lists",
             KernelId::CalibFma => "calibration: f32 FMA issue rate (the compute ceiling, and the reference of compare)",
             KernelId::CalibCopy => "calibration: copy bandwidth (the memory ceiling)",
         }
@@ -125,6 +140,9 @@ impl KernelId {
             KernelId::CollisionV1 => shader!("collision_v1", ["common", "pair_test"]),
             KernelId::CollisionV2 => shader!("collision_v2", ["common", "pair_test"]),
             KernelId::CollisionV3 => shader!("collision_v3", ["common", "pair_test"]),
+            KernelId::ContactSelect => shader!("contact_select", ["common", "contacts"]),
+            KernelId::ElasticRotation => shader!("elastic_rotation", ["common", "contacts", "elastic_common"]),
+            KernelId::ElasticProjection => shader!("elastic_projection", ["common", "contacts", "elastic_common"]),
             KernelId::CalibFma => shader!("calib_fma", ["common"]),
             KernelId::CalibCopy => shader!("calib_copy", ["common"]),
         }
@@ -141,8 +159,10 @@ impl KernelId {
             KernelId::Eating => &[PARAMS, VBO],
             KernelId::Freeze => &[PARAMS, SPEED, FLAGS],
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
-                &[PARAMS, POS, FLAGS, PAIRS, COUNTERS]
+                &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS]
             }
+            KernelId::ContactSelect => &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
+            KernelId::ElasticRotation | KernelId::ElasticProjection => &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
             KernelId::CalibFma => &[PARAMS, SCRATCH_A],
             KernelId::CalibCopy => &[PARAMS, SCRATCH_A, SCRATCH_B],
         }
@@ -157,6 +177,11 @@ impl KernelId {
             KernelId::CollisionV3 => Threads::TilePairs,
             _ => Threads::Atoms,
         }
+    }
+
+    /// Whether the kernel reads `speed_prev`, which is refreshed from `speed` before its pass.
+    pub fn needs_speed_snapshot(self) -> bool {
+        matches!(self, KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection)
     }
 
     /// Bytes of workgroup memory one workgroup of `wg` threads uses.

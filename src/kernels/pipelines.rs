@@ -81,6 +81,9 @@ impl Pipelines {
             beginning_of_pass_write_index: t.begin,
             end_of_pass_write_index: t.end,
         });
+        if key.kernel.needs_speed_snapshot() {
+            encoder.copy_buffer_to_buffer(&state.speed, 0, &state.speed_prev, 0, None);
+        }
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(&format!("atoms:pass:{}", key.kernel.name())),
             timestamp_writes,

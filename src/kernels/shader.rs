@@ -6,6 +6,8 @@
 pub const MODULES: &[(&str, &str)] = &[
     ("common", include_str!("../../shaders/common.wgsl")),
     ("pair_test", include_str!("../../shaders/pair_test.wgsl")),
+    ("contacts", include_str!("../../shaders/contacts.wgsl")),
+    ("elastic_common", include_str!("../../shaders/elastic_common.wgsl")),
 ];
 
 /// One kernel's WGSL: the shared modules it imports, then its own file.

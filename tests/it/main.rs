@@ -4,7 +4,9 @@
 
 mod cli;
 mod collision;
+mod elastic;
 mod per_atom;
+mod render;
 mod scene;
 mod shaders;
 mod twins;

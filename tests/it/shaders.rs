@@ -49,7 +49,11 @@ fn params_struct_layout_matches_wgsl() {
         ("n_tiles", std::mem::offset_of!(GpuParams, n_tiles)),
         ("eating_amplitude", std::mem::offset_of!(GpuParams, eating_amplitude)),
         ("eating_period", std::mem::offset_of!(GpuParams, eating_period)),
-        ("pad0", std::mem::offset_of!(GpuParams, pad0)),
+        ("contact_capacity", std::mem::offset_of!(GpuParams, contact_capacity)),
+        ("approach_test", std::mem::offset_of!(GpuParams, approach_test)),
+        ("contact_scheme", std::mem::offset_of!(GpuParams, contact_scheme)),
+        ("pad1", std::mem::offset_of!(GpuParams, pad1)),
+        ("pad2", std::mem::offset_of!(GpuParams, pad2)),
     ];
     assert_eq!(members.len(), host.len(), "member count");
     for (m, (name, offset)) in members.iter().zip(host) {
