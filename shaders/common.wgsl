@@ -28,6 +28,18 @@ struct Params {
     contact_scheme: u32,
     pad1: u32,
     pad2: u32,
+    // Lennard-Jones: sigma^2, 24 epsilon, 4 epsilon, cutoff^2 (reduced or assignment units).
+    lj_sigma2: f32,
+    lj_eps24: f32,
+    lj_eps4: f32,
+    lj_rc2: f32,
+    // Periodic box lengths (xyz) for the minimum image; w unused.
+    box_len: vec4<f32>,
+    // Integrator: drift factor (pos += speed * dt) and kick factor (speed += force * kick).
+    dt: f32,
+    kick: f32,
+    pad3: u32,
+    pad4: u32,
 }
 
 // Workgroup size (and tile size for tiled kernels), set per pipeline by the host.

@@ -6,7 +6,7 @@ use crate::gpu::{GpuContext, GpuError, GpuState, SoaState, StateDesc};
 use crate::kernels::pipelines::{PipelineKey, Pipelines};
 use crate::kernels::shader::ShaderChecks;
 use crate::kernels::KernelId;
-use crate::scene::{Boundary, Physics, Response, Scene, ATOM_RADIUS};
+use crate::scene::{Boundary, Integrator, Physics, Response, Scene, ATOM_RADIUS};
 
 /// The assignment's eating demo: 0.01 per step along y, direction flips every 9 steps.
 pub const EATING_AMPLITUDE: f64 = 0.01;
@@ -49,6 +49,8 @@ pub struct SimOptions {
     pub contact_rounds: u32,
     /// The elastic response's approach test (off only for the sticking study).
     pub approach_test: bool,
+    /// The Lennard-Jones force kernel (lj-v1, lj-v2-native or lj-v2-cas).
+    pub lj_kernel: KernelId,
 }
 
 impl Default for SimOptions {
@@ -61,6 +63,7 @@ impl Default for SimOptions {
             contact_scheme: ContactScheme::Sequential,
             contact_rounds: CONTACT_ROUNDS,
             approach_test: true,
+            lj_kernel: KernelId::LjV1,
         }
     }
 }
@@ -82,13 +85,35 @@ pub fn plan(physics: &Physics, detection: KernelId, scene_name: &str) -> Result<
 pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Result<Vec<KernelId>, SimError> {
     let detection = opts.detection;
     let unsupported = |m: String| SimError::Unsupported { scene: scene_name.into(), message: m };
-    if physics.lj.is_some() {
-        return Err(unsupported("Lennard-Jones forces are not implemented yet; override the scene physics or pick another scene".into()));
+    let mut k = Vec::new();
+    if let Some(_lj) = physics.lj {
+        if opts.lj_kernel.family() != "lj" {
+            return Err(unsupported(format!("{} is not a Lennard-Jones force kernel", opts.lj_kernel.name())));
+        }
+        if physics.integrator == Integrator::VelocityVerlet {
+            if physics.response != Response::None || physics.gravity != 0.0 || physics.eating {
+                return Err(unsupported("velocity Verlet runs Lennard-Jones forces only: set response = none, gravity = 0".into()));
+            }
+            // Half kick, drift (walls bounce first), new forces, half kick.
+            k.push(KernelId::LjKick);
+            if physics.boundary == Boundary::Walls {
+                k.push(KernelId::Border);
+            }
+            k.push(KernelId::Drift);
+            k.push(opts.lj_kernel);
+            k.push(KernelId::LjKick);
+            if physics.move_vertices {
+                return Err(unsupported("the sphere mesh follows per-step displacements; set move_vertices = false with velocity Verlet".into()));
+            }
+            return Ok(k);
+        }
+        // The assignment's integrator: speed += F k, then the usual pipeline (pos += speed).
+        k.push(opts.lj_kernel);
+        k.push(KernelId::LjKick);
     }
     if physics.boundary == Boundary::Periodic {
-        return Err(unsupported("periodic boundaries are not implemented yet (they come with the LJ liquid)".into()));
+        return Err(unsupported("periodic boundaries need the velocity Verlet integrator (its drift wraps positions)".into()));
     }
-    let mut k = Vec::new();
     if physics.gravity != 0.0 {
         k.push(KernelId::Gravity);
     }
@@ -154,6 +179,57 @@ pub struct Simulation<'a> {
     pipelines: Pipelines,
     pub opts: SimOptions,
     pub step: u32,
+    /// `kernels::options` bits for the LJ kernels and the drift (cutoff, periodic, ...).
+    pub lj_options: u32,
+    physics: Physics,
+}
+
+/// Sets the LJ and integrator parameters of a scene on the GPU parameters and returns the
+/// compile-time option bits its kernels need.
+pub fn apply_lj_params(p: &mut crate::gpu::GpuParams, scene: &Scene) -> u32 {
+    use crate::kernels::options;
+    let mut bits = 0;
+    if scene.physics.boundary == Boundary::Periodic {
+        bits |= options::PERIODIC;
+    }
+    if let Some(lj) = scene.physics.lj {
+        p.lj_sigma2 = (lj.sigma * lj.sigma) as f32;
+        p.lj_eps24 = (24.0 * lj.epsilon) as f32;
+        p.lj_eps4 = (4.0 * lj.epsilon) as f32;
+        if let Some(rc) = lj.cutoff {
+            p.lj_rc2 = (rc * rc) as f32;
+            bits |= options::CUTOFF;
+        }
+        if lj.attraction_only {
+            bits |= options::ATTRACTION_ONLY;
+        }
+        match scene.physics.integrator {
+            Integrator::VelocityVerlet => {
+                p.dt = scene.physics.dt as f32;
+                p.kick = (0.5 * scene.physics.dt / lj.mass) as f32;
+            }
+            Integrator::Assignment => {
+                p.dt = 1.0;
+                p.kick = scene.physics.force_k as f32;
+            }
+        }
+    }
+    bits
+}
+
+/// The twin's view of a scene's LJ parameters, with the constants rounded as the GPU sees them.
+pub fn lj_config(scene: &Scene) -> Option<cpu::lj::LjConfig> {
+    let lj = scene.physics.lj?;
+    let periodic = (scene.physics.boundary == Boundary::Periodic).then(|| {
+        [0, 1, 2].map(|c| as_gpu(as_gpu(scene.max_ext[c]) - as_gpu(scene.min_ext[c])))
+    });
+    Some(cpu::lj::LjConfig {
+        sigma: as_gpu(lj.sigma * lj.sigma).sqrt(),
+        epsilon: lj.epsilon,
+        cutoff: lj.cutoff,
+        attraction_only: lj.attraction_only,
+        periodic,
+    })
 }
 
 impl<'a> Simulation<'a> {
@@ -182,17 +258,58 @@ impl<'a> Simulation<'a> {
             ContactScheme::Sequential => 0,
             ContactScheme::Jacobi => 1,
         };
-        let mut sim = Self { ctx, state, kernels, pipelines: Pipelines::new(), opts, step: 0 };
+        let lj_options = apply_lj_params(&mut state.params, scene);
+        let mut sim = Self { ctx, state, kernels, pipelines: Pipelines::new(), opts, step: 0, lj_options, physics: scene.physics };
         // Compile everything up front so that errors surface before the first step.
         for &k in &sim.kernels.clone() {
             sim.pipelines.get(ctx, sim.key(k))?;
+        }
+        // Velocity Verlet starts with a half kick, which needs the forces of the initial state.
+        if scene.physics.lj.is_some() && scene.physics.integrator == Integrator::VelocityVerlet {
+            sim.run_kernels(&[sim.opts.lj_kernel])?;
         }
         Ok(sim)
     }
 
     fn key(&self, kernel: KernelId) -> PipelineKey {
         let checks = if kernel.allows_unchecked() { self.opts.checks } else { ShaderChecks::Checked };
-        PipelineKey { kernel, workgroup: self.opts.workgroup, checks }
+        let mut key = PipelineKey::new(kernel, self.opts.workgroup, checks);
+        let declared = kernel.overrides().iter().fold(0, |m, (_, bit)| m | bit);
+        key.options = self.lj_options & declared;
+        if kernel == KernelId::EnergyReduce {
+            key.workgroup = crate::gpu::ENERGY_WG;
+        }
+        key
+    }
+
+    /// Kinetic and potential energy of the current state, reduced on the GPU (per-workgroup
+    /// sums) and added in f64 on the host. Kinetic energy is m |v|^2 / 2 with m = 1 for
+    /// velocity Verlet and m = 1 / k for the assignment's integrator (speed += F k per step
+    /// is an acceleration F / m with m = 1 / k and dt = 1). Returns (kinetic, potential).
+    pub fn energy(&mut self) -> Result<(f64, f64), SimError> {
+        let mut kernels = Vec::new();
+        let saved = self.lj_options;
+        if self.physics.lj.is_some() {
+            self.lj_options |= crate::kernels::options::ENERGY;
+            kernels.push(self.opts.lj_kernel);
+        }
+        kernels.push(KernelId::EnergyReduce);
+        if self.physics.lj.is_none() {
+            // No potential: clear per-atom energies so only kinetic energy is summed.
+            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+            enc.clear_buffer(&self.state.epot, 0, None);
+            self.ctx.queue.submit([enc.finish()]);
+        }
+        let r = self.run_kernels(&kernels);
+        self.lj_options = saved;
+        r?;
+        let (ke, pe) = self.state.read_energy(self.ctx)?;
+        let mass = match (self.physics.lj, self.physics.integrator) {
+            (Some(_), Integrator::Assignment) => 1.0 / self.physics.force_k,
+            (Some(lj), Integrator::VelocityVerlet) => lj.mass,
+            (None, _) => 1.0,
+        };
+        Ok((ke * mass, pe))
     }
 
     /// Runs the given kernels once, in order, in one submission, and waits (for tests and
@@ -252,6 +369,14 @@ fn as_gpu(x: f64) -> f64 {
 pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: &SimOptions, steps: u32) {
     let capacity = crate::gpu::CONTACT_CAPACITY as usize;
     let mut choice: Vec<u32> = Vec::new();
+    let lj = lj_config(scene);
+    let mut gp = crate::gpu::GpuParams::default();
+    apply_lj_params(&mut gp, scene);
+    let (kick, dt) = (gp.kick as f64, gp.dt as f64);
+    let periodic = (scene.physics.boundary == Boundary::Periodic).then(|| {
+        let lo = scene.min_ext.map(as_gpu);
+        (lo, [0, 1, 2].map(|c| gp.box_len_for(scene, c)))
+    });
     let min_ext = scene.min_ext.map(as_gpu);
     let max_ext = scene.max_ext.map(as_gpu);
     let radius = as_gpu(ATOM_RADIUS);
@@ -299,12 +424,26 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: 
                 KernelId::UpdatePosition => cpu::per_atom::update_position(twin),
                 KernelId::MoveVertices => cpu::per_atom::move_vertices(twin),
                 KernelId::Eating => cpu::per_atom::eating(twin, as_gpu(EATING_AMPLITUDE), EATING_PERIOD),
+                KernelId::LjV1 | KernelId::LjV2Native | KernelId::LjV2Cas => {
+                    if let Some(cfg) = &lj {
+                        twin.force = cpu::lj::forces(&twin.pos, cfg, usize::MAX).0;
+                    }
+                }
+                KernelId::LjKick => cpu::lj::kick(twin, kick),
+                KernelId::Drift => cpu::lj::drift(twin, dt, periodic),
+                KernelId::EnergyReduce => {}
                 // Calibration kernels never appear in a step plan.
                 KernelId::CalibFma | KernelId::CalibCopy => {}
             }
         }
         twin.step += 1;
     }
+}
+
+/// SoA f32 (ROUND(N) blocks) to AoS f64.
+pub fn soa_to_aos(v: &[f32], n: usize) -> Vec<[f64; 3]> {
+    let r = crate::gpu::round_n(n);
+    (0..n).map(|i| [v[i] as f64, v[i + r] as f64, v[i + 2 * r] as f64]).collect()
 }
 
 /// A state summary printed and recorded by `run`.
@@ -454,6 +593,9 @@ pub fn run_checked(ctx: &GpuContext, sim: &mut Simulation<'_>, scene: &Scene, st
     let mut gpu = sim.state.read_soa(ctx)?;
     let mut gpu_vbo = if with_mesh { Some(sim.state.read_vbo(ctx)?) } else { None };
     let mut free_left = false;
+    let has_lj = scene.physics.lj.is_some();
+    let mut lock_force = if has_lj { soa_to_aos(&sim.state.read_force(ctx)?, gpu.n_atoms) } else { Vec::new() };
+    free.force = lock_force.clone();
     for k in 0..steps {
         let mut lock = CpuState {
             pos: gpu.pos_aos(),
@@ -464,9 +606,11 @@ pub fn run_checked(ctx: &GpuContext, sim: &mut Simulation<'_>, scene: &Scene, st
                 .unwrap_or_default(),
             step: sim.step,
             contacts: Vec::new(),
+            force: lock_force.clone(),
         };
         sim.run(1)?;
         gpu = sim.state.read_soa(ctx)?;
+        lock_force = if has_lj { soa_to_aos(&sim.state.read_force(ctx)?, gpu.n_atoms) } else { Vec::new() };
         gpu_vbo = if with_mesh { Some(sim.state.read_vbo(ctx)?) } else { None };
         let opts = sim.opts.clone();
         run_twin(&mut lock, &kernels, scene, &opts, 1);

@@ -113,6 +113,11 @@ pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f
         KernelId::Gravity => ("atom-steps".into(), nf, Some(8.0 * nf)),
         KernelId::Freeze => ("atom-steps".into(), nf, Some(4.0 * nf)),
         KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => ("atom-steps".into(), nf, None),
+        KernelId::LjV1 => ("pair-interactions".into(), nf * (nf - 1.0), None),
+        KernelId::LjV2Native | KernelId::LjV2Cas => ("pair-interactions".into(), nf * (nf - 1.0) / 2.0, None),
+        KernelId::LjKick => ("atom-steps".into(), nf, Some(36.0 * nf)),
+        KernelId::Drift => ("atom-steps".into(), nf, Some(36.0 * nf)),
+        KernelId::EnergyReduce => ("atom-steps".into(), nf, Some(16.0 * nf)),
         KernelId::MoveVertices => ("atom-steps".into(), nf, Some((24.0 * vpa + 12.0) * nf)),
         KernelId::Eating => ("atom-steps".into(), nf, Some(24.0 * vpa * nf / 2.0)),
         // 8 FMA chains x 4 lanes x 2 per iteration x 256 iterations.
@@ -182,12 +187,19 @@ impl From<GpuError> for PointError {
 }
 
 fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, point: &mut Point) -> Result<(), PointError> {
-    let key = PipelineKey { kernel: spec.kernel, workgroup: spec.workgroup, checks: spec.checks };
+    let mut key = PipelineKey::new(spec.kernel, spec.workgroup, spec.checks);
     let mut state = if spec.kernel.family() == "calibration" {
         calibration_state(ctx, spec.kernel, pipelines, key)?
     } else {
-        let sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
+        let mut sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
         point.n_atoms = sc.n_atoms() as u64;
+        if spec.kernel.family() == "lj" && sc.physics.lj.is_none() {
+            // A scene without LJ physics (the gas) gets the assignment's suggestion: sigma a
+            // little more than two radii, no cutoff (the all-pairs benchmark case).
+            let mut p = sc.physics;
+            p.lj = Some(scene::LjParams { sigma: DEFAULT_SWEEP_SIGMA, epsilon: 1.0, cutoff: None, attraction_only: false, mass: 1.0 });
+            sc.set_physics(p);
+        }
         let (soa, twin) = crate::sim::initial_states(&sc, matches!(spec.kernel, KernelId::MoveVertices | KernelId::Eating));
         let desc = StateDesc {
             min_ext: sc.min_ext,
@@ -201,8 +213,14 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
             scratch_bytes: 0,
         };
         let mut state = GpuState::new(ctx, &soa, &desc)?;
+        let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
+        key.options = bits & spec.kernel.overrides().iter().fold(0, |m, (_, b)| m | b);
         pipelines.get(ctx, key)?;
-        point.correctness = Some(check_point(ctx, cfg, spec, key, pipelines, twins, &mut state, &soa, twin, desc.gravity)?);
+        point.correctness = Some(if spec.kernel.family() == "lj" {
+            check_lj(ctx, cfg, key, pipelines, &mut state, &soa, &sc)?
+        } else {
+            check_point(ctx, cfg, spec, key, pipelines, twins, &mut state, &soa, twin, desc.gravity)?
+        });
         state.write_soa(ctx, &soa);
         state
     };
@@ -274,6 +292,69 @@ fn calibration_state(ctx: &GpuContext, kernel: KernelId, pipelines: &mut Pipelin
         }
         threads = (threads * 2).min(max_threads);
     }
+}
+
+/// Sigma of the LJ kernels on scenes without LJ physics: a little more than 2 radii.
+pub const DEFAULT_SWEEP_SIGMA: f64 = 0.42;
+
+/// Runs of an atomics kernel compared bit by bit to measure its run-to-run non-determinism.
+pub const NONDETERMINISM_RUNS: usize = 5;
+
+/// f64 pair evaluations the LJ twin may spend per point: it checks the first
+/// `min(check_cap, budget / N)` atoms against all N, so the check stays under a second.
+pub const LJ_CHECK_BUDGET: u64 = 1 << 28;
+
+/// Named tolerance of the LJ force check: relative L2 error of f32 all-pairs sums. The error
+/// of a sum of N terms grows like sqrt(N) ulps for random rounding, and the near-cancelling
+/// sums of a dense liquid amplify it; 1e-3 flags real bugs (wrong pairs give O(1)).
+pub const LJ_REL_L2_TOLERANCE: f64 = 1e-3;
+
+/// Force check of an LJ kernel: one call against the f64 all-pairs twin on a capped subset
+/// (relative L2 error and the largest error on an atom), plus, for the atomics kernels, the
+/// run-to-run differences over NONDETERMINISM_RUNS calls.
+fn check_lj(ctx: &GpuContext, cfg: &SweepConfig, key: PipelineKey, pipelines: &mut Pipelines, state: &mut GpuState, soa: &SoaState, sc: &scene::Scene) -> Result<Correctness, PointError> {
+    let n = soa.n_atoms;
+    let rows = (cfg.check_cap.min(LJ_CHECK_BUDGET / n.max(1) as u64).max(1) as usize).min(n);
+    dispatch_once(ctx, pipelines, state, key)?;
+    let first = state.read_force(ctx)?;
+    let gpu = crate::sim::soa_to_aos(&first, n);
+    let cfg_lj = crate::sim::lj_config(sc).ok_or_else(|| PointError::Fail("scene has no LJ parameters".into()))?;
+    let pos = soa.pos_aos();
+    let (reference, _) = cpu::lj::forces(&pos, &cfg_lj, rows);
+    let (rel_l2, max_err) = cpu::lj::force_errors(&gpu[..rows], &reference);
+    let mut detail = format!("forces of {rows} atoms vs the f64 all-pairs twin: relative L2 error {rel_l2:.3e}, largest error on an atom {max_err:.3e}");
+    if key.kernel.accumulates_forces() {
+        let mut differing = 0usize;
+        let mut max_diff: f64 = 0.0;
+        for _ in 1..NONDETERMINISM_RUNS {
+            dispatch_once(ctx, pipelines, state, key)?;
+            let again = state.read_force(ctx)?;
+            for (a, b) in first.iter().zip(&again) {
+                if a.to_bits() != b.to_bits() {
+                    differing += 1;
+                    max_diff = max_diff.max((a - b).abs() as f64);
+                }
+            }
+        }
+        let total = (NONDETERMINISM_RUNS - 1) * 3 * n;
+        detail.push_str(&format!(
+            "; over {NONDETERMINISM_RUNS} runs {differing} of {total} force components differed in their bits ({:.2}%), by at most {max_diff:.3e}",
+            100.0 * differing as f64 / total.max(1) as f64
+        ));
+    }
+    let ok = rel_l2.is_finite() && rel_l2 <= LJ_REL_L2_TOLERANCE;
+    Ok(Correctness {
+        metric: "rel-l2".into(),
+        ok,
+        checked_atoms: rows as u64,
+        cap: if rows < n { Some(rows as u64) } else { None },
+        missing: None,
+        extra: None,
+        ambiguous: None,
+        value: Some(rel_l2),
+        tolerance: Some(LJ_REL_L2_TOLERANCE),
+        detail: Some(detail),
+    })
 }
 
 /// Runs the kernel once on the point's input and compares with its twin.

@@ -44,6 +44,15 @@ pub struct RunArgs {
     pub workgroup: u32,
     #[arg(long, default_value = "checked")]
     pub shader_checks: ShaderChecks,
+    /// Record the total energy every K steps (0: only at the start and the end).
+    #[arg(long, default_value_t = 0)]
+    pub energy_every: u32,
+    /// LJ force kernel: lj-v1, lj-v2-native or lj-v2-cas.
+    #[arg(long, default_value = "lj-v1")]
+    pub lj_kernel: String,
+    /// Contact scheme of the elastic response: sequential or jacobi.
+    #[arg(long, default_value = "sequential")]
+    pub contact_scheme: crate::sim::ContactScheme,
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<i32> {
@@ -73,9 +82,21 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         }
     };
     let ctx = GpuContext::new(args.adapter.as_deref())?;
-    let opts = SimOptions { detection, workgroup: args.workgroup, checks: args.shader_checks, ..SimOptions::default() };
+    let lj_kernel = KernelId::from_name(&args.lj_kernel)
+        .filter(|k| k.family() == "lj")
+        .ok_or_else(|| InputError(format!("--lj-kernel {:?}: expected lj-v1, lj-v2-native or lj-v2-cas", args.lj_kernel)))?;
+    let opts = SimOptions {
+        detection,
+        workgroup: args.workgroup,
+        checks: args.shader_checks,
+        lj_kernel,
+        contact_scheme: args.contact_scheme,
+        ..SimOptions::default()
+    };
     let mut simulation = Simulation::new(&ctx, &scene, opts)?;
     let kernels = simulation.kernels.clone();
+    let (ke0, pe0) = simulation.energy()?;
+    let mut energy_series = vec![(0u32, ke0, pe0)];
     let t0 = std::time::Instant::now();
     let mut twin_check = None;
     let soa = if args.check {
@@ -83,11 +104,28 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         twin_check = Some(check);
         soa
     } else {
-        simulation.run(args.steps)?;
+        if args.energy_every > 0 {
+            let mut done = 0;
+            while done < args.steps {
+                let k = args.energy_every.min(args.steps - done);
+                simulation.run(k)?;
+                done += k;
+                let (ke, pe) = simulation.energy()?;
+                energy_series.push((done, ke, pe));
+            }
+        } else {
+            simulation.run(args.steps)?;
+        }
         simulation.state.read_soa(&ctx)?
     };
     let wall = t0.elapsed().as_secs_f64();
     let summary = sim::summarize(&soa, simulation.step);
+    let (ke1, pe1) = simulation.energy()?;
+    if energy_series.last().map(|e| e.0) != Some(args.steps) {
+        energy_series.push((args.steps, ke1, pe1));
+    }
+    let (e0, e1) = (ke0 + pe0, ke1 + pe1);
+    let max_dev = energy_series.iter().map(|e| ((e.1 + e.2 - e0) / e0.abs().max(f64::MIN_POSITIVE)).abs()).fold(0.0, f64::max);
 
     println!("scene      {} ({}), N = {}, seed {}", scene.name, scene.origin, scene.n_atoms(), scene.seed);
     println!("adapter    {} ({}, {})", ctx.record.name, ctx.record.backend, ctx.record.driver_info);
@@ -103,6 +141,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
     if summary.non_finite > 0 {
         println!("UNSTABLE   {} atoms have NaN or inf", summary.non_finite);
     }
+    println!(
+        "energy     kinetic {ke0:.9e} -> {ke1:.9e}, potential {pe0:.9e} -> {pe1:.9e}, total {e0:.9e} -> {e1:.9e} (relative drift {:+.3e}, largest |dE/E| over {} samples {max_dev:.3e}; GPU per-workgroup sums added in f64)",
+        (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE),
+        energy_series.len()
+    );
     let mut failed = None;
     if let Some(c) = &twin_check {
         println!(
@@ -134,6 +177,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             "kernels": kernels.iter().map(|k| k.name()).collect::<Vec<_>>(),
             "steps": args.steps,
             "summary": summary,
+            "energy": { "series": energy_series.iter().map(|e| serde_json::json!({ "step": e.0, "kinetic": e.1, "potential": e.2, "total": e.1 + e.2 })).collect::<Vec<_>>(), "relative_drift": (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE), "max_relative_deviation": max_dev },
             "check": check_json,
         });
         crate::io::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())

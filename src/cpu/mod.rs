@@ -3,6 +3,7 @@
 
 pub mod collision;
 pub mod elastic;
+pub mod lj;
 pub mod per_atom;
 pub mod state;
 

@@ -9,6 +9,8 @@ pub struct CpuState {
     pub step: u32,
     /// Per atom, its sorted contacts found by detection in the current step; consumed by the response.
     pub contacts: Vec<Vec<u32>>,
+    /// Forces from the last force kernel (LJ), empty before.
+    pub force: Vec<[f64; 3]>,
 }
 
 impl CpuState {
@@ -25,10 +27,10 @@ impl CpuState {
                 vbo.push([c[0] + s[0] * radius, c[1] + s[1] * radius, c[2] + s[2] * radius]);
             }
         }
-        Self { pos, speed, vbo, step: 0, contacts: Vec::new() }
+        Self { pos, speed, vbo, step: 0, contacts: Vec::new(), force: Vec::new() }
     }
 
     pub fn without_mesh(pos: Vec<[f64; 3]>, speed: Vec<[f64; 3]>) -> Self {
-        Self { pos, speed, vbo: Vec::new(), step: 0, contacts: Vec::new() }
+        Self { pos, speed, vbo: Vec::new(), step: 0, contacts: Vec::new(), force: Vec::new() }
     }
 }

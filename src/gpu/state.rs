@@ -15,6 +15,9 @@ pub fn round_n(n: usize) -> usize {
 /// `shaders/elastic_common.wgsl`. An FCC crystal has 12 nearest neighbours.
 pub const CONTACT_CAPACITY: u32 = 16;
 
+/// Workgroup size of energy-reduce (a power of two for its tree).
+pub const ENERGY_WG: u32 = 256;
+
 /// Mirror of `struct Params` in `shaders/common.wgsl`; a test checks the layout with naga.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
@@ -37,6 +40,22 @@ pub struct GpuParams {
     pub contact_scheme: u32,
     pub pad1: u32,
     pub pad2: u32,
+    pub lj_sigma2: f32,
+    pub lj_eps24: f32,
+    pub lj_eps4: f32,
+    pub lj_rc2: f32,
+    pub box_len: [f32; 4],
+    pub dt: f32,
+    pub kick: f32,
+    pub pad3: u32,
+    pub pad4: u32,
+}
+
+impl GpuParams {
+    /// The periodic box length on axis `c` as the kernels see it (f32).
+    pub fn box_len_for(&self, scene: &crate::scene::Scene, c: usize) -> f64 {
+        ((scene.max_ext[c] - scene.min_ext[c]) as f32) as f64
+    }
 }
 
 /// Host copy of an f32 state in SoA layout, as it lives on the GPU.
@@ -111,6 +130,12 @@ pub struct GpuState {
     pub speed_prev: wgpu::Buffer,
     pub contacts: wgpu::Buffer,
     pub choice: wgpu::Buffer,
+    /// Forces in the SoA layout (f32), written by the LJ kernels.
+    pub force: wgpu::Buffer,
+    /// Per-atom potential energy.
+    pub epot: wgpu::Buffer,
+    /// Per-workgroup (kinetic, potential) energy sums of energy-reduce.
+    pub partials: wgpu::Buffer,
 }
 
 fn storage(ctx: &GpuContext, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -154,6 +179,20 @@ impl GpuState {
             contact_scheme: 0,
             pad1: 0,
             pad2: 0,
+            lj_sigma2: 1.0,
+            lj_eps24: 24.0,
+            lj_eps4: 4.0,
+            lj_rc2: f32::MAX,
+            box_len: [
+                (desc.max_ext[0] - desc.min_ext[0]) as f32,
+                (desc.max_ext[1] - desc.min_ext[1]) as f32,
+                (desc.max_ext[2] - desc.min_ext[2]) as f32,
+                0.0,
+            ],
+            dt: 1.0,
+            kick: 1.0,
+            pad3: 0,
+            pad4: 0,
         };
         let params_buf = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("atoms:params"),
@@ -216,6 +255,17 @@ impl GpuState {
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
+        let plain = |label, size: u64| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let force = plain("atoms:force", soa_bytes);
+        let epot = plain("atoms:epot", (r.max(1) * 4) as u64);
+        let partials = plain("atoms:energy-partials", (n.div_ceil(ENERGY_WG as usize).max(1) * 8) as u64);
         let scratch_a = scratch("atoms:scratch-a");
         let scratch_b = scratch("atoms:scratch-b");
         Ok(Self {
@@ -235,6 +285,9 @@ impl GpuState {
             speed_prev,
             contacts,
             choice,
+            force,
+            epot,
+            partials,
         })
     }
 
@@ -273,6 +326,9 @@ impl GpuState {
             slot::SPEED_PREV => &self.speed_prev,
             slot::CONTACTS => &self.contacts,
             slot::CHOICE => &self.choice,
+            slot::FORCE => &self.force,
+            slot::EPOT | slot::EPOT_ATOMIC => &self.epot,
+            slot::PARTIALS => &self.partials,
             _ => unreachable!("binding slot {slot_index} is not declared in common.wgsl"),
         }
     }
@@ -283,6 +339,23 @@ impl GpuState {
         self.params.n_tiles = self.n_atoms.div_ceil(wg.max(1));
         self.params.step = step;
         ctx.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+    }
+
+    /// Reads the forces back (SoA, like positions).
+    pub fn read_force(&self, ctx: &GpuContext) -> Result<Vec<f32>, GpuError> {
+        read_buffer::<f32>(ctx, &self.force, "forces")
+    }
+
+    /// Reads the energy-reduce partial sums and adds them in f64: (kinetic sum of |v|^2/2, potential).
+    pub fn read_energy(&self, ctx: &GpuContext) -> Result<(f64, f64), GpuError> {
+        let p = read_buffer::<f32>(ctx, &self.partials, "energy partial sums")?;
+        let groups = (self.n_atoms as usize).div_ceil(ENERGY_WG as usize);
+        let (mut ke, mut pe) = (0.0f64, 0.0f64);
+        for g in 0..groups.min(p.len() / 2) {
+            ke += p[2 * g] as f64;
+            pe += p[2 * g + 1] as f64;
+        }
+        Ok((ke, pe))
     }
 
     /// Reads positions and speeds back.

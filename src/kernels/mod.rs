@@ -21,6 +21,11 @@ pub mod slot {
     pub const SPEED_PREV: u32 = 9;
     pub const CONTACTS: u32 = 10;
     pub const CHOICE: u32 = 11;
+    pub const FORCE: u32 = 12;
+    pub const EPOT: u32 = 13;
+    pub const PARTIALS: u32 = 14;
+    /// The same buffer as EPOT, declared atomic by lj-v2.
+    pub const EPOT_ATOMIC: u32 = 15;
 }
 
 /// Every kernel atoms-bench can dispatch.
@@ -39,8 +44,22 @@ pub enum KernelId {
     ContactSelect,
     ElasticRotation,
     ElasticProjection,
+    LjV1,
+    LjV2Native,
+    LjV2Cas,
+    LjKick,
+    Drift,
+    EnergyReduce,
     CalibFma,
     CalibCopy,
+}
+
+/// Bits of `PipelineKey::options`, mapped to the WGSL overrides of `KernelId::overrides`.
+pub mod options {
+    pub const CUTOFF: u32 = 1;
+    pub const PERIODIC: u32 = 2;
+    pub const ENERGY: u32 = 4;
+    pub const ATTRACTION_ONLY: u32 = 8;
 }
 
 /// How many threads a kernel launches, in terms of the state it runs on.
@@ -61,7 +80,7 @@ pub enum Threads {
 }
 
 impl KernelId {
-    pub const ALL: [KernelId; 14] = [
+    pub const ALL: [KernelId; 20] = [
         KernelId::UpdatePosition,
         KernelId::Border,
         KernelId::Gravity,
@@ -74,6 +93,12 @@ impl KernelId {
         KernelId::ContactSelect,
         KernelId::ElasticRotation,
         KernelId::ElasticProjection,
+        KernelId::LjV1,
+        KernelId::LjV2Native,
+        KernelId::LjV2Cas,
+        KernelId::LjKick,
+        KernelId::Drift,
+        KernelId::EnergyReduce,
         KernelId::CalibFma,
         KernelId::CalibCopy,
     ];
@@ -92,6 +117,12 @@ impl KernelId {
             KernelId::ContactSelect => "contact-select",
             KernelId::ElasticRotation => "elastic-rotation",
             KernelId::ElasticProjection => "elastic-projection",
+            KernelId::LjV1 => "lj-v1",
+            KernelId::LjV2Native => "lj-v2-native",
+            KernelId::LjV2Cas => "lj-v2-cas",
+            KernelId::LjKick => "lj-kick",
+            KernelId::Drift => "drift",
+            KernelId::EnergyReduce => "energy-reduce",
             KernelId::CalibFma => "calib-fma",
             KernelId::CalibCopy => "calib-copy",
         }
@@ -106,6 +137,8 @@ impl KernelId {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => "collision",
             KernelId::Freeze | KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => "response",
             KernelId::CalibFma | KernelId::CalibCopy => "calibration",
+            KernelId::LjV1 | KernelId::LjV2Native | KernelId::LjV2Cas => "lj",
+            KernelId::LjKick | KernelId::Drift | KernelId::EnergyReduce => "integrator",
             _ => "per-atom",
         }
     }
@@ -124,6 +157,12 @@ impl KernelId {
             KernelId::ContactSelect => "response: one matching round of the sequential contact scheme (pick the smallest approaching pair)",
             KernelId::ElasticRotation => "response: elastic exchange by the assignment's rotation matrix, per-atom contact lists",
             KernelId::ElasticProjection => "response: elastic exchange by projection on the line of centres, per-atom contact lists",
+            KernelId::LjV1 => "Lennard-Jones, all N(N-1) interactions, one thread per atom, tiles in workgroup memory",
+            KernelId::LjV2Native => "Lennard-Jones, symmetric N(N-1)/2, tile pairs, native f32 atomicAdd",
+            KernelId::LjV2Cas => "Lennard-Jones, symmetric N(N-1)/2, tile pairs, compare-exchange loop on u32 bits",
+            KernelId::LjKick => "integrator: speed += force * kick (Verlet half kick, or the assignment's k)",
+            KernelId::Drift => "integrator: pos += speed * dt, periodic wrap when the box is periodic",
+            KernelId::EnergyReduce => "per-workgroup sums of kinetic and potential energy (host adds them in f64)",
             KernelId::CalibFma => "calibration: f32 FMA issue rate (the compute ceiling, and the reference of compare)",
             KernelId::CalibCopy => "calibration: copy bandwidth (the memory ceiling)",
         }
@@ -143,6 +182,12 @@ impl KernelId {
             KernelId::ContactSelect => shader!("contact_select", ["common", "contacts"]),
             KernelId::ElasticRotation => shader!("elastic_rotation", ["common", "contacts", "elastic_common"]),
             KernelId::ElasticProjection => shader!("elastic_projection", ["common", "contacts", "elastic_common"]),
+            KernelId::LjV1 => shader!("lj_v1", ["common", "lj_common", "lj_force_plain"]),
+            KernelId::LjV2Native => shader!("lj_v2_native", ["common", "lj_common", "lj_v2_common"]),
+            KernelId::LjV2Cas => shader!("lj_v2_cas", ["common", "lj_common", "lj_v2_common"]),
+            KernelId::LjKick => shader!("lj_kick", ["common", "lj_force_plain"]),
+            KernelId::Drift => shader!("drift", ["common"]),
+            KernelId::EnergyReduce => shader!("energy_reduce", ["common"]),
             KernelId::CalibFma => shader!("calib_fma", ["common"]),
             KernelId::CalibCopy => shader!("calib_copy", ["common"]),
         }
@@ -163,6 +208,11 @@ impl KernelId {
             }
             KernelId::ContactSelect => &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
             KernelId::ElasticRotation | KernelId::ElasticProjection => &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
+            KernelId::LjV1 => &[PARAMS, POS, FORCE, EPOT],
+            KernelId::LjV2Native | KernelId::LjV2Cas => &[PARAMS, POS, FORCE, EPOT_ATOMIC],
+            KernelId::LjKick => &[PARAMS, SPEED, FORCE],
+            KernelId::Drift => &[PARAMS, POS, SPEED],
+            KernelId::EnergyReduce => &[PARAMS, SPEED, EPOT, PARTIALS],
             KernelId::CalibFma => &[PARAMS, SCRATCH_A],
             KernelId::CalibCopy => &[PARAMS, SCRATCH_A, SCRATCH_B],
         }
@@ -174,7 +224,8 @@ impl KernelId {
             KernelId::MoveVertices => Threads::VertexFloats,
             KernelId::Eating => Threads::Vertices,
             KernelId::CollisionV2 => Threads::HalfRows,
-            KernelId::CollisionV3 => Threads::TilePairs,
+            KernelId::CollisionV3 | KernelId::LjV2Native | KernelId::LjV2Cas => Threads::TilePairs,
+            KernelId::LjKick => Threads::SoaFloats,
             _ => Threads::Atoms,
         }
     }
@@ -187,7 +238,8 @@ impl KernelId {
     /// Bytes of workgroup memory one workgroup of `wg` threads uses.
     pub fn workgroup_bytes(self, wg: u32) -> u32 {
         match self {
-            KernelId::CollisionV3 => 16 * wg,
+            KernelId::CollisionV3 | KernelId::LjV1 | KernelId::EnergyReduce => 16 * wg,
+            KernelId::LjV2Native | KernelId::LjV2Cas => 32 * wg,
             _ => 0,
         }
     }
@@ -197,8 +249,28 @@ impl KernelId {
     pub fn allows_unchecked(self) -> bool {
         matches!(
             self,
-            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3
+            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 | KernelId::LjV1 | KernelId::LjV2Native | KernelId::LjV2Cas
         )
+    }
+
+    /// Pipeline-override options (beyond WG) the kernel's WGSL declares, as (name, bit in
+    /// `PipelineKey::options`).
+    pub fn overrides(self) -> &'static [(&'static str, u32)] {
+        match self {
+            KernelId::LjV1 | KernelId::LjV2Native | KernelId::LjV2Cas => &[
+                ("USE_CUTOFF", options::CUTOFF),
+                ("PERIODIC", options::PERIODIC),
+                ("WITH_ENERGY", options::ENERGY),
+                ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+            ],
+            KernelId::Drift => &[("PERIODIC", options::PERIODIC)],
+            _ => &[],
+        }
+    }
+
+    /// Whether the kernel accumulates into the force buffer with atomics (it must be cleared first).
+    pub fn accumulates_forces(self) -> bool {
+        matches!(self, KernelId::LjV2Native | KernelId::LjV2Cas)
     }
 
     /// Number of workgroups for a state of `n_atoms` atoms (`round_n` padded) at size `wg`.
@@ -206,6 +278,7 @@ impl KernelId {
         let wg = wg as u64;
         let n = n_atoms as u64;
         let threads = match self.threads() {
+            Threads::Atoms if matches!(self, KernelId::LjV1 | KernelId::EnergyReduce) => return n.div_ceil(wg).max(1),
             Threads::Atoms => n,
             Threads::SoaFloats => 3 * round_n as u64,
             Threads::VertexFloats => 3 * vpa as u64 * n,
@@ -230,7 +303,9 @@ pub fn parse_kernel_list(list: &str) -> Result<Vec<KernelId>, String> {
         if item.is_empty() {
             return Err(format!("empty kernel name in list {list:?}"));
         }
-        let is_bare_version = item.starts_with('v') && item[1..].chars().all(|c| c.is_ascii_digit()) && item.len() > 1;
+        // `v2` or `v2-cas`: a version (and variant) of the family named before it.
+        let version = item.strip_prefix('v').map(|rest| rest.split('-').next().unwrap_or(""));
+        let is_bare_version = version.is_some_and(|v| !v.is_empty() && v.chars().all(|c| c.is_ascii_digit()));
         let full = if is_bare_version {
             match &family {
                 Some(f) => format!("{f}-{item}"),
@@ -245,9 +320,10 @@ pub fn parse_kernel_list(list: &str) -> Result<Vec<KernelId>, String> {
                 KernelId::ALL.map(|k| k.name()).join(", ")
             )
         })?;
-        if let Some((fam, ver)) = full.rsplit_once('-') {
-            if ver.starts_with('v') {
-                family = Some(fam.to_string());
+        // The family is the name before its `-vK` part: collision-v3 -> collision, lj-v2-cas -> lj.
+        if let Some(pos) = full.find("-v") {
+            if full[pos + 2..].chars().next().is_some_and(|c| c.is_ascii_digit()) {
+                family = Some(full[..pos].to_string());
             }
         }
         if !out.contains(&id) {
@@ -255,4 +331,24 @@ pub fn parse_kernel_list(list: &str) -> Result<Vec<KernelId>, String> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kernel_lists_continue_the_family() {
+        assert_eq!(
+            parse_kernel_list("collision-v1,v2,v3").unwrap(),
+            vec![KernelId::CollisionV1, KernelId::CollisionV2, KernelId::CollisionV3]
+        );
+        assert_eq!(
+            parse_kernel_list("lj-v1,v2-native,v2-cas,collision-v3").unwrap(),
+            vec![KernelId::LjV1, KernelId::LjV2Native, KernelId::LjV2Cas, KernelId::CollisionV3]
+        );
+        assert!(parse_kernel_list("v2").unwrap_err().contains("no family"));
+        assert!(parse_kernel_list("collision-v9").unwrap_err().contains("collision-v9"));
+        assert!(parse_kernel_list("collision-v1,,v2").is_err());
+    }
 }

@@ -12,6 +12,14 @@ pub struct PipelineKey {
     pub kernel: KernelId,
     pub workgroup: u32,
     pub checks: ShaderChecks,
+    /// Bits of `kernels::options` for the kernel's compile-time overrides.
+    pub options: u32,
+}
+
+impl PipelineKey {
+    pub fn new(kernel: KernelId, workgroup: u32, checks: ShaderChecks) -> Self {
+        Self { kernel, workgroup, checks, options: 0 }
+    }
 }
 
 pub struct Pipelines {
@@ -81,6 +89,10 @@ impl Pipelines {
             beginning_of_pass_write_index: t.begin,
             end_of_pass_write_index: t.end,
         });
+        if key.kernel.accumulates_forces() {
+            encoder.clear_buffer(&state.force, 0, None);
+            encoder.clear_buffer(&state.epot, 0, None);
+        }
         if key.kernel.needs_speed_snapshot() {
             encoder.copy_buffer_to_buffer(&state.speed, 0, &state.speed_prev, 0, None);
         }
@@ -131,7 +143,21 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
                 .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
         },
     };
-    let constants = [("WG", key.workgroup as f64)];
+    if kernel == KernelId::LjV2Native && !ctx.caps.f32_atomics {
+        return Err(GpuError::Limit {
+            what: format!("kernel {}", kernel.name()),
+            limit: "feature SHADER_FLOAT32_ATOMIC (native f32 atomicAdd; use lj-v2-cas)",
+            needed: 1,
+            available: 0,
+        });
+    }
+    if kernel == KernelId::EnergyReduce && !key.workgroup.is_power_of_two() {
+        return Err(GpuError::Kernel { kernel: kernel.name().into(), message: format!("the tree reduction needs a power-of-two workgroup, not {}", key.workgroup) });
+    }
+    let mut constants = vec![("WG", key.workgroup as f64)];
+    for &(name, bit) in kernel.overrides() {
+        constants.push((name, if key.options & bit != 0 { 1.0 } else { 0.0 }));
+    }
     let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(&label),
         layout: None,

@@ -8,6 +8,9 @@ pub const MODULES: &[(&str, &str)] = &[
     ("pair_test", include_str!("../../shaders/pair_test.wgsl")),
     ("contacts", include_str!("../../shaders/contacts.wgsl")),
     ("elastic_common", include_str!("../../shaders/elastic_common.wgsl")),
+    ("lj_common", include_str!("../../shaders/lj_common.wgsl")),
+    ("lj_force_plain", include_str!("../../shaders/lj_force_plain.wgsl")),
+    ("lj_v2_common", include_str!("../../shaders/lj_v2_common.wgsl")),
 ];
 
 /// One kernel's WGSL: the shared modules it imports, then its own file.

@@ -40,7 +40,11 @@ impl Default for Camera {
     /// A three-quarter view from slightly above, which shows the floor, three faces of the
     /// box and depth ordering at once.
     fn default() -> Self {
-        Self { azimuth_deg: 35.0, elevation_deg: 24.0, zoom: 1.0 }
+        Self {
+            azimuth_deg: 35.0,
+            elevation_deg: 24.0,
+            zoom: 1.0,
+        }
     }
 }
 
@@ -77,7 +81,11 @@ fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn normalize(a: V3) -> V3 {
     scale(a, 1.0 / dot(a, a).sqrt())
@@ -107,9 +115,17 @@ impl Camera {
     /// Checks that the camera describes a view: finite angles, an elevation short of the
     /// poles, and a positive zoom no larger than [`MAX_ZOOM`].
     pub fn validate(&self) -> Result<(), RenderError> {
-        let bad = |message: String| Err(RenderError::BadOption { option: "camera", message });
+        let bad = |message: String| {
+            Err(RenderError::BadOption {
+                option: "camera",
+                message,
+            })
+        };
         if !self.azimuth_deg.is_finite() {
-            return bad(format!("azimuth {} degrees is not a finite number", self.azimuth_deg));
+            return bad(format!(
+                "azimuth {} degrees is not a finite number",
+                self.azimuth_deg
+            ));
         }
         if !self.elevation_deg.is_finite() || self.elevation_deg.abs() > MAX_ELEVATION_DEG {
             return bad(format!(
@@ -126,12 +142,25 @@ impl Camera {
     /// The view and projection that frame the box `min_ext`..`max_ext`, grown by `pad`
     /// (length units: the atom radius, so that atoms at the walls stay in the frame), in an
     /// image of `aspect` = width / height.
-    pub fn matrices(&self, min_ext: [f64; 3], max_ext: [f64; 3], pad: f64, aspect: f64) -> Result<CameraMatrices, RenderError> {
+    pub fn matrices(
+        &self,
+        min_ext: [f64; 3],
+        max_ext: [f64; 3],
+        pad: f64,
+        aspect: f64,
+    ) -> Result<CameraMatrices, RenderError> {
         self.validate()?;
-        let bad_box = |message: String| Err(RenderError::BadOption { option: "box", message });
+        let bad_box = |message: String| {
+            Err(RenderError::BadOption {
+                option: "box",
+                message,
+            })
+        };
         for c in 0..3 {
             if !(min_ext[c].is_finite() && max_ext[c].is_finite()) || min_ext[c] > max_ext[c] {
-                return bad_box(format!("min_ext {min_ext:?} .. max_ext {max_ext:?} is not a box"));
+                return bad_box(format!(
+                    "min_ext {min_ext:?} .. max_ext {max_ext:?} is not a box"
+                ));
             }
         }
         if !(aspect.is_finite() && aspect > 0.0) {
@@ -165,7 +194,9 @@ impl Camera {
             ];
             let rel = sub(p, center);
             let (x, y, z) = (dot(rel, right), dot(rel, up), dot(rel, back));
-            dist = dist.max(z + x.abs() / (tan_x * FRAME_FILL)).max(z + y.abs() / (tan_y * FRAME_FILL));
+            dist = dist
+                .max(z + x.abs() / (tan_x * FRAME_FILL))
+                .max(z + y.abs() / (tan_y * FRAME_FILL));
             corners.push(z);
         }
         dist = dist.max(diag * 0.5 + 1e-3);
@@ -181,7 +212,12 @@ impl Camera {
             [right[0] as f32, up[0] as f32, back[0] as f32, 0.0],
             [right[1] as f32, up[1] as f32, back[1] as f32, 0.0],
             [right[2] as f32, up[2] as f32, back[2] as f32, 0.0],
-            [-dot(right, eye) as f32, -dot(up, eye) as f32, -dot(back, eye) as f32, 1.0],
+            [
+                -dot(right, eye) as f32,
+                -dot(up, eye) as f32,
+                -dot(back, eye) as f32,
+                1.0,
+            ],
         ];
         // Zoom narrows the lens: the focal length grows by the zoom factor.
         let f = self.zoom as f64 / tan_y;

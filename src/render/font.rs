@@ -14,8 +14,11 @@ pub const LINE_H: u32 = GLYPH_H + 2;
 
 /// Drawn for characters the font lacks: a hollow box, so that a missing glyph is visible
 /// rather than silently dropped.
-pub const MISSING: [u8; 7] = [0b11111, 0b10001, 0b10001, 0b10001, 0b10001, 0b10001, 0b11111];
+pub const MISSING: [u8; 7] = [
+    0b11111, 0b10001, 0b10001, 0b10001, 0b10001, 0b10001, 0b11111,
+];
 
+#[rustfmt::skip]
 const GLYPHS: &[(char, [u8; 7])] = &[
     (' ', [0; 7]),
     ('0', [0b01110, 0b10001, 0b10011, 0b10101, 0b11001, 0b10001, 0b01110]),

@@ -27,7 +27,11 @@ impl Image {
     /// An image of one colour.
     pub fn filled(width: u32, height: u32, rgba: [u8; 4]) -> Self {
         let n = width as usize * height as usize;
-        Self { width, height, rgba: rgba.iter().copied().cycle().take(4 * n).collect() }
+        Self {
+            width,
+            height,
+            rgba: rgba.iter().copied().cycle().take(4 * n).collect(),
+        }
     }
 
     /// Checks that the pixel buffer matches the dimensions, so that a hand-built image
@@ -35,7 +39,10 @@ impl Image {
     fn check(&self) -> io::Result<()> {
         let expected = 4 * self.width as u64 * self.height as u64;
         if self.width == 0 || self.height == 0 {
-            return Err(invalid_input(format!("image is {}x{}: both sides must be at least 1", self.width, self.height)));
+            return Err(invalid_input(format!(
+                "image is {}x{}: both sides must be at least 1",
+                self.width, self.height
+            )));
         }
         if self.rgba.len() as u64 != expected {
             return Err(invalid_input(format!(
@@ -64,7 +71,9 @@ impl Image {
             return;
         }
         let i = 4 * (y as usize * self.width as usize + x as usize);
-        let Some(dst) = self.rgba.get_mut(i..i + 4) else { return };
+        let Some(dst) = self.rgba.get_mut(i..i + 4) else {
+            return;
+        };
         let a = rgba[3] as u32;
         for c in 0..3 {
             dst[c] = ((rgba[c] as u32 * a + dst[c] as u32 * (255 - a) + 127) / 255) as u8;
@@ -94,7 +103,9 @@ impl Image {
         encoder.set_depth(png::BitDepth::Eight);
         encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         let mut writer = encoder.write_header().map_err(|e| png_error(path, e))?;
-        writer.write_image_data(&self.rgba).map_err(|e| png_error(path, e))?;
+        writer
+            .write_image_data(&self.rgba)
+            .map_err(|e| png_error(path, e))?;
         writer.finish().map_err(|e| png_error(path, e))
     }
 
@@ -107,21 +118,31 @@ impl Image {
             .output_buffer_size()
             .ok_or_else(|| png_error(path, "image too large to decode"))?;
         let mut buf = vec![0u8; size];
-        let info = reader.next_frame(&mut buf).map_err(|e| png_error(path, e))?;
+        let info = reader
+            .next_frame(&mut buf)
+            .map_err(|e| png_error(path, e))?;
         buf.truncate(info.buffer_size());
         let rgba = match (info.color_type, info.bit_depth) {
             (png::ColorType::Rgba, png::BitDepth::Eight) => buf,
-            (png::ColorType::Rgb, png::BitDepth::Eight) => {
-                buf.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect()
-            }
+            (png::ColorType::Rgb, png::BitDepth::Eight) => buf
+                .chunks_exact(3)
+                .flat_map(|p| [p[0], p[1], p[2], 255])
+                .collect(),
             (c, d) => {
                 return Err(io::Error::new(
                     io::ErrorKind::InvalidData,
-                    format!("{}: {c:?} at {d:?} bits is not 8-bit RGB or RGBA", path.display()),
+                    format!(
+                        "{}: {c:?} at {d:?} bits is not 8-bit RGB or RGBA",
+                        path.display()
+                    ),
                 ))
             }
         };
-        let image = Image { width: info.width, height: info.height, rgba };
+        let image = Image {
+            width: info.width,
+            height: info.height,
+            rgba,
+        };
         image.check()?;
         Ok(image)
     }
@@ -138,12 +159,18 @@ impl Image {
         if !same_size {
             let w = self.width.max(other.width).max(1);
             let h = self.height.max(other.height).max(1);
-            return (w as usize * h as usize, Image::filled(w, h, [255, 0, 0, 255]));
+            return (
+                w as usize * h as usize,
+                Image::filled(w, h, [255, 0, 0, 255]),
+            );
         }
         let mut out = Vec::with_capacity(self.rgba.len());
         let mut count = 0;
         for (a, b) in self.rgba.chunks_exact(4).zip(other.rgba.chunks_exact(4)) {
-            let differs = a.iter().zip(b).any(|(x, y)| x.abs_diff(*y) > per_channel_tol);
+            let differs = a
+                .iter()
+                .zip(b)
+                .any(|(x, y)| x.abs_diff(*y) > per_channel_tol);
             if differs {
                 count += 1;
                 out.extend_from_slice(&[255, 0, 0, 255]);
@@ -153,7 +180,14 @@ impl Image {
                 out.extend_from_slice(&[faded, faded, faded, 255]);
             }
         }
-        (count, Image { width: self.width, height: self.height, rgba: out })
+        (
+            count,
+            Image {
+                width: self.width,
+                height: self.height,
+                rgba: out,
+            },
+        )
     }
 }
 
@@ -162,10 +196,13 @@ impl Image {
 /// the same size; an empty list is refused.
 pub fn write_apng(frames: &[Image], delay_ms: u16, path: &Path) -> io::Result<()> {
     let Some(first) = frames.first() else {
-        return Err(invalid_input("an animated PNG needs at least one frame".into()));
+        return Err(invalid_input(
+            "an animated PNG needs at least one frame".into(),
+        ));
     };
     for (i, f) in frames.iter().enumerate() {
-        f.check().map_err(|e| invalid_input(format!("frame {i}: {e}")))?;
+        f.check()
+            .map_err(|e| invalid_input(format!("frame {i}: {e}")))?;
         if (f.width, f.height) != (first.width, first.height) {
             return Err(invalid_input(format!(
                 "frame {i} is {}x{} but frame 0 is {}x{}; all frames of an animation must have one size",
@@ -173,17 +210,24 @@ pub fn write_apng(frames: &[Image], delay_ms: u16, path: &Path) -> io::Result<()
             )));
         }
     }
-    let count = u32::try_from(frames.len()).map_err(|_| invalid_input(format!("{} frames is too many", frames.len())))?;
+    let count = u32::try_from(frames.len())
+        .map_err(|_| invalid_input(format!("{} frames is too many", frames.len())))?;
     let file = BufWriter::new(File::create(path)?);
     let mut encoder = png::Encoder::new(file, first.width, first.height);
     encoder.set_color(png::ColorType::Rgba);
     encoder.set_depth(png::BitDepth::Eight);
     encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-    encoder.set_animated(count, 0).map_err(|e| png_error(path, e))?;
-    encoder.set_frame_delay(delay_ms, 1000).map_err(|e| png_error(path, e))?;
+    encoder
+        .set_animated(count, 0)
+        .map_err(|e| png_error(path, e))?;
+    encoder
+        .set_frame_delay(delay_ms, 1000)
+        .map_err(|e| png_error(path, e))?;
     let mut writer = encoder.write_header().map_err(|e| png_error(path, e))?;
     for f in frames {
-        writer.write_image_data(&f.rgba).map_err(|e| png_error(path, e))?;
+        writer
+            .write_image_data(&f.rgba)
+            .map_err(|e| png_error(path, e))?;
     }
     writer.finish().map_err(|e| png_error(path, e))
 }

@@ -23,23 +23,37 @@ const PAD: i64 = 3;
 /// The legend's lines for a frame: scene, atom count and step, and the kernels that define
 /// its physics (see [`kernel_summary`]).
 pub fn legend_lines(scene: &str, n_atoms: usize, step: u32, kernels: &[KernelId]) -> Vec<String> {
-    vec![scene.to_string(), format!("N={n_atoms} step {step}"), format!("kernels: {}", kernel_summary(kernels))]
+    vec![
+        scene.to_string(),
+        format!("N={n_atoms} step {step}"),
+        format!("kernels: {}", kernel_summary(kernels)),
+    ]
 }
 
 /// The kernels of a step plan beyond the ones every wall scene runs (border, update-position,
-/// move-vertices), joined by `+` (for example `collision-v3+freeze`), or `walls only` when
-/// there are none: the base kernels would crowd the legend without telling scenes apart.
+/// move-vertices), in order of first appearance and joined by `+`, a kernel that runs several
+/// times per step (as the elastic responses' matching rounds do) once with its count, for
+/// example `collision-v3+contact-select x6+elastic-rotation x6`; `walls only` when there are
+/// none. The base kernels would crowd the legend without telling scenes apart.
 pub fn kernel_summary(kernels: &[KernelId]) -> String {
-    let extra: Vec<&str> = kernels
-        .iter()
-        .filter(|k| !matches!(k, KernelId::Border | KernelId::UpdatePosition | KernelId::MoveVertices))
-        .map(|k| k.name())
-        .collect();
-    if extra.is_empty() {
-        "walls only".into()
-    } else {
-        extra.join("+")
+    let mut extra: Vec<(&str, usize)> = Vec::new();
+    for k in kernels {
+        if matches!(k, KernelId::Border | KernelId::UpdatePosition | KernelId::MoveVertices) {
+            continue;
+        }
+        match extra.iter_mut().find(|(name, _)| *name == k.name()) {
+            Some((_, count)) => *count += 1,
+            None => extra.push((k.name(), 1)),
+        }
     }
+    if extra.is_empty() {
+        return "walls only".into();
+    }
+    extra
+        .iter()
+        .map(|(name, count)| if *count > 1 { format!("{name} x{count}") } else { name.to_string() })
+        .collect::<Vec<_>>()
+        .join("+")
 }
 
 /// A short form of a speed for the key: up to three significant digits, exponent notation
@@ -82,7 +96,11 @@ pub fn wrap(line: &str, max_chars: usize) -> Vec<String> {
             .min(max_chars);
         let head: String = rest[..cut].iter().collect();
         out.push(head.trim_end().to_string());
-        rest = rest[cut..].iter().copied().skip_while(|c| *c == ' ').collect();
+        rest = rest[cut..]
+            .iter()
+            .copied()
+            .skip_while(|c| *c == ' ')
+            .collect();
     }
     if !rest.is_empty() || out.is_empty() {
         out.push(rest.into_iter().collect());
@@ -97,13 +115,19 @@ pub const SCALE_2_MIN_SIZE: (u32, u32) = (560, 400);
 /// Draws the legend panel onto `image`, in the top-left corner. Lines too wide for the image
 /// are wrapped, and whatever still does not fit is clipped at the image edge.
 pub fn draw_legend(image: &mut Image, lines: &[String], key: ColorKey) {
-    let scale: u32 = if image.width >= SCALE_2_MIN_SIZE.0 && image.height >= SCALE_2_MIN_SIZE.1 { 2 } else { 1 };
+    let scale: u32 = if image.width >= SCALE_2_MIN_SIZE.0 && image.height >= SCALE_2_MIN_SIZE.1 {
+        2
+    } else {
+        1
+    };
     let s = scale as i64;
     let usable = (image.width as i64 - 2 * MARGIN - 2 * PAD * s).max(ADVANCE as i64 * s);
     let max_chars = ((usable + s) / (ADVANCE as i64 * s)).max(1) as usize;
     let mut text: Vec<String> = lines.iter().flat_map(|l| wrap(l, max_chars)).collect();
     let key_line = match key {
-        ColorKey::Speed { min, max } => format!("speed {} - {}", format_speed(min), format_speed(max)),
+        ColorKey::Speed { min, max } => {
+            format!("speed {} - {}", format_speed(min), format_speed(max))
+        }
         // Two swatches of one glyph width each, drawn over the spaces reserved here.
         ColorKey::State => "   frozen    moving".to_string(),
     };
@@ -112,9 +136,20 @@ pub fn draw_legend(image: &mut Image, lines: &[String], key: ColorKey) {
     let bar_h = 3 * s;
     let widest = text.iter().map(|t| text_width(t, scale)).max().unwrap_or(0) as i64;
     let inner_w = widest.max(40 * s);
-    let inner_h = text.len() as i64 * line_h - 2 * s + if matches!(key, ColorKey::Speed { .. }) { bar_h + 2 * s } else { 0 };
+    let inner_h = text.len() as i64 * line_h - 2 * s
+        + if matches!(key, ColorKey::Speed { .. }) {
+            bar_h + 2 * s
+        } else {
+            0
+        };
     let (x0, y0) = (MARGIN, MARGIN);
-    image.blend_rect(x0, y0, inner_w + 2 * PAD * s, inner_h + 2 * PAD * s, palette::LEGEND_PANEL);
+    image.blend_rect(
+        x0,
+        y0,
+        inner_w + 2 * PAD * s,
+        inner_h + 2 * PAD * s,
+        palette::LEGEND_PANEL,
+    );
     let tx = x0 + PAD * s;
     let mut ty = y0 + PAD * s;
     for t in &text {
@@ -135,9 +170,21 @@ pub fn draw_legend(image: &mut Image, lines: &[String], key: ColorKey) {
             let adv = ADVANCE as i64 * s;
             let f = palette::FROZEN;
             let m = palette::MOVING;
-            image.blend_rect(tx + adv / 2, key_y, sw, GLYPH_H as i64 * s, [f[0], f[1], f[2], 255]);
+            image.blend_rect(
+                tx + adv / 2,
+                key_y,
+                sw,
+                GLYPH_H as i64 * s,
+                [f[0], f[1], f[2], 255],
+            );
             let moving_at = key_line.find("moving").unwrap_or(0) as i64 - 2;
-            image.blend_rect(tx + moving_at * adv + adv / 2, key_y, sw, GLYPH_H as i64 * s, [m[0], m[1], m[2], 255]);
+            image.blend_rect(
+                tx + moving_at * adv + adv / 2,
+                key_y,
+                sw,
+                GLYPH_H as i64 * s,
+                [m[0], m[1], m[2], 255],
+            );
         }
     }
 }

@@ -26,7 +26,9 @@ mod pipelines;
 
 use wgpu::util::DeviceExt;
 
-pub use camera::{mul, transform, Camera, CameraMatrices, Mat4, BASE_FOV_Y_DEG, MAX_ELEVATION_DEG, MAX_ZOOM};
+pub use camera::{
+    mul, transform, Camera, CameraMatrices, Mat4, BASE_FOV_Y_DEG, MAX_ELEVATION_DEG, MAX_ZOOM,
+};
 pub use font::{draw_text, glyph, text_width};
 pub use image::{write_apng, Image};
 pub use legend::{draw_legend, format_speed, kernel_summary, legend_lines, wrap, ColorKey};
@@ -135,7 +137,10 @@ pub enum RenderError {
     Gpu(#[from] GpuError),
     /// An option is out of range: bad input, exit code 2 in the CLI.
     #[error("render option {option}: {message}")]
-    BadOption { option: &'static str, message: String },
+    BadOption {
+        option: &'static str,
+        message: String,
+    },
     /// Sphere mode on a state without the mesh: bad input too.
     #[error(
         "sphere mode draws the sphere mesh, but this state of {n_atoms} atoms has none (its physics runs neither \
@@ -150,7 +155,10 @@ impl RenderError {
     /// True when the error comes from the caller's input rather than the GPU, so that the
     /// CLI can exit with code 2.
     pub fn is_input(&self) -> bool {
-        matches!(self, RenderError::BadOption { .. } | RenderError::NoMesh { .. })
+        matches!(
+            self,
+            RenderError::BadOption { .. } | RenderError::NoMesh { .. }
+        )
     }
 }
 
@@ -187,7 +195,9 @@ fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<u32, RenderEr
     if side > MAX_IMAGE_SIDE {
         return Err(RenderError::BadOption {
             option: "size",
-            message: format!("image size {width}x{height}: sides are limited to {MAX_IMAGE_SIDE} pixels"),
+            message: format!(
+                "image size {width}x{height}: sides are limited to {MAX_IMAGE_SIDE} pixels"
+            ),
         });
     }
     let limits = ctx.device.limits();
@@ -217,7 +227,11 @@ fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<u32, RenderEr
 impl Targets {
     fn new(ctx: &GpuContext, width: u32, height: u32, samples: u32) -> Result<Self, RenderError> {
         let padded_row = check_size(ctx, width, height)?;
-        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
         let texture = |label: &str, format, samples, usage| {
             ctx.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
@@ -237,10 +251,20 @@ impl Targets {
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         );
         let msaa_view = (samples > 1).then(|| {
-            texture("atoms:render:color-msaa", COLOR_FORMAT, samples, wgpu::TextureUsages::RENDER_ATTACHMENT)
-                .create_view(&Default::default())
+            texture(
+                "atoms:render:color-msaa",
+                COLOR_FORMAT,
+                samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+            .create_view(&Default::default())
         });
-        let depth = texture("atoms:render:depth", DEPTH_FORMAT, samples, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let depth = texture(
+            "atoms:render:depth",
+            DEPTH_FORMAT,
+            samples,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("atoms:render:readback"),
             size: padded_row as u64 * height as u64,
@@ -283,7 +307,11 @@ fn floor_cell(extent: f64) -> f64 {
     }
     let target = extent / 10.0;
     let p = 10f64.powf(target.log10().floor());
-    [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * p).find(|c| *c >= target).unwrap_or(10.0 * p)
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|c| *c >= target)
+        .unwrap_or(10.0 * p)
 }
 
 impl Renderer {
@@ -292,9 +320,16 @@ impl Renderer {
     pub fn new(ctx: &GpuContext, width: u32, height: u32) -> Result<Self, RenderError> {
         check_size(ctx, width, height)?;
         let supports = |f: wgpu::TextureFormat| {
-            ctx.adapter.get_texture_format_features(f).flags.sample_count_supported(MSAA_SAMPLES)
+            ctx.adapter
+                .get_texture_format_features(f)
+                .flags
+                .sample_count_supported(MSAA_SAMPLES)
         };
-        let samples = if supports(COLOR_FORMAT) && supports(DEPTH_FORMAT) { MSAA_SAMPLES } else { 1 };
+        let samples = if supports(COLOR_FORMAT) && supports(DEPTH_FORMAT) {
+            MSAA_SAMPLES
+        } else {
+            1
+        };
         let pipelines = RenderPipelines::new(ctx, samples)?;
         let targets = Targets::new(ctx, width, height, samples)?;
         let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -303,21 +338,29 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let normals: Vec<[f32; 4]> =
-            mesh::unit_sphere().iter().map(|n| [n[0] as f32, n[1] as f32, n[2] as f32, 0.0]).collect();
-        let normals = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("atoms:render:normals"),
-            contents: bytemuck::cast_slice(&normals),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        let normals: Vec<[f32; 4]> = mesh::unit_sphere()
+            .iter()
+            .map(|n| [n[0] as f32, n[1] as f32, n[2] as f32, 0.0])
+            .collect();
+        let normals = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("atoms:render:normals"),
+                contents: bytemuck::cast_slice(&normals),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
         let local = mesh::triangle_indices();
         let vpa = mesh::VERTICES_PER_ATOM as u32;
-        let chunk: Vec<u32> = (0..ATOMS_PER_CHUNK).flat_map(|a| local.iter().map(move |i| a * vpa + i)).collect();
-        let chunk_indices = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("atoms:render:sphere-indices"),
-            contents: bytemuck::cast_slice(&chunk),
-            usage: wgpu::BufferUsages::INDEX,
-        });
+        let chunk: Vec<u32> = (0..ATOMS_PER_CHUNK)
+            .flat_map(|a| local.iter().map(move |i| a * vpa + i))
+            .collect();
+        let chunk_indices = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("atoms:render:sphere-indices"),
+                contents: bytemuck::cast_slice(&chunk),
+                usage: wgpu::BufferUsages::INDEX,
+            });
         Ok(Self {
             samples,
             pipelines,
@@ -388,11 +431,21 @@ impl Renderer {
             view: cam.view,
             proj: cam.proj,
             eye: [cam.eye[0], cam.eye[1], cam.eye[2], 1.0],
-            light_world: [cam.light_world[0], cam.light_world[1], cam.light_world[2], 0.0],
+            light_world: [
+                cam.light_world[0],
+                cam.light_world[1],
+                cam.light_world[2],
+                0.0,
+            ],
             light_view: [cam.light_view[0], cam.light_view[1], cam.light_view[2], 0.0],
             min_ext: f32x4(min_ext),
             max_ext: f32x4(max_ext),
-            floor_rect: [min_ext[0] as f32, min_ext[2] as f32, max_ext[0] as f32, max_ext[2] as f32],
+            floor_rect: [
+                min_ext[0] as f32,
+                min_ext[2] as f32,
+                max_ext[0] as f32,
+                max_ext[2] as f32,
+            ],
             floor_info: [min_ext[1] as f32, floor_cell(extent) as f32, 0.0, 0.0],
             speed_map,
             viewport: [opts.width as f32, opts.height as f32, radius as f32, 0.0],
@@ -404,12 +457,16 @@ impl Renderer {
             floor_b: palette::unit(palette::FLOOR_B),
             ramp,
         };
-        ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        ctx.queue
+            .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
 
         let oom = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         self.encode(ctx, state, opts.mode)?;
-        let errors = [pollster::block_on(validation.pop()), pollster::block_on(oom.pop())];
+        let errors = [
+            pollster::block_on(validation.pop()),
+            pollster::block_on(oom.pop()),
+        ];
         if let Some(err) = errors.into_iter().flatten().next() {
             return Err(GpuError::Validation {
                 context: format!("atoms:render:{} of {n} atoms", opts.mode.name()),
@@ -425,9 +482,17 @@ impl Renderer {
     /// Refuses what the mode cannot draw: sphere mode without the mesh, or with more
     /// vertices than a draw's signed base vertex reaches; vertex-stage storage reads on an
     /// adapter without them.
-    fn check_mode(&self, ctx: &GpuContext, state: &GpuState, mode: RenderMode) -> Result<(), RenderError> {
+    fn check_mode(
+        &self,
+        ctx: &GpuContext,
+        state: &GpuState,
+        mode: RenderMode,
+    ) -> Result<(), RenderError> {
         let downlevel = ctx.adapter.get_downlevel_capabilities();
-        if !downlevel.flags.contains(wgpu::DownlevelFlags::VERTEX_STORAGE) {
+        if !downlevel
+            .flags
+            .contains(wgpu::DownlevelFlags::VERTEX_STORAGE)
+        {
             return Err(RenderError::NoVertexStorage {
                 mode: mode.name(),
                 detail: "the downlevel flag VERTEX_STORAGE is missing".into(),
@@ -446,12 +511,17 @@ impl Renderer {
         }
         if mode == RenderMode::Spheres {
             if !has_mesh(state) {
-                return Err(RenderError::NoMesh { n_atoms: state.n_atoms });
+                return Err(RenderError::NoMesh {
+                    n_atoms: state.n_atoms,
+                });
             }
             let vertices = state.n_atoms as u64 * state.vertices_per_atom as u64;
             if vertices > i32::MAX as u64 {
                 return Err(GpuError::Limit {
-                    what: format!("sphere mode for {} atoms ({vertices} mesh vertices)", state.n_atoms),
+                    what: format!(
+                        "sphere mode for {} atoms ({vertices} mesh vertices)",
+                        state.n_atoms
+                    ),
                     limit: "i32::MAX (a draw's base vertex); use point mode",
                     needed: vertices,
                     available: i32::MAX as u64,
@@ -464,18 +534,27 @@ impl Renderer {
 
     /// Records and submits the frame: floor, box outline, atoms, then the copy of the
     /// resolved colour target into the readback buffer.
-    fn encode(&self, ctx: &GpuContext, state: &GpuState, mode: RenderMode) -> Result<(), RenderError> {
-        let bind = |pipeline: &wgpu::RenderPipeline, label: &str, entries: &[(u32, &wgpu::Buffer)]| {
-            let entries: Vec<wgpu::BindGroupEntry> = entries
-                .iter()
-                .map(|&(binding, buffer)| wgpu::BindGroupEntry { binding, resource: buffer.as_entire_binding() })
-                .collect();
-            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(label),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries,
-            })
-        };
+    fn encode(
+        &self,
+        ctx: &GpuContext,
+        state: &GpuState,
+        mode: RenderMode,
+    ) -> Result<(), RenderError> {
+        let bind =
+            |pipeline: &wgpu::RenderPipeline, label: &str, entries: &[(u32, &wgpu::Buffer)]| {
+                let entries: Vec<wgpu::BindGroupEntry> = entries
+                    .iter()
+                    .map(|&(binding, buffer)| wgpu::BindGroupEntry {
+                        binding,
+                        resource: buffer.as_entire_binding(),
+                    })
+                    .collect();
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(label),
+                    layout: &pipeline.get_bind_group_layout(0),
+                    entries: &entries,
+                })
+            };
         let p = &self.pipelines;
         let floor_bg = bind(&p.floor, "atoms:render:bind:floor", &[(0, &self.uniforms)]);
         let lines_bg = bind(&p.lines, "atoms:render:bind:lines", &[(0, &self.uniforms)]);
@@ -497,8 +576,11 @@ impl Renderer {
             Some(msaa) => (msaa, Some(&t.color_view)),
             None => (&t.color_view, None),
         };
-        let mut encoder =
-            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:render:frame") });
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("atoms:render:frame"),
+            });
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("atoms:render:pass"),
@@ -507,13 +589,21 @@ impl Renderer {
                     depth_slice: None,
                     resolve_target,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0], g: bg[1], b: bg[2], a: 1.0 }),
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: bg[0],
+                            g: bg[1],
+                            b: bg[2],
+                            a: 1.0,
+                        }),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &t.depth_view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
@@ -534,7 +624,10 @@ impl Renderer {
                         pass.set_bind_group(0, &atoms_bg, &[]);
                         let vertex_bytes = n as u64 * state.vertices_per_atom as u64 * 12;
                         pass.set_vertex_buffer(0, state.vbo.slice(..vertex_bytes));
-                        pass.set_index_buffer(self.chunk_indices.slice(..), wgpu::IndexFormat::Uint32);
+                        pass.set_index_buffer(
+                            self.chunk_indices.slice(..),
+                            wgpu::IndexFormat::Uint32,
+                        );
                         let vpa = state.vertices_per_atom;
                         let mut first = 0u32;
                         while first < n {
@@ -563,7 +656,11 @@ impl Renderer {
                     rows_per_image: Some(t.height),
                 },
             },
-            wgpu::Extent3d { width: t.width, height: t.height, depth_or_array_layers: 1 },
+            wgpu::Extent3d {
+                width: t.width,
+                height: t.height,
+                depth_or_array_layers: 1,
+            },
         );
         ctx.queue.submit([encoder.finish()]);
         Ok(())
@@ -586,7 +683,11 @@ impl Renderer {
             };
             rgba.extend_from_slice(src);
         }
-        Ok(Image { width: t.width, height: t.height, rgba })
+        Ok(Image {
+            width: t.width,
+            height: t.height,
+            rgba,
+        })
     }
 }
 

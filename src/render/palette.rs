@@ -35,7 +35,11 @@ pub const LEGEND_TEXT: [u8; 4] = [24, 26, 32, 255];
 /// The ramp colour at `t` in 0..=1 (clamped), interpolated between the sRGB stops the way
 /// `ramp()` in `shaders/render_common.wgsl` does.
 pub fn ramp(t: f32) -> [u8; 3] {
-    let x = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * (RAMP.len() - 1) as f32;
+    let x = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    } * (RAMP.len() - 1) as f32;
     let i = (x.floor() as usize).min(RAMP.len() - 2);
     let f = x - i as f32;
     let mut out = [0u8; 3];
@@ -49,7 +53,12 @@ pub fn ramp(t: f32) -> [u8; 3] {
 
 /// An sRGB byte colour as 0..1 floats with alpha 1, the form the uniforms carry.
 pub fn unit(c: [u8; 3]) -> [f32; 4] {
-    [c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0, 1.0]
+    [
+        c[0] as f32 / 255.0,
+        c[1] as f32 / 255.0,
+        c[2] as f32 / 255.0,
+        1.0,
+    ]
 }
 
 /// Decodes one sRGB-encoded channel (0..1) to linear light, for the clear colour, which wgpu

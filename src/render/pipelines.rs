@@ -23,8 +23,14 @@ pub const RAMP_LEN: usize = super::palette::RAMP.len();
 /// The full WGSL source of each render shader module, as compiled: (name, source).
 pub fn shader_sources() -> Vec<(&'static str, String)> {
     vec![
-        ("render_spheres", format!("{COMMON_WGSL}\n{ATOMS_WGSL}\n{SPHERES_WGSL}")),
-        ("render_points", format!("{COMMON_WGSL}\n{ATOMS_WGSL}\n{POINTS_WGSL}")),
+        (
+            "render_spheres",
+            format!("{COMMON_WGSL}\n{ATOMS_WGSL}\n{SPHERES_WGSL}"),
+        ),
+        (
+            "render_points",
+            format!("{COMMON_WGSL}\n{ATOMS_WGSL}\n{POINTS_WGSL}"),
+        ),
         ("render_lines", format!("{COMMON_WGSL}\n{LINES_WGSL}")),
     ]
 }
@@ -77,10 +83,18 @@ pub fn mesh_front_face() -> Option<wgpu::FrontFace> {
     let mut ccw = 0usize;
     let mut cw = 0usize;
     for t in idx.chunks_exact(3) {
-        let [a, b, c] = [sphere[t[0] as usize], sphere[t[1] as usize], sphere[t[2] as usize]];
+        let [a, b, c] = [
+            sphere[t[0] as usize],
+            sphere[t[1] as usize],
+            sphere[t[2] as usize],
+        ];
         let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+        let n = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
         let centroid = [a[0] + b[0] + c[0], a[1] + b[1] + c[1], a[2] + b[2] + c[2]];
         let outward = n[0] * centroid[0] + n[1] * centroid[1] + n[2] * centroid[2];
         if outward > 0.0 {
@@ -110,37 +124,42 @@ fn pipeline(
     primitive: wgpu::PrimitiveState,
     samples: u32,
 ) -> wgpu::RenderPipeline {
-    ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some(stage.label),
-        layout: None,
-        vertex: wgpu::VertexState {
-            module: stage.module,
-            entry_point: Some(stage.vs),
-            compilation_options: Default::default(),
-            buffers,
-        },
-        primitive,
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::LessEqual),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
-        multisample: wgpu::MultisampleState { count: samples, mask: !0, alpha_to_coverage_enabled: false },
-        fragment: Some(wgpu::FragmentState {
-            module: stage.module,
-            entry_point: Some(stage.fs),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: COLOR_FORMAT,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    })
+    ctx.device
+        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(stage.label),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: stage.module,
+                entry_point: Some(stage.vs),
+                compilation_options: Default::default(),
+                buffers,
+            },
+            primitive,
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                mask: !0,
+                alpha_to_coverage_enabled: false,
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: stage.module,
+                entry_point: Some(stage.fs),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: COLOR_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
 }
 
 impl RenderPipelines {
@@ -152,10 +171,11 @@ impl RenderPipelines {
         let modules: Vec<wgpu::ShaderModule> = sources
             .iter()
             .map(|(name, src)| {
-                ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(&format!("atoms:render:{name}")),
-                    source: wgpu::ShaderSource::Wgsl(src.as_str().into()),
-                })
+                ctx.device
+                    .create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some(&format!("atoms:render:{name}")),
+                        source: wgpu::ShaderSource::Wgsl(src.as_str().into()),
+                    })
             })
             .collect();
         let (spheres_m, points_m, lines_m) = (&modules[0], &modules[1], &modules[2]);
@@ -167,16 +187,29 @@ impl RenderPipelines {
         };
         let floor = pipeline(
             ctx,
-            Stage { label: "atoms:render:floor", module: lines_m, vs: "vs_floor", fs: "fs_floor" },
+            Stage {
+                label: "atoms:render:floor",
+                module: lines_m,
+                vs: "vs_floor",
+                fs: "fs_floor",
+            },
             &[],
             tri(None, wgpu::FrontFace::Ccw),
             samples,
         );
         let lines = pipeline(
             ctx,
-            Stage { label: "atoms:render:lines", module: lines_m, vs: "vs_box", fs: "fs_line" },
+            Stage {
+                label: "atoms:render:lines",
+                module: lines_m,
+                vs: "vs_box",
+                fs: "fs_line",
+            },
             &[],
-            wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::LineList, ..Default::default() },
+            wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..Default::default()
+            },
             samples,
         );
         let (front, cull) = match mesh_front_face() {
@@ -186,18 +219,32 @@ impl RenderPipelines {
         let vbo_layout = wgpu::VertexBufferLayout {
             array_stride: 12,
             step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &[wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 0, shader_location: 0 }],
+            attributes: &[wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x3,
+                offset: 0,
+                shader_location: 0,
+            }],
         };
         let spheres = pipeline(
             ctx,
-            Stage { label: "atoms:render:spheres", module: spheres_m, vs: "vs_main", fs: "fs_main" },
+            Stage {
+                label: "atoms:render:spheres",
+                module: spheres_m,
+                vs: "vs_main",
+                fs: "fs_main",
+            },
             &[Some(vbo_layout)],
             tri(cull, front),
             samples,
         );
         let points = pipeline(
             ctx,
-            Stage { label: "atoms:render:points", module: points_m, vs: "vs_main", fs: "fs_main" },
+            Stage {
+                label: "atoms:render:points",
+                module: points_m,
+                vs: "vs_main",
+                fs: "fs_main",
+            },
             &[],
             tri(None, wgpu::FrontFace::Ccw),
             samples,
@@ -208,6 +255,11 @@ impl RenderPipelines {
                 message: err.to_string(),
             }));
         }
-        Ok(Self { floor, lines, spheres, points })
+        Ok(Self {
+            floor,
+            lines,
+            spheres,
+            points,
+        })
     }
 }

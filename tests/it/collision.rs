@@ -29,7 +29,7 @@ fn detect(pos: &[[f64; 3]], kernel: KernelId, wg: u32, checks: ShaderChecks) -> 
     };
     let mut state = GpuState::new(ctx, &soa, &desc).unwrap();
     let mut p = Pipelines::new();
-    dispatch_once(ctx, &mut p, &mut state, PipelineKey { kernel, workgroup: wg, checks }).unwrap();
+    dispatch_once(ctx, &mut p, &mut state, PipelineKey::new(kernel, wg, checks)).unwrap();
     Some(state.read_pairs(ctx).unwrap().expect("pair list does not overflow"))
 }
 

@@ -31,7 +31,7 @@ fn run(kernel: KernelId, pos: &[[f64; 3]], speed: &[[f64; 3]], with_mesh: bool, 
     let vbo_before = state.read_vbo(ctx).unwrap();
     state.params.step = step;
     let mut p = Pipelines::new();
-    dispatch_once(ctx, &mut p, &mut state, PipelineKey { kernel, workgroup: 64, checks: ShaderChecks::Checked }).unwrap();
+    dispatch_once(ctx, &mut p, &mut state, PipelineKey::new(kernel, 64, ShaderChecks::Checked)).unwrap();
     Some((state.read_soa(ctx).unwrap(), vbo_before, state.read_vbo(ctx).unwrap()))
 }
 
@@ -127,7 +127,7 @@ fn freeze_stops_exactly_the_flagged_atoms_and_clears_flags() {
     let mut state = GpuState::new(ctx, &soa, &desc(false)).unwrap();
     let mut p = Pipelines::new();
     // Atoms 0 and 2 are 0.25 apart (< 2r = 0.5): detection flags them, freeze stops them.
-    let key = |kernel| PipelineKey { kernel, workgroup: 64, checks: ShaderChecks::Checked };
+    let key = |kernel| PipelineKey::new(kernel, 64, ShaderChecks::Checked);
     dispatch_once(ctx, &mut p, &mut state, key(KernelId::CollisionV1)).unwrap();
     assert_eq!(state.read_flags(ctx).unwrap(), vec![1, 0, 1]);
     let mut enc = ctx.device.create_command_encoder(&Default::default());

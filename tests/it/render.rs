@@ -8,8 +8,8 @@
 use std::path::{Path, PathBuf};
 
 use atoms_bench::render::{
-    self, format_speed, glyph, legend_lines, mesh_front_face, shader_sources, wrap, write_apng, Camera, ColorBy,
-    FrameOptions, FrameUniforms, Image, RenderError, RenderMode, Renderer,
+    self, format_speed, glyph, legend_lines, mesh_front_face, shader_sources, wrap, write_apng,
+    Camera, ColorBy, FrameOptions, FrameUniforms, Image, RenderError, RenderMode, Renderer,
 };
 use atoms_bench::scene::{self, Physics, Response};
 use atoms_bench::sim::{SimOptions, Simulation};
@@ -34,7 +34,9 @@ const W: u32 = 320;
 const H: u32 = 240;
 
 fn golden_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("golden")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("golden")
 }
 
 fn failure_dir() -> PathBuf {
@@ -50,11 +52,17 @@ fn check_golden(name: &str, image: &Image) {
     if std::env::var(BLESS_ENV).is_ok_and(|v| v == "1") {
         std::fs::create_dir_all(golden_dir()).unwrap();
         image.write_png(&golden).unwrap();
-        eprintln!("BLESSED golden image {} ({BLESS_ENV}=1): look at it before committing", golden.display());
+        eprintln!(
+            "BLESSED golden image {} ({BLESS_ENV}=1): look at it before committing",
+            golden.display()
+        );
         return;
     }
     let expected = Image::read_png(&golden).unwrap_or_else(|e| {
-        panic!("golden image {} is missing or unreadable ({e}); write it with {BLESS_ENV}=1", golden.display())
+        panic!(
+            "golden image {} is missing or unreadable ({e}); write it with {BLESS_ENV}=1",
+            golden.display()
+        )
     });
     let (differing, diff) = image.diff(&expected, CHANNEL_TOLERANCE);
     if differing > MAX_DIFFERING_PIXELS {
@@ -76,7 +84,13 @@ fn check_golden(name: &str, image: &Image) {
 
 /// Loads `spec`, lets `physics` adjust its physics (elastic responses are not implemented,
 /// so scenes that declare one get `none` or `freeze`), runs `steps` steps and renders.
-fn render_scene(spec: &str, steps: u32, mode: RenderMode, color_by: ColorBy, physics: impl FnOnce(&mut Physics)) -> Option<Image> {
+fn render_scene(
+    spec: &str,
+    steps: u32,
+    mode: RenderMode,
+    color_by: ColorBy,
+    physics: impl FnOnce(&mut Physics),
+) -> Option<Image> {
     let ctx = gpu()?;
     let _g = gpu_lock();
     let mut scene = scene::load(spec, 1).unwrap();
@@ -94,7 +108,11 @@ fn render_scene(spec: &str, steps: u32, mode: RenderMode, color_by: ColorBy, phy
         legend: legend_lines(&scene.name, scene.n_atoms(), sim.step, &sim.kernels),
     };
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
-    Some(renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts).unwrap())
+    Some(
+        renderer
+            .render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts)
+            .unwrap(),
+    )
 }
 
 fn no_response(p: &mut Physics) {
@@ -103,7 +121,15 @@ fn no_response(p: &mut Physics) {
 
 #[test]
 fn golden_bounce_step_0() {
-    let Some(img) = render_scene("bounce", 0, RenderMode::Spheres, ColorBy::Speed, no_response) else { return };
+    let Some(img) = render_scene(
+        "bounce",
+        0,
+        RenderMode::Spheres,
+        ColorBy::Speed,
+        no_response,
+    ) else {
+        return;
+    };
     check_golden("bounce_step0", &img);
 }
 
@@ -113,13 +139,23 @@ fn golden_bounce_step_0() {
 #[test]
 fn golden_bounce_step_40() {
     let freeze = |p: &mut Physics| p.response = Response::Freeze;
-    let Some(img) = render_scene("bounce", 40, RenderMode::Spheres, ColorBy::State, freeze) else { return };
+    let Some(img) = render_scene("bounce", 40, RenderMode::Spheres, ColorBy::State, freeze) else {
+        return;
+    };
     check_golden("bounce_step40", &img);
 }
 
 #[test]
 fn golden_collide_step_30() {
-    let Some(img) = render_scene("collide", 30, RenderMode::Spheres, ColorBy::Speed, no_response) else { return };
+    let Some(img) = render_scene(
+        "collide",
+        30,
+        RenderMode::Spheres,
+        ColorBy::Speed,
+        no_response,
+    ) else {
+        return;
+    };
     check_golden("collide_step30", &img);
 }
 
@@ -128,13 +164,23 @@ fn golden_collide_step_30() {
 #[test]
 fn golden_collide_freeze_by_state() {
     let freeze = |p: &mut Physics| p.response = Response::Freeze;
-    let Some(img) = render_scene("collide", 40, RenderMode::Spheres, ColorBy::State, freeze) else { return };
+    let Some(img) = render_scene("collide", 40, RenderMode::Spheres, ColorBy::State, freeze) else {
+        return;
+    };
     check_golden("collide_freeze_state", &img);
 }
 
 #[test]
 fn golden_default_first_frame() {
-    let Some(img) = render_scene("default", 0, RenderMode::Spheres, ColorBy::Speed, no_response) else { return };
+    let Some(img) = render_scene(
+        "default",
+        0,
+        RenderMode::Spheres,
+        ColorBy::Speed,
+        no_response,
+    ) else {
+        return;
+    };
     check_golden("default_step0", &img);
 }
 
@@ -146,7 +192,15 @@ fn golden_gas_points() {
         p.response = Response::None;
         p.move_vertices = false;
     };
-    let Some(img) = render_scene("gas:n=20000", 0, RenderMode::Points, ColorBy::Speed, no_mesh) else { return };
+    let Some(img) = render_scene(
+        "gas:n=20000",
+        0,
+        RenderMode::Points,
+        ColorBy::Speed,
+        no_mesh,
+    ) else {
+        return;
+    };
     check_golden("gas20000_points", &img);
 }
 
@@ -162,9 +216,19 @@ fn rendering_the_same_state_twice_gives_identical_bytes() {
     sim.run(5).unwrap();
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
     for mode in [RenderMode::Spheres, RenderMode::Points] {
-        let opts = FrameOptions { width: W, height: H, mode, legend: vec!["twice".into()], ..Default::default() };
-        let a = renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts).unwrap();
-        let b = renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts).unwrap();
+        let opts = FrameOptions {
+            width: W,
+            height: H,
+            mode,
+            legend: vec!["twice".into()],
+            ..Default::default()
+        };
+        let a = renderer
+            .render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts)
+            .unwrap();
+        let b = renderer
+            .render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts)
+            .unwrap();
         assert_eq!(a.rgba.len(), (4 * W * H) as usize);
         assert!(a == b, "{mode:?}: two renders of one state differ");
     }
@@ -182,13 +246,40 @@ fn point_mode_and_sphere_mode_agree() {
     scene.set_physics(p);
     let sim = Simulation::new(ctx, &scene, SimOptions::default()).unwrap();
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
-    let opts = |mode| FrameOptions { width: W, height: H, mode, ..Default::default() };
-    let spheres = renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts(RenderMode::Spheres)).unwrap();
-    let points = renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts(RenderMode::Points)).unwrap();
+    let opts = |mode| FrameOptions {
+        width: W,
+        height: H,
+        mode,
+        ..Default::default()
+    };
+    let spheres = renderer
+        .render(
+            ctx,
+            &sim.state,
+            scene.min_ext,
+            scene.max_ext,
+            &opts(RenderMode::Spheres),
+        )
+        .unwrap();
+    let points = renderer
+        .render(
+            ctx,
+            &sim.state,
+            scene.min_ext,
+            scene.max_ext,
+            &opts(RenderMode::Points),
+        )
+        .unwrap();
     let (differing, _) = spheres.diff(&points, 48);
     let share = differing as f64 / (W * H) as f64;
-    eprintln!("spheres vs points: {differing} pixels ({:.2} %) differ by more than 48/255", 100.0 * share);
-    assert!(share < 0.03, "{differing} pixels differ between sphere and point mode");
+    eprintln!(
+        "spheres vs points: {differing} pixels ({:.2} %) differ by more than 48/255",
+        100.0 * share
+    );
+    assert!(
+        share < 0.03,
+        "{differing} pixels differ between sphere and point mode"
+    );
 }
 
 #[test]
@@ -203,9 +294,18 @@ fn resizing_between_frames_works() {
     let sim = Simulation::new(ctx, &s, SimOptions::default()).unwrap();
     let mut renderer = Renderer::new(ctx, 64, 64).unwrap();
     // 100 pixels is not a multiple of 64 (256 bytes per row): the copy needs row padding.
-    let opts = FrameOptions { width: 100, height: 37, ..Default::default() };
-    let img = renderer.render(ctx, &sim.state, s.min_ext, s.max_ext, &opts).unwrap();
-    assert_eq!((img.width, img.height, img.rgba.len()), (100, 37, 100 * 37 * 4));
+    let opts = FrameOptions {
+        width: 100,
+        height: 37,
+        ..Default::default()
+    };
+    let img = renderer
+        .render(ctx, &sim.state, s.min_ext, s.max_ext, &opts)
+        .unwrap();
+    assert_eq!(
+        (img.width, img.height, img.rgba.len()),
+        (100, 37, 100 * 37 * 4)
+    );
     assert_eq!(renderer.size(), (100, 37));
 }
 
@@ -219,18 +319,52 @@ fn bad_options_and_missing_mesh_are_errors_not_panics() {
     p.move_vertices = false;
     scene.set_physics(p);
     let sim = Simulation::new(ctx, &scene, SimOptions::default()).unwrap();
-    assert!(matches!(Renderer::new(ctx, 0, 10), Err(RenderError::BadOption { .. })));
-    assert!(matches!(Renderer::new(ctx, 100_000, 10), Err(RenderError::BadOption { .. })));
+    assert!(matches!(
+        Renderer::new(ctx, 0, 10),
+        Err(RenderError::BadOption { .. })
+    ));
+    assert!(matches!(
+        Renderer::new(ctx, 100_000, 10),
+        Err(RenderError::BadOption { .. })
+    ));
     let mut renderer = Renderer::new(ctx, 32, 32).unwrap();
-    let base = FrameOptions { width: 32, height: 32, mode: RenderMode::Points, ..Default::default() };
+    let base = FrameOptions {
+        width: 32,
+        height: 32,
+        mode: RenderMode::Points,
+        ..Default::default()
+    };
     let bad = [
-        FrameOptions { camera: Camera { zoom: 0.0, ..Camera::default() }, ..base.clone() },
-        FrameOptions { camera: Camera { elevation_deg: 95.0, ..Camera::default() }, ..base.clone() },
-        FrameOptions { camera: Camera { azimuth_deg: f32::NAN, ..Camera::default() }, ..base.clone() },
-        FrameOptions { width: 0, ..base.clone() },
+        FrameOptions {
+            camera: Camera {
+                zoom: 0.0,
+                ..Camera::default()
+            },
+            ..base.clone()
+        },
+        FrameOptions {
+            camera: Camera {
+                elevation_deg: 95.0,
+                ..Camera::default()
+            },
+            ..base.clone()
+        },
+        FrameOptions {
+            camera: Camera {
+                azimuth_deg: f32::NAN,
+                ..Camera::default()
+            },
+            ..base.clone()
+        },
+        FrameOptions {
+            width: 0,
+            ..base.clone()
+        },
     ];
     for opts in &bad {
-        let err = renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, opts).unwrap_err();
+        let err = renderer
+            .render(ctx, &sim.state, scene.min_ext, scene.max_ext, opts)
+            .unwrap_err();
         assert!(err.is_input(), "{err}");
         eprintln!("refused as expected: {err}");
     }
@@ -239,13 +373,20 @@ fn bad_options_and_missing_mesh_are_errors_not_panics() {
         .unwrap_err();
     assert!(err.is_input(), "inverted box: {err}");
     // This state has no sphere mesh: sphere mode says so, and the automatic choice avoids it.
-    let spheres = FrameOptions { mode: RenderMode::Spheres, ..base.clone() };
-    let err = renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, &spheres).unwrap_err();
+    let spheres = FrameOptions {
+        mode: RenderMode::Spheres,
+        ..base.clone()
+    };
+    let err = renderer
+        .render(ctx, &sim.state, scene.min_ext, scene.max_ext, &spheres)
+        .unwrap_err();
     assert!(matches!(err, RenderError::NoMesh { n_atoms: 2 }), "{err}");
     assert!(err.to_string().contains("point mode"), "{err}");
     assert_eq!(RenderMode::auto_for(&sim.state), RenderMode::Points);
     // After the errors the renderer still works.
-    renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, &base).unwrap();
+    renderer
+        .render(ctx, &sim.state, scene.min_ext, scene.max_ext, &base)
+        .unwrap();
 }
 
 /// The scale target: a million atoms in point mode. Ignored by default (a CPU
@@ -277,7 +418,11 @@ fn million_atoms_in_point_mode() {
     let mut img = None;
     for _ in 0..3 {
         let t = std::time::Instant::now();
-        img = Some(renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts).unwrap());
+        img = Some(
+            renderer
+                .render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts)
+                .unwrap(),
+        );
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let img = img.unwrap();
@@ -301,33 +446,53 @@ fn million_atoms_in_point_mode() {
     let mut background = 0;
     for y in cy - 50..cy + 50 {
         for x in cx - 50..cx + 50 {
-            if img.pixel(x, y).is_some_and(|p| p[..3] == render::BACKGROUND_SRGB) {
+            if img
+                .pixel(x, y)
+                .is_some_and(|p| p[..3] == render::BACKGROUND_SRGB)
+            {
                 background += 1;
             }
         }
     }
-    assert_eq!(background, 0, "background pixels in the middle of a million-atom frame");
+    assert_eq!(
+        background, 0,
+        "background pixels in the middle of a million-atom frame"
+    );
 }
 
 #[test]
 fn auto_mode_switches_to_points_above_the_threshold() {
     assert_eq!(RenderMode::auto(1), RenderMode::Spheres);
-    assert_eq!(RenderMode::auto(render::AUTO_SPHERES_MAX_ATOMS), RenderMode::Spheres);
-    assert_eq!(RenderMode::auto(render::AUTO_SPHERES_MAX_ATOMS + 1), RenderMode::Points);
+    assert_eq!(
+        RenderMode::auto(render::AUTO_SPHERES_MAX_ATOMS),
+        RenderMode::Spheres
+    );
+    assert_eq!(
+        RenderMode::auto(render::AUTO_SPHERES_MAX_ATOMS + 1),
+        RenderMode::Points
+    );
 }
 
 fn parse(name: &str, src: &str) -> naga::Module {
-    naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)))
+    naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)))
 }
 
 #[test]
 fn render_shaders_parse_and_validate() {
     for (name, src) in shader_sources() {
         let module = parse(name, &src);
-        let mut validator =
-            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
-        validator.validate(&module).unwrap_or_else(|e| panic!("{name} does not validate: {e:?}"));
-        assert!(module.entry_points.len() >= 2, "{name} has a vertex and a fragment entry point");
+        let mut validator = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        );
+        validator
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{name} does not validate: {e:?}"));
+        assert!(
+            module.entry_points.len() >= 2,
+            "{name} has a vertex and a fragment entry point"
+        );
     }
 }
 
@@ -335,11 +500,16 @@ fn render_shaders_parse_and_validate() {
 fn frame_uniforms_layout_matches_wgsl() {
     let (name, src) = &shader_sources()[0];
     let module = parse(name, src);
-    let (handle, ty) =
-        module.types.iter().find(|(_, t)| t.name.as_deref() == Some("Frame")).expect("struct Frame in render_common.wgsl");
+    let (handle, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("Frame"))
+        .expect("struct Frame in render_common.wgsl");
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
-    let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("Frame is not a struct") };
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("Frame is not a struct")
+    };
     let size = std::mem::size_of::<FrameUniforms>();
     assert_eq!(*span as usize, size, "size of Frame");
     assert_eq!(layouter[handle].size as usize, size);
@@ -347,8 +517,25 @@ fn frame_uniforms_layout_matches_wgsl() {
         ($($f:ident),*) => { [$((stringify!($f), std::mem::offset_of!(FrameUniforms, $f))),*] };
     }
     let host = offsets!(
-        view_proj, view, proj, eye, light_world, light_view, min_ext, max_ext, floor_rect, floor_info, speed_map,
-        viewport, counts, frozen_color, moving_color, line_color, floor_a, floor_b, ramp
+        view_proj,
+        view,
+        proj,
+        eye,
+        light_world,
+        light_view,
+        min_ext,
+        max_ext,
+        floor_rect,
+        floor_info,
+        speed_map,
+        viewport,
+        counts,
+        frozen_color,
+        moving_color,
+        line_color,
+        floor_a,
+        floor_b,
+        ramp
     );
     assert_eq!(members.len(), host.len(), "member count");
     for (m, (name, offset)) in members.iter().zip(host) {
@@ -361,7 +548,11 @@ fn frame_uniforms_layout_matches_wgsl() {
 /// every triangle clockwise; the renderer derives the winding, and this pins it down.
 #[test]
 fn mesh_triangles_have_one_winding() {
-    assert_eq!(mesh_front_face(), Some(wgpu::FrontFace::Cw), "triangle winding of mesh::triangle_indices");
+    assert_eq!(
+        mesh_front_face(),
+        Some(wgpu::FrontFace::Cw),
+        "triangle winding of mesh::triangle_indices"
+    );
 }
 
 #[test]
@@ -382,8 +573,16 @@ fn legend_helpers() {
     assert_eq!(format_speed(12.34), "12.3");
     assert_eq!(format_speed(1234.0), "1234");
     assert_eq!(format_speed(2.5e-5), "2.50e-5");
-    assert_eq!(wrap("kernels: collision-v3+freeze", 12), vec!["kernels:", "collision-v3", "+freeze"]);
+    assert_eq!(
+        wrap("kernels: collision-v3+freeze", 12),
+        vec!["kernels:", "collision-v3", "+freeze"]
+    );
     assert_eq!(wrap("short", 12), vec!["short"]);
+    use atoms_bench::kernels::KernelId as K;
+    let plan = [K::CollisionV3, K::Freeze, K::Border, K::UpdatePosition, K::MoveVertices];
+    assert_eq!(render::kernel_summary(&plan), "collision-v3+freeze");
+    assert_eq!(render::kernel_summary(&[K::Border, K::UpdatePosition]), "walls only");
+    assert_eq!(render::kernel_summary(&[K::Gravity, K::Freeze, K::Freeze, K::Border]), "gravity+freeze x2");
     assert_eq!(wrap("", 5), vec![""]);
     for piece in wrap("abcdefghijklmnopqrstuvwxyz", 7) {
         assert!(piece.chars().count() <= 7, "{piece}");
@@ -419,8 +618,11 @@ fn png_round_trip_diff_and_apng() {
     assert_eq!(actl.num_frames, 3);
     assert!(write_apng(&[], 80, &anim).is_err());
     assert!(write_apng(&[a.clone(), Image::filled(2, 2, [0; 4])], 80, &anim).is_err());
-    let broken = Image { width: 4, height: 4, rgba: vec![0; 3] };
+    let broken = Image {
+        width: 4,
+        height: 4,
+        rgba: vec![0; 3],
+    };
     assert!(broken.write_png(&dir.join("broken.png")).is_err());
     std::fs::remove_dir_all(&dir).ok();
 }
-

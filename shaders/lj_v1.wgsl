@@ -1,0 +1,67 @@
+// lj-v1: all N(N-1) interactions, one thread per atom, positions staged through tiles of WG
+// atoms in workgroup memory (as collision-v3 stages them). Thread i sums the force of every
+// j != i on i; each pair is computed twice in all (once per atom), so no thread ever writes
+// another atom's force and the result is deterministic. The self-interaction lives only in
+// the tile holding i, handled in a separate loop so the other tiles' loops have no test.
+// Slots past N hold a sentinel far away, whose force underflows to exactly 0; with periodic
+// boundaries the minimum image would fold the sentinel back into the box, so there the
+// tile's w component (1 valid, 0 padding) masks it instead.
+
+var<workgroup> tile: array<vec4<f32>, WG>;
+
+fn accumulate(pi: vec3<f32>, pj: vec4<f32>, acc: ptr<function, vec4<f32>>) {
+    let d = minimum_image(pi - pj.xyz);
+    let r2 = dot(d, d);
+    var fe = lj_pair(r2);
+    if (PERIODIC) {
+        // select, not a product: a folded sentinel can land at distance 0, where fe is inf.
+        fe = select(vec2<f32>(0.0), fe, pj.w > 0.0);
+    }
+    (*acc) = (*acc) + vec4<f32>(fe.x * d, fe.y);
+}
+
+@compute @workgroup_size(WG)
+fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
+        @builtin(local_invocation_index) local: u32) {
+    let ti = linear_group(wg_id, n_wg);
+    let n = params.n_atoms;
+    let i = ti * WG + local;
+    var pi = vec3<f32>(-3.0e18);
+    if (i < n) {
+        pi = load_pos(i);
+    }
+    var acc = vec4<f32>(0.0);
+    let n_tiles = params.n_tiles;
+    for (var t = 0u; t < n_tiles; t++) {
+        let j_load = t * WG + local;
+        workgroupBarrier();
+        if (j_load < n) {
+            tile[local] = vec4<f32>(load_pos(j_load), 1.0);
+        } else {
+            tile[local] = vec4<f32>(3.0e18, 3.0e18, 3.0e18, 0.0);
+        }
+        workgroupBarrier();
+        if (t == ti) {
+            for (var k = 0u; k < WG; k++) {
+                if (k != local) {
+                    accumulate(pi, tile[k], &acc);
+                }
+            }
+        } else {
+            for (var k = 0u; k < WG; k++) {
+                accumulate(pi, tile[k], &acc);
+            }
+        }
+    }
+    if (i >= n) {
+        return;
+    }
+    let r = params.round_n;
+    let f = params.lj_eps24 * acc.xyz;
+    force[i] = f.x;
+    force[i + r] = f.y;
+    force[i + 2u * r] = f.z;
+    if (WITH_ENERGY) {
+        epot[i] = 0.5 * params.lj_eps4 * acc.w;
+    }
+}
