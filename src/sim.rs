@@ -111,8 +111,9 @@ pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Resu
         k.push(opts.lj_kernel);
         k.push(KernelId::LjKick);
     }
-    if physics.boundary == Boundary::Periodic {
-        return Err(unsupported("periodic boundaries need the velocity Verlet integrator (its drift wraps positions)".into()));
+    let periodic = physics.boundary == Boundary::Periodic;
+    if periodic && physics.response != Response::None {
+        return Err(unsupported("collisions are not supported in a periodic box (the detection kernels have no minimum image)".into()));
     }
     if physics.gravity != 0.0 {
         k.push(KernelId::Gravity);
@@ -143,9 +144,14 @@ pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Resu
             }
         }
     }
-    k.push(KernelId::Border);
-    k.push(KernelId::UpdatePosition);
-    if physics.move_vertices {
+    if periodic {
+        // pos += speed (dt = 1 for this integrator), wrapped into the box.
+        k.push(KernelId::Drift);
+    } else {
+        k.push(KernelId::Border);
+        k.push(KernelId::UpdatePosition);
+    }
+    if physics.move_vertices && !periodic {
         k.push(KernelId::MoveVertices);
     }
     if physics.eating {

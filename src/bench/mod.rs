@@ -3,5 +3,6 @@
 pub mod compare;
 pub mod results;
 pub mod stats;
+pub mod study;
 pub mod sweep;
 pub mod timing;

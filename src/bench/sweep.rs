@@ -309,6 +309,10 @@ pub const LJ_CHECK_BUDGET: u64 = 1 << 28;
 /// sums of a dense liquid amplify it; 1e-3 flags real bugs (wrong pairs give O(1)).
 pub const LJ_REL_L2_TOLERANCE: f64 = 1e-3;
 
+/// Named tolerance of the largest force error relative to a pair's force scale 24 eps/sigma,
+/// used where the net forces nearly vanish.
+pub const LJ_ABS_TOLERANCE: f64 = 1e-4;
+
 /// Force check of an LJ kernel: one call against the f64 all-pairs twin on a capped subset
 /// (relative L2 error and the largest error on an atom), plus, for the atomics kernels, the
 /// run-to-run differences over NONDETERMINISM_RUNS calls.
@@ -342,7 +346,12 @@ fn check_lj(ctx: &GpuContext, cfg: &SweepConfig, key: PipelineKey, pipelines: &m
             100.0 * differing as f64 / total.max(1) as f64
         ));
     }
-    let ok = rel_l2.is_finite() && rel_l2 <= LJ_REL_L2_TOLERANCE;
+    // A perfect lattice (lj-liquid at t = 0) has zero net forces, where a relative error is
+    // meaningless: there the largest error must instead be small against one pair's force
+    // scale 24 eps / sigma.
+    let lj = sc.physics.lj.expect("checked above");
+    let abs_tol = LJ_ABS_TOLERANCE * 24.0 * lj.epsilon / lj.sigma;
+    let ok = rel_l2.is_finite() && (rel_l2 <= LJ_REL_L2_TOLERANCE || max_err <= abs_tol);
     Ok(Correctness {
         metric: "rel-l2".into(),
         ok,

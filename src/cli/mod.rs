@@ -3,6 +3,7 @@
 mod compare;
 mod list;
 mod run;
+mod study;
 mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -24,6 +25,8 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Compare two sweep results; exit 1 on a clear slowdown or worse correctness.
     Compare(compare::CompareArgs),
+    /// Run a stability study of the collision responses (singularity, tunnelling, clusters, sticking, all); write JSON.
+    Study(study::StudyArgs),
 }
 
 /// Marks errors caused by the user's input (exit code 2).
@@ -56,5 +59,6 @@ pub fn main() -> anyhow::Result<i32> {
         Command::Run(args) => run::run(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Compare(args) => compare::compare(args),
+        Command::Study(args) => study::study(args),
     }
 }

@@ -38,7 +38,10 @@ pub fn legend_lines(scene: &str, n_atoms: usize, step: u32, kernels: &[KernelId]
 pub fn kernel_summary(kernels: &[KernelId]) -> String {
     let mut extra: Vec<(&str, usize)> = Vec::new();
     for k in kernels {
-        if matches!(k, KernelId::Border | KernelId::UpdatePosition | KernelId::MoveVertices) {
+        if matches!(
+            k,
+            KernelId::Border | KernelId::UpdatePosition | KernelId::MoveVertices
+        ) {
             continue;
         }
         match extra.iter_mut().find(|(name, _)| *name == k.name()) {
@@ -51,7 +54,13 @@ pub fn kernel_summary(kernels: &[KernelId]) -> String {
     }
     extra
         .iter()
-        .map(|(name, count)| if *count > 1 { format!("{name} x{count}") } else { name.to_string() })
+        .map(|(name, count)| {
+            if *count > 1 {
+                format!("{name} x{count}")
+            } else {
+                name.to_string()
+            }
+        })
         .collect::<Vec<_>>()
         .join("+")
 }

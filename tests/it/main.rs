@@ -5,10 +5,12 @@
 mod cli;
 mod collision;
 mod elastic;
+mod lj;
 mod per_atom;
 mod render;
 mod scene;
 mod shaders;
+mod study;
 mod twins;
 
 use atoms_bench::gpu::{GpuContext, ALLOW_NO_GPU_ENV};

@@ -579,10 +579,22 @@ fn legend_helpers() {
     );
     assert_eq!(wrap("short", 12), vec!["short"]);
     use atoms_bench::kernels::KernelId as K;
-    let plan = [K::CollisionV3, K::Freeze, K::Border, K::UpdatePosition, K::MoveVertices];
+    let plan = [
+        K::CollisionV3,
+        K::Freeze,
+        K::Border,
+        K::UpdatePosition,
+        K::MoveVertices,
+    ];
     assert_eq!(render::kernel_summary(&plan), "collision-v3+freeze");
-    assert_eq!(render::kernel_summary(&[K::Border, K::UpdatePosition]), "walls only");
-    assert_eq!(render::kernel_summary(&[K::Gravity, K::Freeze, K::Freeze, K::Border]), "gravity+freeze x2");
+    assert_eq!(
+        render::kernel_summary(&[K::Border, K::UpdatePosition]),
+        "walls only"
+    );
+    assert_eq!(
+        render::kernel_summary(&[K::Gravity, K::Freeze, K::Freeze, K::Border]),
+        "gravity+freeze x2"
+    );
     assert_eq!(wrap("", 5), vec![""]);
     for piece in wrap("abcdefghijklmnopqrstuvwxyz", 7) {
         assert!(piece.chars().count() <= 7, "{piece}");
