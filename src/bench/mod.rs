@@ -4,5 +4,6 @@ pub mod compare;
 pub mod results;
 pub mod stats;
 pub mod study;
+pub mod study_lj;
 pub mod sweep;
 pub mod timing;

@@ -6,6 +6,7 @@ mod cli;
 mod collision;
 mod elastic;
 mod lj;
+mod study_lj;
 mod per_atom;
 mod render;
 mod scene;

@@ -1,0 +1,47 @@
+//! Small versions of the LJ stability studies: the measured quantities behave as the
+//! integrators' theory says, so the full studies' curves mean what the report says.
+
+use atoms_bench::bench::study_lj;
+
+use crate::{gpu, gpu_lock};
+
+fn points<'a>(doc: &'a serde_json::Value, name: &str) -> Vec<[f64; 2]> {
+    doc["series"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["name"] == name)
+        .unwrap_or_else(|| panic!("series {name} missing"))["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect()
+}
+
+#[test]
+fn energy_error_grows_with_dt_and_large_steps_blow_up() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let doc = study_lj::lj_stability(ctx, 256, 0.2, &[0.002, 0.01, 0.05], 1).unwrap();
+    let vv = points(&doc, "energy error, velocity Verlet");
+    assert!(vv.len() >= 2, "{vv:?}");
+    assert!(vv[0][1] < vv[1][1], "error at dt 0.002 ({}) below error at 0.01 ({})", vv[0][1], vv[1][1]);
+    let notes = doc["notes"].to_string();
+    println!("{notes}");
+    assert!(notes.contains("unstable") || vv.len() == 3, "dt = 0.05 is either recorded or reported unstable");
+}
+
+#[test]
+fn attraction_only_needs_the_collisions() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let doc = study_lj::lj_attraction(ctx, 300, 2000, 1).unwrap();
+    let with = points(&doc, "closest approach, with elastic collisions");
+    let without = points(&doc, "closest approach, without collisions");
+    println!("{}", doc["notes"]);
+    let last_with = with.last().unwrap()[1];
+    let min_without = without.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+    assert!(last_with > 0.25, "with collisions atoms stay near contact: {last_with}");
+    assert!(min_without < last_with, "without collisions atoms come closer ({min_without} vs {last_with})");
+}
