@@ -375,9 +375,9 @@ pub struct SingularityParams {
 }
 
 impl SingularityParams {
-    /// δ from 1e-1 down to 1e-8, three values per decade, 32 pairs each: 1408 atoms.
+    /// δ from 1e-1 down to 1e-8, three values per decade, 64 pairs each: 2816 atoms.
     pub fn standard(seed: u64) -> Self {
-        Self { deltas: log_range(1e-1, 1e-8, 3), pairs_per_delta: 32, speed: 0.03, seed }
+        Self { deltas: log_range(1e-1, 1e-8, 3), pairs_per_delta: 64, speed: 0.03, seed }
     }
 }
 
@@ -559,10 +559,15 @@ impl SingularityResult {
         let y_label = "largest relative speed error against f64";
         let mut rot = Series::new("rotation", x_label, y_label, true, true);
         let mut proj = Series::new("projection", x_label, y_label, true, true);
+        let y_median = "median relative speed error against f64";
+        let mut rot_med = Series::new("rotation, median", x_label, y_median, true, true);
+        let mut proj_med = Series::new("projection, median", x_label, y_median, true, true);
         let mut left_out = 0;
         for pt in &self.points {
             left_out += !rot.push(pt.delta_achieved, pt.rotation_max) as usize;
             left_out += !proj.push(pt.delta_achieved, pt.projection_max) as usize;
+            left_out += !rot_med.push(pt.delta_achieved, pt.rotation_median) as usize;
+            left_out += !proj_med.push(pt.delta_achieved, pt.projection_median) as usize;
         }
         let mut notes = vec![
             format!(
@@ -580,12 +585,6 @@ impl SingularityResult {
                 f32::EPSILON as f64 / 2.0
             ),
         ];
-        let med = |f: fn(&SingularityPoint) -> f64| self.points.iter().map(f).fold(0.0f64, f64::max);
-        notes.push(format!(
-            "Median over the pairs of each δ, at worst: rotation {:.2e}, projection {:.2e} (the series give the largest error of each δ).",
-            med(|q| q.rotation_median),
-            med(|q| q.projection_median)
-        ));
         if left_out > 0 {
             notes.push(format!("{left_out} points were not finite (NaN or infinite speeds) and are left out of the series."));
         }
@@ -600,13 +599,13 @@ impl SingularityResult {
         StudyOutcome {
             study: StudyName::Singularity,
             description: format!(
-                "The assignment's rotation matrix divides by 1 + x_i, which vanishes when the line of centres i points along −x. Isolated colliding pairs (centres {SINGULARITY_DISTANCE} apart, approaching, speeds about {} per step in random directions) were placed with δ = 1 + x_i from {:.0e} down to {:.0e} and random azimuths around −x. The real kernels ran once in f32 on the GPU (collision-v3, then one Jacobi pass of elastic-rotation or elastic-projection, so every pair exchanges exactly once), and the new speeds were compared with the same exchange evaluated in f64 on the same f32 inputs. The error of a pair is the largest deviation of its two new speeds divided by the pair's speed scale sqrt(|v_A|² + |v_B|²); each point is the largest error over the pairs of one δ.",
+                "The assignment's rotation matrix divides by 1 + x_i, which vanishes when the line of centres i points along −x. Isolated colliding pairs (centres {SINGULARITY_DISTANCE} apart, approaching, speeds about {} per step in random directions) were placed with δ = 1 + x_i from {:.0e} down to {:.0e} and random azimuths around −x. The real kernels ran once in f32 on the GPU (collision-v3, then one Jacobi pass of elastic-rotation or elastic-projection, so every pair exchanges exactly once), and the new speeds were compared with the same exchange evaluated in f64 on the same f32 inputs. The error of a pair is the largest deviation of its two new speeds divided by the pair's speed scale sqrt(|v_A|² + |v_B|²); the series give the largest and the median error over the pairs of each δ.",
                 p.speed,
                 p.deltas.iter().copied().fold(0.0, f64::max),
                 p.deltas.iter().copied().fold(f64::INFINITY, f64::min),
             ),
             parameters,
-            series: vec![rot, proj],
+            series: vec![rot, proj, rot_med, proj_med],
             notes,
         }
     }
@@ -627,9 +626,9 @@ pub struct TunnellingParams {
 }
 
 impl TunnellingParams {
-    /// s/(2r) = 0.1, 0.36, ..., 4.0 (16 values), 256 random-b and 64 head-on pairs each.
+    /// s/(2r) = 0.1, 0.36, ..., 4.0 (16 values), 1024 random-b and 256 head-on pairs each.
     pub fn standard(seed: u64) -> Self {
-        Self { ratios: (0..16).map(|k| 0.1 + 0.26 * k as f64).collect(), pairs: 256, head_on_pairs: 64, seed }
+        Self { ratios: (0..16).map(|k| 0.1 + 0.26 * k as f64).collect(), pairs: 1024, head_on_pairs: 256, seed }
     }
 }
 
@@ -857,14 +856,20 @@ impl ClustersParams {
             n_atoms: 4096,
             contacts: (0..8).map(|k| 0.1 * 80f64.powf(k as f64 / 7.0)).collect(),
             seed,
-            timing: Some(TimingSettings { warmup: 2, min_samples: 5, max_samples: 200, target_rel_noise: 0.01, budget_s: 0.4 }),
+            timing: Some(TimingSettings { warmup: 2, min_samples: 5, max_samples: 200, target_rel_noise: 0.01, budget_s: 0.6 }),
         }
     }
 }
 
+/// The runs of every density: the two schemes with the assignment's rotation (timed), and the
+/// sequential scheme with the projection, which separates the scheme's conservation error
+/// from the method's rounding.
+const CLUSTER_RUNS: [(ContactScheme, Method); 3] = [(ContactScheme::Sequential, Method::Rotation), (ContactScheme::Jacobi, Method::Rotation), (ContactScheme::Sequential, Method::Projection)];
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClusterPoint {
     pub scheme: ContactScheme,
+    pub method: Method,
     /// Number density of the gas, atoms per cubic length unit.
     pub density: f64,
     pub n_atoms: usize,
@@ -916,19 +921,16 @@ fn time_kernels(ctx: &GpuContext, settings: &TimingSettings, simulation: &Simula
     Ok((measured.samples.summary().map(|s| s.median), measured.method))
 }
 
-fn total_momentum(soa: &SoaState) -> V3 {
-    let s = sim::summarize(soa, 0);
-    s.momentum
-}
-
 /// Conservation error and cost of the multi-contact schemes as the contacts per atom grow.
 ///
 /// For each density, `gas:n=N,layout=random,density=D` (uniform centres, overlaps allowed) gets
-/// the elastic-rotation response; for each scheme one step's detection and response run on the
-/// GPU (no walls, no position update), and the read-back speeds give the change of total
+/// an elastic response; for each run of [`CLUSTER_RUNS`] one step's detection and response run
+/// on the GPU (no walls, no position update), and the read-back speeds give the change of total
 /// kinetic energy and momentum. Pairs of the detection's list that still approach after the
 /// response are unresolved: the sequential scheme leaves the ones its fixed number of rounds
-/// did not reach, the Jacobi pass those that its simultaneous impulses turned around wrongly.
+/// did not reach and those a later exchange of one of their atoms turned around (a contact is
+/// resolved at most once per step); the Jacobi pass leaves those its simultaneous impulses did
+/// not separate.
 pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, StudyError> {
     let study = StudyName::Clusters;
     if p.n_atoms < 2 || p.n_atoms > MAX_STUDY_ATOMS {
@@ -943,14 +945,15 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
     for &target in &p.contacts {
         let density = target / contact_volume();
         let spec = format!("gas:n={},layout=random,density={density}", p.n_atoms);
-        let mut scene = scene::load(&spec, p.seed).map_err(|source| StudyError::Scene { study: study.name(), spec: spec.clone(), source })?;
-        let mut physics = scene.physics;
-        physics.response = Response::ElasticRotation;
-        physics.move_vertices = false;
-        physics.gravity = 0.0;
-        scene.set_physics(physics);
+        let base = scene::load(&spec, p.seed).map_err(|source| StudyError::Scene { study: study.name(), spec: spec.clone(), source })?;
         let mut det_time = None;
-        for scheme in [ContactScheme::Sequential, ContactScheme::Jacobi] {
+        for (scheme, method) in CLUSTER_RUNS {
+            let mut scene = base.clone();
+            let mut physics = scene.physics;
+            physics.response = if method == Method::Rotation { Response::ElasticRotation } else { Response::ElasticProjection };
+            physics.move_vertices = false;
+            physics.gravity = 0.0;
+            scene.set_physics(physics);
             let opts = SimOptions { detection: KernelId::CollisionV3, contact_scheme: scheme, approach_test: true, ..SimOptions::default() };
             let mut simulation = Simulation::new(ctx, &scene, opts).map_err(sim_err(study, format!("creating the simulation of {spec}")))?;
             let kernels: Vec<KernelId> = simulation.kernels.iter().copied().filter(|k| matches!(k.family(), "collision" | "response")).collect();
@@ -974,34 +977,34 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                     elastic::approaching(widen(after.pos_of(i)), widen(after.pos_of(j)), widen(after.speed_of(i)), widen(after.speed_of(j)))
                 })
                 .count();
-            let (e0, e1) = (sim::summarize(&before, 0).kinetic_energy, sim::summarize(&after, 0).kinetic_energy);
-            let (p0, p1) = (total_momentum(&before), total_momentum(&after));
-            let time_ns = match &p.timing {
-                None => None,
-                Some(settings) => {
+            let (s0, s1) = (sim::summarize(&before, 0), sim::summarize(&after, 0));
+            let time_ns = match (&p.timing, method) {
+                (Some(settings), Method::Rotation) => {
                     let speed0 = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                         label: Some("atoms:study:speed0"),
                         contents: bytemuck::cast_slice(&before.speed),
                         usage: wgpu::BufferUsages::COPY_SRC,
                     });
-                    let (t, method) = time_kernels(ctx, settings, &simulation, &speed0, &kernels).map_err(sim_err(study, format!("timing {scheme:?} on {spec}")))?;
-                    timing_method = Some(method);
+                    let (t, m) = time_kernels(ctx, settings, &simulation, &speed0, &kernels).map_err(sim_err(study, format!("timing {} on {spec}", scheme_name(scheme))))?;
+                    timing_method = Some(m);
                     if scheme == ContactScheme::Sequential {
                         let detection: Vec<KernelId> = kernels.iter().copied().filter(|k| k.family() == "collision").collect();
                         det_time = time_kernels(ctx, settings, &simulation, &speed0, &detection).map_err(sim_err(study, format!("timing detection on {spec}")))?.0;
                     }
                     t
                 }
+                _ => None,
             };
             points.push(ClusterPoint {
                 scheme,
+                method,
                 density,
                 n_atoms: p.n_atoms,
                 pairs: pairs.len(),
                 pairs_from_twin: from_twin,
                 mean_contacts: 2.0 * pairs.len() as f64 / p.n_atoms as f64,
-                energy_change: (e1 - e0) / e0,
-                momentum_change: norm(sub(p1, p0)) / norm(p0),
+                energy_change: (s1.kinetic_energy - s0.kinetic_energy) / s0.kinetic_energy,
+                momentum_change: norm(sub(s1.momentum, s0.momentum)) / norm(s0.momentum),
                 unresolved,
                 dropped_contacts: dropped,
                 time_ns,
@@ -1013,9 +1016,9 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
 }
 
 impl ClustersResult {
-    /// The points of one scheme, in density order.
-    pub fn of(&self, scheme: ContactScheme) -> impl Iterator<Item = &ClusterPoint> {
-        self.points.iter().filter(move |q| q.scheme == scheme)
+    /// The points of one run, in density order.
+    pub fn of(&self, scheme: ContactScheme, method: Method) -> impl Iterator<Item = &ClusterPoint> {
+        self.points.iter().filter(move |q| q.scheme == scheme && q.method == method)
     }
 
     pub fn outcome(&self) -> StudyOutcome {
@@ -1024,12 +1027,15 @@ impl ClustersResult {
         let conservation = "relative change in one step";
         let fraction = "fraction of contacts";
         let time = "GPU time per call [ms]";
+        let label = |scheme: ContactScheme, method: Method| match method {
+            Method::Rotation => scheme_name(scheme).to_string(),
+            Method::Projection => format!("{}, projection", scheme_name(scheme)),
+        };
         let mut series = Vec::new();
-        let mut zero_notes = Vec::new();
         for (what, f) in [("energy", (|q: &ClusterPoint| q.energy_change.abs()) as fn(&ClusterPoint) -> f64), ("momentum", |q: &ClusterPoint| q.momentum_change)] {
-            for scheme in [ContactScheme::Sequential, ContactScheme::Jacobi] {
-                let mut s = Series::new(&format!("{what}, {}", scheme_name(scheme)), x_label, conservation, true, true);
-                for q in self.of(scheme) {
+            for (scheme, method) in CLUSTER_RUNS {
+                let mut s = Series::new(&format!("{what}, {}", label(scheme, method)), x_label, conservation, true, true);
+                for q in self.of(scheme, method) {
                     s.push(q.mean_contacts, f(q));
                 }
                 series.push(s);
@@ -1037,20 +1043,20 @@ impl ClustersResult {
         }
         for scheme in [ContactScheme::Sequential, ContactScheme::Jacobi] {
             let mut s = Series::new(&format!("unresolved, {}", scheme_name(scheme)), x_label, fraction, true, true);
-            for q in self.of(scheme) {
+            for q in self.of(scheme, Method::Rotation) {
                 s.push(q.mean_contacts, q.unresolved as f64 / q.pairs.max(1) as f64);
             }
             series.push(s);
         }
         let mut dropped = Series::new("dropped by the contact capacity", x_label, fraction, true, true);
-        for q in self.of(ContactScheme::Sequential) {
+        for q in self.of(ContactScheme::Sequential, Method::Rotation) {
             dropped.push(q.mean_contacts, q.dropped_contacts as f64 / (2 * q.pairs).max(1) as f64);
         }
         series.push(dropped);
         if self.points.iter().any(|q| q.time_ns.is_some()) {
             for scheme in [ContactScheme::Sequential, ContactScheme::Jacobi] {
                 let mut s = Series::new(scheme_name(scheme), x_label, time, true, true);
-                for q in self.of(scheme) {
+                for q in self.of(scheme, Method::Rotation) {
                     if let Some(t) = q.time_ns {
                         s.push(q.mean_contacts, t * 1e-6);
                     }
@@ -1058,37 +1064,29 @@ impl ClustersResult {
                 series.push(s);
             }
             let mut det = Series::new("detection alone", x_label, time, true, true);
-            for (q, (_, t)) in self.of(ContactScheme::Sequential).zip(&self.detection_ns) {
+            for (q, (_, t)) in self.of(ContactScheme::Sequential, Method::Rotation).zip(&self.detection_ns) {
                 if let Some(t) = t {
                     det.push(q.mean_contacts, t * 1e-6);
                 }
             }
             series.push(det);
         }
-        for s in &series {
-            let zeros = s.points.iter().filter(|pt| pt[1] == 0.0).count();
-            if zeros > 0 {
-                zero_notes.push(format!("`{}` is exactly 0 at {zeros} of its points.", s.name));
-            }
-        }
-        let signs = |scheme: ContactScheme| {
-            let v: Vec<String> = self.of(scheme).map(|q| format!("{:+.2e}", q.energy_change)).collect();
+        let signs = |scheme: ContactScheme, method: Method| {
+            let v: Vec<String> = self.of(scheme, method).map(|q| format!("{:+.2e}", q.energy_change)).collect();
             v.join(", ")
         };
-        let mut notes = vec![
-            format!("Signed energy changes ΔE/E per density, sequential: {}.", signs(ContactScheme::Sequential)),
-            format!("Signed energy changes ΔE/E per density, jacobi: {}.", signs(ContactScheme::Jacobi)),
-            format!(
-                "The sequential scheme runs {CONTACT_ROUNDS} matching rounds per step (contact-select + elastic-rotation each); the Jacobi scheme one elastic-rotation pass. Each atom keeps at most {} contacts; contacts beyond that are dropped and counted.",
-                crate::gpu::CONTACT_CAPACITY
-            ),
-        ];
+        let mut notes: Vec<String> = CLUSTER_RUNS.iter().map(|&(s, m)| format!("Signed energy change ΔE/E per density, {}: {}.", label(s, m), signs(s, m))).collect();
+        notes.push(format!(
+            "Series without a method name use the assignment's rotation. The sequential scheme runs {CONTACT_ROUNDS} matching rounds per step (contact-select + the elastic kernel each); the Jacobi scheme one elastic pass. Each atom keeps at most {} contacts; contacts beyond that are dropped and counted.",
+            crate::gpu::CONTACT_CAPACITY
+        ));
         if self.points.iter().any(|q| q.pairs_from_twin) {
-            notes.push("Where the GPU pair list overflowed its capacity, pairs and unresolved contacts were counted on the f64 twin's pair set of the same f32 positions.".into());
+            let at: Vec<String> = self.of(ContactScheme::Sequential, Method::Rotation).filter(|q| q.pairs_from_twin).map(|q| format!("{:.2}", q.mean_contacts)).collect();
+            notes.push(format!("The GPU pair list (capacity 4N) overflowed at {} contacts per atom; there, pairs and unresolved contacts were counted on the f64 twin's pair set of the same f32 positions.", at.join(", ")));
         }
         match (self.timing_method, &p.timing) {
             (Some(m), Some(t)) => notes.push(format!(
-                "Times: median of at least {} calls ({}), each call detection + the response kernels of one step, with the speeds restored before each call outside the timed passes.",
+                "Times: median of at least {} calls ({}), each call detection (collision-v3) + the response kernels of one step, the speeds restored before each call outside the timed passes.",
                 t.min_samples,
                 match m {
                     TimingMethod::GpuTimestamp => "GPU timestamps around the passes",
@@ -1097,21 +1095,27 @@ impl ClustersResult {
             )),
             _ => notes.push("Not timed.".into()),
         }
-        notes.extend(zero_notes);
+        for s in &series {
+            let zeros = s.points.iter().filter(|pt| pt[1] == 0.0).count();
+            if zeros > 0 {
+                notes.push(format!("`{}` is exactly 0 at {zeros} of its {} points.", s.name, s.points.len()));
+            }
+        }
         let mut parameters = serde_json::Map::new();
         param(&mut parameters, "seed", p.seed);
         param(&mut parameters, "n_atoms", p.n_atoms as u64);
         param(&mut parameters, "densities", serde_json::Value::from(self.detection_ns.iter().map(|d| d.0).collect::<Vec<f64>>()));
-        param(&mut parameters, "method", "elastic-rotation");
         param(&mut parameters, "contact_rounds", CONTACT_ROUNDS as u64);
+        param(&mut parameters, "contact_capacity", crate::gpu::CONTACT_CAPACITY as u64);
         param(&mut parameters, "detection", "collision-v3");
+        let contacts = || self.points.iter().map(|q| q.mean_contacts);
         StudyOutcome {
             study: StudyName::Clusters,
             description: format!(
-                "When an atom touches several others in one step, the contacts must be resolved without two threads writing one speed. The sequential scheme resolves them as a sequence of two-body collisions (matching rounds), which conserves kinetic energy; the Jacobi scheme applies every contact's impulse at once from the speeds at the start of the step, which conserves momentum pair by pair but not energy. Random gases of {} atoms (uniform centres, overlaps allowed) were generated at densities giving from {:.2} to {:.2} contacts per atom on average; for each scheme, one step's detection (collision-v3) and elastic-rotation response ran on the GPU, without walls or position update. Measured: the relative change of total kinetic energy and of total momentum, the fraction of contacts still approaching after the response, the fraction dropped by the per-atom contact capacity, and the GPU time of detection + response.",
+                "When an atom touches several others in one step, the contacts must be resolved without two threads writing one speed. The sequential scheme resolves them as a sequence of two-body collisions (matching rounds), which conserves kinetic energy; the Jacobi scheme applies every contact's impulse at once from the speeds at the start of the step, which conserves momentum pair by pair but not energy. Random gases of {} atoms (uniform centres, overlaps allowed) were generated at densities giving {:.2} to {:.2} contacts per atom on average. For each scheme, one step's detection (collision-v3) and elastic response (the assignment's rotation; the projection too for the sequential scheme) ran on the GPU, without walls or position update. Measured: the relative change of total kinetic energy and of total momentum, the fraction of contacts still approaching after the response, the fraction dropped by the per-atom contact capacity, and the GPU time of detection + response.",
                 p.n_atoms,
-                self.points.iter().map(|q| q.mean_contacts).fold(f64::INFINITY, f64::min),
-                self.points.iter().map(|q| q.mean_contacts).fold(0.0, f64::max),
+                contacts().fold(f64::INFINITY, f64::min),
+                contacts().fold(0.0, f64::max),
             ),
             parameters,
             series,

@@ -8,10 +8,10 @@ use super::results::{self, Correctness, Document, Point, Settings, Status, Timin
 use super::timing::{self, TimingSettings};
 use crate::cpu::{self, CpuState};
 use crate::gpu::{GpuContext, GpuError, GpuState, SoaState, StateDesc};
-use crate::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
+use crate::kernels::pipelines::{dispatch_once, PassTimestamps, PipelineKey, Pipelines};
 use crate::kernels::shader::ShaderChecks;
 use crate::kernels::KernelId;
-use crate::scene::{self, ATOM_RADIUS};
+use crate::scene::{self, Response, ATOM_RADIUS};
 
 /// FP32-pipe instructions one pair test costs at best: 3 subtractions, a multiply and two
 /// FMAs for d^2, one compare, and about two for the shared-memory read and the loop once
@@ -38,6 +38,8 @@ pub struct SweepConfig {
     pub out: PathBuf,
     pub resume: bool,
     pub command_line: Vec<String>,
+    /// Responses timed with the detection kernels (None: detection alone).
+    pub responses: Vec<Response>,
 }
 
 /// One point of the product, before it runs.
@@ -48,20 +50,50 @@ pub struct PointSpec {
     pub n_atoms: Option<u64>,
     pub workgroup: u32,
     pub checks: ShaderChecks,
+    /// For detection kernels: the response timed together with the detection (None: detection alone).
+    pub response: Response,
 }
 
 impl PointSpec {
-    pub fn id(&self) -> String {
-        format!("{}/{}/wg={}/{}", self.kernel.name(), self.scene, self.workgroup, self.checks)
+    /// The kernel's name in results: `collision-v3`, or `collision-v3+elastic-rotation` when a
+    /// response is timed with the detection.
+    pub fn kernel_name(&self) -> String {
+        match self.response {
+            Response::None => self.kernel.name().to_string(),
+            r => format!("{}+{}", self.kernel.name(), r),
+        }
     }
+
+    pub fn family(&self) -> &'static str {
+        match self.response {
+            Response::None => self.kernel.family(),
+            _ => "collision-response",
+        }
+    }
+
+    pub fn id(&self) -> String {
+        format!("{}/{}/wg={}/{}", self.kernel_name(), self.scene, self.workgroup, self.checks)
+    }
+}
+
+/// The response kernels of one step after detection, as `sim::plan_with` orders them.
+pub fn response_kernels(response: Response) -> Vec<KernelId> {
+    let elastic = match response {
+        Response::None => return Vec::new(),
+        Response::Freeze => return vec![KernelId::Freeze],
+        Response::ElasticRotation => KernelId::ElasticRotation,
+        Response::ElasticProjection => KernelId::ElasticProjection,
+    };
+    (0..crate::sim::CONTACT_ROUNDS).flat_map(|_| [KernelId::ContactSelect, elastic]).collect()
 }
 
 /// Expands the axes. Shader-check modes apply to kernels that allow unchecked modules; the
 /// calibration reference is always first so that `compare` can normalise by it.
 pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
-    let mut out = vec![PointSpec { kernel: KernelId::CalibFma, scene: "calibration".into(), n_atoms: None, workgroup: 256, checks: ShaderChecks::Checked }];
+    let calib = |kernel| PointSpec { kernel, scene: "calibration".into(), n_atoms: None, workgroup: 256, checks: ShaderChecks::Checked, response: Response::None };
+    let mut out = vec![calib(KernelId::CalibFma)];
     if cfg.kernels.iter().any(|k| k.family() == "per-atom") {
-        out.push(PointSpec { kernel: KernelId::CalibCopy, scene: "calibration".into(), n_atoms: None, workgroup: 256, checks: ShaderChecks::Checked });
+        out.push(calib(KernelId::CalibCopy));
     }
     let sizes: Vec<Option<u64>> = if cfg.atoms.is_empty() { vec![None] } else { cfg.atoms.iter().map(|&n| Some(n)).collect() };
     for &kernel in cfg.kernels.iter().filter(|k| k.family() != "calibration") {
@@ -70,12 +102,15 @@ pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
                 if checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {
                     continue;
                 }
-                for &n in &sizes {
-                    let scene = match n {
-                        Some(n) => scene::with_atom_count(&cfg.scene, n as usize)?,
-                        None => cfg.scene.clone(),
-                    };
-                    out.push(PointSpec { kernel, scene, n_atoms: n, workgroup: wg, checks });
+                let responses: &[Response] = if kernel.family() == "collision" { &cfg.responses } else { &[Response::None] };
+                for &response in responses {
+                    for &n in &sizes {
+                        let scene = match n {
+                            Some(n) => scene::with_atom_count(&cfg.scene, n as usize)?,
+                            None => cfg.scene.clone(),
+                        };
+                        out.push(PointSpec { kernel, scene, n_atoms: n, workgroup: wg, checks, response });
+                    }
                 }
             }
         }
@@ -135,8 +170,8 @@ pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeline
     let t0 = Instant::now();
     let mut point = Point {
         id: spec.id(),
-        kernel: spec.kernel.name().into(),
-        family: spec.kernel.family().into(),
+        kernel: spec.kernel_name(),
+        family: spec.family().into(),
         scene: spec.scene.clone(),
         n_atoms: spec.n_atoms.unwrap_or(0),
         workgroup: spec.workgroup,
@@ -226,11 +261,26 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
     };
     state.set_params(ctx, spec.workgroup, 0);
     let is_detection = spec.kernel.family() == "collision";
+    let response: Vec<PipelineKey> = response_kernels(spec.response).into_iter().map(|k| PipelineKey::new(k, spec.workgroup, ShaderChecks::Checked)).collect();
+    for k in &response {
+        pipelines.get(ctx, *k)?;
+    }
     let measured = timing::measure(ctx, &cfg.timing, cfg.wall_clock, |enc, ts| {
         if is_detection {
             state.encode_clear_detection(enc);
         }
-        pipelines.encode(ctx, enc, &state, key, ts)
+        if response.is_empty() {
+            return pipelines.encode(ctx, enc, &state, key, ts);
+        }
+        // Detection then the response passes: the start stamp on the first pass, the end
+        // stamp on the last.
+        let first = ts.map(|t| PassTimestamps { begin: t.begin, end: None, ..t });
+        pipelines.encode(ctx, enc, &state, key, first)?;
+        for (i, k) in response.iter().enumerate() {
+            let last = (i + 1 == response.len()).then(|| ts.map(|t| PassTimestamps { begin: None, end: t.end, ..t })).flatten();
+            pipelines.encode(ctx, enc, &state, *k, last)?;
+        }
+        Ok(())
     })?;
     let Some(sum) = measured.samples.summary() else {
         return Err(PointError::Fail(format!("no valid timing sample ({} invalid)", measured.n_invalid)));

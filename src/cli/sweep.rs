@@ -62,6 +62,10 @@ pub struct SweepArgs {
     pub wall_clock: bool,
     #[arg(long)]
     pub adapter: Option<String>,
+    /// Responses timed together with each detection kernel: none (detection alone), freeze,
+    /// elastic-rotation, elastic-projection; a list sweeps them.
+    #[arg(long, default_value = "none")]
+    pub response: String,
 }
 
 /// Parses `1k,4k,16k`, `1000,2000`, `2^10..2^20` (every power of two) or `2^10..2^20:2` (every
@@ -139,6 +143,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         out: args.out.clone(),
         resume: args.resume,
         command_line: std::env::args().collect(),
+        responses: parse_list("response", &args.response)?,
     };
     let specs = sweep::expand(&cfg)?;
     let ctx = GpuContext::new(args.adapter.as_deref())?;
@@ -189,7 +194,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         }
         doc.points.retain(|p| p.id != id);
         // Predict from the largest finished smaller size of the same variant.
-        let prefix = format!("{}/", spec.kernel.name());
+        let prefix = format!("{}/", spec.kernel_name());
         let suffix = format!("/wg={}/{}", spec.workgroup, spec.checks);
         let predicted = spec.n_atoms.and_then(|n| {
             doc.points
