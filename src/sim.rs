@@ -430,7 +430,7 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: 
                 KernelId::UpdatePosition => cpu::per_atom::update_position(twin),
                 KernelId::MoveVertices => cpu::per_atom::move_vertices(twin),
                 KernelId::Eating => cpu::per_atom::eating(twin, as_gpu(EATING_AMPLITUDE), EATING_PERIOD),
-                KernelId::LjV1 | KernelId::LjV2Native | KernelId::LjV2Cas => {
+                KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas => {
                     if let Some(cfg) = &lj {
                         twin.force = cpu::lj::forces(&twin.pos, cfg, usize::MAX).0;
                     }

@@ -1184,21 +1184,21 @@ pub fn sticking(ctx: &GpuContext, p: &StickingParams) -> Result<StickingResult, 
     for approach_test in [true, false] {
         let opts = SimOptions { detection: KernelId::CollisionV3, contact_scheme: ContactScheme::Sequential, approach_test, ..SimOptions::default() };
         let mut simulation = Simulation::new(ctx, &scene, opts).map_err(sim_err(study, format!("creating the simulation of {}", p.scene)))?;
-        let mut counts = Vec::new();
-        let mut step = 0;
-        while step < p.steps {
-            let skip = (p.every - 1).min(p.steps - step - 1);
-            if skip > 0 {
-                simulation.run(skip).map_err(sim_err(study, "running steps"))?;
-                step += skip;
-            }
-            simulation.run(1).map_err(sim_err(study, "running a step"))?;
+        // Steps 0, every, 2·every, ... and the last one; the steps in between run in one batch.
+        let mut targets: Vec<u32> = (0..p.steps).step_by(p.every as usize).collect();
+        if targets.last() != Some(&(p.steps - 1)) {
+            targets.push(p.steps - 1);
+        }
+        let mut counts = Vec::with_capacity(targets.len());
+        let mut next = 0;
+        for t in targets {
+            simulation.run(t + 1 - next).map_err(sim_err(study, format!("running steps {next} to {t}")))?;
+            next = t + 1;
             let n = match simulation.state.read_pairs(ctx).map_err(sim_err(study, "reading the pair list"))? {
                 Ok(pairs) => pairs.len() as u64,
                 Err(count) => count as u64,
             };
-            counts.push((step, n));
-            step += 1;
+            counts.push((t, n));
         }
         runs.push(counts);
     }

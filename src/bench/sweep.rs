@@ -148,7 +148,7 @@ pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f
         KernelId::Gravity => ("atom-steps".into(), nf, Some(8.0 * nf)),
         KernelId::Freeze => ("atom-steps".into(), nf, Some(4.0 * nf)),
         KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => ("atom-steps".into(), nf, None),
-        KernelId::LjV1 => ("pair-interactions".into(), nf * (nf - 1.0), None),
+        KernelId::LjV1 | KernelId::LjV1x2 => ("pair-interactions".into(), nf * (nf - 1.0), None),
         KernelId::LjV2Native | KernelId::LjV2Cas => ("pair-interactions".into(), nf * (nf - 1.0) / 2.0, None),
         KernelId::LjKick => ("atom-steps".into(), nf, Some(36.0 * nf)),
         KernelId::Drift => ("atom-steps".into(), nf, Some(36.0 * nf)),

@@ -45,6 +45,7 @@ pub enum KernelId {
     ElasticRotation,
     ElasticProjection,
     LjV1,
+    LjV1x2,
     LjV2Native,
     LjV2Cas,
     LjKick,
@@ -80,7 +81,7 @@ pub enum Threads {
 }
 
 impl KernelId {
-    pub const ALL: [KernelId; 20] = [
+    pub const ALL: [KernelId; 21] = [
         KernelId::UpdatePosition,
         KernelId::Border,
         KernelId::Gravity,
@@ -94,6 +95,7 @@ impl KernelId {
         KernelId::ElasticRotation,
         KernelId::ElasticProjection,
         KernelId::LjV1,
+        KernelId::LjV1x2,
         KernelId::LjV2Native,
         KernelId::LjV2Cas,
         KernelId::LjKick,
@@ -118,6 +120,7 @@ impl KernelId {
             KernelId::ElasticRotation => "elastic-rotation",
             KernelId::ElasticProjection => "elastic-projection",
             KernelId::LjV1 => "lj-v1",
+            KernelId::LjV1x2 => "lj-v1-x2",
             KernelId::LjV2Native => "lj-v2-native",
             KernelId::LjV2Cas => "lj-v2-cas",
             KernelId::LjKick => "lj-kick",
@@ -137,7 +140,7 @@ impl KernelId {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => "collision",
             KernelId::Freeze | KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => "response",
             KernelId::CalibFma | KernelId::CalibCopy => "calibration",
-            KernelId::LjV1 | KernelId::LjV2Native | KernelId::LjV2Cas => "lj",
+            KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas => "lj",
             KernelId::LjKick | KernelId::Drift | KernelId::EnergyReduce => "integrator",
             _ => "per-atom",
         }
@@ -158,6 +161,7 @@ impl KernelId {
             KernelId::ElasticRotation => "response: elastic exchange by the assignment's rotation matrix, per-atom contact lists",
             KernelId::ElasticProjection => "response: elastic exchange by projection on the line of centres, per-atom contact lists",
             KernelId::LjV1 => "Lennard-Jones, all N(N-1) interactions, one thread per atom, tiles in workgroup memory",
+            KernelId::LjV1x2 => "Lennard-Jones, all N(N-1) interactions, two atoms per thread (register blocking), tiles in workgroup memory",
             KernelId::LjV2Native => "Lennard-Jones, symmetric N(N-1)/2, tile pairs, native f32 atomicAdd",
             KernelId::LjV2Cas => "Lennard-Jones, symmetric N(N-1)/2, tile pairs, compare-exchange loop on u32 bits",
             KernelId::LjKick => "integrator: speed += force * kick (Verlet half kick, or the assignment's k)",
@@ -183,6 +187,7 @@ impl KernelId {
             KernelId::ElasticRotation => shader!("elastic_rotation", ["common", "contacts", "elastic_common"]),
             KernelId::ElasticProjection => shader!("elastic_projection", ["common", "contacts", "elastic_common"]),
             KernelId::LjV1 => shader!("lj_v1", ["common", "lj_common", "lj_force_plain"]),
+            KernelId::LjV1x2 => shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain"]),
             KernelId::LjV2Native => shader!("lj_v2_native", ["common", "lj_common", "lj_v2_common"]),
             KernelId::LjV2Cas => shader!("lj_v2_cas", ["common", "lj_common", "lj_v2_common"]),
             KernelId::LjKick => shader!("lj_kick", ["common", "lj_force_plain"]),
@@ -208,7 +213,7 @@ impl KernelId {
             }
             KernelId::ContactSelect => &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
             KernelId::ElasticRotation | KernelId::ElasticProjection => &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
-            KernelId::LjV1 => &[PARAMS, POS, FORCE, EPOT],
+            KernelId::LjV1 | KernelId::LjV1x2 => &[PARAMS, POS, FORCE, EPOT],
             KernelId::LjV2Native | KernelId::LjV2Cas => &[PARAMS, POS, FORCE, EPOT_ATOMIC],
             KernelId::LjKick => &[PARAMS, SPEED, FORCE],
             KernelId::Drift => &[PARAMS, POS, SPEED],
@@ -238,7 +243,7 @@ impl KernelId {
     /// Bytes of workgroup memory one workgroup of `wg` threads uses.
     pub fn workgroup_bytes(self, wg: u32) -> u32 {
         match self {
-            KernelId::CollisionV3 | KernelId::LjV1 | KernelId::EnergyReduce => 16 * wg,
+            KernelId::CollisionV3 | KernelId::LjV1 | KernelId::LjV1x2 | KernelId::EnergyReduce => 16 * wg,
             KernelId::LjV2Native | KernelId::LjV2Cas => 32 * wg,
             _ => 0,
         }
@@ -249,7 +254,7 @@ impl KernelId {
     pub fn allows_unchecked(self) -> bool {
         matches!(
             self,
-            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 | KernelId::LjV1 | KernelId::LjV2Native | KernelId::LjV2Cas
+            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 | KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas
         )
     }
 
@@ -257,7 +262,7 @@ impl KernelId {
     /// `PipelineKey::options`).
     pub fn overrides(self) -> &'static [(&'static str, u32)] {
         match self {
-            KernelId::LjV1 | KernelId::LjV2Native | KernelId::LjV2Cas => &[
+            KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas => &[
                 ("USE_CUTOFF", options::CUTOFF),
                 ("PERIODIC", options::PERIODIC),
                 ("WITH_ENERGY", options::ENERGY),
@@ -279,6 +284,7 @@ impl KernelId {
         let n = n_atoms as u64;
         let threads = match self.threads() {
             Threads::Atoms if matches!(self, KernelId::LjV1 | KernelId::EnergyReduce) => return n.div_ceil(wg).max(1),
+            Threads::Atoms if self == KernelId::LjV1x2 => return n.div_ceil(2 * wg).max(1),
             Threads::Atoms => n,
             Threads::SoaFloats => 3 * round_n as u64,
             Threads::VertexFloats => 3 * vpa as u64 * n,

@@ -16,7 +16,7 @@ use crate::{gpu, gpu_lock};
 /// Each force sums a few hundred terms of mixed sign; 1e-5 is about 100 f32 ulps.
 const REL_L2_SMALL_N: f64 = 1e-5;
 
-const FORCE_KERNELS: [KernelId; 3] = [KernelId::LjV1, KernelId::LjV2Native, KernelId::LjV2Cas];
+const FORCE_KERNELS: [KernelId; 4] = [KernelId::LjV1, KernelId::LjV1x2, KernelId::LjV2Native, KernelId::LjV2Cas];
 
 fn with_lj(spec: &str, lj: LjParams) -> Scene {
     let mut s = scene::load(spec, 2).unwrap();

@@ -65,6 +65,7 @@ fn check_golden(name: &str, image: &Image) {
         )
     });
     let (differing, diff) = image.diff(&expected, CHANNEL_TOLERANCE);
+    eprintln!("golden {name}: {differing} pixels beyond {CHANNEL_TOLERANCE}/255 (allowed {MAX_DIFFERING_PIXELS})");
     if differing > MAX_DIFFERING_PIXELS {
         let dir = failure_dir();
         std::fs::create_dir_all(&dir).unwrap();

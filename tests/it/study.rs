@@ -111,7 +111,7 @@ fn approach_test_keeps_overlaps_from_piling_up() {
     let (n0, n1) = (r.without_test[0].1, r.without_test.last().unwrap().1);
     println!("overlapping pairs, step 0 -> {}: with the approach test {w0} -> {w1}, without {n0} -> {n1}", r.with_test.last().unwrap().0);
     assert_eq!(w0, n0, "both runs start from the same state");
-    assert_eq!(r.with_test.len(), 20);
+    assert_eq!(r.with_test.len(), 21, "steps 0, 5, ..., 95 and 99");
     assert!(n0 > 50, "the gas starts with many overlaps: {n0}");
     assert!(n1 * 2 > n0, "without the test overlapping pairs stay together: {n0} -> {n1}");
     assert!(w1 * 4 < n1, "with the test the overlaps resolve: {w1} against {n1}");

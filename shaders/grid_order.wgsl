@@ -1,0 +1,27 @@
+// grid-order: makes the sorted order deterministic and reorders positions by cell. One thread
+// per slot s takes the atom i that the scatter put there, and counts the atoms of i's cell with
+// a smaller index: that count is i's place in its cell when the cell is sorted by index, so
+// slot cell_start[cell] + count gets atom i in sorted_index, and its position (length units,
+// w = 1) in sorted_pos. The result depends only on the positions, not on which thread won an
+// atomic. The count costs one pass over the cell per atom, O(k^2) per cell of k atoms, which is
+// cheaper than the 27-cell search that follows (it touches 27 cells of about k atoms each).
+
+@compute @workgroup_size(WG)
+fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
+        @builtin(local_invocation_index) local: u32) {
+    let s = linear_id(wg_id, n_wg, local);
+    if (s >= grid.n_atoms) {
+        return;
+    }
+    let i = unsorted[s];
+    let c = cell_of[i];
+    let first = cell_start[c];
+    let end = cell_start[c + 1u];
+    var before = 0u;
+    for (var t = first; t < end; t++) {
+        before = before + select(0u, 1u, unsorted[t] < i);
+    }
+    let slot = first + before;
+    sorted_index[slot] = i;
+    sorted_pos[slot] = vec4<f32>(load_pos(i), 1.0);
+}

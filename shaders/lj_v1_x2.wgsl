@@ -1,0 +1,82 @@
+// lj-v1-x2: lj-v1 with two atoms per thread (register blocking). A workgroup owns 2*WG atoms:
+// thread l holds atoms i0 = 2*WG*g + l and i1 = i0 + WG, and every position staged in the
+// tile is used twice per load, halving the workgroup-memory reads and the loop overhead per
+// interaction. Same sums as lj-v1 in the same order for each atom, so the same results.
+
+var<workgroup> tile: array<vec4<f32>, WG>;
+
+fn accumulate2(pi: vec3<f32>, pj: vec4<f32>, acc: ptr<function, vec4<f32>>) {
+    let d = minimum_image(pi - pj.xyz);
+    var fe = lj_pair(dot(d, d));
+    if (PERIODIC) {
+        fe = select(vec2<f32>(0.0), fe, pj.w > 0.0);
+    }
+    (*acc) = (*acc) + vec4<f32>(fe.x * d, fe.y);
+}
+
+fn store_result(i: u32, acc: vec4<f32>) {
+    let r = params.round_n;
+    let f = params.lj_eps24 * acc.xyz;
+    force[i] = f.x;
+    force[i + r] = f.y;
+    force[i + 2u * r] = f.z;
+    if (WITH_ENERGY) {
+        epot[i] = 0.5 * params.lj_eps4 * acc.w;
+    }
+}
+
+@compute @workgroup_size(WG)
+fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
+        @builtin(local_invocation_index) local: u32) {
+    let g = linear_group(wg_id, n_wg);
+    let n = params.n_atoms;
+    let i0 = 2u * WG * g + local;
+    let i1 = i0 + WG;
+    var p0 = vec3<f32>(-3.0e18);
+    var p1 = vec3<f32>(-3.0e18);
+    if (i0 < n) {
+        p0 = load_pos(i0);
+    }
+    if (i1 < n) {
+        p1 = load_pos(i1);
+    }
+    var acc0 = vec4<f32>(0.0);
+    var acc1 = vec4<f32>(0.0);
+    let n_tiles = (n + WG - 1u) / WG;
+    let own0 = 2u * g;
+    let own1 = own0 + 1u;
+    for (var t = 0u; t < n_tiles; t++) {
+        let j_load = t * WG + local;
+        workgroupBarrier();
+        if (j_load < n) {
+            tile[local] = vec4<f32>(load_pos(j_load), 1.0);
+        } else {
+            tile[local] = vec4<f32>(3.0e18, 3.0e18, 3.0e18, 0.0);
+        }
+        workgroupBarrier();
+        if (t == own0 || t == own1) {
+            // The tile holding i0 or i1: skip the self-interaction.
+            for (var k = 0u; k < WG; k++) {
+                let pj = tile[k];
+                if (!(t == own0 && k == local)) {
+                    accumulate2(p0, pj, &acc0);
+                }
+                if (!(t == own1 && k == local)) {
+                    accumulate2(p1, pj, &acc1);
+                }
+            }
+        } else {
+            for (var k = 0u; k < WG; k++) {
+                let pj = tile[k];
+                accumulate2(p0, pj, &acc0);
+                accumulate2(p1, pj, &acc1);
+            }
+        }
+    }
+    if (i0 < n) {
+        store_result(i0, acc0);
+    }
+    if (i1 < n) {
+        store_result(i1, acc1);
+    }
+}
