@@ -2,6 +2,7 @@
 
 mod compare;
 mod list;
+mod render;
 mod run;
 mod study;
 mod sweep;
@@ -25,6 +26,8 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Compare two sweep results; exit 1 on a clear slowdown or worse correctness.
     Compare(compare::CompareArgs),
+    /// Render one frame of a scene after some steps into a PNG.
+    Render(render::RenderArgs),
     /// Run a stability study of the collision responses (singularity, tunnelling, clusters, sticking, all); write JSON.
     Study(study::StudyArgs),
 }
@@ -60,5 +63,6 @@ pub fn main() -> anyhow::Result<i32> {
         Command::Sweep(args) => sweep::sweep(args),
         Command::Compare(args) => compare::compare(args),
         Command::Study(args) => study::study(args),
+        Command::Render(args) => render::render(args),
     }
 }

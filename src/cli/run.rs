@@ -53,6 +53,17 @@ pub struct RunArgs {
     /// Contact scheme of the elastic response: sequential or jacobi.
     #[arg(long, default_value = "sequential")]
     pub contact_scheme: crate::sim::ContactScheme,
+    /// Write a frame of the start, of every --every steps and of the end into this folder (frame_STEP.png).
+    #[arg(long)]
+    pub frames: Option<std::path::PathBuf>,
+    /// Steps between frames of --frames and --preview.
+    #[arg(long, default_value_t = 10)]
+    pub every: u32,
+    /// Write the same frames as one animated PNG (APNG).
+    #[arg(long)]
+    pub preview: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    pub frame: super::render::FrameArgs,
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<i32> {
@@ -113,6 +124,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
                 let (ke, pe) = simulation.energy()?;
                 energy_series.push((done, ke, pe));
             }
+        } else if args.frames.is_some() || args.preview.is_some() {
+            super::render::run_with_frames(&ctx, &mut simulation, &scene, args.steps, args.every, args.frames.as_deref(), args.preview.as_deref(), &args.frame)?;
         } else {
             simulation.run(args.steps)?;
         }

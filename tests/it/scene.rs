@@ -755,7 +755,7 @@ fn generator_errors_name_the_spec_and_key() {
         &[
             "'gas:n=10,dens=1'",
             "unknown key 'dens'",
-            "n, density, seed",
+            "n, density, layout, seed",
         ],
     );
     check_load_err(

@@ -52,6 +52,8 @@ fn params_struct_layout_matches_wgsl() {
         ("contact_capacity", std::mem::offset_of!(GpuParams, contact_capacity)),
         ("approach_test", std::mem::offset_of!(GpuParams, approach_test)),
         ("contact_scheme", std::mem::offset_of!(GpuParams, contact_scheme)),
+        ("pad1", std::mem::offset_of!(GpuParams, pad1)),
+        ("pad2", std::mem::offset_of!(GpuParams, pad2)),
         ("lj_sigma2", std::mem::offset_of!(GpuParams, lj_sigma2)),
         ("lj_eps24", std::mem::offset_of!(GpuParams, lj_eps24)),
         ("lj_eps4", std::mem::offset_of!(GpuParams, lj_eps4)),
@@ -61,8 +63,6 @@ fn params_struct_layout_matches_wgsl() {
         ("kick", std::mem::offset_of!(GpuParams, kick)),
         ("pad3", std::mem::offset_of!(GpuParams, pad3)),
         ("pad4", std::mem::offset_of!(GpuParams, pad4)),
-        ("pad1", std::mem::offset_of!(GpuParams, pad1)),
-        ("pad2", std::mem::offset_of!(GpuParams, pad2)),
     ];
     assert_eq!(members.len(), host.len(), "member count");
     for (m, (name, offset)) in members.iter().zip(host) {

@@ -1,4 +1,5 @@
-//! Serde model of the sweep result document (docs/results-schema.md, schema version 1).
+//! Serde model of the sweep result document (docs/results-schema.md, schema version 1) and of
+//! the study document (`atoms-bench study`, format in `src/bench/study.rs`).
 //!
 //! Reading is lenient: every field has a default, so that absent or `null` optional fields and
 //! unknown extra fields do not break the report. Only a document that is not JSON, or whose
@@ -190,12 +191,93 @@ pub struct Correctness {
     pub tolerance: Option<f64>,
 }
 
+/// A stability study (`kind == "study"`, written by `atoms-bench study`; its format is the doc
+/// comment of `src/bench/study.rs`). Read as leniently as a sweep.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct StudyDoc {
+    pub schema_version: Option<u64>,
+    /// `singularity`, `tunnelling`, `clusters`, `sticking`, or a study this report only
+    /// summarises.
+    #[serde(deserialize_with = "null_default")]
+    pub study: String,
+    #[serde(deserialize_with = "null_default")]
+    pub tool: Tool,
+    pub created_utc: Option<String>,
+    #[serde(deserialize_with = "null_default")]
+    pub host: Host,
+    #[serde(deserialize_with = "null_default")]
+    pub command_line: Vec<String>,
+    #[serde(deserialize_with = "null_default")]
+    pub adapter: Adapter,
+    pub wgpu_version: Option<String>,
+    #[serde(deserialize_with = "null_default")]
+    pub description: String,
+    /// The sizes and seed the study ran with; numbers, strings or lists.
+    #[serde(deserialize_with = "null_default")]
+    pub parameters: BTreeMap<String, serde_json::Value>,
+    #[serde(deserialize_with = "null_default")]
+    pub series: Vec<StudySeries>,
+    #[serde(deserialize_with = "null_default")]
+    pub notes: Vec<String>,
+}
+
+impl StudyDoc {
+    /// The series called `name`, if the document has one.
+    pub fn series(&self, name: &str) -> Option<&StudySeries> {
+        self.series.iter().find(|s| s.name == name)
+    }
+    /// A numeric parameter.
+    pub fn parameter(&self, key: &str) -> Option<f64> {
+        self.parameters.get(key).and_then(|v| v.as_f64())
+    }
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct StudySeries {
+    #[serde(deserialize_with = "null_default")]
+    pub name: String,
+    #[serde(deserialize_with = "null_default")]
+    pub x_label: String,
+    #[serde(deserialize_with = "null_default")]
+    pub y_label: String,
+    #[serde(deserialize_with = "null_default")]
+    pub x_log: bool,
+    #[serde(deserialize_with = "null_default")]
+    pub y_log: bool,
+    /// `[x, y]` pairs; a pair with a `null` or missing number is dropped.
+    #[serde(deserialize_with = "lenient_points")]
+    pub points: Vec<(f64, f64)>,
+}
+
+impl StudySeries {
+    /// y at exactly this x, if the series has a point there.
+    pub fn y_at(&self, x: f64) -> Option<f64> {
+        self.points.iter().find(|p| p.0 == x).map(|p| p.1)
+    }
+}
+
+fn lenient_points<'de, D: Deserializer<'de>>(de: D) -> Result<Vec<(f64, f64)>, D::Error> {
+    let v: Option<Vec<Option<Vec<Option<f64>>>>> = Option::deserialize(de)?;
+    Ok(v.unwrap_or_default()
+        .into_iter()
+        .flatten()
+        .filter_map(|p| match p.as_slice() {
+            [Some(x), Some(y)] if x.is_finite() && y.is_finite() => Some((*x, *y)),
+            _ => None,
+        })
+        .collect())
+}
+
 /// One file of `report/data/`.
 #[derive(Debug, Clone)]
 pub enum DataFile {
     /// A sweep document (no `kind` field, or `kind == "sweep"`).
     Sweep { file: String, doc: Box<SweepDoc> },
-    /// A document of another kind (e.g. a later study); listed, not drawn yet.
+    /// A stability study (`kind == "study"`).
+    Study { file: String, doc: Box<StudyDoc> },
+    /// A document of another kind; listed, not drawn yet.
     Other { file: String, kind: String },
 }
 
@@ -209,6 +291,14 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<DataFile> {
     match obj.get("kind") {
         None | Some(serde_json::Value::Null) => {}
         Some(serde_json::Value::String(k)) if k == "sweep" => {}
+        Some(serde_json::Value::String(k)) if k == "study" => {
+            let doc: StudyDoc = serde_json::from_value(value)
+                .with_context(|| format!("{file}: does not match the study document format"))?;
+            return Ok(DataFile::Study {
+                file: file.to_string(),
+                doc: Box::new(doc),
+            });
+        }
         Some(serde_json::Value::String(k)) => {
             return Ok(DataFile::Other {
                 file: file.to_string(),
@@ -288,7 +378,25 @@ mod tests {
 
     #[test]
     fn other_kinds_are_listed() {
-        let f = parse("s.json", br#"{"kind":"study","whatever":[1]}"#).unwrap();
-        assert!(matches!(f, DataFile::Other { ref kind, .. } if kind == "study"));
+        let f = parse("s.json", br#"{"kind":"lj-trace","whatever":[1]}"#).unwrap();
+        assert!(matches!(f, DataFile::Other { ref kind, .. } if kind == "lj-trace"));
+    }
+
+    #[test]
+    fn studies_parse_leniently() {
+        let f = parse(
+            "s.json",
+            br#"{"kind":"study","study":"singularity","whatever":[1],"adapter":null,
+                "series":[{"name":"rotation","x_log":true,"points":[[1e-1,2e-6],[null,3],[1e-2]]}]}"#,
+        )
+        .unwrap();
+        let DataFile::Study { doc, .. } = f else {
+            panic!("expected a study")
+        };
+        assert_eq!(doc.study, "singularity");
+        assert_eq!(doc.series[0].points, vec![(1e-1, 2e-6)]);
+        assert!(doc.series[0].x_log && !doc.series[0].y_log);
+        let e = parse("bad.json", br#"{"kind":"study","series":3}"#).unwrap_err();
+        assert!(format!("{e:#}").contains("bad.json"), "{e:#}");
     }
 }

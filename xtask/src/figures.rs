@@ -525,6 +525,38 @@ fn linear_ticks(hi: f64) -> (Vec<Tick>, Vec<f64>) {
     (major, minor)
 }
 
+/// Ticks of a linear axis over [lo, hi] with lo < 0 (study data may be signed; sweep data
+/// never is, and keeps [`linear_ticks`]).
+fn linear_ticks_signed(lo: f64, hi: f64) -> (Vec<Tick>, Vec<f64>) {
+    let raw = (hi - lo) / 6.0;
+    let e = raw.log10().floor() as i32;
+    let f = raw / 10f64.powi(e);
+    let s: i64 = if f <= 1.0 {
+        1
+    } else if f <= 2.0 {
+        2
+    } else if f <= 5.0 {
+        5
+    } else {
+        10
+    };
+    let step = s as f64 * 10f64.powi(e);
+    let mut major = Vec::new();
+    let mut minor = Vec::new();
+    let (k0, k1) = ((lo / step).ceil() as i64, (hi / step).floor() as i64);
+    for k in k0..=k1 {
+        major.push(Tick {
+            value: (k * s) as f64 * 10f64.powi(e),
+            label: fmt_dec_exp(k * s, e),
+        });
+        let mid = (k as f64 + 0.5) * step;
+        if mid <= hi {
+            minor.push(mid);
+        }
+    }
+    (major, minor)
+}
+
 struct AxisMap {
     scale: Scale,
     range: (f64, f64),
@@ -547,6 +579,17 @@ impl AxisMap {
             (min, max)
         };
         match scale {
+            Scale::Linear if min < 0.0 => {
+                let lo = min * 1.08;
+                let hi = if max > 0.0 { max * 1.08 } else { 0.0 };
+                let (major, minor) = linear_ticks_signed(lo, hi);
+                AxisMap {
+                    scale,
+                    range: (lo, hi),
+                    major,
+                    minor,
+                }
+            }
             Scale::Linear => {
                 let hi = if max > 0.0 { max * 1.08 } else { 1.0 };
                 let (major, minor) = linear_ticks(hi);
@@ -791,9 +834,11 @@ where
         } else {
             s.style.color.filled()
         };
-        chart.draw_series(pts.iter().map(|p| Circle::new(*p, 4, marker)))?;
+        // Long series (a study's time trace) get small markers, so that the line stays visible.
+        let radius = if pts.len() > 80 { 2 } else { 4 };
+        chart.draw_series(pts.iter().map(|p| Circle::new(*p, radius, marker)))?;
         if s.style.hollow {
-            chart.draw_series(pts.iter().map(|p| Circle::new(*p, 2, WHITE.filled())))?;
+            chart.draw_series(pts.iter().map(|p| Circle::new(*p, radius / 2, WHITE.filled())))?;
         }
     }
 
@@ -869,5 +914,8 @@ mod tests {
         assert_eq!(major.first().map(|t| t.label.as_str()), Some("2^10"));
         let (major, _) = linear_ticks(4.0e12);
         assert!(major.iter().any(|t| t.label == "2e12"));
+        let (major, _) = linear_ticks_signed(-1.3, 1.1);
+        let labels: Vec<&str> = major.iter().map(|t| t.label.as_str()).collect();
+        assert_eq!(labels, ["-1", "-0.5", "0", "0.5", "1"]);
     }
 }
