@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod cpu;
 pub mod gpu;
+pub mod grid;
 pub mod kernels;
 pub mod mesh;
 pub mod scene;

@@ -161,12 +161,60 @@ pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f
     }
 }
 
+/// Where `sweep --frames DIR` writes its sanity frames: the input of each scene and size
+/// once (`..._first.png`) and the state each point's kernel left behind (`..._last.png`).
+///
+/// Frames are drawn on a device of their own: on lavapipe, timestamp queries of a device that
+/// has rendered come back far too small (seen here: 24 us for a 23 ms detection), so the
+/// timed device never renders. Each frame copies the state across through the host.
+pub struct FrameSink {
+    pub ctx: GpuContext,
+    pub renderer: crate::render::Renderer,
+    pub dir: std::path::PathBuf,
+    pub seen: std::collections::HashSet<String>,
+}
+
+impl FrameSink {
+    fn file_name(s: &str) -> String {
+        s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect()
+    }
+
+    /// Renders `state` (points or spheres, chosen by N) with a legend naming what it shows.
+    fn write(&mut self, ctx: &GpuContext, state: &GpuState, sc: &scene::Scene, what: &str, name: &str) -> Result<(), String> {
+        let soa = state.read_soa(ctx).map_err(|e| e.to_string())?;
+        let n = soa.n_atoms;
+        let desc = StateDesc {
+            min_ext: sc.min_ext,
+            max_ext: sc.max_ext,
+            radius: ATOM_RADIUS,
+            gravity: 0.0,
+            with_mesh: crate::render::RenderMode::auto(n as u32) == crate::render::RenderMode::Spheres,
+            pair_capacity: 1,
+            eating_amplitude: 0.0,
+            eating_period: 1,
+            scratch_bytes: 0,
+        };
+        let copy = GpuState::new(&self.ctx, &soa, &desc).map_err(|e| e.to_string())?;
+        let ctx = &self.ctx;
+        let state = &copy;
+        let opts = crate::render::FrameOptions {
+            width: 480,
+            height: 360,
+            mode: crate::render::RenderMode::auto_for(state),
+            legend: vec![sc.name.clone(), format!("N={}", sc.n_atoms()), what.to_string()],
+            ..Default::default()
+        };
+        let img = self.renderer.render(ctx, state, sc.min_ext, sc.max_ext, &opts).map_err(|e| e.to_string())?;
+        img.write_png(&self.dir.join(format!("{}.png", Self::file_name(name)))).map_err(|e| e.to_string())
+    }
+}
+
 /// Twin pair sets by scene spec: every detection variant of a sweep runs on the same inputs,
 /// so the (expensive at large N) twin runs once per scene.
 pub type TwinCache = std::collections::HashMap<String, std::sync::Arc<cpu::collision::PairSets>>;
 
 /// Runs one point to a finished record; failures become records too, never panics.
-pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, predicted_s: Option<f64>) -> Point {
+pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, frames: Option<&mut FrameSink>, predicted_s: Option<f64>) -> Point {
     let t0 = Instant::now();
     let mut point = Point {
         id: spec.id(),
@@ -190,7 +238,7 @@ pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeline
             return point;
         }
     }
-    match run_point_inner(ctx, cfg, spec, pipelines, twins, &mut point) {
+    match run_point_inner(ctx, cfg, spec, pipelines, twins, frames, &mut point) {
         Ok(()) => {}
         Err(PointError::Skip(reason)) => {
             point.status = Status::Skipped;
@@ -221,7 +269,8 @@ impl From<GpuError> for PointError {
     }
 }
 
-fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, point: &mut Point) -> Result<(), PointError> {
+fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, mut frames: Option<&mut FrameSink>, point: &mut Point) -> Result<(), PointError> {
+    let mut frame_scene = None;
     let mut key = PipelineKey::new(spec.kernel, spec.workgroup, spec.checks);
     let mut state = if spec.kernel.family() == "calibration" {
         calibration_state(ctx, spec.kernel, pipelines, key)?
@@ -257,6 +306,14 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
             check_point(ctx, cfg, spec, key, pipelines, twins, &mut state, &soa, twin, desc.gravity)?
         });
         state.write_soa(ctx, &soa);
+        if let Some(f) = frames.as_deref_mut() {
+            if f.seen.insert(spec.scene.clone()) {
+                if let Err(e) = f.write(ctx, &state, &sc, "input (first state)", &format!("{}_first", spec.scene)) {
+                    eprintln!("warning: sanity frame of {} not written: {e}", spec.scene);
+                }
+            }
+        }
+        frame_scene = Some(sc);
         state
     };
     state.set_params(ctx, spec.workgroup, 0);
@@ -282,6 +339,12 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
         }
         Ok(())
     })?;
+    if let (Some(f), Some(sc)) = (frames.as_deref_mut(), &frame_scene) {
+        let what = format!("after {} calls of {}", cfg.timing.warmup as usize + measured.samples.len(), spec.kernel_name());
+        if let Err(e) = f.write(ctx, &state, sc, &what, &format!("{}_last", spec.id())) {
+            eprintln!("warning: sanity frame of {} not written: {e}", spec.id());
+        }
+    }
     let Some(sum) = measured.samples.summary() else {
         return Err(PointError::Fail(format!("no valid timing sample ({} invalid)", measured.n_invalid)));
     };

@@ -62,6 +62,9 @@ pub struct SweepArgs {
     pub wall_clock: bool,
     #[arg(long)]
     pub adapter: Option<String>,
+    /// Write sanity frames (PNG) of each scene's input and of each point's final state here.
+    #[arg(long)]
+    pub frames: Option<PathBuf>,
     /// Responses timed together with each detection kernel: none (detection alone), freeze,
     /// elastic-rotation, elastic-projection; a list sweeps them.
     #[arg(long, default_value = "none")]
@@ -185,6 +188,15 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     );
     let mut pipelines = Pipelines::new();
     let mut twins = sweep::TwinCache::new();
+    let mut frames = match &args.frames {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            let render_ctx = GpuContext::new(args.adapter.as_deref())?;
+            let renderer = crate::render::Renderer::new(&render_ctx, 480, 360).map_err(|e| anyhow::anyhow!("renderer: {e}"))?;
+            Some(sweep::FrameSink { ctx: render_ctx, renderer, dir: dir.clone(), seen: Default::default() })
+        }
+        None => None,
+    };
     for spec in &specs {
         let id = spec.id();
         bar.set_message(id.clone());
@@ -203,7 +215,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
                 .max_by_key(|p| p.n_atoms)
                 .and_then(|p| sweep::predict(p, spec.kernel, n))
         });
-        let point = sweep::run_point(&ctx, &cfg, spec, &mut pipelines, &mut twins, predicted);
+        let point = sweep::run_point(&ctx, &cfg, spec, &mut pipelines, &mut twins, frames.as_mut(), predicted);
         if point.status != Status::Ok {
             bar.println(format!("{id}: {:?}: {}", point.status, point.reason.clone().unwrap_or_default()));
         }

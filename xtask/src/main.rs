@@ -7,13 +7,14 @@
 //!
 //! `--data DIR` and `--out DIR` override the default directories (for experiments).
 //!
-//! Layout: `data` (serde model of the results schema), `model` (devices, families, variants,
-//! rankings), `stats` (statistics and fixed-precision formatting), `figures` (plot descriptions
-//! and the plotters renderer), `text` (README.md), `collision` (the v1/v2/v3 question), and
-//! `report` (`generate`, `check`, `write`). To add a family-specific analysis, write a module
-//! like `collision` and register it in `text::analysis_for`; to draw a new kind of data file
-//! (a top-level `kind` other than `sweep`, listed as "not yet drawn" for now), extend
-//! `data::DataFile` and `report::plan`.
+//! Layout: `data` (serde model of the results schema and of the study document), `model`
+//! (devices, families, variants, rankings), `stats` (statistics and fixed-precision
+//! formatting), `figures` (plot descriptions and the plotters renderer), `text` (README.md),
+//! `collision` (the v1/v2/v3 question), `study` (figures, conclusions and sections of the
+//! stability studies, `kind: "study"`), and `report` (`generate`, `check`, `write`). To add a
+//! family-specific analysis, write a module like `collision` and register it in
+//! `text::analysis_for`; to draw a new kind of data file (a top-level `kind` other than `sweep`
+//! and `study`, listed as "not yet drawn" for now), extend `data::DataFile` and `report::plan`.
 
 mod collision;
 mod data;
@@ -21,6 +22,7 @@ mod figures;
 mod model;
 mod report;
 mod stats;
+mod study;
 mod text;
 
 #[cfg(test)]

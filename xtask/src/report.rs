@@ -10,6 +10,7 @@ use crate::data;
 use crate::figures::{self, Plot};
 use crate::model::Report;
 use crate::stats::slugify;
+use crate::study;
 use crate::text;
 
 /// The figure stems (file names under `figures/` without extension) that were drawn.
@@ -21,6 +22,8 @@ pub struct FigureIndex {
     pub throughput: BTreeMap<(String, usize, String), String>,
     /// (family, unit) → across-devices figure.
     pub devices: BTreeMap<(String, String), String>,
+    /// Study file → its figures, as (stem, the `y_label` the figure draws).
+    pub studies: BTreeMap<String, Vec<(String, String)>>,
 }
 
 /// Decides every figure and builds its plot description.
@@ -68,6 +71,38 @@ fn plan(report: &Report) -> (FigureIndex, Vec<(String, Plot)>) {
                 plots.push((stem, p));
             }
         }
+    }
+    // Studies: one figure per y label of each study file, named after the file.
+    let mut used: BTreeSet<String> = plots.iter().map(|(stem, _)| stem.clone()).collect();
+    for sf in study::study_files(report.files) {
+        let base = slugify(sf.file.strip_suffix(".json").unwrap_or(sf.file));
+        let base = if base.starts_with("study") {
+            base
+        } else {
+            format!("study-{base}")
+        };
+        let groups = study::groups(sf.doc);
+        let mut entries = Vec::new();
+        for (y_label, group) in &groups {
+            let Some(p) = study::plot(&sf, y_label, group) else {
+                continue;
+            };
+            let root = if groups.len() == 1 {
+                base.clone()
+            } else {
+                slugify(&format!("{base}-{y_label}"))
+            };
+            let mut stem = root.clone();
+            let mut k = 2;
+            while used.contains(&stem) {
+                stem = format!("{root}-{k}");
+                k += 1;
+            }
+            used.insert(stem.clone());
+            entries.push((stem.clone(), y_label.clone()));
+            plots.push((stem, p));
+        }
+        index.studies.insert(sf.file.to_string(), entries);
     }
     (index, plots)
 }

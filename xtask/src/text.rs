@@ -37,13 +37,13 @@ pub fn readme(report: &Report, figs: &FigureIndex) -> String {
          Every number below is computed from those files.\n\n",
     );
     data_sets(&mut s, report);
-    if report.devices.is_empty() {
-        return s;
+    if !report.devices.is_empty() {
+        conventions(&mut s);
+        for fam in report.families.values() {
+            family_section(&mut s, report, fam, figs);
+        }
     }
-    conventions(&mut s);
-    for fam in report.families.values() {
-        family_section(&mut s, report, fam, figs);
-    }
+    crate::study::write_sections(&mut s, report.files, figs);
     s
 }
 
@@ -163,7 +163,7 @@ fn data_sets(s: &mut String, report: &Report) {
         .iter()
         .filter_map(|f| match f {
             DataFile::Other { file, kind } => Some((file.as_str(), kind.as_str())),
-            DataFile::Sweep { .. } => None,
+            DataFile::Sweep { .. } | DataFile::Study { .. } => None,
         })
         .collect();
     if !others.is_empty() {
