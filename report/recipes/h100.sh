@@ -22,7 +22,7 @@ step "$BIN" sweep --kernels collision-v1,v2,v3 --response none,freeze,elastic-ro
 step "$BIN" sweep --kernels update-position,border,gravity,move-vertices,eating,freeze,lj-kick,drift \
   --atoms 2^12..2^24:2 --workgroup 64,256 --scene gas --budget-s 0.3 --out "$OUT/h100-per-atom.json"
 # Lennard-Jones, all pairs without a cutoff (the performance target), every variant.
-step "$BIN" sweep --kernels lj-v1,v1-x2,v2-native,v2-cas --atoms 2^10..2^20 --workgroup 64,128,256 \
+step "$BIN" sweep --kernels lj-v1,v1-x2,v2-native,v2-cas --atoms 2^10..2^20 --workgroup 64,256 \
   --shader-checks unchecked --scene gas --budget-s 0.4 --out "$OUT/h100-lj.json"
 step "$BIN" sweep --kernels lj-v1,v1-x2 --atoms 2^12..2^18:2 --workgroup 128 --shader-checks checked \
   --scene gas --budget-s 0.4 --out "$OUT/h100-lj-checked.json"
