@@ -35,7 +35,7 @@ struct ScanParams {
 
 // Elements each thread of the scan handles; a scan block is WG * SCAN_ITEMS elements. The host
 // mirrors this value (src/grid/scan.rs) and a naga test checks that the two agree.
-const SCAN_ITEMS: u32 = 4u;
+const SCAN_ITEMS: u32 = 16u;
 
 @group(0) @binding(16) var<uniform> grid: GridParams;
 @group(0) @binding(17) var<uniform> scan: ScanParams;

@@ -37,7 +37,7 @@
 //!   "adapter": { "index": 0, "name": "llvmpipe (...)", "backend": "Vulkan", ... },
 //!   "wgpu_version": "30.0.2",
 //!   "description": "What was provoked and how it was measured (one paragraph).",
-//!   "parameters": { "seed": 1, "pairs_per_delta": 32 },
+//!   "parameters": { "seed": 1, "pairs_per_delta": 64 },
 //!   "series": [
 //!     { "name": "rotation", "x_label": "...", "y_label": "...", "x_log": true, "y_log": true,
 //!       "points": [[0.1, 2.4e-7], [0.046, 3.1e-7]] }
@@ -46,8 +46,11 @@
 //! }
 //! ```
 //!
-//! * `study` is one of `singularity`, `tunnelling`, `clusters`, `sticking`.
-//! * `parameters` records the sizes and the seed the study ran with (numbers or strings).
+//! * `study` is one of `singularity`, `tunnelling`, `clusters`, `sticking` (other modules,
+//!   such as `bench::study_lj`, write further names in the same format; the report draws them
+//!   with generic summaries).
+//! * `parameters` records the sizes and the seed the study ran with (numbers, strings or
+//!   lists of numbers).
 //! * Every point is `[x, y]` with both numbers finite; a value that cannot be measured is left
 //!   out and a note says so. Zeros are kept: on a log axis the report lists them and does not
 //!   draw them.
@@ -55,11 +58,14 @@
 //!   with `expected` is a model curve (drawn dashed), not a measurement.
 //! * The report computes its conclusions from series it finds by name:
 //!   - singularity: `rotation`, `projection` (x: δ = 1 + x_i, y: the largest relative speed
-//!     error over the pairs of that δ);
+//!     error over the pairs of that δ) and `rotation, median`, `projection, median` (y: the
+//!     median over those pairs);
 //!   - tunnelling: `measured, random b`, `expected, random b`, `measured, head-on (b = 0)`,
 //!     `expected, head-on (b = 0)` (x: s/(2r), y: missed fraction);
-//!   - clusters: `energy, sequential`, `energy, jacobi`, `momentum, sequential`,
-//!     `momentum, jacobi` (relative change in one step), `unresolved, sequential`,
+//!   - clusters: `energy, sequential`, `energy, jacobi`, `energy, sequential, projection`,
+//!     `momentum, sequential`, `momentum, jacobi`, `momentum, sequential, projection`
+//!     (relative change in one step; names without a method use the rotation),
+//!     `unresolved, sequential`,
 //!     `unresolved, jacobi`, `dropped by the contact capacity` (fraction of contacts),
 //!     `sequential`, `jacobi`, `detection alone` (GPU time per call in ms); x: mean contacts
 //!     per atom, 2·pairs/N;
@@ -74,6 +80,7 @@ use serde::{Deserialize, Serialize};
 use wgpu::util::DeviceExt;
 
 use super::results::{self, Host, Tool, SCHEMA_VERSION};
+use super::stats::Summary;
 use super::timing::{self, TimingMethod, TimingSettings};
 use crate::cpu::elastic::{self, Method};
 use crate::gpu::{AdapterRecord, GpuContext, GpuError, SoaState};
@@ -94,7 +101,12 @@ pub enum StudyName {
 }
 
 impl StudyName {
-    pub const ALL: [StudyName; 4] = [StudyName::Singularity, StudyName::Tunnelling, StudyName::Clusters, StudyName::Sticking];
+    pub const ALL: [StudyName; 4] = [
+        StudyName::Singularity,
+        StudyName::Tunnelling,
+        StudyName::Clusters,
+        StudyName::Sticking,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -118,42 +130,64 @@ impl std::str::FromStr for StudyName {
         StudyName::ALL
             .into_iter()
             .find(|n| n.name() == s)
-            .ok_or_else(|| format!("unknown study {s:?}: expected one of {}", StudyName::ALL.map(|n| n.name()).join(", ")))
+            .ok_or_else(|| {
+                format!(
+                    "unknown study {s:?}: expected one of {}",
+                    StudyName::ALL.map(|n| n.name()).join(", ")
+                )
+            })
     }
 }
 
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
     #[error("study {study}: bad parameters: {message}")]
-    BadParams { study: &'static str, message: String },
+    BadParams {
+        study: &'static str,
+        message: String,
+    },
     #[error("study {study}: {what}: {source}")]
     Sim {
         study: &'static str,
         what: String,
+        /// Boxed: simulation errors carry wgpu's large error types.
         #[source]
-        source: SimError,
+        source: Box<SimError>,
     },
     #[error("study {study}: building scene {spec}: {source}")]
     Scene {
         study: &'static str,
         spec: String,
         #[source]
-        source: SceneError,
+        source: Box<SceneError>,
     },
     /// The set-up did not behave as the study assumes (for example a pair was not detected), so
     /// its numbers would not mean what they claim.
     #[error("study {study}: {message}")]
-    Setup { study: &'static str, message: String },
+    Setup {
+        study: &'static str,
+        message: String,
+    },
 }
 
 fn bad(study: StudyName, message: impl Into<String>) -> StudyError {
-    StudyError::BadParams { study: study.name(), message: message.into() }
+    StudyError::BadParams {
+        study: study.name(),
+        message: message.into(),
+    }
 }
 
 /// Wraps a simulation or GPU error with the study and the step that failed.
-fn sim_err<E: Into<SimError>>(study: StudyName, what: impl Into<String>) -> impl FnOnce(E) -> StudyError {
+fn sim_err<E: Into<SimError>>(
+    study: StudyName,
+    what: impl Into<String>,
+) -> impl FnOnce(E) -> StudyError {
     let what = what.into();
-    move |e| StudyError::Sim { study: study.name(), what, source: e.into() }
+    move |e| StudyError::Sim {
+        study: study.name(),
+        what,
+        source: Box::new(e.into()),
+    }
 }
 
 /// One curve of a study: `points` are `[x, y]` pairs, both finite.
@@ -169,7 +203,14 @@ pub struct Series {
 
 impl Series {
     fn new(name: &str, x_label: &str, y_label: &str, x_log: bool, y_log: bool) -> Self {
-        Self { name: name.into(), x_label: x_label.into(), y_label: y_label.into(), x_log, y_log, points: Vec::new() }
+        Self {
+            name: name.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            x_log,
+            y_log,
+            points: Vec::new(),
+        }
     }
 
     /// Adds a point; non-finite values are not JSON numbers and are left out (returns false).
@@ -238,9 +279,16 @@ impl StudyDocument {
 
     /// A plain-text table of every series, for the terminal.
     pub fn text_summary(&self) -> String {
-        let mut s = format!("study {} on {} ({})\n", self.study, self.adapter.name, self.adapter.backend);
+        let mut s = format!(
+            "study {} on {} ({})\n",
+            self.study, self.adapter.name, self.adapter.backend
+        );
         for series in &self.series {
-            let _ = writeln!(s, "  {} — {} against {}:", series.name, series.y_label, series.x_label);
+            let _ = writeln!(
+                s,
+                "  {} — {} against {}:",
+                series.name, series.y_label, series.x_label
+            );
             let shown: Vec<&[f64; 2]> = if series.points.len() > 24 {
                 let stride = series.points.len().div_ceil(12);
                 let mut v: Vec<&[f64; 2]> = series.points.iter().step_by(stride).collect();
@@ -264,7 +312,11 @@ impl StudyDocument {
     }
 }
 
-fn param(map: &mut serde_json::Map<String, serde_json::Value>, key: &str, value: impl Into<serde_json::Value>) {
+fn param(
+    map: &mut serde_json::Map<String, serde_json::Value>,
+    key: &str,
+    value: impl Into<serde_json::Value>,
+) {
     map.insert(key.into(), value.into());
 }
 
@@ -333,13 +385,28 @@ const MAX_STUDY_ATOMS: usize = 1 << 20;
 /// A scene of hand-placed atoms in the box [0, l] (widened by the radius, as every `.conf`
 /// box), written as `.conf` text and read back by the ordinary parser so that it gets the same
 /// checks as a file. Rust prints f64 in shortest round-trip form, so nothing is rounded twice.
-fn placed_scene(study: StudyName, l: V3, pos: &[V3], speed: &[V3], response: Response, seed: u64) -> Result<Scene, StudyError> {
+fn placed_scene(
+    study: StudyName,
+    l: V3,
+    pos: &[V3],
+    speed: &[V3],
+    response: Response,
+    seed: u64,
+) -> Result<Scene, StudyError> {
     let mut text = format!("{}\n0 {} 0 {} 0 {}\n1\n", pos.len(), l[0], l[1], l[2]);
     for (p, v) in pos.iter().zip(speed) {
-        let _ = writeln!(text, "{} {} {} {} {} {}", p[0], p[1], p[2], v[0], v[1], v[2]);
+        let _ = writeln!(
+            text,
+            "{} {} {} {} {} {}",
+            p[0], p[1], p[2], v[0], v[1], v[2]
+        );
     }
     let name = format!("study-{}.conf", study.name());
-    let mut scene = scene::parse_conf(&text, &name, seed).map_err(|source| StudyError::Scene { study: study.name(), spec: name.clone(), source })?;
+    let mut scene = scene::parse_conf(&text, &name, seed).map_err(|source| StudyError::Scene {
+        study: study.name(),
+        spec: name.clone(),
+        source: Box::new(source),
+    })?;
     let mut physics = scene.physics;
     physics.response = response;
     physics.move_vertices = false;
@@ -377,7 +444,12 @@ pub struct SingularityParams {
 impl SingularityParams {
     /// δ from 1e-1 down to 1e-8, three values per decade, 64 pairs each: 2816 atoms.
     pub fn standard(seed: u64) -> Self {
-        Self { deltas: log_range(1e-1, 1e-8, 3), pairs_per_delta: 64, speed: 0.03, seed }
+        Self {
+            deltas: log_range(1e-1, 1e-8, 3),
+            pairs_per_delta: 64,
+            speed: 0.03,
+            seed,
+        }
     }
 }
 
@@ -385,7 +457,9 @@ impl SingularityParams {
 pub fn log_range(from: f64, to: f64, per_decade: usize) -> Vec<f64> {
     let (a, b) = (from.log10(), to.log10());
     let steps = ((b - a).abs() * per_decade as f64).round() as usize;
-    (0..=steps).map(|k| 10f64.powf(a + (b - a) * k as f64 / steps.max(1) as f64)).collect()
+    (0..=steps)
+        .map(|k| 10f64.powf(a + (b - a) * k as f64 / steps.max(1) as f64))
+        .collect()
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -412,13 +486,39 @@ pub struct SingularityResult {
 
 /// Runs detection (collision-v3) and one Jacobi pass of the response on `scene` and returns
 /// (initial f32 state, final f32 state).
-fn one_response(ctx: &GpuContext, study: StudyName, scene: &Scene, response_kernel: KernelId, expected_pairs: &[(u32, u32)]) -> Result<(SoaState, SoaState), StudyError> {
-    let opts = SimOptions { detection: KernelId::CollisionV3, contact_scheme: ContactScheme::Jacobi, approach_test: true, ..SimOptions::default() };
-    let mut simulation = Simulation::new(ctx, scene, opts).map_err(sim_err(study, "creating the simulation"))?;
-    let before = simulation.state.read_soa(ctx).map_err(sim_err(study, "reading the initial state"))?;
-    simulation.run_kernels(&[KernelId::CollisionV3, response_kernel]).map_err(sim_err(study, format!("running collision-v3 + {}", response_kernel.name())))?;
-    let after = simulation.state.read_soa(ctx).map_err(sim_err(study, "reading the speeds back"))?;
-    let pairs = simulation.state.read_pairs(ctx).map_err(sim_err(study, "reading the pair list"))?;
+fn one_response(
+    ctx: &GpuContext,
+    study: StudyName,
+    scene: &Scene,
+    response_kernel: KernelId,
+    expected_pairs: &[(u32, u32)],
+) -> Result<(SoaState, SoaState), StudyError> {
+    let opts = SimOptions {
+        detection: KernelId::CollisionV3,
+        contact_scheme: ContactScheme::Jacobi,
+        approach_test: true,
+        ..SimOptions::default()
+    };
+    let mut simulation =
+        Simulation::new(ctx, scene, opts).map_err(sim_err(study, "creating the simulation"))?;
+    let before = simulation
+        .state
+        .read_soa(ctx)
+        .map_err(sim_err(study, "reading the initial state"))?;
+    simulation
+        .run_kernels(&[KernelId::CollisionV3, response_kernel])
+        .map_err(sim_err(
+            study,
+            format!("running collision-v3 + {}", response_kernel.name()),
+        ))?;
+    let after = simulation
+        .state
+        .read_soa(ctx)
+        .map_err(sim_err(study, "reading the speeds back"))?;
+    let pairs = simulation
+        .state
+        .read_pairs(ctx)
+        .map_err(sim_err(study, "reading the pair list"))?;
     match pairs {
         Ok(p) if p == expected_pairs => {}
         Ok(p) => {
@@ -456,15 +556,36 @@ fn median_of(v: &mut [f64]) -> f64 {
 /// (`cpu::elastic::*_exchange`) evaluates the same exchange on the same f32 inputs. A pair's
 /// error is max(|v_A,gpu − v_A,f64|, |v_B,gpu − v_B,f64|) / sqrt(|v_A|² + |v_B|²): the speed
 /// scale of the pair, which the exchange conserves.
-pub fn singularity(ctx: &GpuContext, p: &SingularityParams) -> Result<SingularityResult, StudyError> {
+pub fn singularity(
+    ctx: &GpuContext,
+    p: &SingularityParams,
+) -> Result<SingularityResult, StudyError> {
     let study = StudyName::Singularity;
-    if p.deltas.is_empty() || p.deltas.iter().any(|d| !(d.is_finite() && *d > 0.0 && *d <= 1.0)) {
-        return Err(bad(study, format!("every δ must be in (0, 1]; got {:?}", p.deltas)));
+    if p.deltas.is_empty()
+        || p.deltas
+            .iter()
+            .any(|d| !(d.is_finite() && *d > 0.0 && *d <= 1.0))
+    {
+        return Err(bad(
+            study,
+            format!("every δ must be in (0, 1]; got {:?}", p.deltas),
+        ));
     }
     if p.pairs_per_delta == 0 || !(p.speed.is_finite() && p.speed > 0.0 && p.speed < 0.1) {
-        return Err(bad(study, format!("need pairs_per_delta >= 1 and 0 < speed < 0.1 (length per step), got {} and {}", p.pairs_per_delta, p.speed)));
+        return Err(bad(
+            study,
+            format!(
+                "need pairs_per_delta >= 1 and 0 < speed < 0.1 (length per step), got {} and {}",
+                p.pairs_per_delta, p.speed
+            ),
+        ));
     }
-    let total = p.deltas.len().checked_mul(p.pairs_per_delta).filter(|t| 2 * t <= MAX_STUDY_ATOMS).ok_or_else(|| bad(study, format!("at most {} atoms", MAX_STUDY_ATOMS)))?;
+    let total = p
+        .deltas
+        .len()
+        .checked_mul(p.pairs_per_delta)
+        .filter(|t| 2 * t <= MAX_STUDY_ATOMS)
+        .ok_or_else(|| bad(study, format!("at most {} atoms", MAX_STUDY_ATOMS)))?;
     let m = cube_side(total);
     let h = 1.5;
     let l = 2.0 + m as f64 * h + 1.0;
@@ -473,17 +594,31 @@ pub fn singularity(ctx: &GpuContext, p: &SingularityParams) -> Result<Singularit
     for (di, &delta) in p.deltas.iter().enumerate() {
         for k in 0..p.pairs_per_delta {
             let site = di * p.pairs_per_delta + k;
-            let ca = [2.0 + (site % m) as f64 * h, 2.0 + ((site / m) % m) as f64 * h, 2.0 + (site / (m * m)) as f64 * h];
+            let ca = [
+                2.0 + (site % m) as f64 * h,
+                2.0 + ((site / m) % m) as f64 * h,
+                2.0 + (site / (m * m)) as f64 * h,
+            ];
             // s = sqrt(1 - x^2) with x = -1 + δ, written without the cancellation.
             let s = (delta * (2.0 - delta)).sqrt();
             let phi = rng.uniform(0.0, 2.0 * PI);
             let dir = [-1.0 + delta, s * phi.cos(), s * phi.sin()];
-            let cb = f32r3([ca[0] + SINGULARITY_DISTANCE * dir[0], ca[1] + SINGULARITY_DISTANCE * dir[1], ca[2] + SINGULARITY_DISTANCE * dir[2]]);
+            let cb = f32r3([
+                ca[0] + SINGULARITY_DISTANCE * dir[0],
+                ca[1] + SINGULARITY_DISTANCE * dir[1],
+                ca[2] + SINGULARITY_DISTANCE * dir[2],
+            ]);
             let d = sub(cb, ca);
             let mut found = None;
             for _ in 0..1000 {
-                let va = f32r3(scale(random_unit(&mut rng), p.speed * rng.uniform(0.5, 1.5)));
-                let vb = f32r3(scale(random_unit(&mut rng), p.speed * rng.uniform(0.5, 1.5)));
+                let va = f32r3(scale(
+                    random_unit(&mut rng),
+                    p.speed * rng.uniform(0.5, 1.5),
+                ));
+                let vb = f32r3(scale(
+                    random_unit(&mut rng),
+                    p.speed * rng.uniform(0.5, 1.5),
+                ));
                 let rel = dot(sub(vb, va), d) / norm(d);
                 if rel.abs() >= 0.2 * p.speed {
                     found = Some(if rel < 0.0 { (va, vb) } else { (vb, va) });
@@ -491,7 +626,10 @@ pub fn singularity(ctx: &GpuContext, p: &SingularityParams) -> Result<Singularit
                 }
             }
             let Some((va, vb)) = found else {
-                return Err(StudyError::Setup { study: study.name(), message: "could not draw approaching speeds".into() });
+                return Err(StudyError::Setup {
+                    study: study.name(),
+                    message: "could not draw approaching speeds".into(),
+                });
             };
             pos.push(ca);
             pos.push(cb);
@@ -501,7 +639,10 @@ pub fn singularity(ctx: &GpuContext, p: &SingularityParams) -> Result<Singularit
     }
     let expected: Vec<(u32, u32)> = (0..total as u32).map(|k| (2 * k, 2 * k + 1)).collect();
     let mut per_method = Vec::new();
-    for (response, method) in [(Response::ElasticRotation, Method::Rotation), (Response::ElasticProjection, Method::Projection)] {
+    for (response, method) in [
+        (Response::ElasticRotation, Method::Rotation),
+        (Response::ElasticProjection, Method::Projection),
+    ] {
         let scene = placed_scene(study, [l; 3], &pos, &speed, response, p.seed)?;
         let (before, after) = one_response(ctx, study, &scene, kernel_of(response), &expected)?;
         let mut errors = Vec::with_capacity(total);
@@ -549,7 +690,10 @@ pub fn singularity(ctx: &GpuContext, p: &SingularityParams) -> Result<Singularit
             projection_median: pmed,
         });
     }
-    Ok(SingularityResult { params: p.clone(), points })
+    Ok(SingularityResult {
+        params: p.clone(),
+        points,
+    })
 }
 
 impl SingularityResult {
@@ -628,7 +772,12 @@ pub struct TunnellingParams {
 impl TunnellingParams {
     /// s/(2r) = 0.1, 0.36, ..., 4.0 (16 values), 1024 random-b and 256 head-on pairs each.
     pub fn standard(seed: u64) -> Self {
-        Self { ratios: (0..16).map(|k| 0.1 + 0.26 * k as f64).collect(), pairs: 1024, head_on_pairs: 256, seed }
+        Self {
+            ratios: (0..16).map(|k| 0.1 + 0.26 * k as f64).collect(),
+            pairs: 1024,
+            head_on_pairs: 256,
+            seed,
+        }
     }
 }
 
@@ -682,7 +831,10 @@ pub fn miss_probability(ratio: f64, beta: f64) -> f64 {
 /// where the error is far below 1e-6).
 pub fn expected_missed_fraction(ratio: f64) -> f64 {
     let n = 200_000;
-    (0..n).map(|k| miss_probability(ratio, (k as f64 + 0.5) / n as f64)).sum::<f64>() / n as f64
+    (0..n)
+        .map(|k| miss_probability(ratio, (k as f64 + 0.5) / n as f64))
+        .sum::<f64>()
+        / n as f64
 }
 
 /// Head-on pairs fly along one line in the x direction, so pairs are spread over a grid in y
@@ -699,12 +851,25 @@ const TUNNEL_SPACING: f64 = 1.5;
 /// below −2r), a pair whose speeds are still the initial ones was never detected: a miss.
 pub fn tunnelling(ctx: &GpuContext, p: &TunnellingParams) -> Result<TunnellingResult, StudyError> {
     let study = StudyName::Tunnelling;
-    if p.ratios.is_empty() || p.ratios.iter().any(|r| !(r.is_finite() && *r > 0.0 && *r <= 20.0)) {
-        return Err(bad(study, format!("every s/(2r) must be in (0, 20]; got {:?}", p.ratios)));
+    if p.ratios.is_empty()
+        || p.ratios
+            .iter()
+            .any(|r| !(r.is_finite() && *r > 0.0 && *r <= 20.0))
+    {
+        return Err(bad(
+            study,
+            format!("every s/(2r) must be in (0, 20]; got {:?}", p.ratios),
+        ));
     }
     let q = p.pairs + p.head_on_pairs;
     if q == 0 || 2 * q > MAX_STUDY_ATOMS {
-        return Err(bad(study, format!("need between 1 and {} pairs per ratio, got {q}", MAX_STUDY_ATOMS / 2)));
+        return Err(bad(
+            study,
+            format!(
+                "need between 1 and {} pairs per ratio, got {q}",
+                MAX_STUDY_ATOMS / 2
+            ),
+        ));
     }
     let r = ATOM_RADIUS;
     let mut rng = SplitMix64::stream(p.seed, STREAM_TUNNELLING);
@@ -720,21 +885,49 @@ pub fn tunnelling(ctx: &GpuContext, p: &TunnellingParams) -> Result<TunnellingRe
         let side = 1.5 + m as f64 * TUNNEL_SPACING + 1.0;
         let (mut pos, mut speed) = (Vec::with_capacity(2 * q), Vec::with_capacity(2 * q));
         for k in 0..q {
-            let b = if k < p.pairs { rng.uniform(0.0, 2.0 * r) } else { 0.0 };
+            let b = if k < p.pairs {
+                rng.uniform(0.0, 2.0 * r)
+            } else {
+                0.0
+            };
             let x_rel = d0 + rng.next_f64() * s;
-            let (y0, z0) = (1.5 + (k % m) as f64 * TUNNEL_SPACING, 1.5 + (k / m) as f64 * TUNNEL_SPACING);
+            let (y0, z0) = (
+                1.5 + (k % m) as f64 * TUNNEL_SPACING,
+                1.5 + (k / m) as f64 * TUNNEL_SPACING,
+            );
             pos.push(f32r3([xc - x_rel / 2.0, y0, z0]));
             pos.push(f32r3([xc + x_rel / 2.0, y0 + b, z0]));
             speed.push(f32r3([s / 2.0, 0.0, 0.0]));
             speed.push(f32r3([-s / 2.0, 0.0, 0.0]));
         }
-        let scene = placed_scene(study, [2.0 * xc, side, side], &pos, &speed, Response::Freeze, p.seed)?;
-        let opts = SimOptions { detection: KernelId::CollisionV3, ..SimOptions::default() };
-        let mut simulation = Simulation::new(ctx, &scene, opts).map_err(sim_err(study, "creating the simulation"))?;
-        let before = simulation.state.read_soa(ctx).map_err(sim_err(study, "reading the initial state"))?;
-        simulation.run(steps).map_err(sim_err(study, format!("running {steps} steps at s/(2r) = {ratio}")))?;
-        let after = simulation.state.read_soa(ctx).map_err(sim_err(study, "reading the final state"))?;
-        let (mut missed, mut head_on_missed, mut inconsistent, mut eligible, mut head_on) = (0, 0, 0, 0, 0);
+        let scene = placed_scene(
+            study,
+            [2.0 * xc, side, side],
+            &pos,
+            &speed,
+            Response::Freeze,
+            p.seed,
+        )?;
+        let opts = SimOptions {
+            detection: KernelId::CollisionV3,
+            ..SimOptions::default()
+        };
+        let mut simulation = Simulation::new(ctx, &scene, opts)
+            .map_err(sim_err(study, "creating the simulation"))?;
+        let before = simulation
+            .state
+            .read_soa(ctx)
+            .map_err(sim_err(study, "reading the initial state"))?;
+        simulation.run(steps).map_err(sim_err(
+            study,
+            format!("running {steps} steps at s/(2r) = {ratio}"),
+        ))?;
+        let after = simulation
+            .state
+            .read_soa(ctx)
+            .map_err(sim_err(study, "reading the final state"))?;
+        let (mut missed, mut head_on_missed, mut inconsistent, mut eligible, mut head_on) =
+            (0, 0, 0, 0, 0);
         let contact = f32r(2.0 * r);
         for k in 0..q {
             let (a, b) = (2 * k, 2 * k + 1);
@@ -744,7 +937,8 @@ pub fn tunnelling(ctx: &GpuContext, p: &TunnellingParams) -> Result<TunnellingRe
                 continue;
             }
             let frozen = after.speed_of(a) == [0.0; 3] && after.speed_of(b) == [0.0; 3];
-            let untouched = after.speed_of(a) == before.speed_of(a) && after.speed_of(b) == before.speed_of(b);
+            let untouched =
+                after.speed_of(a) == before.speed_of(a) && after.speed_of(b) == before.speed_of(b);
             let is_head_on = k >= p.pairs;
             if is_head_on {
                 head_on += 1;
@@ -779,7 +973,10 @@ pub fn tunnelling(ctx: &GpuContext, p: &TunnellingParams) -> Result<TunnellingRe
             inconsistent,
         });
     }
-    Ok(TunnellingResult { params: p.clone(), points })
+    Ok(TunnellingResult {
+        params: p.clone(),
+        points,
+    })
 }
 
 impl TunnellingResult {
@@ -810,8 +1007,15 @@ impl TunnellingResult {
             ),
             "A head-on pair is inside the contact distance over a stretch 4r of its relative path, so it cannot be missed while s < 4r (s/(2r) < 2); a grazing pair (b close to 2r) is inside over a vanishing stretch and can be missed at any speed.".to_string(),
         ];
-        let worst = self.points.iter().filter(|q| q.pairs > 0).map(|q| (q.missed_fraction() - q.expected).abs()).fold(0.0f64, f64::max);
-        notes.push(format!("Largest |measured − expected| over the random-b points: {worst:.3}."));
+        let worst = self
+            .points
+            .iter()
+            .filter(|q| q.pairs > 0)
+            .map(|q| (q.missed_fraction() - q.expected).abs())
+            .fold(0.0f64, f64::max);
+        notes.push(format!(
+            "Largest |measured − expected| over the random-b points: {worst:.3}."
+        ));
         let mut parameters = serde_json::Map::new();
         param(&mut parameters, "seed", p.seed);
         param(&mut parameters, "pairs", p.pairs as u64);
@@ -856,7 +1060,13 @@ impl ClustersParams {
             n_atoms: 4096,
             contacts: (0..8).map(|k| 0.1 * 80f64.powf(k as f64 / 7.0)).collect(),
             seed,
-            timing: Some(TimingSettings { warmup: 2, min_samples: 5, max_samples: 200, target_rel_noise: 0.01, budget_s: 0.6 }),
+            timing: Some(TimingSettings {
+                warmup: 2,
+                min_samples: 5,
+                max_samples: 200,
+                target_rel_noise: 0.01,
+                budget_s: 0.6,
+            }),
         }
     }
 }
@@ -864,7 +1074,11 @@ impl ClustersParams {
 /// The runs of every density: the two schemes with the assignment's rotation (timed), and the
 /// sequential scheme with the projection, which separates the scheme's conservation error
 /// from the method's rounding.
-const CLUSTER_RUNS: [(ContactScheme, Method); 3] = [(ContactScheme::Sequential, Method::Rotation), (ContactScheme::Jacobi, Method::Rotation), (ContactScheme::Sequential, Method::Projection)];
+const CLUSTER_RUNS: [(ContactScheme, Method); 3] = [
+    (ContactScheme::Sequential, Method::Rotation),
+    (ContactScheme::Jacobi, Method::Rotation),
+    (ContactScheme::Sequential, Method::Projection),
+];
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClusterPoint {
@@ -889,21 +1103,29 @@ pub struct ClusterPoint {
     pub dropped_contacts: u64,
     /// Median GPU time of detection + response (ns), when timed.
     pub time_ns: Option<f64>,
+    /// Relative noise of that median, 1.4826·MAD / (median·√n).
+    pub time_rel_noise: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClustersResult {
     pub params: ClustersParams,
     pub points: Vec<ClusterPoint>,
-    /// Median GPU time of detection alone per density (ns), when timed.
-    pub detection_ns: Vec<(f64, Option<f64>)>,
+    /// Median GPU time of detection alone per density (ns) and its relative noise, when timed.
+    pub detection_ns: Vec<(f64, Option<Summary>)>,
     pub timing_method: Option<TimingMethod>,
 }
 
 /// Median time of one call of `kernels` (detection first), in ns. Every call first restores the
 /// speeds from `speed0` and clears the detection buffers (both outside the timed passes), so
 /// each call resolves the same contacts as the measured step, not a state already resolved.
-fn time_kernels(ctx: &GpuContext, settings: &TimingSettings, simulation: &Simulation<'_>, speed0: &wgpu::Buffer, kernels: &[KernelId]) -> Result<(Option<f64>, TimingMethod), GpuError> {
+fn time_kernels(
+    ctx: &GpuContext,
+    settings: &TimingSettings,
+    simulation: &Simulation<'_>,
+    speed0: &wgpu::Buffer,
+    kernels: &[KernelId],
+) -> Result<(Option<Summary>, TimingMethod), GpuError> {
     let mut pipelines = Pipelines::new();
     let state = &simulation.state;
     let wg = simulation.opts.workgroup;
@@ -913,20 +1135,30 @@ fn time_kernels(ctx: &GpuContext, settings: &TimingSettings, simulation: &Simula
         state.encode_clear_detection(enc);
         for (k, &kernel) in kernels.iter().enumerate() {
             // Middle passes get no timestamp writes at all: wgpu refuses writes with neither index.
-            let t = ts.filter(|_| k == 0 || k == last).map(|t| PassTimestamps { query_set: t.query_set, begin: if k == 0 { t.begin } else { None }, end: if k == last { t.end } else { None } });
-            pipelines.encode(ctx, enc, state, PipelineKey::new(kernel, wg, ShaderChecks::Checked), t)?;
+            let t = ts.filter(|_| k == 0 || k == last).map(|t| PassTimestamps {
+                query_set: t.query_set,
+                begin: if k == 0 { t.begin } else { None },
+                end: if k == last { t.end } else { None },
+            });
+            pipelines.encode(
+                ctx,
+                enc,
+                state,
+                PipelineKey::new(kernel, wg, ShaderChecks::Checked),
+                t,
+            )?;
         }
         Ok(())
     })?;
-    Ok((measured.samples.summary().map(|s| s.median), measured.method))
+    Ok((measured.samples.summary(), measured.method))
 }
 
 /// Conservation error and cost of the multi-contact schemes as the contacts per atom grow.
 ///
 /// For each density, `gas:n=N,layout=random,density=D` (uniform centres, overlaps allowed) gets
-/// an elastic response; for each run of [`CLUSTER_RUNS`] one step's detection and response run
-/// on the GPU (no walls, no position update), and the read-back speeds give the change of total
-/// kinetic energy and momentum. Pairs of the detection's list that still approach after the
+/// an elastic response; for each run (sequential and Jacobi with the rotation, sequential with
+/// the projection) one step's detection and response run on the GPU (no walls, no position
+/// update), and the read-back speeds give the change of total kinetic energy and momentum. Pairs of the detection's list that still approach after the
 /// response are unresolved: the sequential scheme leaves the ones its fixed number of rounds
 /// did not reach and those a later exchange of one of their atoms turned around (a contact is
 /// resolved at most once per step); the Jacobi pass leaves those its simultaneous impulses did
@@ -934,10 +1166,26 @@ fn time_kernels(ctx: &GpuContext, settings: &TimingSettings, simulation: &Simula
 pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, StudyError> {
     let study = StudyName::Clusters;
     if p.n_atoms < 2 || p.n_atoms > MAX_STUDY_ATOMS {
-        return Err(bad(study, format!("n_atoms must be in 2..={MAX_STUDY_ATOMS}, got {}", p.n_atoms)));
+        return Err(bad(
+            study,
+            format!(
+                "n_atoms must be in 2..={MAX_STUDY_ATOMS}, got {}",
+                p.n_atoms
+            ),
+        ));
     }
-    if p.contacts.is_empty() || p.contacts.iter().any(|c| !(c.is_finite() && *c > 0.0 && *c <= 20.0)) {
-        return Err(bad(study, format!("mean contacts per atom must be in (0, 20]; got {:?}", p.contacts)));
+    if p.contacts.is_empty()
+        || p.contacts
+            .iter()
+            .any(|c| !(c.is_finite() && *c > 0.0 && *c <= 20.0))
+    {
+        return Err(bad(
+            study,
+            format!(
+                "mean contacts per atom must be in (0, 20]; got {:?}",
+                p.contacts
+            ),
+        ));
     }
     let mut points = Vec::new();
     let mut detection_ns = Vec::new();
@@ -945,27 +1193,67 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
     for &target in &p.contacts {
         let density = target / contact_volume();
         let spec = format!("gas:n={},layout=random,density={density}", p.n_atoms);
-        let base = scene::load(&spec, p.seed).map_err(|source| StudyError::Scene { study: study.name(), spec: spec.clone(), source })?;
-        let mut det_time = None;
+        let base = scene::load(&spec, p.seed).map_err(|source| StudyError::Scene {
+            study: study.name(),
+            spec: spec.clone(),
+            source: Box::new(source),
+        })?;
+        let mut det_time: Option<Summary> = None;
         for (scheme, method) in CLUSTER_RUNS {
             let mut scene = base.clone();
             let mut physics = scene.physics;
-            physics.response = if method == Method::Rotation { Response::ElasticRotation } else { Response::ElasticProjection };
+            physics.response = if method == Method::Rotation {
+                Response::ElasticRotation
+            } else {
+                Response::ElasticProjection
+            };
             physics.move_vertices = false;
             physics.gravity = 0.0;
             scene.set_physics(physics);
-            let opts = SimOptions { detection: KernelId::CollisionV3, contact_scheme: scheme, approach_test: true, ..SimOptions::default() };
-            let mut simulation = Simulation::new(ctx, &scene, opts).map_err(sim_err(study, format!("creating the simulation of {spec}")))?;
-            let kernels: Vec<KernelId> = simulation.kernels.iter().copied().filter(|k| matches!(k.family(), "collision" | "response")).collect();
-            let before = simulation.state.read_soa(ctx).map_err(sim_err(study, "reading the initial state"))?;
-            simulation.run_kernels(&kernels).map_err(sim_err(study, format!("running detection and response on {spec}")))?;
-            let after = simulation.state.read_soa(ctx).map_err(sim_err(study, "reading the speeds back"))?;
-            let dropped = simulation.state.read_contact_overflow(ctx).map_err(sim_err(study, "reading the contact overflow counter"))? as u64;
-            let (pairs, from_twin) = match simulation.state.read_pairs(ctx).map_err(sim_err(study, "reading the pair list"))? {
+            let opts = SimOptions {
+                detection: KernelId::CollisionV3,
+                contact_scheme: scheme,
+                approach_test: true,
+                ..SimOptions::default()
+            };
+            let mut simulation = Simulation::new(ctx, &scene, opts)
+                .map_err(sim_err(study, format!("creating the simulation of {spec}")))?;
+            let kernels: Vec<KernelId> = simulation
+                .kernels
+                .iter()
+                .copied()
+                .filter(|k| matches!(k.family(), "collision" | "response"))
+                .collect();
+            let before = simulation
+                .state
+                .read_soa(ctx)
+                .map_err(sim_err(study, "reading the initial state"))?;
+            simulation.run_kernels(&kernels).map_err(sim_err(
+                study,
+                format!("running detection and response on {spec}"),
+            ))?;
+            let after = simulation
+                .state
+                .read_soa(ctx)
+                .map_err(sim_err(study, "reading the speeds back"))?;
+            let dropped = simulation
+                .state
+                .read_contact_overflow(ctx)
+                .map_err(sim_err(study, "reading the contact overflow counter"))?
+                as u64;
+            let (pairs, from_twin) = match simulation
+                .state
+                .read_pairs(ctx)
+                .map_err(sim_err(study, "reading the pair list"))?
+            {
                 Ok(pairs) => (pairs, false),
                 Err(_) => {
-                    let sets = crate::cpu::collision::colliding_pairs_grid(&before.pos_aos(), f32r(ATOM_RADIUS));
-                    let mut all: Vec<(u32, u32)> = sets.certain.into_iter().chain(sets.ambiguous).collect();
+                    let sets = crate::cpu::collision::colliding_pairs_grid(
+                        &before.pos_aos(),
+                        f32r(ATOM_RADIUS),
+                    );
+                    let mut all: Vec<(u32, u32)> =
+                        sets.certain.into_iter().chain(sets.ambiguous).collect();
                     all.sort_unstable();
                     (all, true)
                 }
@@ -974,27 +1262,44 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                 .iter()
                 .filter(|&&(i, j)| {
                     let (i, j) = (i as usize, j as usize);
-                    elastic::approaching(widen(after.pos_of(i)), widen(after.pos_of(j)), widen(after.speed_of(i)), widen(after.speed_of(j)))
+                    elastic::approaching(
+                        widen(after.pos_of(i)),
+                        widen(after.pos_of(j)),
+                        widen(after.speed_of(i)),
+                        widen(after.speed_of(j)),
+                    )
                 })
                 .count();
             let (s0, s1) = (sim::summarize(&before, 0), sim::summarize(&after, 0));
-            let time_ns = match (&p.timing, method) {
+            let timed = match (&p.timing, method) {
                 (Some(settings), Method::Rotation) => {
-                    let speed0 = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("atoms:study:speed0"),
-                        contents: bytemuck::cast_slice(&before.speed),
-                        usage: wgpu::BufferUsages::COPY_SRC,
-                    });
-                    let (t, m) = time_kernels(ctx, settings, &simulation, &speed0, &kernels).map_err(sim_err(study, format!("timing {} on {spec}", scheme_name(scheme))))?;
+                    let speed0 = ctx
+                        .device
+                        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                            label: Some("atoms:study:speed0"),
+                            contents: bytemuck::cast_slice(&before.speed),
+                            usage: wgpu::BufferUsages::COPY_SRC,
+                        });
+                    let (t, m) =
+                        time_kernels(ctx, settings, &simulation, &speed0, &kernels).map_err(
+                            sim_err(study, format!("timing {} on {spec}", scheme_name(scheme))),
+                        )?;
                     timing_method = Some(m);
                     if scheme == ContactScheme::Sequential {
-                        let detection: Vec<KernelId> = kernels.iter().copied().filter(|k| k.family() == "collision").collect();
-                        det_time = time_kernels(ctx, settings, &simulation, &speed0, &detection).map_err(sim_err(study, format!("timing detection on {spec}")))?.0;
+                        let detection: Vec<KernelId> = kernels
+                            .iter()
+                            .copied()
+                            .filter(|k| k.family() == "collision")
+                            .collect();
+                        det_time = time_kernels(ctx, settings, &simulation, &speed0, &detection)
+                            .map_err(sim_err(study, format!("timing detection on {spec}")))?
+                            .0;
                     }
                     t
                 }
                 _ => None,
             };
+            let (time_ns, time_rel_noise) = (timed.map(|t| t.median), timed.map(|t| t.rel_noise));
             points.push(ClusterPoint {
                 scheme,
                 method,
@@ -1008,17 +1313,25 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                 unresolved,
                 dropped_contacts: dropped,
                 time_ns,
+                time_rel_noise,
             });
         }
         detection_ns.push((density, det_time));
     }
-    Ok(ClustersResult { params: p.clone(), points, detection_ns, timing_method })
+    Ok(ClustersResult {
+        params: p.clone(),
+        points,
+        detection_ns,
+        timing_method,
+    })
 }
 
 impl ClustersResult {
     /// The points of one run, in density order.
     pub fn of(&self, scheme: ContactScheme, method: Method) -> impl Iterator<Item = &ClusterPoint> {
-        self.points.iter().filter(move |q| q.scheme == scheme && q.method == method)
+        self.points
+            .iter()
+            .filter(move |q| q.scheme == scheme && q.method == method)
     }
 
     pub fn outcome(&self) -> StudyOutcome {
@@ -1032,9 +1345,21 @@ impl ClustersResult {
             Method::Projection => format!("{}, projection", scheme_name(scheme)),
         };
         let mut series = Vec::new();
-        for (what, f) in [("energy", (|q: &ClusterPoint| q.energy_change.abs()) as fn(&ClusterPoint) -> f64), ("momentum", |q: &ClusterPoint| q.momentum_change)] {
+        for (what, f) in [
+            (
+                "energy",
+                (|q: &ClusterPoint| q.energy_change.abs()) as fn(&ClusterPoint) -> f64,
+            ),
+            ("momentum", |q: &ClusterPoint| q.momentum_change),
+        ] {
             for (scheme, method) in CLUSTER_RUNS {
-                let mut s = Series::new(&format!("{what}, {}", label(scheme, method)), x_label, conservation, true, true);
+                let mut s = Series::new(
+                    &format!("{what}, {}", label(scheme, method)),
+                    x_label,
+                    conservation,
+                    true,
+                    true,
+                );
                 for q in self.of(scheme, method) {
                     s.push(q.mean_contacts, f(q));
                 }
@@ -1042,15 +1367,30 @@ impl ClustersResult {
             }
         }
         for scheme in [ContactScheme::Sequential, ContactScheme::Jacobi] {
-            let mut s = Series::new(&format!("unresolved, {}", scheme_name(scheme)), x_label, fraction, true, true);
+            let mut s = Series::new(
+                &format!("unresolved, {}", scheme_name(scheme)),
+                x_label,
+                fraction,
+                true,
+                true,
+            );
             for q in self.of(scheme, Method::Rotation) {
                 s.push(q.mean_contacts, q.unresolved as f64 / q.pairs.max(1) as f64);
             }
             series.push(s);
         }
-        let mut dropped = Series::new("dropped by the contact capacity", x_label, fraction, true, true);
+        let mut dropped = Series::new(
+            "dropped by the contact capacity",
+            x_label,
+            fraction,
+            true,
+            true,
+        );
         for q in self.of(ContactScheme::Sequential, Method::Rotation) {
-            dropped.push(q.mean_contacts, q.dropped_contacts as f64 / (2 * q.pairs).max(1) as f64);
+            dropped.push(
+                q.mean_contacts,
+                q.dropped_contacts as f64 / (2 * q.pairs).max(1) as f64,
+            );
         }
         series.push(dropped);
         if self.points.iter().any(|q| q.time_ns.is_some()) {
@@ -1064,49 +1404,109 @@ impl ClustersResult {
                 series.push(s);
             }
             let mut det = Series::new("detection alone", x_label, time, true, true);
-            for (q, (_, t)) in self.of(ContactScheme::Sequential, Method::Rotation).zip(&self.detection_ns) {
+            for (q, (_, t)) in self
+                .of(ContactScheme::Sequential, Method::Rotation)
+                .zip(&self.detection_ns)
+            {
                 if let Some(t) = t {
-                    det.push(q.mean_contacts, t * 1e-6);
+                    det.push(q.mean_contacts, t.median * 1e-6);
                 }
             }
             series.push(det);
         }
         let signs = |scheme: ContactScheme, method: Method| {
-            let v: Vec<String> = self.of(scheme, method).map(|q| format!("{:+.2e}", q.energy_change)).collect();
+            let v: Vec<String> = self
+                .of(scheme, method)
+                .map(|q| format!("{:+.2e}", q.energy_change))
+                .collect();
             v.join(", ")
         };
-        let mut notes: Vec<String> = CLUSTER_RUNS.iter().map(|&(s, m)| format!("Signed energy change ΔE/E per density, {}: {}.", label(s, m), signs(s, m))).collect();
+        let mut notes: Vec<String> = CLUSTER_RUNS
+            .iter()
+            .map(|&(s, m)| {
+                format!(
+                    "Signed energy change ΔE/E per density, {}: {}.",
+                    label(s, m),
+                    signs(s, m)
+                )
+            })
+            .collect();
         notes.push(format!(
             "Series without a method name use the assignment's rotation. The sequential scheme runs {CONTACT_ROUNDS} matching rounds per step (contact-select + the elastic kernel each); the Jacobi scheme one elastic pass. Each atom keeps at most {} contacts; contacts beyond that are dropped and counted.",
             crate::gpu::CONTACT_CAPACITY
         ));
         if self.points.iter().any(|q| q.pairs_from_twin) {
-            let at: Vec<String> = self.of(ContactScheme::Sequential, Method::Rotation).filter(|q| q.pairs_from_twin).map(|q| format!("{:.2}", q.mean_contacts)).collect();
+            let at: Vec<String> = self
+                .of(ContactScheme::Sequential, Method::Rotation)
+                .filter(|q| q.pairs_from_twin)
+                .map(|q| format!("{:.2}", q.mean_contacts))
+                .collect();
             notes.push(format!("The GPU pair list (capacity 4N) overflowed at {} contacts per atom; there, pairs and unresolved contacts were counted on the f64 twin's pair set of the same f32 positions.", at.join(", ")));
+        }
+        let seq: Vec<&ClusterPoint> = self
+            .of(ContactScheme::Sequential, Method::Rotation)
+            .collect();
+        let jac: Vec<&ClusterPoint> = self.of(ContactScheme::Jacobi, Method::Rotation).collect();
+        let proj: Vec<&ClusterPoint> = self
+            .of(ContactScheme::Sequential, Method::Projection)
+            .collect();
+        let dropped_at: Vec<String> = seq
+            .iter()
+            .zip(&jac)
+            .filter(|(s, _)| s.dropped_contacts > 0)
+            .map(|(s, j)| format!("{:.2} contacts per atom ({} dropped; momentum change {:.2e} Jacobi, {:.2e} sequential)", s.mean_contacts, s.dropped_contacts, j.momentum_change, s.momentum_change))
+            .collect();
+        if !dropped_at.is_empty() {
+            notes.push(format!(
+                "Contacts were dropped by the capacity at {}. The Jacobi pass sums, for each atom, the impulses of its own contact list only, so a contact dropped from one full list acts on the partner and not on the atom, and momentum is no longer conserved; the sequential scheme resolves a pair only when both atoms pick it, so a dropped contact is skipped on both sides. Which of an atom's contacts are dropped depends on the order in which the detection threads append them, so results at these densities are not reproducible bit for bit.",
+                dropped_at.join("; ")
+            ));
+        }
+        let max_of =
+            |v: &[&ClusterPoint]| v.iter().map(|q| q.momentum_change).fold(0.0f64, f64::max);
+        let (mr, mp) = (max_of(&seq), max_of(&proj));
+        if mp > 0.0 && mr > 10.0 * mp {
+            notes.push(format!(
+                "With the sequential scheme the rotation's largest momentum change ({mr:.2e}) is {:.0} times the projection's ({mp:.2e}): among thousands of random pairs some lie close to −x, where the f32 rotation is inaccurate (see the singularity study), and an inaccurate M is not orthogonal, so the exchange gives the pair the momentum MᵀM(v_A + v_B) instead of v_A + v_B.",
+                mr / mp
+            ));
         }
         match (self.timing_method, &p.timing) {
             (Some(m), Some(t)) => notes.push(format!(
-                "Times: median of at least {} calls ({}), each call detection (collision-v3) + the response kernels of one step, the speeds restored before each call outside the timed passes.",
+                "Times: median of at least {} calls ({}), each call detection (collision-v3) + the response kernels of one step, the speeds restored before each call outside the timed passes; the relative noise of the medians (1.4826·MAD/(median·√n)) is at most {:.1}%.",
                 t.min_samples,
                 match m {
                     TimingMethod::GpuTimestamp => "GPU timestamps around the passes",
                     TimingMethod::WallClock => "host wall clock around submit and wait: the adapter has no timestamps",
-                }
+                },
+                100.0 * self.points.iter().filter_map(|q| q.time_rel_noise).chain(self.detection_ns.iter().filter_map(|d| d.1.map(|t| t.rel_noise))).fold(0.0f64, f64::max)
             )),
             _ => notes.push("Not timed.".into()),
         }
         for s in &series {
             let zeros = s.points.iter().filter(|pt| pt[1] == 0.0).count();
             if zeros > 0 {
-                notes.push(format!("`{}` is exactly 0 at {zeros} of its {} points.", s.name, s.points.len()));
+                notes.push(format!(
+                    "`{}` is exactly 0 at {zeros} of its {} points.",
+                    s.name,
+                    s.points.len()
+                ));
             }
         }
         let mut parameters = serde_json::Map::new();
         param(&mut parameters, "seed", p.seed);
         param(&mut parameters, "n_atoms", p.n_atoms as u64);
-        param(&mut parameters, "densities", serde_json::Value::from(self.detection_ns.iter().map(|d| d.0).collect::<Vec<f64>>()));
+        param(
+            &mut parameters,
+            "densities",
+            serde_json::Value::from(self.detection_ns.iter().map(|d| d.0).collect::<Vec<f64>>()),
+        );
         param(&mut parameters, "contact_rounds", CONTACT_ROUNDS as u64);
-        param(&mut parameters, "contact_capacity", crate::gpu::CONTACT_CAPACITY as u64);
+        param(
+            &mut parameters,
+            "contact_capacity",
+            crate::gpu::CONTACT_CAPACITY as u64,
+        );
         param(&mut parameters, "detection", "collision-v3");
         let contacts = || self.points.iter().map(|q| q.mean_contacts);
         StudyOutcome {
@@ -1147,7 +1547,12 @@ pub struct StickingParams {
 impl StickingParams {
     /// 2000 atoms at density 2 (about 0.5 contacts per atom), 300 steps, counted every step.
     pub fn standard(seed: u64) -> Self {
-        Self { scene: "gas:n=2000,layout=random,density=2".into(), steps: 300, every: 1, seed }
+        Self {
+            scene: "gas:n=2000,layout=random,density=2".into(),
+            steps: 300,
+            every: 1,
+            seed,
+        }
     }
 }
 
@@ -1168,11 +1573,28 @@ pub struct StickingResult {
 pub fn sticking(ctx: &GpuContext, p: &StickingParams) -> Result<StickingResult, StudyError> {
     let study = StudyName::Sticking;
     if p.steps == 0 || p.every == 0 || p.steps > 100_000 {
-        return Err(bad(study, format!("need 1 <= steps <= 100000 and every >= 1, got {} and {}", p.steps, p.every)));
+        return Err(bad(
+            study,
+            format!(
+                "need 1 <= steps <= 100000 and every >= 1, got {} and {}",
+                p.steps, p.every
+            ),
+        ));
     }
-    let mut scene = scene::load(&p.scene, p.seed).map_err(|source| StudyError::Scene { study: study.name(), spec: p.scene.clone(), source })?;
+    let mut scene = scene::load(&p.scene, p.seed).map_err(|source| StudyError::Scene {
+        study: study.name(),
+        spec: p.scene.clone(),
+        source: Box::new(source),
+    })?;
     if scene.n_atoms() > MAX_STUDY_ATOMS {
-        return Err(bad(study, format!("{} has {} atoms, at most {MAX_STUDY_ATOMS}", p.scene, scene.n_atoms())));
+        return Err(bad(
+            study,
+            format!(
+                "{} has {} atoms, at most {MAX_STUDY_ATOMS}",
+                p.scene,
+                scene.n_atoms()
+            ),
+        ));
     }
     let mut physics = scene.physics;
     physics.response = Response::ElasticRotation;
@@ -1182,8 +1604,16 @@ pub fn sticking(ctx: &GpuContext, p: &StickingParams) -> Result<StickingResult, 
     scene.set_physics(physics);
     let mut runs = Vec::new();
     for approach_test in [true, false] {
-        let opts = SimOptions { detection: KernelId::CollisionV3, contact_scheme: ContactScheme::Sequential, approach_test, ..SimOptions::default() };
-        let mut simulation = Simulation::new(ctx, &scene, opts).map_err(sim_err(study, format!("creating the simulation of {}", p.scene)))?;
+        let opts = SimOptions {
+            detection: KernelId::CollisionV3,
+            contact_scheme: ContactScheme::Sequential,
+            approach_test,
+            ..SimOptions::default()
+        };
+        let mut simulation = Simulation::new(ctx, &scene, opts).map_err(sim_err(
+            study,
+            format!("creating the simulation of {}", p.scene),
+        ))?;
         // Steps 0, every, 2·every, ... and the last one; the steps in between run in one batch.
         let mut targets: Vec<u32> = (0..p.steps).step_by(p.every as usize).collect();
         if targets.last() != Some(&(p.steps - 1)) {
@@ -1192,9 +1622,15 @@ pub fn sticking(ctx: &GpuContext, p: &StickingParams) -> Result<StickingResult, 
         let mut counts = Vec::with_capacity(targets.len());
         let mut next = 0;
         for t in targets {
-            simulation.run(t + 1 - next).map_err(sim_err(study, format!("running steps {next} to {t}")))?;
+            simulation
+                .run(t + 1 - next)
+                .map_err(sim_err(study, format!("running steps {next} to {t}")))?;
             next = t + 1;
-            let n = match simulation.state.read_pairs(ctx).map_err(sim_err(study, "reading the pair list"))? {
+            let n = match simulation
+                .state
+                .read_pairs(ctx)
+                .map_err(sim_err(study, "reading the pair list"))?
+            {
                 Ok(pairs) => pairs.len() as u64,
                 Err(count) => count as u64,
             };
@@ -1204,7 +1640,12 @@ pub fn sticking(ctx: &GpuContext, p: &StickingParams) -> Result<StickingResult, 
     }
     let without_test = runs.pop().unwrap_or_default();
     let with_test = runs.pop().unwrap_or_default();
-    Ok(StickingResult { params: p.clone(), n_atoms: scene.n_atoms(), with_test, without_test })
+    Ok(StickingResult {
+        params: p.clone(),
+        n_atoms: scene.n_atoms(),
+        with_test,
+        without_test,
+    })
 }
 
 impl StickingResult {
@@ -1247,7 +1688,11 @@ impl StickingResult {
 // ---------------------------------------------------------------------------------------------
 
 /// Runs one study at its standard size.
-pub fn run_standard(ctx: &GpuContext, name: StudyName, seed: u64) -> Result<StudyOutcome, StudyError> {
+pub fn run_standard(
+    ctx: &GpuContext,
+    name: StudyName,
+    seed: u64,
+) -> Result<StudyOutcome, StudyError> {
     Ok(match name {
         StudyName::Singularity => singularity(ctx, &SingularityParams::standard(seed))?.outcome(),
         StudyName::Tunnelling => tunnelling(ctx, &TunnellingParams::standard(seed))?.outcome(),
@@ -1274,7 +1719,10 @@ mod tests {
         };
         for ratio in [0.1, 0.5, 1.0, 1.7, 2.0, 3.0, 4.0] {
             let (a, b) = (expected_missed_fraction(ratio), closed(ratio));
-            assert!((a - b).abs() < 1e-6, "s/(2r) = {ratio}: numeric {a}, closed form {b}");
+            assert!(
+                (a - b).abs() < 1e-6,
+                "s/(2r) = {ratio}: numeric {a}, closed form {b}"
+            );
         }
         assert_eq!(miss_probability(1.9, 0.0), 0.0);
         assert!((miss_probability(4.0, 0.0) - 0.5).abs() < 1e-15);
@@ -1293,6 +1741,9 @@ mod tests {
     #[test]
     fn study_names_parse() {
         assert_eq!("clusters".parse::<StudyName>(), Ok(StudyName::Clusters));
-        assert!("nope".parse::<StudyName>().unwrap_err().contains("singularity"));
+        assert!("nope"
+            .parse::<StudyName>()
+            .unwrap_err()
+            .contains("singularity"));
     }
 }

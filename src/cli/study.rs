@@ -29,22 +29,41 @@ pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
     let (names, targets): (Vec<StudyName>, Vec<PathBuf>) = if args.name == "all" {
         let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out"));
         if dir.extension().is_some_and(|e| e == "json") {
-            return Err(InputError(format!("--out {}: `study all` writes one file per study; give a directory", dir.display())).into());
+            return Err(InputError(format!(
+                "--out {}: `study all` writes one file per study; give a directory",
+                dir.display()
+            ))
+            .into());
         }
-        StudyName::ALL.iter().map(|n| (*n, dir.join(format!("study-{n}.json")))).unzip()
+        StudyName::ALL
+            .iter()
+            .map(|n| (*n, dir.join(format!("study-{n}.json"))))
+            .unzip()
     } else {
-        let name: StudyName = args.name.parse().map_err(|e: String| InputError(format!("{e}, or all")))?;
-        let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/study-{name}.json")));
+        let name: StudyName = args
+            .name
+            .parse()
+            .map_err(|e: String| InputError(format!("{e}, or all")))?;
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("out/study-{name}.json")));
         (vec![name], vec![out])
     };
     let ctx = GpuContext::new(args.adapter.as_deref())?;
     let command_line: Vec<String> = std::env::args().collect();
     for (name, out) in names.into_iter().zip(targets) {
-        eprintln!("study {name} on {} ({}), results in {}", ctx.record.name, ctx.record.backend, out.display());
+        eprintln!(
+            "study {name} on {} ({}), results in {}",
+            ctx.record.name,
+            ctx.record.backend,
+            out.display()
+        );
         let t0 = std::time::Instant::now();
         let outcome = study::run_standard(&ctx, name, args.seed)?;
         let doc = StudyDocument::new(&ctx, outcome, command_line.clone());
-        doc.save(&out).with_context(|| format!("writing {}", out.display()))?;
+        doc.save(&out)
+            .with_context(|| format!("writing {}", out.display()))?;
         print!("{}", doc.text_summary());
         println!("  ({:.1} s)", t0.elapsed().as_secs_f64());
     }

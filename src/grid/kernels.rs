@@ -111,7 +111,12 @@ impl GridKernel {
             let (_, text) = MODULES
                 .iter()
                 .find(|(name, _)| name == import)
-                .unwrap_or_else(|| panic!("grid kernel {} imports unknown module {import}", self.name()));
+                .unwrap_or_else(|| {
+                    panic!(
+                        "grid kernel {} imports unknown module {import}",
+                        self.name()
+                    )
+                });
             out.push_str(&format!("// ---- module {import} ----\n"));
             out.push_str(text);
             out.push('\n');
@@ -131,9 +136,36 @@ impl GridKernel {
             GridKernel::Bin => &[PARAMS, POS, GRID, CELL_COUNT, CELL_OF, RANK],
             GridKernel::Scan | GridKernel::ScanAdd => &[SCAN, SCAN_DATA, SCAN_SUMS],
             GridKernel::Scatter => &[GRID, CELL_START, CELL_OF, RANK, UNSORTED],
-            GridKernel::Order => &[PARAMS, POS, GRID, CELL_START, CELL_OF, UNSORTED, SORTED_INDEX, SORTED_POS],
-            GridKernel::Collision => &[PARAMS, FLAGS, PAIRS, COUNTERS, CONTACTS, GRID, CELL_START, SORTED_INDEX, SORTED_POS],
-            GridKernel::Lj => &[PARAMS, FORCE, EPOT, GRID, CELL_START, SORTED_INDEX, SORTED_POS],
+            GridKernel::Order => &[
+                PARAMS,
+                POS,
+                GRID,
+                CELL_START,
+                CELL_OF,
+                UNSORTED,
+                SORTED_INDEX,
+                SORTED_POS,
+            ],
+            GridKernel::Collision => &[
+                PARAMS,
+                FLAGS,
+                PAIRS,
+                COUNTERS,
+                CONTACTS,
+                GRID,
+                CELL_START,
+                SORTED_INDEX,
+                SORTED_POS,
+            ],
+            GridKernel::Lj => &[
+                PARAMS,
+                FORCE,
+                EPOT,
+                GRID,
+                CELL_START,
+                SORTED_INDEX,
+                SORTED_POS,
+            ],
         }
     }
 
@@ -162,7 +194,13 @@ impl GridKernel {
 /// Compiles one grid kernel at workgroup size `wg` with `options` bits (grid-lj only), after
 /// checking the workgroup against the adapter's limits. WGSL and validation errors come back as
 /// errors naming the pipeline, e.g. `atoms:pipeline:grid-scan:wg256:checked`.
-pub fn compile(ctx: &GpuContext, kernel: GridKernel, wg: u32, checks: ShaderChecks, options: u32) -> Result<wgpu::ComputePipeline, GpuError> {
+pub fn compile(
+    ctx: &GpuContext,
+    kernel: GridKernel,
+    wg: u32,
+    checks: ShaderChecks,
+    options: u32,
+) -> Result<wgpu::ComputePipeline, GpuError> {
     let name = kernel.name();
     if wg == 0 || wg > ctx.caps.max_invocations_per_workgroup.min(1024) {
         return Err(GpuError::Limit {
@@ -179,7 +217,10 @@ pub fn compile(ctx: &GpuContext, kernel: GridKernel, wg: u32, checks: ShaderChec
         label.push_str(&format!(":opt{options}"));
     }
     let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let desc = wgpu::ShaderModuleDescriptor { label: Some(&label), source: wgpu::ShaderSource::Wgsl(source.into()) };
+    let desc = wgpu::ShaderModuleDescriptor {
+        label: Some(&label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    };
     let module = match checks {
         ShaderChecks::Checked => ctx.device.create_shader_module(desc),
         // SAFETY: the grid kernels index only within bounds established by construction: cell
@@ -188,7 +229,10 @@ pub fn compile(ctx: &GpuContext, kernel: GridKernel, wg: u32, checks: ShaderChec
         // in the same call), and scan indices are tested against the level's length. The
         // integration tests (tests/it/grid.rs) run them unchecked at odd sizes, tiny grids and
         // atoms outside the box.
-        ShaderChecks::Unchecked => unsafe { ctx.device.create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked()) },
+        ShaderChecks::Unchecked => unsafe {
+            ctx.device
+                .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
+        },
     };
     let mut constants = vec![("WG", wg as f64)];
     if kernel == GridKernel::Lj {
@@ -197,16 +241,24 @@ pub fn compile(ctx: &GpuContext, kernel: GridKernel, wg: u32, checks: ShaderChec
     for &(name, bit) in kernel.overrides() {
         constants.push((name, if options & bit != 0 { 1.0 } else { 0.0 }));
     }
-    let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(&label),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false },
-        cache: None,
-    });
+    let pipeline = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(&label),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                zero_initialize_workgroup_memory: false,
+            },
+            cache: None,
+        });
     if let Some(err) = pollster::block_on(scope.pop()) {
-        return Err(GpuError::Validation { context: label, message: err.to_string() });
+        return Err(GpuError::Validation {
+            context: label,
+            message: err.to_string(),
+        });
     }
     Ok(pipeline)
 }
@@ -226,8 +278,14 @@ pub fn dispatch<'b>(
         return Ok(());
     }
     let layout = pipeline.get_bind_group_layout(0);
-    let entries: Vec<wgpu::BindGroupEntry> =
-        kernel.bindings().iter().map(|&binding| wgpu::BindGroupEntry { binding, resource: resolve(binding).as_entire_binding() }).collect();
+    let entries: Vec<wgpu::BindGroupEntry> = kernel
+        .bindings()
+        .iter()
+        .map(|&binding| wgpu::BindGroupEntry {
+            binding,
+            resource: resolve(binding).as_entire_binding(),
+        })
+        .collect();
     let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(&format!("atoms:bind:{}", kernel.name())),
         layout: &layout,

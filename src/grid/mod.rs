@@ -49,9 +49,11 @@ pub const WIDTH_MARGIN: f64 = 1e-3;
 /// The default cell width is also at least (V / (N · MAX_CELLS_PER_ATOM))^(1/3): a sparse scene
 /// (a gas, whose collision range is small next to the atom spacing) would otherwise have many
 /// empty cells per atom, which the binning and the scan pay for while the search gains little.
-/// One cell per atom keeps about 27 candidates per atom. See [`GridState::with_width`] to
-/// choose the width yourself.
-pub const MAX_CELLS_PER_ATOM: f64 = 1.0;
+/// Measured on lavapipe for the 64k random gas (2r = 0.4, ρ = 0.8): 20 cells per atom (cells of
+/// 2r) took 124 ms per call, 7.5 cells per atom 70 ms, 1 cell per atom 137 ms (the search then
+/// tests 27 candidates per atom instead of 3.4). See [`GridState::with_width`] to choose the
+/// width yourself.
+pub const MAX_CELLS_PER_ATOM: f64 = 8.0;
 
 /// Mirror of `struct GridParams` in `shaders/grid_common.wgsl`; a naga test checks the layout.
 #[repr(C)]
@@ -67,7 +69,9 @@ pub struct GridParams {
 }
 
 /// The grid's phases, each one compute pass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Phase {
     /// Cell index of every atom and the per-cell histogram.
@@ -111,12 +115,18 @@ struct Writes<'a> {
 
 impl<'a> Writes<'a> {
     fn phases(t: &PhaseTimestamps<'a>) -> Self {
-        Self { query_set: t.query_set, phases: t.phases.map(|(b, e)| (Some(b), Some(e))) }
+        Self {
+            query_set: t.query_set,
+            phases: t.phases.map(|(b, e)| (Some(b), Some(e))),
+        }
     }
 
     /// `begin` at the start of the binning, `end` at the end of the search.
     fn span(t: &PassTimestamps<'a>) -> Self {
-        Self { query_set: t.query_set, phases: [(t.begin, None), (None, None), (None, t.end)] }
+        Self {
+            query_set: t.query_set,
+            phases: [(t.begin, None), (None, None), (None, t.end)],
+        }
     }
 }
 
@@ -149,13 +159,23 @@ fn scan_workgroup(ctx: &GpuContext) -> u32 {
 }
 
 fn grid_error(message: String) -> GpuError {
-    GpuError::Kernel { kernel: "grid".into(), message }
+    GpuError::Kernel {
+        kernel: "grid".into(),
+        message,
+    }
 }
 
 impl GridState {
     /// A grid over the box [min_ext, max_ext] (walls) or the periodic box of that extent, with
     /// cells at least `range` wide, and at least [`GridState::default_width`] wide.
-    pub fn new(ctx: &GpuContext, state: &GpuState, range: f64, min_ext: [f64; 3], max_ext: [f64; 3], periodic: bool) -> Result<Self, GpuError> {
+    pub fn new(
+        ctx: &GpuContext,
+        state: &GpuState,
+        range: f64,
+        min_ext: [f64; 3],
+        max_ext: [f64; 3],
+        periodic: bool,
+    ) -> Result<Self, GpuError> {
         let volume: f64 = (0..3).map(|c| max_ext[c] - min_ext[c]).product();
         let width = Self::default_width(state.n_atoms as usize, volume, range);
         Self::with_width(ctx, state, range, width, min_ext, max_ext, periodic)
@@ -184,7 +204,9 @@ impl GridState {
         periodic: bool,
     ) -> Result<Self, GpuError> {
         if !(range.is_finite() && range > 0.0) {
-            return Err(grid_error(format!("the interaction range must be finite and positive, not {range}")));
+            return Err(grid_error(format!(
+                "the interaction range must be finite and positive, not {range}"
+            )));
         }
         let target = range.max(if width.is_finite() { width } else { 0.0 }) * (1.0 + WIDTH_MARGIN);
         let mut dims = [1u32; 3];
@@ -199,7 +221,9 @@ impl GridState {
             total *= n;
             if total > (u32::MAX / 2) as f64 {
                 return Err(GpuError::Limit {
-                    what: format!("a grid of cells {target} wide over the box [{min_ext:?}, {max_ext:?}]"),
+                    what: format!(
+                        "a grid of cells {target} wide over the box [{min_ext:?}, {max_ext:?}]"
+                    ),
                     limit: "u32 cell indices (cells of the grid)",
                     needed: total as u64,
                     available: (u32::MAX / 2) as u64,
@@ -210,24 +234,42 @@ impl GridState {
         }
         let n_cells = dims[0] * dims[1] * dims[2];
         let n = state.n_atoms as u64;
-        ctx.check_storage_binding(&format!("cell starts of a grid of {n_cells} cells"), (n_cells as u64 + 1) * 4)?;
-        ctx.check_storage_binding(&format!("cell-sorted positions of {n} atoms"), n.max(1) * 16)?;
+        ctx.check_storage_binding(
+            &format!("cell starts of a grid of {n_cells} cells"),
+            (n_cells as u64 + 1) * 4,
+        )?;
+        ctx.check_storage_binding(
+            &format!("cell-sorted positions of {n} atoms"),
+            n.max(1) * 16,
+        )?;
         ctx.check_storage_binding(&format!("cell indices of {n} atoms"), n.max(1) * 4)?;
-        let scan = ScanPlan::new(ctx, n_cells + 1, scan_workgroup(ctx), &format!("the cell counts of {n_cells} cells"))?;
+        let scan = ScanPlan::new(
+            ctx,
+            n_cells + 1,
+            scan_workgroup(ctx),
+            &format!("the cell counts of {n_cells} cells"),
+        )?;
         let params = GridParams {
             dims: [dims[0], dims[1], dims[2], n_cells],
             origin: [min_ext[0] as f32, min_ext[1] as f32, min_ext[2] as f32, 0.0],
-            inv_width: [(1.0 / cell[0]) as f32, (1.0 / cell[1]) as f32, (1.0 / cell[2]) as f32, 0.0],
+            inv_width: [
+                (1.0 / cell[0]) as f32,
+                (1.0 / cell[1]) as f32,
+                (1.0 / cell[2]) as f32,
+                0.0,
+            ],
             periodic: periodic as u32,
             n_atoms: state.n_atoms,
             pad0: 0,
             pad1: 0,
         };
-        let params_buf = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("atoms:grid:params"),
-            contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let params_buf = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("atoms:grid:params"),
+                contents: bytemuck::bytes_of(&params),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
         let storage = |label: &str, bytes: u64| {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -299,21 +341,28 @@ impl GridState {
         self.scan.levels()
     }
 
-    /// Reads the cell lists back after a call: (cell_start with n_cells + 1 entries, the cell of
-    /// every atom, the sorted atom indices).
-    pub fn read_cells(&self, ctx: &GpuContext) -> Result<(Vec<u32>, Vec<u32>, Vec<u32>), GpuError> {
-        let start = read_buffer::<u32>(ctx, &self.cell_start, "grid cell starts")?;
+    /// Reads the cell lists back after a call.
+    pub fn read_cells(&self, ctx: &GpuContext) -> Result<CellLists, GpuError> {
+        let cell_start = read_buffer::<u32>(ctx, &self.cell_start, "grid cell starts")?;
         let mut cell_of = read_buffer::<u32>(ctx, &self.cell_of, "grid cell indices")?;
-        let mut sorted = read_buffer::<u32>(ctx, &self.sorted_index, "grid sorted indices")?;
+        let mut sorted_index = read_buffer::<u32>(ctx, &self.sorted_index, "grid sorted indices")?;
         cell_of.truncate(self.n_atoms as usize);
-        sorted.truncate(self.n_atoms as usize);
-        Ok((start, cell_of, sorted))
+        sorted_index.truncate(self.n_atoms as usize);
+        Ok(CellLists {
+            cell_start,
+            cell_of,
+            sorted_index,
+        })
     }
 
     /// Reads the cell-sorted positions back (xyzw per slot).
     pub fn read_sorted_pos(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, GpuError> {
         let raw = read_buffer::<f32>(ctx, &self.sorted_pos, "grid sorted positions")?;
-        Ok(raw.chunks_exact(4).take(self.n_atoms as usize).map(|c| [c[0], c[1], c[2], c[3]]).collect())
+        Ok(raw
+            .chunks_exact(4)
+            .take(self.n_atoms as usize)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect())
     }
 
     fn resolve<'b>(&'b self, state: &'b GpuState) -> impl Fn(u32) -> &'b wgpu::Buffer {
@@ -328,6 +377,17 @@ impl GridState {
             _ => state.buffer(slot),
         }
     }
+}
+
+/// The cell lists of the last call, read back (for tests and studies).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CellLists {
+    /// n_cells + 1 entries: the first slot of every cell, then N.
+    pub cell_start: Vec<u32>,
+    /// The cell of every atom (original index).
+    pub cell_of: Vec<u32>,
+    /// The atom in every slot: by cell, and by index within a cell.
+    pub sorted_index: Vec<u32>,
 }
 
 /// The search a call ends with.
@@ -354,7 +414,8 @@ pub struct GridPipelines {
 }
 
 /// Option bits grid-lj understands (CUTOFF is implied and accepted).
-const LJ_OPTIONS: u32 = options::CUTOFF | options::PERIODIC | options::ENERGY | options::ATTRACTION_ONLY;
+const LJ_OPTIONS: u32 =
+    options::CUTOFF | options::PERIODIC | options::ENERGY | options::ATTRACTION_ONLY;
 
 impl GridPipelines {
     pub fn new(ctx: &GpuContext, workgroup: u32, checks: ShaderChecks) -> Result<Self, GpuError> {
@@ -380,7 +441,11 @@ impl GridPipelines {
     }
 
     /// Compiles (once) the grid-lj variant for `options` and checks the bits.
-    pub fn lj_pipeline(&mut self, ctx: &GpuContext, options: u32) -> Result<&wgpu::ComputePipeline, GpuError> {
+    pub fn lj_pipeline(
+        &mut self,
+        ctx: &GpuContext,
+        options: u32,
+    ) -> Result<&wgpu::ComputePipeline, GpuError> {
         if options & !LJ_OPTIONS != 0 {
             return Err(GpuError::Kernel {
                 kernel: GridKernel::Lj.name().into(),
@@ -409,7 +474,14 @@ impl GridPipelines {
         timestamps: Option<&PhaseTimestamps>,
     ) -> Result<(), GpuError> {
         let writes = timestamps.map(Writes::phases);
-        self.encode_call(ctx, encoder, state, grid, GridSearch::Collision, writes.as_ref())
+        self.encode_call(
+            ctx,
+            encoder,
+            state,
+            grid,
+            GridSearch::Collision,
+            writes.as_ref(),
+        )
     }
 
     /// Lennard-Jones forces with the cutoff through the grid, writing `state.force` (SoA, lj-v1's
@@ -429,7 +501,14 @@ impl GridPipelines {
         timestamps: Option<&PhaseTimestamps>,
     ) -> Result<(), GpuError> {
         let writes = timestamps.map(Writes::phases);
-        self.encode_call(ctx, encoder, state, grid, GridSearch::Lj(options), writes.as_ref())
+        self.encode_call(
+            ctx,
+            encoder,
+            state,
+            grid,
+            GridSearch::Lj(options),
+            writes.as_ref(),
+        )
     }
 
     /// The same call as `encode_collision` / `encode_lj`, with one timestamp pair around the
@@ -450,8 +529,15 @@ impl GridPipelines {
 
     /// Only the binning and the sort: the cell lists and sorted positions of the current
     /// positions, for callers that run several searches on one sort (see `encode_search`).
-    pub fn encode_build(&mut self, ctx: &GpuContext, encoder: &mut wgpu::CommandEncoder, state: &GpuState, grid: &GridState, timestamps: Option<&PhaseTimestamps>) -> Result<(), GpuError> {
-        check_state(ctx, state, grid)?;
+    pub fn encode_build(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        timestamps: Option<&PhaseTimestamps>,
+    ) -> Result<(), GpuError> {
+        check_state(state, grid)?;
         let writes = timestamps.map(Writes::phases);
         self.encode_binning_and_sort(ctx, encoder, state, grid, writes.as_ref())
     }
@@ -467,7 +553,7 @@ impl GridPipelines {
         search: GridSearch,
         timestamps: Option<&PhaseTimestamps>,
     ) -> Result<(), GpuError> {
-        check_state(ctx, state, grid)?;
+        check_state(state, grid)?;
         check_search(state, grid, search)?;
         let writes = timestamps.map(Writes::phases);
         self.encode_search_pass(ctx, encoder, state, grid, search, writes.as_ref())
@@ -482,7 +568,7 @@ impl GridPipelines {
         search: GridSearch,
         writes: Option<&Writes>,
     ) -> Result<(), GpuError> {
-        check_state(ctx, state, grid)?;
+        check_state(state, grid)?;
         check_search(state, grid, search)?;
         if let GridSearch::Lj(options) = search {
             // Compile (and check the options) before anything is recorded.
@@ -492,20 +578,49 @@ impl GridPipelines {
         self.encode_search_pass(ctx, encoder, state, grid, search, writes)
     }
 
-    fn encode_binning_and_sort(&mut self, ctx: &GpuContext, encoder: &mut wgpu::CommandEncoder, state: &GpuState, grid: &GridState, writes: Option<&Writes>) -> Result<(), GpuError> {
+    fn encode_binning_and_sort(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        writes: Option<&Writes>,
+    ) -> Result<(), GpuError> {
         let wg = self.workgroup as u64;
         let atoms = (grid.n_atoms as u64).div_ceil(wg);
         let resolve = grid.resolve(state);
         {
             let mut pass = begin_pass(encoder, Phase::Binning, writes);
-            dispatch(ctx, &mut pass, GridKernel::Clear, &self.clear, &resolve, (grid.n_cells as u64 + 1).div_ceil(wg))?;
+            dispatch(
+                ctx,
+                &mut pass,
+                GridKernel::Clear,
+                &self.clear,
+                &resolve,
+                (grid.n_cells as u64 + 1).div_ceil(wg),
+            )?;
             dispatch(ctx, &mut pass, GridKernel::Bin, &self.bin, &resolve, atoms)?;
         }
         {
             let mut pass = begin_pass(encoder, Phase::Sort, writes);
-            self.scanner.encode(ctx, &mut pass, &grid.scan, &grid.cell_start)?;
-            dispatch(ctx, &mut pass, GridKernel::Scatter, &self.scatter, &resolve, atoms)?;
-            dispatch(ctx, &mut pass, GridKernel::Order, &self.order, &resolve, atoms)?;
+            self.scanner
+                .encode(ctx, &mut pass, &grid.scan, &grid.cell_start)?;
+            dispatch(
+                ctx,
+                &mut pass,
+                GridKernel::Scatter,
+                &self.scatter,
+                &resolve,
+                atoms,
+            )?;
+            dispatch(
+                ctx,
+                &mut pass,
+                GridKernel::Order,
+                &self.order,
+                &resolve,
+                atoms,
+            )?;
         }
         Ok(())
     }
@@ -533,7 +648,11 @@ impl GridPipelines {
     }
 }
 
-fn begin_pass<'e>(encoder: &'e mut wgpu::CommandEncoder, phase: Phase, writes: Option<&Writes>) -> wgpu::ComputePass<'e> {
+fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    phase: Phase,
+    writes: Option<&Writes>,
+) -> wgpu::ComputePass<'e> {
     let timestamp_writes = writes.and_then(|w| {
         let (b, e) = w.phases[phase.index()];
         (b.is_some() || e.is_some()).then_some(wgpu::ComputePassTimestampWrites {
@@ -542,17 +661,19 @@ fn begin_pass<'e>(encoder: &'e mut wgpu::CommandEncoder, phase: Phase, writes: O
             end_of_pass_write_index: e,
         })
     });
-    encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(&format!("atoms:pass:grid-{}", phase.name())), timestamp_writes })
+    encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(&format!("atoms:pass:grid-{}", phase.name())),
+        timestamp_writes,
+    })
 }
 
-fn check_state(ctx: &GpuContext, state: &GpuState, grid: &GridState) -> Result<(), GpuError> {
+fn check_state(state: &GpuState, grid: &GridState) -> Result<(), GpuError> {
     if state.n_atoms != grid.n_atoms || state.params.n_atoms != grid.n_atoms {
         return Err(grid_error(format!(
             "the grid was built for {} atoms, the state has {} (params.n_atoms {})",
             grid.n_atoms, state.n_atoms, state.params.n_atoms
         )));
     }
-    let _ = ctx;
     Ok(())
 }
 
@@ -562,7 +683,7 @@ fn check_search(state: &GpuState, grid: &GridState, search: GridSearch) -> Resul
     match search {
         GridSearch::Collision => {
             let reach = 2.0 * p.radius as f64;
-            if !(reach <= grid.range * slack) {
+            if reach.is_nan() || reach > grid.range * slack {
                 return Err(grid_error(format!("collisions act within 2 radii = {reach}, beyond the grid's range {}: build the grid with range >= 2 * radius", grid.range)));
             }
         }
@@ -591,35 +712,69 @@ fn check_search(state: &GpuState, grid: &GridState, search: GridSearch) -> Resul
 }
 
 /// Whether the grid should beat all pairs for `n_atoms` atoms at number density `density`
-/// (atoms per unit volume) and interaction range `range` (2 radii, or the cutoff).
-///
-/// The model. All pairs tests about N/2 partners per atom (collisions; lj-v1 tests N, with
-/// the same ratio below), at a cost per test of about one fused tile iteration. The grid tests
-/// the candidates in its 27 cells, 27 · ρ · w³ per atom for cells of width
-/// w = max(range, ρ^(-1/3)) (see [`MAX_CELLS_PER_ATOM`]), each an irregular load costing
-/// [`GRID_CANDIDATE_COST`] tile iterations, plus about [`GRID_ATOM_COST`] iterations per atom
-/// for binning and sorting; and it pays a fixed cost of about ten dispatches, which only large
-/// N amortises: [`GRID_MIN_ATOMS`]. So the grid wins when
-/// N/2 > GRID_CANDIDATE_COST · 27 ρ w³ + GRID_ATOM_COST and N >= GRID_MIN_ATOMS. For the
-/// assignment's gas (ρ = 0.8, range 0.4: 27 candidates) that is N above a few thousand; for the
-/// LJ liquid (ρ = 0.8442, rc = 2.5: 356 candidates) N above about 3000. The constants are first
-/// guesses meant to be calibrated from sweep measurements (lavapipe and H100 differ).
+/// (atoms per unit volume) and interaction range `range` (2 radii, or the cutoff), by
+/// [`CrossoverModel::GPU`]. See [`CrossoverModel`] for the reasoning.
 pub fn recommended(n_atoms: usize, density: f64, range: f64) -> bool {
-    if !(density.is_finite() && density > 0.0 && range.is_finite() && range > 0.0) {
-        return false;
-    }
-    let w = range.max(density.recip().cbrt() / MAX_CELLS_PER_ATOM.cbrt());
-    let candidates = 27.0 * density * w.powi(3);
-    let n = n_atoms as f64;
-    n >= GRID_MIN_ATOMS as f64 && n / 2.0 > GRID_CANDIDATE_COST * candidates + GRID_ATOM_COST
+    CrossoverModel::GPU.recommended(n_atoms, density, range)
 }
 
-/// Cost of one grid candidate in all-pairs tile iterations (see [`recommended`]).
-pub const GRID_CANDIDATE_COST: f64 = 4.0;
-/// Cost of binning and sorting one atom in all-pairs tile iterations (see [`recommended`]).
-pub const GRID_ATOM_COST: f64 = 64.0;
-/// Below this many atoms the grid's fixed cost (about ten dispatches) exceeds all pairs.
-pub const GRID_MIN_ATOMS: usize = 2048;
+/// A cost model of grid against all pairs, in units of one all-pairs pair test.
+///
+/// All pairs tests about N/2 partners per atom (collision-v3, lj-v2; lj-v1 tests N, which only
+/// moves the crossover down). The grid tests the candidates in the 27 cells around an atom,
+/// 27 · ρ · w³ of them for cells of width w = max(range, (ρ · MAX_CELLS_PER_ATOM)^(-1/3)) (the
+/// default width), each costing `candidate_cost` tests (an irregular load, where all pairs
+/// streams tiles through workgroup memory), plus `atom_cost` per atom for binning, sorting and
+/// walking the 9 cell ranges. And it has a fixed cost of 3 passes and about 10 dispatches, which
+/// only enough atoms amortise: `min_atoms`. So the grid wins when
+///
+///   N >= min_atoms  and  N / 2 > candidate_cost · 27 ρ w³ + atom_cost,
+///
+/// which for short ranges is "N above a few hundred times the atoms per cell" and otherwise the
+/// fixed-cost bound. Candidates: the assignment's gas (ρ = 0.8, 2r = 0.4) has w = 0.54 and 3.4
+/// per atom; the LJ liquid (ρ = 0.8442, rc = 2.5) 356.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CrossoverModel {
+    pub candidate_cost: f64,
+    pub atom_cost: f64,
+    pub min_atoms: usize,
+}
+
+impl CrossoverModel {
+    /// Measured on lavapipe (llvmpipe, 2 cores, `grid_phase_timings`): a grid candidate costs
+    /// about one all-pairs test (7.5 ns against 7 to 9 ns) and an atom about 100 tests; the grid
+    /// won from N = 256 on the gas (1.3x; 35x at 8192) and between 500 and 864 on the LJ liquid
+    /// against lj-v1 (0.8x at 500, 1.9x at 864, 9x at 4000).
+    pub const LAVAPIPE: CrossoverModel = CrossoverModel {
+        candidate_cost: 1.0,
+        atom_cost: 100.0,
+        min_atoms: 256,
+    };
+
+    /// A first guess for discrete GPUs, to be calibrated by the sweep: candidates cost more than
+    /// a tiled test (global loads against workgroup-memory broadcasts), and the fixed cost of
+    /// about 10 dispatches (tens of microseconds) equals all pairs at a few thousand atoms.
+    pub const GPU: CrossoverModel = CrossoverModel {
+        candidate_cost: 3.0,
+        atom_cost: 100.0,
+        min_atoms: 4096,
+    };
+
+    /// Candidates per atom the grid tests at the default cell width.
+    pub fn candidates(density: f64, range: f64) -> f64 {
+        let w = range.max((density * MAX_CELLS_PER_ATOM).recip().cbrt());
+        27.0 * density * w.powi(3)
+    }
+
+    pub fn recommended(&self, n_atoms: usize, density: f64, range: f64) -> bool {
+        if !(density.is_finite() && density > 0.0 && range.is_finite() && range > 0.0) {
+            return false;
+        }
+        let n = n_atoms as f64;
+        n_atoms >= self.min_atoms
+            && n / 2.0 > self.candidate_cost * Self::candidates(density, range) + self.atom_cost
+    }
+}
 
 /// Median GPU times of the grid's phases, in nanoseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -634,27 +789,57 @@ pub struct PhaseTimes {
 /// Times `calls` calls (after one warm-up call) of `search` on `state` with timestamp queries,
 /// one phase per pass; collision calls clear the detection buffers first, outside the passes.
 /// Needs an adapter with timestamp queries.
-pub fn measure_phases(ctx: &GpuContext, pipelines: &mut GridPipelines, state: &GpuState, grid: &GridState, search: GridSearch, calls: u32) -> Result<PhaseTimes, GpuError> {
+pub fn measure_phases(
+    ctx: &GpuContext,
+    pipelines: &mut GridPipelines,
+    state: &GpuState,
+    grid: &GridState,
+    search: GridSearch,
+    calls: u32,
+) -> Result<PhaseTimes, GpuError> {
     if !ctx.caps.timestamps {
-        return Err(GpuError::Limit { what: "timing the grid's phases".into(), limit: "feature TIMESTAMP_QUERY", needed: 1, available: 0 });
+        return Err(GpuError::Limit {
+            what: "timing the grid's phases".into(),
+            limit: "feature TIMESTAMP_QUERY",
+            needed: 1,
+            available: 0,
+        });
     }
     let calls = calls.max(1);
-    let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("atoms:grid:timestamps"), ty: wgpu::QueryType::Timestamp, count: 6 });
+    let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+        label: Some("atoms:grid:timestamps"),
+        ty: wgpu::QueryType::Timestamp,
+        count: 6,
+    });
     let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("atoms:grid:timestamps:resolve"),
         size: 48,
         usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
         mapped_at_creation: false,
     });
-    let ts = PhaseTimestamps { query_set: &query_set, phases: [(0, 1), (2, 3), (4, 5)] };
+    let ts = PhaseTimestamps {
+        query_set: &query_set,
+        phases: [(0, 1), (2, 3), (4, 5)],
+    };
     let mut samples: [Vec<f64>; 4] = Default::default();
     let period = ctx.caps.timestamp_period_ns as f64;
     for call in 0..=calls {
-        let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:grid:timed") });
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("atoms:grid:timed"),
+            });
         if search == GridSearch::Collision {
             state.encode_clear_detection(&mut enc);
         }
-        pipelines.encode_call(ctx, &mut enc, state, grid, search, Some(&Writes::phases(&ts)))?;
+        pipelines.encode_call(
+            ctx,
+            &mut enc,
+            state,
+            grid,
+            search,
+            Some(&Writes::phases(&ts)),
+        )?;
         enc.resolve_query_set(&query_set, 0..6, &resolve, 0);
         ctx.queue.submit([enc.finish()]);
         // A later submission copies the values out (reading them in the same one can give zeros).

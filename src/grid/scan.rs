@@ -16,11 +16,11 @@ use crate::kernels::shader::ShaderChecks;
 
 /// Elements per scan thread; must equal `SCAN_ITEMS` in `shaders/grid_common.wgsl` (a naga
 /// test checks it).
-pub const SCAN_ITEMS: u32 = 4;
+pub const SCAN_ITEMS: u32 = 16;
 
 /// The workgroup size of the grid's own scan: fixed (and supported by every WebGPU adapter) so
 /// that the scan buffers of a `GridState` do not depend on the workgroup size of the other grid
-/// kernels. A scan block is then 1024 elements.
+/// kernels. A scan block is then 4096 elements (SCAN_WG * SCAN_ITEMS).
 pub const SCAN_WG: u32 = 256;
 
 /// Mirror of `struct ScanParams` in `shaders/grid_common.wgsl`.
@@ -67,19 +67,37 @@ impl ScanPlan {
         while level_len > 0 {
             let n_blocks = level_len.div_ceil(block);
             let bytes = n_blocks as u64 * 4;
-            ctx.check_storage_binding(&format!("block sums of the prefix scan of {what} (level {})", levels.len()), bytes)?;
-            let params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("atoms:grid:scan-params"),
-                contents: bytemuck::bytes_of(&ScanParams { len: level_len, n_blocks, pad0: 0, pad1: 0 }),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+            ctx.check_storage_binding(
+                &format!(
+                    "block sums of the prefix scan of {what} (level {})",
+                    levels.len()
+                ),
+                bytes,
+            )?;
+            let params = ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("atoms:grid:scan-params"),
+                    contents: bytemuck::bytes_of(&ScanParams {
+                        len: level_len,
+                        n_blocks,
+                        pad0: 0,
+                        pad1: 0,
+                    }),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
             let sums = ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("atoms:grid:scan-sums"),
                 size: bytes,
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             });
-            levels.push(ScanLevel { len: level_len, n_blocks, params, sums });
+            levels.push(ScanLevel {
+                len: level_len,
+                n_blocks,
+                params,
+                sums,
+            });
             if n_blocks == 1 {
                 break;
             }
@@ -140,20 +158,40 @@ impl Scanner {
 
     /// Records the exclusive scan of the first `plan.len()` u32 of `data`, in place, into `pass`
     /// (one dispatch per level up, one per level down but the top).
-    pub fn encode(&self, ctx: &GpuContext, pass: &mut wgpu::ComputePass<'_>, plan: &ScanPlan, data: &wgpu::Buffer) -> Result<(), GpuError> {
+    pub fn encode(
+        &self,
+        ctx: &GpuContext,
+        pass: &mut wgpu::ComputePass<'_>,
+        plan: &ScanPlan,
+        data: &wgpu::Buffer,
+    ) -> Result<(), GpuError> {
         if plan.block != self.wg * SCAN_ITEMS {
             return Err(GpuError::Kernel {
                 kernel: GridKernel::Scan.name().into(),
-                message: format!("scan plan made for blocks of {} elements, scanner has {}", plan.block, self.wg * SCAN_ITEMS),
+                message: format!(
+                    "scan plan made for blocks of {} elements, scanner has {}",
+                    plan.block,
+                    self.wg * SCAN_ITEMS
+                ),
             });
         }
         if data.size() < plan.len as u64 * 4 {
             return Err(GpuError::Kernel {
                 kernel: GridKernel::Scan.name().into(),
-                message: format!("buffer of {} bytes is too small for a scan of {} elements", data.size(), plan.len),
+                message: format!(
+                    "buffer of {} bytes is too small for a scan of {} elements",
+                    data.size(),
+                    plan.len
+                ),
             });
         }
-        let level_data = |k: usize| if k == 0 { data } else { &plan.levels[k - 1].sums };
+        let level_data = |k: usize| {
+            if k == 0 {
+                data
+            } else {
+                &plan.levels[k - 1].sums
+            }
+        };
         for (k, level) in plan.levels.iter().enumerate() {
             let resolve = |slot| match slot {
                 grid_slot::SCAN => &level.params,
@@ -161,7 +199,14 @@ impl Scanner {
                 grid_slot::SCAN_SUMS => &level.sums,
                 _ => unreachable!("grid-scan binds no slot {slot}"),
             };
-            dispatch(ctx, pass, GridKernel::Scan, &self.scan, resolve, level.n_blocks as u64)?;
+            dispatch(
+                ctx,
+                pass,
+                GridKernel::Scan,
+                &self.scan,
+                resolve,
+                level.n_blocks as u64,
+            )?;
         }
         for (k, level) in plan.levels.iter().enumerate().rev().skip(1) {
             let resolve = |slot| match slot {
@@ -170,7 +215,14 @@ impl Scanner {
                 grid_slot::SCAN_SUMS => &level.sums,
                 _ => unreachable!("grid-scan-add binds no slot {slot}"),
             };
-            dispatch(ctx, pass, GridKernel::ScanAdd, &self.add, resolve, level.n_blocks as u64)?;
+            dispatch(
+                ctx,
+                pass,
+                GridKernel::ScanAdd,
+                &self.add,
+                resolve,
+                level.n_blocks as u64,
+            )?;
         }
         Ok(())
     }
@@ -178,7 +230,11 @@ impl Scanner {
 
 /// The exclusive prefix scan of `values` on the GPU (wrapping u32 sums), uploaded, scanned and
 /// read back: the scan on its own, for tests.
-pub fn scan_exclusive(ctx: &GpuContext, scanner: &Scanner, values: &[u32]) -> Result<Vec<u32>, GpuError> {
+pub fn scan_exclusive(
+    ctx: &GpuContext,
+    scanner: &Scanner,
+    values: &[u32],
+) -> Result<Vec<u32>, GpuError> {
     if values.is_empty() {
         return Ok(Vec::new());
     }
@@ -190,14 +246,23 @@ pub fn scan_exclusive(ctx: &GpuContext, scanner: &Scanner, values: &[u32]) -> Re
     })?;
     ctx.check_storage_binding(&format!("prefix scan of {len} elements"), len as u64 * 4)?;
     let plan = scanner.plan(ctx, len, "a test array")?;
-    let data = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("atoms:grid:scan-test"),
-        contents: bytemuck::cast_slice(values),
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-    });
-    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:grid:scan-test") });
+    let data = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("atoms:grid:scan-test"),
+            contents: bytemuck::cast_slice(values),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        });
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("atoms:grid:scan-test"),
+        });
     {
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("atoms:pass:grid-scan"), timestamp_writes: None });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("atoms:pass:grid-scan"),
+            timestamp_writes: None,
+        });
         scanner.encode(ctx, &mut pass, &plan, &data)?;
     }
     ctx.queue.submit([encoder.finish()]);

@@ -5,6 +5,7 @@
 mod cli;
 mod collision;
 mod elastic;
+mod grid;
 mod lj;
 mod study_lj;
 mod per_atom;

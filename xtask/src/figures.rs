@@ -838,7 +838,10 @@ where
         let radius = if pts.len() > 80 { 2 } else { 4 };
         chart.draw_series(pts.iter().map(|p| Circle::new(*p, radius, marker)))?;
         if s.style.hollow {
-            chart.draw_series(pts.iter().map(|p| Circle::new(*p, radius / 2, WHITE.filled())))?;
+            chart.draw_series(
+                pts.iter()
+                    .map(|p| Circle::new(*p, radius / 2, WHITE.filled())),
+            )?;
         }
     }
 

@@ -26,7 +26,10 @@ pub struct StudyFile<'a> {
 const KNOWN: [&str; 4] = ["singularity", "tunnelling", "clusters", "sticking"];
 
 fn order(study: &str) -> usize {
-    KNOWN.iter().position(|k| *k == study).unwrap_or(KNOWN.len())
+    KNOWN
+        .iter()
+        .position(|k| *k == study)
+        .unwrap_or(KNOWN.len())
 }
 
 /// The section title of a study.
@@ -178,6 +181,15 @@ fn num(v: f64) -> String {
     }
 }
 
+/// A ratio: 3 significant digits, scientific from 10⁴ on.
+fn times(v: f64) -> String {
+    if v.is_finite() && v.abs() >= 1e4 {
+        fmt_sci(v)
+    } else {
+        fmt_sig(v, 3)
+    }
+}
+
 /// The smallest power of ten at or above `v` (> 0), as text: `1e-6`.
 fn decade_above(v: f64) -> String {
     format!("1e{}", v.log10().ceil() as i32)
@@ -194,10 +206,10 @@ fn y_at(points: &[(f64, f64)], x: f64) -> Option<f64> {
 }
 
 fn max_y(points: &[(f64, f64)]) -> (f64, f64) {
-    points
-        .iter()
-        .copied()
-        .fold((f64::NAN, f64::NEG_INFINITY), |a, p| if p.1 > a.1 { p } else { a })
+    points.iter().copied().fold(
+        (f64::NAN, f64::NEG_INFINITY),
+        |a, p| if p.1 > a.1 { p } else { a },
+    )
 }
 
 /// Least-squares slope of ln y against ln x.
@@ -273,7 +285,7 @@ fn singularity_conclusions(doc: &StudyDoc) -> Vec<String> {
         fmt_sci(yp),
         fmt_sci(xp),
         pp.filter(|p| *p > 0.0)
-            .map(|p| format!(", {} times the projection's there", num(yp / p)))
+            .map(|p| format!(", {} times the projection's there", times(yp / p)))
             .unwrap_or_default()
     ));
     let (xq, yq) = max_y(proj);
@@ -298,10 +310,7 @@ fn singularity_conclusions(doc: &StudyDoc) -> Vec<String> {
             r.len()
         ));
     }
-    if let (Some(rm), Some(pm)) = (
-        pts(doc, "rotation, median"),
-        pts(doc, "projection, median"),
-    ) {
+    if let (Some(rm), Some(pm)) = (pts(doc, "rotation, median"), pts(doc, "projection, median")) {
         let (x_peak, _) = max_y(rm);
         let fit: Vec<(f64, f64)> = rm
             .iter()
@@ -498,7 +507,7 @@ fn clusters_conclusions(doc: &StudyDoc) -> Vec<String> {
                 let _ = write!(
                     line,
                     ", {} times the sequential scheme's error there",
-                    fmt_sci(hi / s)
+                    times(hi / s)
                 );
             }
             let mut sorted = ej.to_vec();
@@ -558,14 +567,20 @@ fn clusters_conclusions(doc: &StudyDoc) -> Vec<String> {
             .map(|c| format!(" ({} per atom)", num(c)))
             .unwrap_or_default();
         out.push(match d.iter().find(|p| p.1 > 0.0) {
-            Some(&(x, y)) => format!(
-                "The contact capacity{cap} drops contacts from {} contacts per atom on ({} of the \
-                 contacts there; {} at {}).",
-                num(x),
-                fmt_sci(y),
-                fmt_sci(d[d.len() - 1].1),
-                num(d[d.len() - 1].0)
-            ),
+            Some(&(x, y)) => {
+                let (xl, yl) = d[d.len() - 1];
+                format!(
+                    "The contact capacity{cap} drops contacts from {} contacts per atom on ({} of \
+                     the contacts there{}).",
+                    num(x),
+                    fmt_sci(y),
+                    if xl == x {
+                        String::new()
+                    } else {
+                        format!(", {} at {}", fmt_sci(yl), num(xl))
+                    }
+                )
+            }
             None => format!("The contact capacity{cap} never drops a contact."),
         });
     }
@@ -632,7 +647,7 @@ fn sticking_conclusions(doc: &StudyDoc) -> Vec<String> {
             num(wl),
             num(wol),
             if wl > 0.0 {
-                format!(" ({} times as many)", fmt_sig(wol / wl, 3))
+                format!(" ({} times as many)", times(wol / wl))
             } else {
                 String::new()
             }
@@ -640,11 +655,14 @@ fn sticking_conclusions(doc: &StudyDoc) -> Vec<String> {
     }
     let half = |p: &[(f64, f64)]| p.iter().find(|q| q.1 < 0.5 * y0).map(|q| q.0);
     out.push(format!(
-        "With the test the count first falls below half its start at step {}; without it {}.",
-        half(w).map(num).unwrap_or_else(|| "— (never)".into()),
+        "With the test the count first falls below half its start {}; without it, {}.",
+        match half(w) {
+            Some(x) => format!("at step {}", num(x)),
+            None => "never".into(),
+        },
         match half(wo) {
             Some(x) => format!("at step {}", num(x)),
-            None => "it never does".into(),
+            None => "never".into(),
         }
     ));
     let tail = |p: &[(f64, f64)]| {
@@ -665,9 +683,12 @@ fn generic_conclusions(doc: &StudyDoc) -> Vec<String> {
         .filter(|s| !s.points.is_empty())
         .map(|s| {
             let fold = |f: fn(&(f64, f64)) -> f64| {
-                s.points.iter().map(f).fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
-                    (a.0.min(v), a.1.max(v))
-                })
+                s.points
+                    .iter()
+                    .map(f)
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+                        (a.0.min(v), a.1.max(v))
+                    })
             };
             let (x, y) = (fold(|p| p.0), fold(|p| p.1));
             format!(
@@ -748,7 +769,9 @@ fn table(s: &mut String, y_label: &str, group: &[&StudySeries]) {
         );
         for g in group {
             let ys = g.points.iter().map(|p| p.1);
-            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(v), a.1.max(v)));
+            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+                (a.0.min(v), a.1.max(v))
+            });
             let (first, last) = (g.points[0], g.points[g.points.len() - 1]);
             let _ = writeln!(
                 s,
@@ -817,7 +840,11 @@ pub fn write_sections(s: &mut String, files: &[DataFile], figs: &FigureIndex) {
             s,
             "| `{}` | {} | {} | {} | {} | {} | {} |",
             cell(sf.file),
-            cell(if doc.study.is_empty() { "—" } else { &doc.study }),
+            cell(if doc.study.is_empty() {
+                "—"
+            } else {
+                &doc.study
+            }),
             cell(&sf.label),
             cell(doc.adapter.device_type.as_deref().unwrap_or("—")),
             cell(doc.wgpu_version.as_deref().unwrap_or("—")),
@@ -860,7 +887,9 @@ pub fn write_sections(s: &mut String, files: &[DataFile], figs: &FigureIndex) {
                 .iter()
                 .any(|g| g.points.iter().any(|p| !drawable(group, *p)))
             {
-                caption.push_str(" Points at or below 0 cannot be drawn on the log axis; the table lists them.");
+                caption.push_str(
+                    " Points at or below 0 cannot be drawn on the log axis; the table lists them.",
+                );
             }
             let _ = writeln!(
                 s,
