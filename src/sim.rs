@@ -87,7 +87,7 @@ pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Resu
     let unsupported = |m: String| SimError::Unsupported { scene: scene_name.into(), message: m };
     let mut k = Vec::new();
     if let Some(_lj) = physics.lj {
-        if opts.lj_kernel.family() != "lj" {
+        if !opts.lj_kernel.is_lj_force() {
             return Err(unsupported(format!("{} is not a Lennard-Jones force kernel", opts.lj_kernel.name())));
         }
         if physics.integrator == Integrator::VelocityVerlet {
@@ -121,14 +121,14 @@ pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Resu
     match physics.response {
         Response::None => {}
         Response::Freeze => {
-            if detection.family() != "collision" {
+            if !detection.is_detection() {
                 return Err(unsupported(format!("{} is not a collision-detection kernel", detection.name())));
             }
             k.push(detection);
             k.push(KernelId::Freeze);
         }
         Response::ElasticRotation | Response::ElasticProjection => {
-            if detection.family() != "collision" {
+            if !detection.is_detection() {
                 return Err(unsupported(format!("{} is not a collision-detection kernel", detection.name())));
             }
             k.push(detection);
@@ -162,6 +162,47 @@ pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Resu
 
 fn needs_mesh(kernels: &[KernelId]) -> bool {
     kernels.iter().any(|k| matches!(k, KernelId::MoveVertices | KernelId::Eating))
+}
+
+/// `--kernels auto`: all pairs or the grid, by the cost model of `grid::CrossoverModel`
+/// (measured on lavapipe for CPU adapters, a first guess for GPUs that the sweep calibrates).
+/// Returns the detection kernel (collisions) or force kernel (LJ with a cutoff) and the reason.
+pub fn choose_auto(scene: &Scene, device_type: &str) -> (KernelId, KernelId, String) {
+    let model = if device_type == "Cpu" { crate::grid::CrossoverModel::LAVAPIPE } else { crate::grid::CrossoverModel::GPU };
+    let n = scene.n_atoms();
+    let volume: f64 = (0..3).map(|c| scene.max_ext[c] - scene.min_ext[c]).product();
+    let density = n as f64 / volume.max(f64::MIN_POSITIVE);
+    let pick = |range: f64, all: KernelId, grid: KernelId| {
+        let cand = crate::grid::CrossoverModel::candidates(density, range);
+        let g = model.recommended(n, density, range);
+        let k = if g { grid } else { all };
+        (
+            k,
+            format!(
+                "N = {n}, density {density:.3}, range {range:.3}: about {cand:.1} grid candidates per atom against {:.0} all-pairs tests, model {:?} ({} device) -> {}",
+                n as f64 / 2.0,
+                model,
+                device_type,
+                k.name()
+            ),
+        )
+    };
+    let (detection, why_d) = pick(2.0 * ATOM_RADIUS, KernelId::CollisionV3, KernelId::CollisionGrid);
+    let (force, why_f) = match scene.physics.lj.and_then(|l| l.cutoff) {
+        Some(rc) => pick(rc, KernelId::LjV1x2, KernelId::LjCell),
+        None => (KernelId::LjV1x2, "no cutoff: cell lists do not apply, all pairs".to_string()),
+    };
+    let mut reason = Vec::new();
+    if scene.physics.response != Response::None {
+        reason.push(format!("detection: {why_d}"));
+    }
+    if scene.physics.lj.is_some() {
+        reason.push(format!("forces: {why_f}"));
+    }
+    if reason.is_empty() {
+        reason.push("no pair kernel needed".into());
+    }
+    (detection, force, reason.join("; "))
 }
 
 /// Initial f32 state of a scene and the f64 twin state built from the *same* f32 values, so
@@ -268,7 +309,8 @@ impl<'a> Simulation<'a> {
         let mut sim = Self { ctx, state, kernels, pipelines: Pipelines::new(), opts, step: 0, lj_options, physics: scene.physics };
         // Compile everything up front so that errors surface before the first step.
         for &k in &sim.kernels.clone() {
-            sim.pipelines.get(ctx, sim.key(k))?;
+            let key = sim.key(k);
+            sim.pipelines.prepare(ctx, &sim.state, key)?;
         }
         // Velocity Verlet starts with a half kick, which needs the forces of the initial state.
         if scene.physics.lj.is_some() && scene.physics.integrator == Integrator::VelocityVerlet {
@@ -324,7 +366,7 @@ impl<'a> Simulation<'a> {
         self.state.set_params(self.ctx, self.opts.workgroup, self.step);
         let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:kernels") });
         for &k in kernels {
-            if k.family() == "collision" {
+            if k.is_detection() {
                 self.state.encode_clear_detection(&mut encoder);
             }
             let key = self.key(k);
@@ -349,7 +391,7 @@ impl<'a> Simulation<'a> {
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:steps") });
             for _ in 0..this {
                 for &k in &self.kernels.clone() {
-                    if k.family() == "collision" {
+                    if k.is_detection() {
                         self.state.encode_clear_detection(&mut encoder);
                     }
                     let key = self.key(k);
@@ -390,7 +432,7 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: 
         for &k in kernels {
             match k {
                 KernelId::Gravity => cpu::per_atom::gravity(twin, as_gpu(scene.physics.gravity)),
-                KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
+                KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 | KernelId::CollisionGrid => {
                     let sets = if twin.n_atoms() > 4096 {
                         cpu::collision::colliding_pairs_grid(&twin.pos, radius)
                     } else {
@@ -430,7 +472,7 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: 
                 KernelId::UpdatePosition => cpu::per_atom::update_position(twin),
                 KernelId::MoveVertices => cpu::per_atom::move_vertices(twin),
                 KernelId::Eating => cpu::per_atom::eating(twin, as_gpu(EATING_AMPLITUDE), EATING_PERIOD),
-                KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas => {
+                KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas | KernelId::LjCell => {
                     if let Some(cfg) = &lj {
                         twin.force = cpu::lj::forces(&twin.pos, cfg, usize::MAX).0;
                     }

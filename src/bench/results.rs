@@ -74,6 +74,12 @@ pub struct Point {
     pub work: Option<Work>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub correctness: Option<Correctness>,
+    /// For `--kernels auto` points: the kernel chosen and why.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choice: Option<String>,
+    /// For grid kernels: median GPU time of each phase (binning, sort, search) and their total.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phases_ns: Option<crate::grid::PhaseTimes>,
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]

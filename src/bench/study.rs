@@ -1289,7 +1289,7 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                         let detection: Vec<KernelId> = kernels
                             .iter()
                             .copied()
-                            .filter(|k| k.family() == "collision")
+                            .filter(|k| k.is_detection())
                             .collect();
                         det_time = time_kernels(ctx, settings, &simulation, &speed0, &detection)
                             .map_err(sim_err(study, format!("timing detection on {spec}")))?

@@ -40,6 +40,8 @@ pub struct SweepConfig {
     pub command_line: Vec<String>,
     /// Responses timed with the detection kernels (None: detection alone).
     pub responses: Vec<Response>,
+    /// `--kernels auto` was given: add a point per size whose kernel the runner chooses.
+    pub auto: bool,
 }
 
 /// One point of the product, before it runs.
@@ -52,6 +54,8 @@ pub struct PointSpec {
     pub checks: ShaderChecks,
     /// For detection kernels: the response timed together with the detection (None: detection alone).
     pub response: Response,
+    /// `--kernels auto`: the kernel is chosen per point from the scene (all pairs or grid).
+    pub auto: bool,
 }
 
 impl PointSpec {
@@ -72,7 +76,8 @@ impl PointSpec {
     }
 
     pub fn id(&self) -> String {
-        format!("{}/{}/wg={}/{}", self.kernel_name(), self.scene, self.workgroup, self.checks)
+        let name = if self.auto { "auto".to_string() } else { self.kernel_name() };
+        format!("{}/{}/wg={}/{}", name, self.scene, self.workgroup, self.checks)
     }
 }
 
@@ -90,7 +95,7 @@ pub fn response_kernels(response: Response) -> Vec<KernelId> {
 /// Expands the axes. Shader-check modes apply to kernels that allow unchecked modules; the
 /// calibration reference is always first so that `compare` can normalise by it.
 pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
-    let calib = |kernel| PointSpec { kernel, scene: "calibration".into(), n_atoms: None, workgroup: 256, checks: ShaderChecks::Checked, response: Response::None };
+    let calib = |kernel| PointSpec { kernel, scene: "calibration".into(), n_atoms: None, workgroup: 256, checks: ShaderChecks::Checked, response: Response::None, auto: false };
     let mut out = vec![calib(KernelId::CalibFma)];
     if cfg.kernels.iter().any(|k| k.family() == "per-atom") {
         out.push(calib(KernelId::CalibCopy));
@@ -102,16 +107,27 @@ pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
                 if checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {
                     continue;
                 }
-                let responses: &[Response] = if kernel.family() == "collision" { &cfg.responses } else { &[Response::None] };
+                let responses: &[Response] = if kernel.is_detection() { &cfg.responses } else { &[Response::None] };
                 for &response in responses {
                     for &n in &sizes {
                         let scene = match n {
                             Some(n) => scene::with_atom_count(&cfg.scene, n as usize)?,
                             None => cfg.scene.clone(),
                         };
-                        out.push(PointSpec { kernel, scene, n_atoms: n, workgroup: wg, checks, response });
+                        out.push(PointSpec { kernel, scene, n_atoms: n, workgroup: wg, checks, response, auto: false });
                     }
                 }
+            }
+        }
+    }
+    if cfg.auto {
+        for &wg in &cfg.workgroups {
+            for &n in &sizes {
+                let scene = match n {
+                    Some(n) => scene::with_atom_count(&cfg.scene, n as usize)?,
+                    None => cfg.scene.clone(),
+                };
+                out.push(PointSpec { kernel: KernelId::CollisionV3, scene, n_atoms: n, workgroup: wg, checks: *cfg.checks.last().unwrap_or(&ShaderChecks::Checked), response: Response::None, auto: true });
             }
         }
     }
@@ -151,6 +167,7 @@ pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f
         KernelId::LjV1 | KernelId::LjV1x2 => ("pair-interactions".into(), nf * (nf - 1.0), None),
         KernelId::LjV2Native | KernelId::LjV2Cas => ("pair-interactions".into(), nf * (nf - 1.0) / 2.0, None),
         KernelId::LjKick => ("atom-steps".into(), nf, Some(36.0 * nf)),
+        KernelId::CollisionGrid | KernelId::LjCell => ("atom-steps".into(), nf, None),
         KernelId::Drift => ("atom-steps".into(), nf, Some(36.0 * nf)),
         KernelId::EnergyReduce => ("atom-steps".into(), nf, Some(16.0 * nf)),
         KernelId::MoveVertices => ("atom-steps".into(), nf, Some((24.0 * vpa + 12.0) * nf)),
@@ -230,6 +247,8 @@ pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeline
         timing: None,
         work: None,
         correctness: None,
+        choice: None,
+        phases_ns: None,
     };
     if let Some(p) = predicted_s {
         if p > cfg.max_call_s {
@@ -271,13 +290,26 @@ impl From<GpuError> for PointError {
 
 fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, mut frames: Option<&mut FrameSink>, point: &mut Point) -> Result<(), PointError> {
     let mut frame_scene = None;
+    let resolved;
+    let spec = if spec.auto {
+        let sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
+        let (detection, force, why) = crate::sim::choose_auto(&sc, &ctx.record.device_type);
+        let kernel = if sc.physics.lj.is_some_and(|l| l.cutoff.is_some()) { force } else { detection };
+        point.kernel = kernel.name().into();
+        point.family = kernel.family().into();
+        point.choice = Some(why);
+        resolved = PointSpec { kernel, auto: false, ..spec.clone() };
+        &resolved
+    } else {
+        spec
+    };
     let mut key = PipelineKey::new(spec.kernel, spec.workgroup, spec.checks);
     let mut state = if spec.kernel.family() == "calibration" {
         calibration_state(ctx, spec.kernel, pipelines, key)?
     } else {
         let mut sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
         point.n_atoms = sc.n_atoms() as u64;
-        if spec.kernel.family() == "lj" && sc.physics.lj.is_none() {
+        if spec.kernel.is_lj_force() && sc.physics.lj.is_none() {
             // A scene without LJ physics (the gas) gets the assignment's suggestion: sigma a
             // little more than two radii, no cutoff (the all-pairs benchmark case).
             let mut p = sc.physics;
@@ -299,8 +331,8 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
         let mut state = GpuState::new(ctx, &soa, &desc)?;
         let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
         key.options = bits & spec.kernel.overrides().iter().fold(0, |m, (_, b)| m | b);
-        pipelines.get(ctx, key)?;
-        point.correctness = Some(if spec.kernel.family() == "lj" {
+        pipelines.prepare(ctx, &state, key)?;
+        point.correctness = Some(if spec.kernel.is_lj_force() {
             check_lj(ctx, cfg, key, pipelines, &mut state, &soa, &sc)?
         } else {
             check_point(ctx, cfg, spec, key, pipelines, twins, &mut state, &soa, twin, desc.gravity)?
@@ -317,7 +349,7 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
         state
     };
     state.set_params(ctx, spec.workgroup, 0);
-    let is_detection = spec.kernel.family() == "collision";
+    let is_detection = spec.kernel.is_detection();
     let response: Vec<PipelineKey> = response_kernels(spec.response).into_iter().map(|k| PipelineKey::new(k, spec.workgroup, ShaderChecks::Checked)).collect();
     for k in &response {
         pipelines.get(ctx, *k)?;
@@ -343,6 +375,14 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
         let what = format!("after {} calls of {}", cfg.timing.warmup as usize + measured.samples.len(), spec.kernel_name());
         if let Err(e) = f.write(ctx, &state, sc, &what, &format!("{}_last", spec.id())) {
             eprintln!("warning: sanity frame of {} not written: {e}", spec.id());
+        }
+    }
+    if spec.kernel.is_grid() {
+        let search = if spec.kernel == KernelId::CollisionGrid { crate::grid::GridSearch::Collision } else { crate::grid::GridSearch::Lj(key.options & !crate::kernels::options::CUTOFF) };
+        let (gp, grid) = pipelines.grid_for(ctx, &state, key)?;
+        match crate::grid::measure_phases(ctx, gp, &state, grid, search, 5) {
+            Ok(t) => point.phases_ns = Some(t),
+            Err(e) => eprintln!("note: phases of {} not timed: {e}", spec.id()),
         }
     }
     let Some(sum) = measured.samples.summary() else {
@@ -496,7 +536,7 @@ fn check_point(
     let n = soa.n_atoms;
     let kernel = spec.kernel;
     dispatch_once(ctx, pipelines, state, key)?;
-    if kernel.family() == "collision" {
+    if kernel.is_detection() {
         let pairs = match state.read_pairs(ctx)? {
             Ok(p) => p,
             Err(count) => {
@@ -626,6 +666,6 @@ pub fn update_ceilings(doc: &mut Document) {
 pub fn predict(prev: &Point, kernel: KernelId, n: u64) -> Option<f64> {
     let t = prev.timing.as_ref()?.median_ns * 1e-9;
     let ratio = n as f64 / prev.n_atoms.max(1) as f64;
-    let exp = if kernel.family() == "collision" { 2.0 } else { 1.0 };
+    let exp = if kernel.is_detection() { 2.0 } else { 1.0 };
     Some(t * ratio.powf(exp))
 }

@@ -15,7 +15,8 @@ pub struct RunArgs {
     pub scene: String,
     #[arg(long, default_value_t = 100)]
     pub steps: u32,
-    /// Detection kernel used by the collision response (collision-v1, v2 or v3).
+    /// Detection kernel used by the collision response (collision-v1, v2, v3 or grid), or `auto`:
+    /// all pairs or the grid by N, density and range (the choice and its reason are printed and recorded).
     #[arg(long)]
     pub kernels: Option<String>,
     #[arg(long, default_value_t = 1)]
@@ -82,20 +83,32 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         physics.eating = true;
     }
     scene.set_physics(physics);
+    let mut auto_reason = None;
+    let mut auto_force = None;
     let detection = match &args.kernels {
         None => KernelId::CollisionV3,
+        Some(list) if list == "auto" => {
+            let device = GpuContext::new(args.adapter.as_deref())?.record.device_type;
+            let (d, f, why) = sim::choose_auto(&scene, &device);
+            auto_reason = Some(why);
+            auto_force = Some(f);
+            d
+        }
         Some(list) => {
             let ks = parse_kernel_list(list).map_err(InputError)?;
             match ks.as_slice() {
-                [k] if k.family() == "collision" => *k,
-                _ => return Err(InputError(format!("--kernels {list:?}: run takes one detection kernel (collision-v1, collision-v2 or collision-v3)")).into()),
+                [k] if k.is_detection() => *k,
+                _ => return Err(InputError(format!("--kernels {list:?}: run takes one detection kernel (collision-v1, collision-v2, collision-v3 or collision-grid) or auto")).into()),
             }
         }
     };
     let ctx = GpuContext::new(args.adapter.as_deref())?;
-    let lj_kernel = KernelId::from_name(&args.lj_kernel)
-        .filter(|k| k.family() == "lj")
-        .ok_or_else(|| InputError(format!("--lj-kernel {:?}: expected lj-v1, lj-v2-native or lj-v2-cas", args.lj_kernel)))?;
+    let lj_kernel = match auto_force {
+        Some(k) => k,
+        None => KernelId::from_name(&args.lj_kernel)
+            .filter(|k| k.is_lj_force())
+            .ok_or_else(|| InputError(format!("--lj-kernel {:?}: expected lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas or lj-cell", args.lj_kernel)))?,
+    };
     let opts = SimOptions {
         detection,
         workgroup: args.workgroup,
@@ -143,6 +156,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
     println!("scene      {} ({}), N = {}, seed {}", scene.name, scene.origin, scene.n_atoms(), scene.seed);
     println!("adapter    {} ({}, {})", ctx.record.name, ctx.record.backend, ctx.record.driver_info);
     println!("kernels    {}", kernels.iter().map(|k| k.name()).collect::<Vec<_>>().join(" -> "));
+    if let Some(why) = &auto_reason {
+        println!("auto       {why}");
+    }
     println!("steps      {} in {:.3} s wall (including submission and readback{})", args.steps, wall, if args.check { ", one step per submission for the check" } else { "" });
     println!("checksum   {}", summary.checksum);
     println!("kinetic E  {:.9e}", summary.kinetic_energy);
@@ -188,6 +204,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             "adapter": ctx.record,
             "wgpu_version": crate::WGPU_VERSION,
             "kernels": kernels.iter().map(|k| k.name()).collect::<Vec<_>>(),
+            "auto_choice": auto_reason,
             "steps": args.steps,
             "summary": summary,
             "energy": { "series": energy_series.iter().map(|e| serde_json::json!({ "step": e.0, "kinetic": e.1, "potential": e.2, "total": e.1 + e.2 })).collect::<Vec<_>>(), "relative_drift": (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE), "max_relative_deviation": max_dev },

@@ -119,7 +119,10 @@ fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(flag: &str, s
 }
 
 pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
-    let kernels = parse_kernel_list(&args.kernels).map_err(InputError)?;
+    // `auto` adds a point per size whose kernel (all pairs or grid) the runner chooses.
+    let auto = args.kernels.split(',').any(|k| k.trim() == "auto");
+    let rest: Vec<&str> = args.kernels.split(',').filter(|k| k.trim() != "auto").collect();
+    let kernels = if rest.is_empty() { Vec::new() } else { parse_kernel_list(&rest.join(",")).map_err(InputError)? };
     let atoms = if args.atoms == "scene" { Vec::new() } else { parse_atoms(&args.atoms).map_err(|e| InputError(format!("--atoms: {e}")))? };
     let workgroups: Vec<u32> = parse_list("workgroup", &args.workgroup)?;
     let checks: Vec<ShaderChecks> = parse_list("shader-checks", &args.shader_checks)?;
@@ -147,6 +150,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         resume: args.resume,
         command_line: std::env::args().collect(),
         responses: parse_list("response", &args.response)?,
+        auto,
     };
     let specs = sweep::expand(&cfg)?;
     let ctx = GpuContext::new(args.adapter.as_deref())?;
@@ -206,7 +210,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         }
         doc.points.retain(|p| p.id != id);
         // Predict from the largest finished smaller size of the same variant.
-        let prefix = format!("{}/", spec.kernel_name());
+        let prefix = format!("{}/", if spec.auto { "auto".to_string() } else { spec.kernel_name() });
         let suffix = format!("/wg={}/{}", spec.workgroup, spec.checks);
         let predicted = spec.n_atoms.and_then(|n| {
             doc.points

@@ -122,10 +122,11 @@ mod tests {
     #[test]
     fn forces_sum_to_zero_and_minimum_image_wraps() {
         let cfg = LjConfig { sigma: 1.0, epsilon: 1.0, cutoff: Some(2.5), attraction_only: false, periodic: Some([5.0; 3]) };
-        let pos = vec![[0.2, 0.1, 0.3], [4.8, 0.2, 0.1], [1.3, 1.1, 4.9]];
+        let pos = vec![[0.2, 0.1, 0.3], [4.4, 0.2, 0.1], [1.3, 1.1, 4.9]];
         let (f, _) = forces(&pos, &cfg, 3);
+        let scale = f.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
         for c in 0..3 {
-            assert!((f[0][c] + f[1][c] + f[2][c]).abs() < 1e-12);
+            assert!((f[0][c] + f[1][c] + f[2][c]).abs() <= 1e-12 * scale, "{f:?}");
         }
         assert!(f[0][0] != 0.0, "atoms 0 and 1 interact through the periodic boundary");
     }

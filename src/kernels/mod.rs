@@ -41,6 +41,7 @@ pub enum KernelId {
     CollisionV1,
     CollisionV2,
     CollisionV3,
+    CollisionGrid,
     ContactSelect,
     ElasticRotation,
     ElasticProjection,
@@ -48,6 +49,7 @@ pub enum KernelId {
     LjV1x2,
     LjV2Native,
     LjV2Cas,
+    LjCell,
     LjKick,
     Drift,
     EnergyReduce,
@@ -81,7 +83,7 @@ pub enum Threads {
 }
 
 impl KernelId {
-    pub const ALL: [KernelId; 21] = [
+    pub const ALL: [KernelId; 23] = [
         KernelId::UpdatePosition,
         KernelId::Border,
         KernelId::Gravity,
@@ -91,6 +93,7 @@ impl KernelId {
         KernelId::CollisionV1,
         KernelId::CollisionV2,
         KernelId::CollisionV3,
+        KernelId::CollisionGrid,
         KernelId::ContactSelect,
         KernelId::ElasticRotation,
         KernelId::ElasticProjection,
@@ -98,6 +101,7 @@ impl KernelId {
         KernelId::LjV1x2,
         KernelId::LjV2Native,
         KernelId::LjV2Cas,
+        KernelId::LjCell,
         KernelId::LjKick,
         KernelId::Drift,
         KernelId::EnergyReduce,
@@ -116,6 +120,7 @@ impl KernelId {
             KernelId::CollisionV1 => "collision-v1",
             KernelId::CollisionV2 => "collision-v2",
             KernelId::CollisionV3 => "collision-v3",
+            KernelId::CollisionGrid => "collision-grid",
             KernelId::ContactSelect => "contact-select",
             KernelId::ElasticRotation => "elastic-rotation",
             KernelId::ElasticProjection => "elastic-projection",
@@ -123,6 +128,7 @@ impl KernelId {
             KernelId::LjV1x2 => "lj-v1-x2",
             KernelId::LjV2Native => "lj-v2-native",
             KernelId::LjV2Cas => "lj-v2-cas",
+            KernelId::LjCell => "lj-cell",
             KernelId::LjKick => "lj-kick",
             KernelId::Drift => "drift",
             KernelId::EnergyReduce => "energy-reduce",
@@ -138,8 +144,10 @@ impl KernelId {
     pub fn family(self) -> &'static str {
         match self {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => "collision",
+            KernelId::CollisionGrid | KernelId::LjCell => "grid",
             KernelId::Freeze | KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => "response",
             KernelId::CalibFma | KernelId::CalibCopy => "calibration",
+
             KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas => "lj",
             KernelId::LjKick | KernelId::Drift | KernelId::EnergyReduce => "integrator",
             _ => "per-atom",
@@ -157,6 +165,8 @@ impl KernelId {
             KernelId::CollisionV1 => "detection, N threads, thread i tests j > i",
             KernelId::CollisionV2 => "detection, ceil(N/2) threads, rows i and N-1-i",
             KernelId::CollisionV3 => "detection, workgroup tiles in shared memory, one workgroup per tile pair",
+            KernelId::CollisionGrid => "detection through a uniform grid of cells >= 2r (counting sort on an own prefix scan, 27-cell search)",
+            KernelId::LjCell => "Lennard-Jones within the cutoff through a uniform grid of cells >= rc (cell lists)",
             KernelId::ContactSelect => "response: one matching round of the sequential contact scheme (pick the smallest approaching pair)",
             KernelId::ElasticRotation => "response: elastic exchange by the assignment's rotation matrix, per-atom contact lists",
             KernelId::ElasticProjection => "response: elastic exchange by projection on the line of centres, per-atom contact lists",
@@ -183,6 +193,9 @@ impl KernelId {
             KernelId::CollisionV1 => shader!("collision_v1", ["common", "pair_test"]),
             KernelId::CollisionV2 => shader!("collision_v2", ["common", "pair_test"]),
             KernelId::CollisionV3 => shader!("collision_v3", ["common", "pair_test"]),
+            // The grid kernels are several passes (src/grid/); this is their search kernel.
+            KernelId::CollisionGrid => shader!("grid_collision", ["common", "pair_test", "grid_common"]),
+            KernelId::LjCell => shader!("grid_lj", ["common", "lj_common", "lj_force_plain", "grid_common"]),
             KernelId::ContactSelect => shader!("contact_select", ["common", "contacts"]),
             KernelId::ElasticRotation => shader!("elastic_rotation", ["common", "contacts", "elastic_common"]),
             KernelId::ElasticProjection => shader!("elastic_projection", ["common", "contacts", "elastic_common"]),
@@ -211,6 +224,8 @@ impl KernelId {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
                 &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS]
             }
+            KernelId::CollisionGrid => &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS],
+            KernelId::LjCell => &[PARAMS, POS, FORCE, EPOT],
             KernelId::ContactSelect => &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
             KernelId::ElasticRotation | KernelId::ElasticProjection => &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
             KernelId::LjV1 | KernelId::LjV1x2 => &[PARAMS, POS, FORCE, EPOT],
@@ -254,7 +269,15 @@ impl KernelId {
     pub fn allows_unchecked(self) -> bool {
         matches!(
             self,
-            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 | KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas
+            KernelId::CollisionV1
+                | KernelId::CollisionV2
+                | KernelId::CollisionV3
+                | KernelId::CollisionGrid
+                | KernelId::LjV1
+                | KernelId::LjV1x2
+                | KernelId::LjV2Native
+                | KernelId::LjV2Cas
+                | KernelId::LjCell
         )
     }
 
@@ -269,8 +292,28 @@ impl KernelId {
                 ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
             ],
             KernelId::Drift => &[("PERIODIC", options::PERIODIC)],
+            KernelId::LjCell => &[
+                ("PERIODIC", options::PERIODIC),
+                ("WITH_ENERGY", options::ENERGY),
+                ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+            ],
             _ => &[],
         }
+    }
+
+    /// Whether the kernel runs through the cell lists of `src/grid/` (several passes).
+    pub fn is_grid(self) -> bool {
+        matches!(self, KernelId::CollisionGrid | KernelId::LjCell)
+    }
+
+    /// Whether the kernel finds colliding pairs (feeds the collision responses).
+    pub fn is_detection(self) -> bool {
+        matches!(self, KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 | KernelId::CollisionGrid)
+    }
+
+    /// Whether the kernel computes Lennard-Jones forces.
+    pub fn is_lj_force(self) -> bool {
+        matches!(self, KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas | KernelId::LjCell)
     }
 
     /// Whether the kernel accumulates into the force buffer with atomics (it must be cleared first).

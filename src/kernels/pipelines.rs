@@ -24,6 +24,20 @@ impl PipelineKey {
 
 pub struct Pipelines {
     pipelines: HashMap<PipelineKey, wgpu::ComputePipeline>,
+    /// The grid kernels' pipelines, by (workgroup, checks).
+    grid_pipelines: HashMap<(u32, ShaderChecks), crate::grid::GridPipelines>,
+    /// Cell lists by the geometry they were built for (atoms, range, box, periodic): the
+    /// buffers depend only on sizes, so states of one geometry share them.
+    grids: HashMap<GridKey, crate::grid::GridState>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct GridKey {
+    n_atoms: u32,
+    range_bits: u32,
+    min_ext: [u32; 3],
+    max_ext: [u32; 3],
+    periodic: bool,
 }
 
 /// Timestamp queries to write at the start and end of a pass.
@@ -44,12 +58,18 @@ impl Pipelines {
     pub fn new() -> Self {
         Self {
             pipelines: HashMap::new(),
+            grid_pipelines: HashMap::new(),
+            grids: HashMap::new(),
         }
     }
 
     /// Compiles (once) the pipeline for `key`, checking the workgroup against the limits
-    /// first. WGSL and validation errors come back as errors naming the kernel.
+    /// first. WGSL and validation errors come back as errors naming the kernel. Grid kernels
+    /// compile through `grid_for` and have no single pipeline.
     pub fn get(&mut self, ctx: &GpuContext, key: PipelineKey) -> Result<&wgpu::ComputePipeline, GpuError> {
+        if key.kernel.is_grid() {
+            return Err(GpuError::Kernel { kernel: key.kernel.name().into(), message: "a grid kernel has several pipelines; use Pipelines::encode or grid_for".into() });
+        }
         if !self.pipelines.contains_key(&key) {
             let pipeline = compile(ctx, key)?;
             self.pipelines.insert(key, pipeline);
@@ -57,7 +77,54 @@ impl Pipelines {
         Ok(&self.pipelines[&key])
     }
 
-    /// Records one dispatch of `key` over `state` in its own compute pass.
+    /// Compiles what `key` needs on `state` ahead of the first call: its pipeline, or for a
+    /// grid kernel its cell lists and pipelines.
+    pub fn prepare(&mut self, ctx: &GpuContext, state: &GpuState, key: PipelineKey) -> Result<(), GpuError> {
+        if key.kernel.is_grid() {
+            self.grid_for(ctx, state, key).map(|_| ())
+        } else {
+            self.get(ctx, key).map(|_| ())
+        }
+    }
+
+    /// The cell lists and pipelines for a grid kernel on `state` (built on first use).
+    pub fn grid_for(&mut self, ctx: &GpuContext, state: &GpuState, key: PipelineKey) -> Result<(&mut crate::grid::GridPipelines, &crate::grid::GridState), GpuError> {
+        use crate::kernels::options;
+        let p = &state.params;
+        let periodic = key.options & options::PERIODIC != 0;
+        let range = match key.kernel {
+            KernelId::CollisionGrid => 2.0 * p.radius,
+            _ => {
+                if p.lj_rc2 >= f32::MAX || !p.lj_rc2.is_finite() {
+                    return Err(GpuError::Kernel { kernel: key.kernel.name().into(), message: "cell lists need a cutoff radius (set [lj] cutoff in the scene)".into() });
+                }
+                p.lj_rc2.sqrt()
+            }
+        };
+        let (min_ext, max_ext) = if periodic {
+            ([p.min_ext[0], p.min_ext[1], p.min_ext[2]], [0, 1, 2].map(|c| p.min_ext[c] + p.box_len[c]))
+        } else {
+            ([p.min_ext[0], p.min_ext[1], p.min_ext[2]], [p.max_ext[0], p.max_ext[1], p.max_ext[2]])
+        };
+        let gk = GridKey {
+            n_atoms: state.n_atoms,
+            range_bits: range.to_bits(),
+            min_ext: min_ext.map(f32::to_bits),
+            max_ext: max_ext.map(f32::to_bits),
+            periodic,
+        };
+        if !self.grids.contains_key(&gk) {
+            let g = crate::grid::GridState::new(ctx, state, range as f64, min_ext.map(|x| x as f64), max_ext.map(|x| x as f64), periodic)?;
+            self.grids.insert(gk, g);
+        }
+        let pk = (key.workgroup, key.checks);
+        if !self.grid_pipelines.contains_key(&pk) {
+            self.grid_pipelines.insert(pk, crate::grid::GridPipelines::new(ctx, key.workgroup, key.checks)?);
+        }
+        Ok((self.grid_pipelines.get_mut(&pk).expect("inserted"), &self.grids[&gk]))
+    }
+
+    /// Records one call of `key` over `state`: one compute pass, or the grid's passes.
     pub fn encode(
         &mut self,
         ctx: &GpuContext,
@@ -66,6 +133,14 @@ impl Pipelines {
         key: PipelineKey,
         timestamps: Option<PassTimestamps<'_>>,
     ) -> Result<(), GpuError> {
+        if key.kernel.is_grid() {
+            let search = match key.kernel {
+                KernelId::CollisionGrid => crate::grid::GridSearch::Collision,
+                _ => crate::grid::GridSearch::Lj(key.options & !crate::kernels::options::CUTOFF),
+            };
+            let (pipelines, grid) = self.grid_for(ctx, state, key)?;
+            return pipelines.encode_spanned(ctx, encoder, state, grid, search, timestamps);
+        }
         let groups = key.kernel.workgroups(state.n_atoms, state.round_n, state.vertices_per_atom, key.workgroup);
         let dims = ctx.fold_dispatch(key.kernel.name(), groups)?;
         let pipeline = self.get(ctx, key)?;
@@ -183,7 +258,7 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
 pub fn dispatch_once(ctx: &GpuContext, pipelines: &mut Pipelines, state: &mut GpuState, key: PipelineKey) -> Result<(), GpuError> {
     state.set_params(ctx, key.workgroup, state.params.step);
     let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:once") });
-    if key.kernel.family() == "collision" {
+    if key.kernel.is_detection() {
         state.encode_clear_detection(&mut encoder);
     }
     pipelines.encode(ctx, &mut encoder, state, key, None)?;

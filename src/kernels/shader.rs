@@ -11,6 +11,7 @@ pub const MODULES: &[(&str, &str)] = &[
     ("lj_common", include_str!("../../shaders/lj_common.wgsl")),
     ("lj_force_plain", include_str!("../../shaders/lj_force_plain.wgsl")),
     ("lj_v2_common", include_str!("../../shaders/lj_v2_common.wgsl")),
+    ("grid_common", include_str!("../../shaders/grid_common.wgsl")),
 ];
 
 /// One kernel's WGSL: the shared modules it imports, then its own file.
