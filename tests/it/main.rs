@@ -6,7 +6,6 @@ mod cli;
 mod collision;
 mod elastic;
 mod grid;
-mod grid;
 mod lj;
 mod study_lj;
 mod per_atom;
