@@ -12,8 +12,12 @@ use crate::gpu::GpuContext;
 
 #[derive(Args, Debug)]
 pub struct StudyArgs {
-    /// The study: singularity, tunnelling, clusters, sticking, or all.
+    /// The study: singularity, tunnelling, clusters, sticking (elastic collisions), all (those
+    /// four), or lj-stability, lj-attraction (Lennard-Jones).
     pub name: String,
+    /// Atoms of the LJ studies (lj-stability: the liquid; lj-attraction: the gas).
+    #[arg(long)]
+    pub atoms: Option<usize>,
     /// Output file (default out/study-NAME.json). With `all`, a directory that gets one
     /// study-NAME.json per study (default out).
     #[arg(long)]
@@ -26,6 +30,9 @@ pub struct StudyArgs {
 }
 
 pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
+    if args.name.starts_with("lj-") {
+        return lj_study(&args);
+    }
     let (names, targets): (Vec<StudyName>, Vec<PathBuf>) = if args.name == "all" {
         let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out"));
         if dir.extension().is_some_and(|e| e == "json") {
@@ -67,5 +74,25 @@ pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
         print!("{}", doc.text_summary());
         println!("  ({:.1} s)", t0.elapsed().as_secs_f64());
     }
+    Ok(0)
+}
+
+/// The LJ studies of `bench::study_lj`, at a standard size unless --atoms is given.
+fn lj_study(args: &StudyArgs) -> anyhow::Result<i32> {
+    use crate::bench::study_lj;
+    let ctx = GpuContext::new(args.adapter.as_deref())?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/study-{}.json", args.name)));
+    let t0 = std::time::Instant::now();
+    let doc = match args.name.as_str() {
+        "lj-stability" => study_lj::lj_stability(&ctx, args.atoms.unwrap_or(864), 1.0, &study_lj::STABILITY_DTS, args.seed)?,
+        "lj-attraction" => study_lj::lj_attraction(&ctx, args.atoms.unwrap_or(1000), 3000, args.seed)?,
+        other => return Err(InputError(format!("unknown study {other:?}: expected singularity, tunnelling, clusters, sticking, all, lj-stability or lj-attraction")).into()),
+    };
+    let text = serde_json::to_string_pretty(&doc)?;
+    crate::io::write_atomic(&out, text.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
+    for n in doc["notes"].as_array().into_iter().flatten() {
+        println!("  {}", n.as_str().unwrap_or_default());
+    }
+    println!("study {} on {}: {} ({:.1} s)", args.name, ctx.record.name, out.display(), t0.elapsed().as_secs_f64());
     Ok(0)
 }
