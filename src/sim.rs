@@ -305,7 +305,10 @@ impl<'a> Simulation<'a> {
             ContactScheme::Sequential => 0,
             ContactScheme::Jacobi => 1,
         };
-        let lj_options = apply_lj_params(&mut state.params, scene);
+        let mut lj_options = apply_lj_params(&mut state.params, scene);
+        if kernels.iter().any(|k| matches!(k, KernelId::ElasticRotation | KernelId::ElasticProjection)) {
+            lj_options |= crate::kernels::options::CONTACTS;
+        }
         let mut sim = Self { ctx, state, kernels, pipelines: Pipelines::new(), opts, step: 0, lj_options, physics: scene.physics };
         // Compile everything up front so that errors surface before the first step.
         for &k in &sim.kernels.clone() {

@@ -330,6 +330,7 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
         };
         let mut state = GpuState::new(ctx, &soa, &desc)?;
         let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
+        let bits = if matches!(spec.response, Response::ElasticRotation | Response::ElasticProjection) { bits | crate::kernels::options::CONTACTS } else { bits };
         key.options = bits & spec.kernel.overrides().iter().fold(0, |m, (_, b)| m | b);
         pipelines.prepare(ctx, &state, key)?;
         point.correctness = Some(if spec.kernel.is_lj_force() {

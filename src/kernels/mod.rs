@@ -63,6 +63,8 @@ pub mod options {
     pub const PERIODIC: u32 = 2;
     pub const ENERGY: u32 = 4;
     pub const ATTRACTION_ONLY: u32 = 8;
+    /// Detection fills the per-atom contact lists (needed by the elastic responses only).
+    pub const CONTACTS: u32 = 16;
 }
 
 /// How many threads a kernel launches, in terms of the state it runs on.
@@ -292,6 +294,7 @@ impl KernelId {
                 ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
             ],
             KernelId::Drift => &[("PERIODIC", options::PERIODIC)],
+            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => &[("RECORD_CONTACTS", options::CONTACTS)],
             KernelId::LjCell => &[
                 ("PERIODIC", options::PERIODIC),
                 ("WITH_ENERGY", options::ENERGY),

@@ -137,6 +137,28 @@ pub struct Point {
     pub timing: Option<Timing>,
     pub work: Option<Work>,
     pub correctness: Option<Correctness>,
+    /// For `auto` points (id `auto/...`): why the runner chose `kernel`.
+    pub choice: Option<String>,
+    /// For grid points: the phases timed apart.
+    pub phases_ns: Option<Phases>,
+}
+
+impl Point {
+    /// Whether `--kernels auto` chose this point's kernel.
+    pub fn is_auto(&self) -> bool {
+        self.id.starts_with("auto/")
+    }
+}
+
+/// The phases of a grid kernel, each timed apart (so their total need not equal the median).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct Phases {
+    pub binning_ns: Option<f64>,
+    pub sort_ns: Option<f64>,
+    pub search_ns: Option<f64>,
+    pub force_ns: Option<f64>,
+    pub total_ns: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -156,6 +178,8 @@ pub struct Timing {
     pub rel_noise: Option<f64>,
     pub n_samples: Option<u64>,
     pub wall_s: Option<f64>,
+    /// Wall time of the sampling loop over the GPU time it measured, minus one.
+    pub overhead_frac: Option<f64>,
 }
 
 fn lenient_f64_vec<'de, D: Deserializer<'de>>(de: D) -> Result<Vec<f64>, D::Error> {
@@ -189,6 +213,8 @@ pub struct Correctness {
     pub ambiguous: Option<u64>,
     pub value: Option<f64>,
     pub tolerance: Option<f64>,
+    /// Free text; for `rel-l2`, the largest error on an atom and the run-to-run differences.
+    pub detail: Option<String>,
 }
 
 /// A stability study (`kind == "study"`, written by `atoms-bench study`; its format is the doc
@@ -270,6 +296,44 @@ fn lenient_points<'de, D: Deserializer<'de>>(de: D) -> Result<Vec<(f64, f64)>, D
         .collect())
 }
 
+/// A whole-run document (`atoms-bench run --json`, usually in `report/data/runs/`): no
+/// `schema_version` and no `kind`; read as leniently as a sweep.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct RunDoc {
+    #[serde(deserialize_with = "null_default")]
+    pub command_line: Vec<String>,
+    #[serde(deserialize_with = "null_default")]
+    pub scene: RunScene,
+    #[serde(deserialize_with = "null_default")]
+    pub adapter: Adapter,
+    pub wgpu_version: Option<String>,
+    #[serde(deserialize_with = "null_default")]
+    pub kernels: Vec<String>,
+    pub auto_choice: Option<String>,
+    pub steps: Option<u64>,
+    #[serde(deserialize_with = "null_default")]
+    pub energy: RunEnergy,
+    /// Wall time of the steps in seconds, when the document records one.
+    #[serde(alias = "wall_time_s")]
+    pub wall_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct RunScene {
+    pub name: Option<String>,
+    pub origin: Option<String>,
+    pub n_atoms: Option<u64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct RunEnergy {
+    pub relative_drift: Option<f64>,
+    pub max_relative_deviation: Option<f64>,
+}
+
 /// One file of `report/data/`.
 #[derive(Debug, Clone)]
 pub enum DataFile {
@@ -277,6 +341,9 @@ pub enum DataFile {
     Sweep { file: String, doc: Box<SweepDoc> },
     /// A stability study (`kind == "study"`).
     Study { file: String, doc: Box<StudyDoc> },
+    /// A run document (`atoms-bench run --json`): in `runs/`, or a document without `kind` and
+    /// `points` that has `steps` and `summary`. `file` is relative to the data directory.
+    Run { file: String, doc: Box<RunDoc> },
     /// A document of another kind; listed, not drawn yet.
     Other { file: String, kind: String },
 }
@@ -289,6 +356,13 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<DataFile> {
         bail!("{file}: the top level is not a JSON object");
     };
     match obj.get("kind") {
+        None | Some(serde_json::Value::Null)
+            if !obj.contains_key("points")
+                && obj.contains_key("steps")
+                && obj.contains_key("summary") =>
+        {
+            return parse_run(file, value);
+        }
         None | Some(serde_json::Value::Null) => {}
         Some(serde_json::Value::String(k)) if k == "sweep" => {}
         Some(serde_json::Value::String(k)) if k == "study" => {
@@ -315,6 +389,22 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<DataFile> {
     })
 }
 
+/// Parses a run document (`atoms-bench run --json`).
+pub fn parse_run(file: &str, value: serde_json::Value) -> Result<DataFile> {
+    if !value.is_object() {
+        bail!("{file}: the top level is not a JSON object");
+    }
+    let doc: RunDoc = serde_json::from_value(value)
+        .with_context(|| format!("{file}: does not match the run document format"))?;
+    Ok(DataFile::Run {
+        file: file.to_string(),
+        doc: Box::new(doc),
+    })
+}
+
+/// The subdirectory of the data directory that holds run documents.
+pub const RUNS_DIR: &str = "runs";
+
 /// The `*.json` files directly in `dir`, sorted by file name. A missing directory is empty.
 pub fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
     if !dir.exists() {
@@ -335,7 +425,8 @@ pub fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Reads and parses every `*.json` file of `dir`, sorted by file name.
+/// Reads and parses every `*.json` file of `dir`, sorted by file name, then the run documents
+/// of `dir/runs/` (named `runs/FILE.json`). Other subdirectories are not read.
 pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
     let mut out = Vec::new();
     for path in json_files(dir)? {
@@ -345,6 +436,20 @@ pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
             .unwrap_or_default();
         let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
         out.push(parse(&name, &bytes).with_context(|| format!("in {}", dir.display()))?);
+    }
+    let runs = dir.join(RUNS_DIR);
+    for path in json_files(&runs)? {
+        let name = format!(
+            "{RUNS_DIR}/{}",
+            path.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        );
+        let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+        let value: serde_json::Value = serde_json::from_slice(&bytes)
+            .with_context(|| format!("{name}: not valid JSON"))
+            .with_context(|| format!("in {}", dir.display()))?;
+        out.push(parse_run(&name, value).with_context(|| format!("in {}", dir.display()))?);
     }
     Ok(out)
 }
@@ -380,6 +485,28 @@ mod tests {
     fn other_kinds_are_listed() {
         let f = parse("s.json", br#"{"kind":"lj-trace","whatever":[1]}"#).unwrap();
         assert!(matches!(f, DataFile::Other { ref kind, .. } if kind == "lj-trace"));
+    }
+
+    #[test]
+    fn run_documents_are_recognised() {
+        let doc = br#"{"command_line":["atoms-bench","run"],"scene":{"name":"gas","n_atoms":64},
+            "adapter":{"name":"llvmpipe","backend":"Vulkan"},"kernels":["collision-grid"],
+            "auto_choice":null,"steps":10,"summary":{"checksum":"x"},
+            "energy":{"relative_drift":1e-7,"series":[]},"check":null}"#;
+        let DataFile::Run { doc, .. } = parse("r.json", doc).unwrap() else {
+            panic!("expected a run document")
+        };
+        assert_eq!(doc.scene.n_atoms, Some(64));
+        assert_eq!(doc.steps, Some(10));
+        assert_eq!(doc.wall_s, None);
+        let with_wall = br#"{"steps":5,"summary":{},"wall_time_s":2.5}"#;
+        let DataFile::Run { doc, .. } = parse("r.json", with_wall).unwrap() else {
+            panic!("expected a run document")
+        };
+        assert_eq!(doc.wall_s, Some(2.5));
+        // A sweep keeps being a sweep.
+        let sweep = parse("s.json", br#"{"points":[],"steps":1,"summary":{}}"#).unwrap();
+        assert!(matches!(sweep, DataFile::Sweep { .. }));
     }
 
     #[test]

@@ -19,12 +19,63 @@ pub struct Device<'a> {
 }
 
 impl Device<'_> {
+    /// Whether the adapter is an H100, the card the performance targets are set for.
+    pub fn is_h100(&self) -> bool {
+        is_h100(&self.label)
+    }
     /// The ceiling for a throughput unit (`pair-tests` → `pair_tests_per_s`), when the data has it.
     pub fn ceiling(&self, unit: &str) -> Option<&Ceiling> {
         self.doc
             .device_ceilings
             .get(&ceiling_key(unit))
             .filter(|c| c.value().is_finite() && c.value() > 0.0)
+    }
+}
+
+/// Whether a device label names an H100, the card the performance targets are set for.
+pub fn is_h100(label: &str) -> bool {
+    label.to_ascii_lowercase().contains("h100")
+}
+
+/// One adapter (name and backend), with every sweep file measured on it. Analyses that
+/// compare kernels from different sweeps (the grid against all pairs) group files this way.
+pub struct Machine {
+    /// `adapter.name (adapter.backend)`, as `Device::label`.
+    pub label: String,
+    /// File-name-safe form of the label.
+    pub slug: String,
+    /// Indices into `Report::devices`, in file order.
+    pub devices: Vec<usize>,
+}
+
+impl Machine {
+    pub fn is_h100(&self) -> bool {
+        is_h100(&self.label)
+    }
+    /// The machine's sweep files as text: `` `a.json`, `b.json` ``.
+    pub fn files(&self, devices: &[Device]) -> String {
+        self.devices
+            .iter()
+            .map(|d| format!("`{}`", devices[*d].file))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// A scene spec without its atom count: `gas:n=4096,layout=random` → `gas:layout=random`,
+/// `lj-liquid:n=4000` → `lj-liquid`. Points of the same scene key differ only in N.
+pub fn scene_key(scene: &str) -> String {
+    let Some((kind, params)) = scene.split_once(':') else {
+        return scene.to_string();
+    };
+    let rest: Vec<&str> = params
+        .split(',')
+        .filter(|p| !p.is_empty() && !p.starts_with("n="))
+        .collect();
+    if rest.is_empty() {
+        kind.to_string()
+    } else {
+        format!("{kind}:{}", rest.join(","))
     }
 }
 
@@ -200,11 +251,56 @@ pub struct Family<'a> {
 pub struct Report<'a> {
     pub files: &'a [DataFile],
     pub devices: Vec<Device<'a>>,
+    /// Devices grouped by adapter, in order of first appearance.
+    pub machines: Vec<Machine>,
     pub families: BTreeMap<String, Family<'a>>,
 }
 
-/// The family of a point: its `family` field, else the kernel name without a `-vN` suffix.
+impl<'a> Report<'a> {
+    /// The rows of one family on one machine (every file of that adapter), in file order.
+    pub fn machine_rows<'r>(&'r self, family: &str, m: &Machine) -> Vec<&'r Row<'a>> {
+        let Some(fam) = self.families.get(family) else {
+            return Vec::new();
+        };
+        fam.per_device
+            .iter()
+            .filter(|df| m.devices.contains(&df.device))
+            .flat_map(|df| df.rows.iter())
+            .collect()
+    }
+    /// The machine a device belongs to.
+    pub fn machine_of(&self, device: usize) -> Option<&Machine> {
+        self.machines.iter().find(|m| m.devices.contains(&device))
+    }
+}
+
+/// The fastest ok row at each N (by median time; ties keep the first).
+pub fn best_per_n<'r, 'a>(rows: impl IntoIterator<Item = &'r Row<'a>>) -> BTreeMap<u64, &'r Row<'a>>
+where
+    'a: 'r,
+{
+    let mut out: BTreeMap<u64, &Row> = BTreeMap::new();
+    for r in rows.into_iter().filter(|r| r.ok) {
+        match out.get(&r.n) {
+            Some(old) if old.median() <= r.median() => {}
+            _ => {
+                out.insert(r.n, r);
+            }
+        }
+    }
+    out
+}
+
+/// The family of `--kernels auto` points, whatever kernel they ran: they are analysed with the
+/// grid, not drawn with the explicit points of their kernel.
+pub const AUTO_FAMILY: &str = "auto";
+
+/// The family of a point: `auto` for `auto/...` points, its `family` field, else the kernel
+/// name without a `-vN` suffix.
 fn family_of(p: &Point) -> String {
+    if p.is_auto() {
+        return AUTO_FAMILY.into();
+    }
     if !p.family.is_empty() {
         return p.family.clone();
     }
@@ -290,9 +386,21 @@ impl<'a> Report<'a> {
                 .iter()
                 .any(|v| Some(&v.scene_kind) != first.as_ref());
         }
+        let mut machines: Vec<Machine> = Vec::new();
+        for (i, d) in devices.iter().enumerate() {
+            match machines.iter_mut().find(|m| m.label == d.label) {
+                Some(m) => m.devices.push(i),
+                None => machines.push(Machine {
+                    label: d.label.clone(),
+                    slug: slugify(&d.label),
+                    devices: vec![i],
+                }),
+            }
+        }
         Report {
             files,
             devices,
+            machines,
             families,
         }
     }

@@ -13,17 +13,26 @@ use crate::stats::{
 };
 
 /// A family-specific section appended after the generic ones (the assignment's questions).
-type Analysis = fn(&mut String, &Report, &Family);
+type Analysis = fn(&mut String, &Report, &Family, &FigureIndex);
 
-/// Family-specific analyses; add "lj", "elastic", ... here.
+/// Family-specific analyses.
 fn analysis_for(family: &str) -> Option<Analysis> {
     match family {
-        "collision" => Some(crate::collision::write_section),
+        "collision" => Some(|s, r, f, _| crate::collision::write_section(s, r, f)),
+        "collision-response" => Some(|s, r, f, _| crate::elastic::write_section(s, r, f)),
+        "grid" => Some(|s, r, _, figs| crate::grid::write_section(s, r, figs)),
+        "lj" => Some(crate::lj::write_section),
         _ => None,
     }
 }
 
-pub fn readme(report: &Report, figs: &FigureIndex) -> String {
+/// Families that get no generic section: calibration has its compact table, and the `auto`
+/// points are analysed with the grid.
+fn has_generic_section(family: &str) -> bool {
+    family != crate::calibration::FAMILY && family != crate::model::AUTO_FAMILY
+}
+
+pub fn readme(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Frame]) -> String {
     let mut s = String::new();
     s.push_str("# atoms-bench report\n\n");
     s.push_str(
@@ -39,11 +48,21 @@ pub fn readme(report: &Report, figs: &FigureIndex) -> String {
     data_sets(&mut s, report);
     if !report.devices.is_empty() {
         conventions(&mut s);
-        for fam in report.families.values() {
+        crate::targets::write_section(&mut s, report);
+        crate::calibration::write_section(&mut s, report);
+        for fam in report
+            .families
+            .values()
+            .filter(|f| has_generic_section(&f.name))
+        {
             family_section(&mut s, report, fam, figs);
+        }
+        if !report.families.contains_key("grid") {
+            crate::grid::write_section(&mut s, report, figs);
         }
     }
     crate::study::write_sections(&mut s, report.files, figs);
+    crate::frames::write_section(&mut s, frames);
     s
 }
 
@@ -163,9 +182,28 @@ fn data_sets(s: &mut String, report: &Report) {
         .iter()
         .filter_map(|f| match f {
             DataFile::Other { file, kind } => Some((file.as_str(), kind.as_str())),
-            DataFile::Sweep { .. } | DataFile::Study { .. } => None,
+            DataFile::Sweep { .. } | DataFile::Study { .. } | DataFile::Run { .. } => None,
         })
         .collect();
+    let runs: Vec<&str> = report
+        .files
+        .iter()
+        .filter_map(|f| match f {
+            DataFile::Run { file, .. } => Some(file.as_str()),
+            _ => None,
+        })
+        .collect();
+    if !runs.is_empty() {
+        let _ = writeln!(
+            s,
+            "Run documents (`atoms-bench run --json`, whole simulation steps; listed with the \
+             grid): {}.\n",
+            runs.iter()
+                .map(|f| format!("`{f}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     if !others.is_empty() {
         s.push_str("Not yet drawn (data of a kind this report does not draw yet):\n\n");
         for (f, k) in others {
@@ -194,6 +232,10 @@ fn figure(s: &mut String, stem: &str, alt: &str, caption: &str) {
         s,
         "![{alt}](figures/{stem}.svg)\n\n*{caption}* ([PNG](figures/{stem}.png))\n"
     );
+}
+
+pub fn figure_link(s: &mut String, stem: &str, alt: &str, caption: &str) {
+    figure(s, stem, alt, caption);
 }
 
 fn family_section(s: &mut String, report: &Report, fam: &Family, figs: &FigureIndex) {
@@ -226,7 +268,7 @@ fn family_section(s: &mut String, report: &Report, fam: &Family, figs: &FigureIn
         }
     }
     if let Some(analysis) = analysis_for(&fam.name) {
-        analysis(s, report, fam);
+        analysis(s, report, fam, figs);
     }
 }
 
