@@ -745,10 +745,16 @@ impl CrossoverModel {
     /// about one all-pairs test (7.5 ns against 7 to 9 ns) and an atom about 100 tests; the grid
     /// won from N = 256 on the gas (1.3x; 35x at 8192) and between 500 and 864 on the LJ liquid
     /// against lj-v1 (0.8x at 500, 1.9x at 864, 9x at 4000).
+    ///
+    /// Recalibrated after detection stopped recording contact lists it does not need (which
+    /// made collision-v3 twice as fast on lavapipe): on the gas at N = 256 collision-v3 took
+    /// 0.125 ms against the grid's 0.40 ms, at 1024 2.8 ms against 1.2 ms; on the liquid at
+    /// 1024 lj-v1-x2 took 2.4 ms against lj-cell's 3.0 ms, at 4096 36 ms against 7.9 ms. The
+    /// grid's fixed cost (about ten dispatches) decides the small end: min_atoms = 512.
     pub const LAVAPIPE: CrossoverModel = CrossoverModel {
         candidate_cost: 1.0,
         atom_cost: 100.0,
-        min_atoms: 256,
+        min_atoms: 512,
     };
 
     /// A first guess for discrete GPUs, to be calibrated by the sweep: candidates cost more than

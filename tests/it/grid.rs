@@ -112,7 +112,7 @@ fn recommendation_follows_n_density_and_range() {
     assert!(!grid::recommended(1 << 20, 0.0, 2.5));
     // The lavapipe calibration: the gas from 256 atoms, the liquid from about 1000.
     let lp = grid::CrossoverModel::LAVAPIPE;
-    assert!(lp.recommended(256, 0.8, 0.4) && !lp.recommended(128, 0.8, 0.4));
+    assert!(lp.recommended(1024, 0.8, 0.4) && !lp.recommended(256, 0.8, 0.4));
     assert!(lp.recommended(1024, 0.8442, 2.5) && !lp.recommended(512, 0.8442, 2.5));
 }
 
