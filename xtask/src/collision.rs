@@ -75,7 +75,7 @@ fn kernel(fam: &Family, k: u32) -> Option<String> {
 }
 
 /// Atom counts as text, grouping runs that are consecutive in `all`: `2^10 – 2^13, 2^18`.
-fn n_list(ns: &[u64], all: &[u64]) -> String {
+pub fn n_list(ns: &[u64], all: &[u64]) -> String {
     let mut groups: Vec<(u64, u64)> = Vec::new();
     let mut prev_idx: Option<usize> = None;
     for n in ns {
@@ -568,7 +568,7 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
     );
 }
 
-fn capitalize(s: &str) -> String {
+pub fn capitalize(s: &str) -> String {
     let mut c = s.chars();
     match c.next() {
         Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),

@@ -1,28 +1,39 @@
 //! Workspace tasks. `cargo xtask report [--check]` (the alias runs this crate in release).
 //!
-//! - `report`: reads `report/data/*.json` and writes `report/README.md` and
+//! - `report`: reads `report/data/*.json` (and the run documents in `report/data/runs/`) and
+//!   the frames in `report/frames/`, and writes `report/README.md` and
 //!   `report/figures/*.{svg,png}`.
 //! - `report --check`: regenerates in memory and exits 1, listing the files under `report/`
 //!   that differ from what the data would produce, are missing, or are stale figures.
 //!
 //! `--data DIR` and `--out DIR` override the default directories (for experiments).
 //!
-//! Layout: `data` (serde model of the results schema and of the study document), `model`
-//! (devices, families, variants, rankings), `stats` (statistics and fixed-precision
-//! formatting), `figures` (plot descriptions and the plotters renderer), `text` (README.md),
-//! `collision` (the v1/v2/v3 question), `study` (figures, conclusions and sections of the
-//! stability studies, `kind: "study"`), and `report` (`generate`, `check`, `write`). To add a
-//! family-specific analysis, write a module like `collision` and register it in
-//! `text::analysis_for`; to draw a new kind of data file (a top-level `kind` other than `sweep`
-//! and `study`, listed as "not yet drawn" for now), extend `data::DataFile` and `report::plan`.
+//! Layout: `data` (serde model of the results schema, the study document and the run document),
+//! `model` (devices, machines = files of one adapter, families, variants, rankings), `stats`
+//! (statistics and fixed-precision formatting), `figures` (plot descriptions and the plotters
+//! renderer), `text` (README.md), `report` (`generate`, `check`, `write`), and the analyses:
+//! `targets` (the issues' performance targets and the sweep overhead), `calibration` (one
+//! compact table of the calibration points), `collision` (the v1/v2/v3 question), `elastic`
+//! (responses against detection alone), `lj` (v1 against v2, atomics, run-to-run differences,
+//! error growth, speed against accuracy), `grid` (grid against all pairs, `auto`, phases, run
+//! documents), `study` (the stability studies, `kind: "study"`) and `frames` (the PNGs in
+//! `report/frames/`). A family-specific analysis is registered in `text::analysis_for`; to draw
+//! a new kind of data file (a top-level `kind` other than `sweep` and `study`, listed as "not
+//! yet drawn" for now), extend `data::DataFile` and `report::plan`.
 
+mod calibration;
 mod collision;
 mod data;
+mod elastic;
 mod figures;
+mod frames;
+mod grid;
+mod lj;
 mod model;
 mod report;
 mod stats;
 mod study;
+mod targets;
 mod text;
 
 #[cfg(test)]

@@ -19,10 +19,6 @@ pub struct Device<'a> {
 }
 
 impl Device<'_> {
-    /// Whether the adapter is an H100, the card the performance targets are set for.
-    pub fn is_h100(&self) -> bool {
-        is_h100(&self.label)
-    }
     /// The ceiling for a throughput unit (`pair-tests` → `pair_tests_per_s`), when the data has it.
     pub fn ceiling(&self, unit: &str) -> Option<&Ceiling> {
         self.doc
@@ -52,14 +48,20 @@ impl Machine {
     pub fn is_h100(&self) -> bool {
         is_h100(&self.label)
     }
-    /// The machine's sweep files as text: `` `a.json`, `b.json` ``.
-    pub fn files(&self, devices: &[Device]) -> String {
-        self.devices
-            .iter()
-            .map(|d| format!("`{}`", devices[*d].file))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
+}
+
+/// The sweep files that `rows` come from, as text in file order: `` `a.json`, `b.json` ``.
+pub fn files_of<'r, 'a: 'r>(
+    devices: &[Device],
+    rows: impl IntoIterator<Item = &'r Row<'a>>,
+) -> String {
+    let mut idx: Vec<usize> = rows.into_iter().map(|r| r.device).collect();
+    idx.sort();
+    idx.dedup();
+    idx.iter()
+        .map(|d| format!("`{}`", devices[*d].file))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A scene spec without its atom count: `gas:n=4096,layout=random` → `gas:layout=random`,
@@ -139,6 +141,8 @@ impl Variant {
 /// One measured point with the figures the report derives from it.
 pub struct Row<'a> {
     pub point: &'a Point,
+    /// Index of the device (sweep file) in `Report::devices`.
+    pub device: usize,
     pub variant: Variant,
     pub n: u64,
     pub median_ns: Option<f64>,
@@ -155,7 +159,7 @@ pub struct Row<'a> {
 }
 
 impl<'a> Row<'a> {
-    fn new(point: &'a Point) -> Self {
+    fn new(point: &'a Point, device: usize) -> Self {
         let t = point.timing.as_ref();
         let samples: &[f64] = t.map(|t| t.samples_ns.as_slice()).unwrap_or(&[]);
         let median_ns = positive(t.and_then(|t| t.median_ns)).or_else(|| stats::median(samples));
@@ -192,6 +196,7 @@ impl<'a> Row<'a> {
         let scene_kind = point.scene.split(':').next().unwrap_or("").to_string();
         Row {
             point,
+            device,
             variant: Variant {
                 kernel: point.kernel.clone(),
                 workgroup: point.workgroup,
@@ -267,10 +272,6 @@ impl<'a> Report<'a> {
             .filter(|df| m.devices.contains(&df.device))
             .flat_map(|df| df.rows.iter())
             .collect()
-    }
-    /// The machine a device belongs to.
-    pub fn machine_of(&self, device: usize) -> Option<&Machine> {
-        self.machines.iter().find(|m| m.devices.contains(&device))
     }
 }
 
@@ -353,7 +354,10 @@ impl<'a> Report<'a> {
         for (di, d) in devices.iter().enumerate() {
             let mut by_family: BTreeMap<String, Vec<Row<'a>>> = BTreeMap::new();
             for p in &d.doc.points {
-                by_family.entry(family_of(p)).or_default().push(Row::new(p));
+                by_family
+                    .entry(family_of(p))
+                    .or_default()
+                    .push(Row::new(p, di));
             }
             for (name, mut rows) in by_family {
                 rows.sort_by(|a, b| {
@@ -390,11 +394,20 @@ impl<'a> Report<'a> {
         for (i, d) in devices.iter().enumerate() {
             match machines.iter_mut().find(|m| m.label == d.label) {
                 Some(m) => m.devices.push(i),
-                None => machines.push(Machine {
-                    label: d.label.clone(),
-                    slug: slugify(&d.label),
-                    devices: vec![i],
-                }),
+                None => {
+                    let base = slugify(&d.label);
+                    let mut slug = base.clone();
+                    let mut k = 2;
+                    while machines.iter().any(|m| m.slug == slug) {
+                        slug = format!("{base}-{k}");
+                        k += 1;
+                    }
+                    machines.push(Machine {
+                        label: d.label.clone(),
+                        slug,
+                        devices: vec![i],
+                    })
+                }
             }
         }
         Report {

@@ -24,13 +24,35 @@ pub struct FigureIndex {
     pub devices: BTreeMap<(String, String), String>,
     /// Study file → its figures, as (stem, the `y_label` the figure draws).
     pub studies: BTreeMap<String, Vec<(String, String)>>,
+    /// (machine index, scene key) → LJ speed-against-accuracy figure.
+    pub lj_accuracy: BTreeMap<(usize, String), String>,
+    /// Machine index → grid atom-steps/s figure.
+    pub grid_steps: BTreeMap<usize, String>,
+    /// (machine index, scene key, grid kernel) → phases figure.
+    pub grid_phases: BTreeMap<(usize, String, String), String>,
+}
+
+/// `root`, or `root-2`, `root-3`, ... — the first stem not used yet (then marked used).
+fn unique(used: &mut BTreeSet<String>, root: &str) -> String {
+    let mut stem = root.to_string();
+    let mut k = 2;
+    while used.contains(&stem) {
+        stem = format!("{root}-{k}");
+        k += 1;
+    }
+    used.insert(stem.clone());
+    stem
 }
 
 /// Decides every figure and builds its plot description.
 fn plan(report: &Report) -> (FigureIndex, Vec<(String, Plot)>) {
     let mut index = FigureIndex::default();
     let mut plots = Vec::new();
-    for fam in report.families.values() {
+    for fam in report
+        .families
+        .values()
+        .filter(|f| f.name != crate::calibration::FAMILY && f.name != crate::model::AUTO_FAMILY)
+    {
         let fslug = slugify(&fam.name);
         let mut family_units: BTreeSet<String> = BTreeSet::new();
         for df in &fam.per_device {
@@ -72,8 +94,25 @@ fn plan(report: &Report) -> (FigureIndex, Vec<(String, Plot)>) {
             }
         }
     }
-    // Studies: one figure per y label of each study file, named after the file.
     let mut used: BTreeSet<String> = plots.iter().map(|(stem, _)| stem.clone()).collect();
+    // The analyses' own figures.
+    for (key, root, p) in crate::lj::plots(report) {
+        let stem = unique(&mut used, &root);
+        index.lj_accuracy.insert(key, stem.clone());
+        plots.push((stem, p));
+    }
+    let gp = crate::grid::plots(report);
+    for (key, root, p) in gp.steps {
+        let stem = unique(&mut used, &root);
+        index.grid_steps.insert(key, stem.clone());
+        plots.push((stem, p));
+    }
+    for (key, root, p) in gp.phases {
+        let stem = unique(&mut used, &root);
+        index.grid_phases.insert(key, stem.clone());
+        plots.push((stem, p));
+    }
+    // Studies: one figure per y label of each study file, named after the file.
     for sf in study::study_files(report.files) {
         let base = slugify(sf.file.strip_suffix(".json").unwrap_or(sf.file));
         let base = if base.starts_with("study") {
@@ -92,13 +131,7 @@ fn plan(report: &Report) -> (FigureIndex, Vec<(String, Plot)>) {
             } else {
                 slugify(&format!("{base}-{y_label}"))
             };
-            let mut stem = root.clone();
-            let mut k = 2;
-            while used.contains(&stem) {
-                stem = format!("{root}-{k}");
-                k += 1;
-            }
-            used.insert(stem.clone());
+            let stem = unique(&mut used, &root);
             entries.push((stem.clone(), y_label.clone()));
             plots.push((stem, p));
         }
@@ -107,10 +140,12 @@ fn plan(report: &Report) -> (FigureIndex, Vec<(String, Plot)>) {
     (index, plots)
 }
 
-/// Generates the whole report from the `*.json` files of `data_dir`: `README.md` and
-/// `figures/*.svg` + `figures/*.png`, as (path under `out_dir`, contents), sorted by path.
+/// Generates the whole report from the `*.json` files of `data_dir` (and its `runs/`) and the
+/// frames in `out_dir/frames/`: `README.md` and `figures/*.svg` + `figures/*.png`, as (path
+/// under `out_dir`, contents), sorted by path.
 pub fn generate(data_dir: &Path, out_dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>)>> {
     let files = data::load_dir(data_dir)?;
+    let frames = crate::frames::scan(&out_dir.join(crate::frames::DIR))?;
     let report = Report::build(&files);
     let (index, plots) = plan(&report);
     let mut out = Vec::new();
@@ -119,7 +154,7 @@ pub fn generate(data_dir: &Path, out_dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>
         out.push((out_dir.join(format!("figures/{stem}.svg")), fig.svg));
         out.push((out_dir.join(format!("figures/{stem}.png")), fig.png));
     }
-    let readme = text::readme(&report, &index);
+    let readme = text::readme(&report, &index, &frames);
     out.push((out_dir.join("README.md"), readme.into_bytes()));
     out.sort_by(|a, b| a.0.cmp(&b.0));
     Ok(out)

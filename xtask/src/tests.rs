@@ -7,6 +7,8 @@ use serde_json::{json, Value};
 
 use crate::report;
 
+mod analyses;
+
 struct TempDir(PathBuf);
 
 impl TempDir {

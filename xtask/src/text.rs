@@ -20,7 +20,6 @@ fn analysis_for(family: &str) -> Option<Analysis> {
     match family {
         "collision" => Some(|s, r, f, _| crate::collision::write_section(s, r, f)),
         "collision-response" => Some(|s, r, f, _| crate::elastic::write_section(s, r, f)),
-        "grid" => Some(|s, r, _, figs| crate::grid::write_section(s, r, figs)),
         "lj" => Some(crate::lj::write_section),
         _ => None,
     }
@@ -57,10 +56,8 @@ pub fn readme(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Fram
         {
             family_section(&mut s, report, fam, figs);
         }
-        if !report.families.contains_key("grid") {
-            crate::grid::write_section(&mut s, report, figs);
-        }
     }
+    crate::grid::write_section(&mut s, report, figs);
     crate::study::write_sections(&mut s, report.files, figs);
     crate::frames::write_section(&mut s, frames);
     s
@@ -78,7 +75,9 @@ fn data_sets(s: &mut String, report: &Report) {
     }
     if !report.devices.is_empty() {
         s.push_str(
-            "Each sweep file is one device. \n\n\
+            "Each sweep file is one device in the family sections; the analyses after them \
+             (targets, elastic against freeze, Lennard-Jones, grid) group the files of one adapter \
+             (name and backend).\n\n\
              | file | device | type | driver | wgpu | git commit | started (UTC) | points ok / all | timing |\n\
              | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
         );

@@ -1,0 +1,519 @@
+//! The performance targets of issues 3, 5 and 7, measured against the data: one table, with
+//! the sweep's own overhead at the largest N per kernel (issue 3) below it. Throughput targets
+//! are set for the H100: other devices show their figure without a verdict, and a target with
+//! no H100 data says so.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use crate::collision::{compare, n_list, Verdict};
+use crate::grid;
+use crate::lj;
+use crate::model::{standings, Machine, Report, Row, AUTO_FAMILY};
+use crate::stats::{cell, fmt_n, fmt_pct, fmt_ratio, fmt_sci};
+
+pub const V3_TARGET: f64 = 2.0e12;
+pub const V3_TARGET_MIN_N: u64 = 1 << 18;
+pub const V3_VS_V1_MIN_N: u64 = 4096;
+pub const OVERHEAD_TARGET: f64 = 0.10;
+
+struct Line {
+    target: String,
+    device: String,
+    measured: String,
+    verdict: String,
+}
+
+fn throughput_verdict(m: &Machine, value: f64, target: f64) -> String {
+    if !m.is_h100() {
+        "— (an H100 target)".into()
+    } else if value >= target {
+        format!("met ({} of the target)", fmt_pct(value / target))
+    } else {
+        format!("**missed** ({} of the target)", fmt_pct(value / target))
+    }
+}
+
+fn no_h100(lines: &mut Vec<Line>, report: &Report, target: &str, from: usize, what: &str) {
+    let has_h100 = lines[from..].iter().any(|l| {
+        report
+            .machines
+            .iter()
+            .any(|m| m.is_h100() && m.label == l.device)
+    });
+    if !has_h100 {
+        lines.push(Line {
+            target: target.into(),
+            device: "H100".into(),
+            measured: format!("not measured: no H100 data with {what} yet"),
+            verdict: "—".into(),
+        });
+    }
+}
+
+fn best_rate<'r, 'a>(rows: impl Iterator<Item = &'r Row<'a>>) -> Option<&'r Row<'a>>
+where
+    'a: 'r,
+{
+    rows.filter(|r| r.ok && r.per_s.is_some())
+        .fold(None, |b: Option<&Row>, r| match b {
+            Some(b) if b.per_s >= r.per_s => Some(b),
+            _ => Some(r),
+        })
+}
+
+fn at(r: &Row) -> String {
+    format!("{} at N = {}", r.variant.label(false), fmt_n(r.n))
+}
+
+pub fn write_section(s: &mut String, report: &Report) {
+    let mut lines: Vec<Line> = Vec::new();
+
+    // Issue 3: collision-v3 at N ≥ 2^18.
+    let t = format!(
+        "collision-v3 ≥ {} pair tests/s at N ≥ {} (issue 3)",
+        fmt_sci(V3_TARGET),
+        fmt_n(V3_TARGET_MIN_N)
+    );
+    let from = lines.len();
+    for m in &report.machines {
+        let rows: Vec<&Row> = report
+            .machine_rows("collision", m)
+            .into_iter()
+            .filter(|r| r.ok && r.point.kernel == "collision-v3")
+            .collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let (measured, verdict) =
+            match best_rate(rows.iter().copied().filter(|r| r.n >= V3_TARGET_MIN_N)) {
+                Some(b) => {
+                    let v = b.per_s.unwrap_or(f64::NAN);
+                    (
+                        format!("{} ({})", fmt_sci(v), at(b)),
+                        throughput_verdict(m, v, V3_TARGET),
+                    )
+                }
+                None => (
+                    format!(
+                        "no N ≥ {} measured (largest {})",
+                        fmt_n(V3_TARGET_MIN_N),
+                        fmt_n(rows.iter().map(|r| r.n).max().unwrap_or(0))
+                    ),
+                    "—".into(),
+                ),
+            };
+        lines.push(Line {
+            target: t.clone(),
+            device: m.label.clone(),
+            measured,
+            verdict,
+        });
+    }
+    no_h100(&mut lines, report, &t, from, "collision-v3 at N ≥ 2^18");
+
+    // Issue 3: v3 faster than v1 at every N ≥ 4096.
+    let t = format!("collision-v3 faster than v1 at every N ≥ {V3_VS_V1_MIN_N} (issue 3)");
+    let from = lines.len();
+    for m in &report.machines {
+        let rows = report.machine_rows("collision", m);
+        let st = standings(rows.iter().copied(), |r| r.point.kernel.clone());
+        let (k1, k3) = ("collision-v1".to_string(), "collision-v3".to_string());
+        let cmp: Vec<(u64, f64, Verdict)> = st
+            .iter()
+            .filter(|x| x.n >= V3_VS_V1_MIN_N)
+            .filter_map(|x| {
+                let c = compare(x.n, x.get(&k1)?, x.get(&k3)?);
+                Some((x.n, c.ratio, c.verdict))
+            })
+            .collect();
+        if cmp.is_empty() {
+            if st
+                .iter()
+                .any(|x| x.get(&k1).is_some() && x.get(&k3).is_some())
+            {
+                lines.push(Line {
+                    target: t.clone(),
+                    device: m.label.clone(),
+                    measured: format!("no N ≥ {V3_VS_V1_MIN_N} with both kernels"),
+                    verdict: "—".into(),
+                });
+            }
+            continue;
+        }
+        let ns: Vec<u64> = cmp.iter().map(|x| x.0).collect();
+        let miss: Vec<u64> = cmp
+            .iter()
+            .filter(|x| x.2 != Verdict::Faster)
+            .map(|x| x.0)
+            .collect();
+        let lo = cmp.iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+        let hi = cmp.iter().map(|x| x.1).fold(f64::NEG_INFINITY, f64::max);
+        lines.push(Line {
+            target: t.clone(),
+            device: m.label.clone(),
+            measured: format!(
+                "faster beyond the noise at {} of {} N (v1 / v3 {})",
+                cmp.len() - miss.len(),
+                cmp.len(),
+                if fmt_ratio(lo) == fmt_ratio(hi) {
+                    fmt_ratio(lo)
+                } else {
+                    format!("{}–{}", fmt_ratio(lo), fmt_ratio(hi))
+                }
+            ),
+            verdict: if miss.is_empty() {
+                "met".into()
+            } else {
+                format!("**missed** at N = {}", n_list(&miss, &ns))
+            },
+        });
+    }
+    no_h100(
+        &mut lines,
+        report,
+        &t,
+        from,
+        "collision-v1 and v3 at N ≥ 4096",
+    );
+
+    // Issue 3: sweep overhead at large N.
+    let overheads = overhead_table(report);
+    let t = format!(
+        "sweep overhead < {} of the kernel time at large N (issue 3)",
+        fmt_pct(OVERHEAD_TARGET)
+    );
+    for (m, rows) in &overheads {
+        let worst = rows.iter().max_by(|a, b| a.2.total_cmp(&b.2));
+        let over = rows.iter().filter(|x| x.2 >= OVERHEAD_TARGET).count();
+        if let Some((k, n, o)) = worst {
+            lines.push(Line {
+                target: t.clone(),
+                device: m.label.clone(),
+                measured: format!(
+                    "largest, over {} kernel(s) at their largest N: {} ({k} at N = {})",
+                    rows.len(),
+                    fmt_pct(*o),
+                    fmt_n(*n)
+                ),
+                verdict: if over == 0 {
+                    "met".into()
+                } else {
+                    format!("**missed** by {over} kernel(s)")
+                },
+            });
+        }
+    }
+
+    // Issue 5: lj-v1 without a cutoff at N ≥ 2^18.
+    let t = format!(
+        "lj-v1 without cutoff ≥ {} pair interactions/s at N ≥ {} (issue 5)",
+        fmt_sci(lj::V1_TARGET_PER_S),
+        fmt_n(lj::V1_TARGET_MIN_N)
+    );
+    let from = lines.len();
+    for (mi, m) in report.machines.iter().enumerate() {
+        let v1: Vec<&Row> = lj::groups(report)
+            .into_iter()
+            .filter(|g| g.machine == mi && !lj::has_cutoff(&g.scene))
+            .flat_map(|g| g.rows)
+            .filter(|r| r.ok && lj::is_v1(&r.point.kernel))
+            .collect();
+        if v1.is_empty() {
+            continue;
+        }
+        let (measured, verdict) = match lj::v1_target_best(report, mi) {
+            Some((p, r)) => {
+                let mut measured = format!("{} ({})", fmt_sci(p), at(r));
+                if r.point.kernel != "lj-v1" {
+                    // The best is another v1 kernel (lj-v1-x2): give lj-v1's own figure too.
+                    if let Some(b) = best_rate(
+                        v1.iter()
+                            .copied()
+                            .filter(|r| r.point.kernel == "lj-v1" && r.n >= lj::V1_TARGET_MIN_N),
+                    ) {
+                        let _ = write!(
+                            measured,
+                            "; lj-v1 itself: {} ({})",
+                            fmt_sci(b.per_s.unwrap_or(f64::NAN)),
+                            at(b)
+                        );
+                    }
+                }
+                (measured, throughput_verdict(m, p, lj::V1_TARGET_PER_S))
+            }
+            None => (
+                format!(
+                    "no N ≥ {} measured (largest {})",
+                    fmt_n(lj::V1_TARGET_MIN_N),
+                    fmt_n(v1.iter().map(|r| r.n).max().unwrap_or(0))
+                ),
+                "—".into(),
+            ),
+        };
+        lines.push(Line {
+            target: t.clone(),
+            device: m.label.clone(),
+            measured,
+            verdict,
+        });
+    }
+    no_h100(&mut lines, report, &t, from, "lj-v1 at N ≥ 2^18");
+
+    // Issue 5: lj-v2 faster than lj-v1 at large N, or explained.
+    let t = "lj-v2 faster than lj-v1 at large N, or explained (issue 5)".to_string();
+    for g in lj::groups(report)
+        .into_iter()
+        .filter(|g| !lj::has_cutoff(&g.scene))
+    {
+        let st = standings(g.rows.iter().copied(), |r| r.point.kernel.clone());
+        let last = st.iter().rev().find_map(|x| {
+            let best = |f: fn(&str) -> bool| x.ranked.iter().find(|(k, _)| f(k)).map(|(_, r)| *r);
+            Some((x.n, best(lj::is_v1)?, best(lj::is_v2)?))
+        });
+        if let Some((n, a, b)) = last {
+            let c = compare(n, a, b);
+            lines.push(Line {
+                target: t.clone(),
+                device: report.machines[g.machine].label.clone(),
+                measured: format!(
+                    "at the largest N with both, {}: best v1 / best v2 (time) = {}",
+                    fmt_n(n),
+                    fmt_ratio(c.ratio)
+                ),
+                verdict: match c.verdict {
+                    Verdict::Faster => "met: v2 is faster".into(),
+                    _ => "v2 is not faster: see the LJ section for why".into(),
+                },
+            });
+        }
+    }
+
+    // Issue 7: lj-cell on the liquid at N ≈ 1M, collision-grid on the gas at N ≥ 4M.
+    for (kernel, scene, target, what, f) in [
+        (
+            "lj-cell",
+            "lj-liquid",
+            grid::LJ_CELL_TARGET,
+            format!(
+                "lj-cell on lj-liquid at N ≈ {} ≥ {} atom-steps/s (issue 7)",
+                fmt_n(grid::LJ_CELL_TARGET_N),
+                fmt_sci(grid::LJ_CELL_TARGET)
+            ),
+            grid::lj_cell_target
+                as for<'r, 'a> fn(&'r Report<'a>, usize) -> Option<(f64, &'r Row<'a>)>,
+        ),
+        (
+            "collision-grid",
+            "gas",
+            grid::GAS_TARGET,
+            format!(
+                "collision-grid on gas at N ≥ {} ≥ {} atom-steps/s (issue 7)",
+                fmt_n(grid::GAS_TARGET_MIN_N),
+                fmt_sci(grid::GAS_TARGET)
+            ),
+            grid::gas_target,
+        ),
+    ] {
+        let from = lines.len();
+        for (mi, m) in report.machines.iter().enumerate() {
+            let Some(largest) = grid::largest_n(report, mi, kernel, scene) else {
+                continue;
+            };
+            let (measured, verdict) = match f(report, mi) {
+                Some((p, r)) => (
+                    format!("{} ({})", fmt_sci(p), at(r)),
+                    throughput_verdict(m, p, target),
+                ),
+                None => (
+                    format!("not in range (largest N measured {})", fmt_n(largest)),
+                    "—".into(),
+                ),
+            };
+            lines.push(Line {
+                target: what.clone(),
+                device: m.label.clone(),
+                measured,
+                verdict,
+            });
+        }
+        no_h100(
+            &mut lines,
+            report,
+            &what,
+            from,
+            &format!("{kernel} on {scene} in range"),
+        );
+    }
+
+    // Issue 7: whole steps from run documents.
+    for (file, doc) in grid::runs(report.files) {
+        let label = grid::run_label(doc);
+        let n = doc.scene.n_atoms.unwrap_or(0);
+        let scene = doc.scene.name.as_deref().unwrap_or("");
+        let target = if scene.starts_with("lj-liquid") {
+            Some(grid::LJ_CELL_TARGET)
+        } else if scene.starts_with("gas") && n >= grid::GAS_TARGET_MIN_N {
+            Some(grid::GAS_TARGET)
+        } else {
+            None
+        };
+        let (measured, verdict) = match grid::run_rate(doc) {
+            Some(r) => (
+                format!(
+                    "{} atom-steps/s ({} steps of N = {})",
+                    fmt_sci(r),
+                    doc.steps.unwrap_or(0),
+                    fmt_n(n)
+                ),
+                match target {
+                    Some(t) if crate::model::is_h100(&label) => {
+                        if r >= t {
+                            format!("met ({} of {})", fmt_pct(r / t), fmt_sci(t))
+                        } else {
+                            format!("**missed** ({} of {})", fmt_pct(r / t), fmt_sci(t))
+                        }
+                    }
+                    _ => "—".into(),
+                },
+            ),
+            None => ("no wall time in the document".into(), "—".into()),
+        };
+        lines.push(Line {
+            target: format!("whole steps of `{file}` (issue 7)"),
+            device: label,
+            measured,
+            verdict,
+        });
+    }
+
+    // Issue 7: a crossover N.
+    let mut groups = grid::scene_groups(report);
+    groups.retain(|g| !g.grid_kernels.is_empty());
+    groups.sort_by(|a, b| a.scene.cmp(&b.scene).then(a.machine.cmp(&b.machine)));
+    for g in &groups {
+        let c = grid::crossover(&grid::duels(g));
+        lines.push(Line {
+            target: format!(
+                "grid faster than all pairs from a crossover N, `{}` (issue 7)",
+                g.scene
+            ),
+            device: report.machines[g.machine].label.clone(),
+            measured: crate::collision::capitalize(&grid::crossover_text(&c)),
+            verdict: match c {
+                grid::Crossover::BelowSmallest { .. } | grid::Crossover::Between { .. } => {
+                    "met".into()
+                }
+                grid::Crossover::NotReached { .. } => "**not reached**".into(),
+                grid::Crossover::NoCommonN => "—".into(),
+            },
+        });
+    }
+
+    if lines.is_empty() && overheads.is_empty() {
+        return;
+    }
+    s.push_str("## Performance targets\n\n");
+    s.push_str(
+        "The targets of the issues, measured in the sweeps. The throughput targets are set for \
+         the H100: other devices show what they measured, without a verdict. Comparisons use \
+         each kernel at its fastest settings and the noise test of the v2 question; the \
+         sections below give the details.\n\n\
+         | target | device | measured | verdict |\n| --- | --- | --- | --- |\n",
+    );
+    for (i, l) in lines.iter().enumerate() {
+        // A target's name once, on the first of its rows.
+        let repeat = i > 0 && lines[i - 1].target == l.target;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            if repeat {
+                String::new()
+            } else {
+                cell(&l.target)
+            },
+            cell(&l.device),
+            cell(&l.measured),
+            cell(&l.verdict)
+        );
+    }
+    s.push('\n');
+    if !overheads.is_empty() {
+        s.push_str(
+            "<details><summary>Sweep overhead at the largest N of each kernel</summary>\n\n\
+             `timing.overhead_frac`: the wall time of a point's sampling loop over the GPU time \
+             it measured, minus one (the harness's own cost between calls).\n\n\
+             | device | kernel | largest N | overhead | below 10%? |\n| --- | --- | --- | --- | --- |\n",
+        );
+        for (m, rows) in &overheads {
+            for (k, n, o) in rows {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} |",
+                    cell(&m.label),
+                    cell(k),
+                    fmt_n(*n),
+                    fmt_pct(*o),
+                    if *o < OVERHEAD_TARGET {
+                        "yes"
+                    } else {
+                        "**no**"
+                    }
+                );
+            }
+        }
+        s.push_str("\n</details>\n\n");
+    }
+}
+
+/// Per machine: (kernel, largest N, overhead there) for every kernel with an overhead figure,
+/// calibration and `auto` points aside; at the largest N the fastest point counts.
+/// (kernel, largest N, overhead fraction there).
+type Overhead = (String, u64, f64);
+
+fn overhead_table<'m>(report: &'m Report) -> Vec<(&'m Machine, Vec<Overhead>)> {
+    let mut out = Vec::new();
+    for m in &report.machines {
+        let mut best: BTreeMap<String, &Row> = BTreeMap::new();
+        for fam in report
+            .families
+            .keys()
+            .filter(|f| f.as_str() != crate::calibration::FAMILY && f.as_str() != AUTO_FAMILY)
+        {
+            for r in report.machine_rows(fam, m) {
+                let has = r
+                    .point
+                    .timing
+                    .as_ref()
+                    .and_then(|t| t.overhead_frac)
+                    .is_some_and(|o| o.is_finite());
+                if !r.ok || !has {
+                    continue;
+                }
+                match best.get(&r.point.kernel) {
+                    Some(b) if b.n > r.n || (b.n == r.n && b.median() <= r.median()) => {}
+                    _ => {
+                        best.insert(r.point.kernel.clone(), r);
+                    }
+                }
+            }
+        }
+        let mut rows: Vec<Overhead> = best
+            .into_iter()
+            .map(|(k, r)| {
+                let o = r
+                    .point
+                    .timing
+                    .as_ref()
+                    .and_then(|t| t.overhead_frac)
+                    .unwrap_or(f64::NAN);
+                (k, r.n, o)
+            })
+            .collect();
+        rows.sort_by(|a, b| crate::stats::natural_cmp(&a.0, &b.0));
+        if !rows.is_empty() {
+            out.push((m, rows));
+        }
+    }
+    out
+}
