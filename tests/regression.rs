@@ -8,12 +8,14 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The two fixed sweeps: pair kernels at small N, per-atom kernels at an N where one call
-/// takes about a millisecond on lavapipe (smaller calls are dominated by dispatch overhead,
-/// whose run-to-run drift on a shared CPU would drown any real change).
+/// The two fixed sweeps: pair kernels at N where one call takes 10-60 ms on lavapipe, per-atom
+/// kernels at an N where one call takes several milliseconds. Shorter calls are bimodal there
+/// (collision-v1 at N = 512 took 0.8 ms in one run and 1.5 ms in the next): their drift would
+/// drown any real change.
 const SWEEPS: &[(&str, &str, &str)] = &[
-    (".ci/baseline-lavapipe-collision.json", "collision-v1,v2,v3", "512,2048"),
-    (".ci/baseline-lavapipe-per-atom.json", "update-position,border,gravity,move-vertices,freeze", "16k"),
+    (".ci/baseline-lavapipe-collision.json", "collision-v1,v2,v3", "2048,4096"),
+    (".ci/baseline-lavapipe-per-atom.json", "update-position,border,gravity,freeze", "256k"),
+    (".ci/baseline-lavapipe-mesh.json", "move-vertices", "4k"),
 ];
 /// Relative change a kernel may show before it can count as a slowdown: lavapipe shares two
 /// cores with everything else on a CI machine, and run-to-run drift of 20-40% was seen there;
