@@ -536,6 +536,17 @@ fn peaks(s: &mut String, fam: &Family, dev: &Device, df: &DeviceFamily) {
                     fmt_sci(per_s),
                     unit_per_s(&unit)
                 );
+                if per_s > c.value() {
+                    // A measured rate above the "ceiling" means the calibration did not reach
+                    // the device's peak; say so rather than print an impossible fraction bare.
+                    let _ = writeln!(
+                        s,
+                        "Above 100%: the calibration of this file did not reach the device's peak \
+                         (see the calibration table for the threads it ran with), so its ceiling is \
+                         a lower bound here, not a limit; later sweeps size the calibration until \
+                         one call takes at least 1 ms.\n"
+                    );
+                }
             }
             (None, _) => {
                 let _ = writeln!(
