@@ -16,7 +16,9 @@ use atoms_bench::scene;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 fn gas(n: usize) -> Vec<[f64; 3]> {
-    scene::load(&format!("gas:n={n},layout=random"), 1).unwrap().pos
+    scene::load(&format!("gas:n={n},layout=random"), 1)
+        .unwrap()
+        .pos
 }
 
 fn cpu_twins(c: &mut Criterion) {
@@ -24,10 +26,26 @@ fn cpu_twins(c: &mut Criterion) {
     g.sample_size(10);
     for n in [512usize, 2048] {
         let pos = gas(n);
-        g.bench_with_input(BenchmarkId::new("colliding-pairs-all", n), &pos, |b, pos| b.iter(|| cpu::collision::colliding_pairs(pos, 0.2, usize::MAX)));
-        g.bench_with_input(BenchmarkId::new("colliding-pairs-grid", n), &pos, |b, pos| b.iter(|| cpu::collision::colliding_pairs_grid(pos, 0.2)));
-        let cfg = cpu::lj::LjConfig { sigma: 0.42, epsilon: 1.0, cutoff: None, attraction_only: false, periodic: None };
-        g.bench_with_input(BenchmarkId::new("lj-forces", n), &pos, |b, pos| b.iter(|| cpu::lj::forces(pos, &cfg, usize::MAX)));
+        g.bench_with_input(
+            BenchmarkId::new("colliding-pairs-all", n),
+            &pos,
+            |b, pos| b.iter(|| cpu::collision::colliding_pairs(pos, 0.2, usize::MAX)),
+        );
+        g.bench_with_input(
+            BenchmarkId::new("colliding-pairs-grid", n),
+            &pos,
+            |b, pos| b.iter(|| cpu::collision::colliding_pairs_grid(pos, 0.2)),
+        );
+        let cfg = cpu::lj::LjConfig {
+            sigma: 0.42,
+            epsilon: 1.0,
+            cutoff: None,
+            attraction_only: false,
+            periodic: None,
+        };
+        g.bench_with_input(BenchmarkId::new("lj-forces", n), &pos, |b, pos| {
+            b.iter(|| cpu::lj::forces(pos, &cfg, usize::MAX))
+        });
     }
     g.finish();
 }
@@ -67,7 +85,13 @@ fn gpu_kernels(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new(kernel.name(), n), |b| {
             b.iter_custom(|iters| {
                 // Exactly `iters` GPU samples; criterion gets their summed GPU time.
-                let settings = TimingSettings { warmup: 0, min_samples: iters as u32, max_samples: iters as u32, target_rel_noise: 0.0, budget_s: 1e9 };
+                let settings = TimingSettings {
+                    warmup: 0,
+                    min_samples: iters as u32,
+                    max_samples: iters as u32,
+                    target_rel_noise: 0.0,
+                    budget_s: 1e9,
+                };
                 let m = timing::measure(&ctx, &settings, false, |enc, ts| {
                     state.encode_clear_detection(enc);
                     pipelines.encode(&ctx, enc, &state, key, ts)

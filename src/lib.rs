@@ -4,16 +4,16 @@
 //! every result is checked against an f64 CPU twin (`cpu`) that never calls wgpu.
 
 pub mod bench;
+pub mod cli;
 pub mod cpu;
 pub mod gpu;
 pub mod grid;
+pub mod io;
 pub mod kernels;
 pub mod mesh;
+pub mod render;
 pub mod scene;
 pub mod sim;
-pub mod cli;
-pub mod io;
-pub mod render;
 
 /// The wgpu version this build links (recorded in every result file).
 pub const WGPU_VERSION: &str = "30.0.2";

@@ -12,7 +12,8 @@ pub fn unit_sphere() -> Vec<[f64; 3]> {
     v.push([0.0, 1.0, 0.0]);
     for ring in 0..RINGS {
         // Rings are evenly spaced in latitude, strictly between the poles; ring 7 is the equator.
-        let lat = std::f64::consts::FRAC_PI_2 - (ring + 1) as f64 * std::f64::consts::PI / (RINGS + 1) as f64;
+        let lat = std::f64::consts::FRAC_PI_2
+            - (ring + 1) as f64 * std::f64::consts::PI / (RINGS + 1) as f64;
         for seg in 0..SEGMENTS {
             let lon = seg as f64 * std::f64::consts::TAU / SEGMENTS as f64;
             v.push([lat.cos() * lon.cos(), lat.sin(), -lat.cos() * lon.sin()]);
@@ -59,7 +60,11 @@ pub fn triangle_indices() -> Vec<u32> {
     let south = (VERTICES_PER_ATOM - 1) as u32;
     for s in 0..SEGMENTS {
         let s1 = (s + 1) % SEGMENTS;
-        idx.extend_from_slice(&[south, (ring_start(RINGS - 1) + s) as u32, (ring_start(RINGS - 1) + s1) as u32]);
+        idx.extend_from_slice(&[
+            south,
+            (ring_start(RINGS - 1) + s) as u32,
+            (ring_start(RINGS - 1) + s1) as u32,
+        ]);
     }
     idx
 }

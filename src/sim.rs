@@ -28,7 +28,9 @@ impl std::str::FromStr for ContactScheme {
         match s {
             "sequential" => Ok(ContactScheme::Sequential),
             "jacobi" => Ok(ContactScheme::Jacobi),
-            _ => Err(format!("unknown contact scheme {s:?}: expected sequential or jacobi")),
+            _ => Err(format!(
+                "unknown contact scheme {s:?}: expected sequential or jacobi"
+            )),
         }
     }
 }
@@ -78,17 +80,38 @@ pub enum SimError {
 
 /// The ordered kernels of one step for `physics`: forces first, then collisions, then walls,
 /// then the position update, then the mesh.
-pub fn plan(physics: &Physics, detection: KernelId, scene_name: &str) -> Result<Vec<KernelId>, SimError> {
-    plan_with(physics, &SimOptions { detection, ..SimOptions::default() }, scene_name)
+pub fn plan(
+    physics: &Physics,
+    detection: KernelId,
+    scene_name: &str,
+) -> Result<Vec<KernelId>, SimError> {
+    plan_with(
+        physics,
+        &SimOptions {
+            detection,
+            ..SimOptions::default()
+        },
+        scene_name,
+    )
 }
 
-pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Result<Vec<KernelId>, SimError> {
+pub fn plan_with(
+    physics: &Physics,
+    opts: &SimOptions,
+    scene_name: &str,
+) -> Result<Vec<KernelId>, SimError> {
     let detection = opts.detection;
-    let unsupported = |m: String| SimError::Unsupported { scene: scene_name.into(), message: m };
+    let unsupported = |m: String| SimError::Unsupported {
+        scene: scene_name.into(),
+        message: m,
+    };
     let mut k = Vec::new();
     if let Some(_lj) = physics.lj {
         if !opts.lj_kernel.is_lj_force() {
-            return Err(unsupported(format!("{} is not a Lennard-Jones force kernel", opts.lj_kernel.name())));
+            return Err(unsupported(format!(
+                "{} is not a Lennard-Jones force kernel",
+                opts.lj_kernel.name()
+            )));
         }
         if physics.integrator == Integrator::VelocityVerlet {
             if physics.response != Response::None || physics.gravity != 0.0 || physics.eating {
@@ -122,17 +145,27 @@ pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Resu
         Response::None => {}
         Response::Freeze => {
             if !detection.is_detection() {
-                return Err(unsupported(format!("{} is not a collision-detection kernel", detection.name())));
+                return Err(unsupported(format!(
+                    "{} is not a collision-detection kernel",
+                    detection.name()
+                )));
             }
             k.push(detection);
             k.push(KernelId::Freeze);
         }
         Response::ElasticRotation | Response::ElasticProjection => {
             if !detection.is_detection() {
-                return Err(unsupported(format!("{} is not a collision-detection kernel", detection.name())));
+                return Err(unsupported(format!(
+                    "{} is not a collision-detection kernel",
+                    detection.name()
+                )));
             }
             k.push(detection);
-            let response = if physics.response == Response::ElasticRotation { KernelId::ElasticRotation } else { KernelId::ElasticProjection };
+            let response = if physics.response == Response::ElasticRotation {
+                KernelId::ElasticRotation
+            } else {
+                KernelId::ElasticProjection
+            };
             match opts.contact_scheme {
                 ContactScheme::Jacobi => k.push(response),
                 ContactScheme::Sequential => {
@@ -149,7 +182,8 @@ pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Resu
         k.push(KernelId::Drift);
     } else {
         k.push(KernelId::Border);
-        k.push(KernelId::UpdatePosition);
+        // One thread per atom measured faster than one per float (shaders/update_position.wgsl).
+        k.push(KernelId::UpdatePositionAtom);
     }
     if physics.move_vertices && !periodic {
         k.push(KernelId::MoveVertices);
@@ -161,16 +195,24 @@ pub fn plan_with(physics: &Physics, opts: &SimOptions, scene_name: &str) -> Resu
 }
 
 fn needs_mesh(kernels: &[KernelId]) -> bool {
-    kernels.iter().any(|k| matches!(k, KernelId::MoveVertices | KernelId::Eating))
+    kernels
+        .iter()
+        .any(|k| matches!(k, KernelId::MoveVertices | KernelId::Eating))
 }
 
 /// `--kernels auto`: all pairs or the grid, by the cost model of `grid::CrossoverModel`
 /// (measured on lavapipe for CPU adapters, a first guess for GPUs that the sweep calibrates).
 /// Returns the detection kernel (collisions) or force kernel (LJ with a cutoff) and the reason.
 pub fn choose_auto(scene: &Scene, device_type: &str) -> (KernelId, KernelId, String) {
-    let model = if device_type == "Cpu" { crate::grid::CrossoverModel::LAVAPIPE } else { crate::grid::CrossoverModel::GPU };
+    let model = if device_type == "Cpu" {
+        crate::grid::CrossoverModel::LAVAPIPE
+    } else {
+        crate::grid::CrossoverModel::GPU
+    };
     let n = scene.n_atoms();
-    let volume: f64 = (0..3).map(|c| scene.max_ext[c] - scene.min_ext[c]).product();
+    let volume: f64 = (0..3)
+        .map(|c| scene.max_ext[c] - scene.min_ext[c])
+        .product();
     let density = n as f64 / volume.max(f64::MIN_POSITIVE);
     let pick = |range: f64, all: KernelId, grid: KernelId| {
         let cand = crate::grid::CrossoverModel::candidates(density, range);
@@ -187,10 +229,17 @@ pub fn choose_auto(scene: &Scene, device_type: &str) -> (KernelId, KernelId, Str
             ),
         )
     };
-    let (detection, why_d) = pick(2.0 * ATOM_RADIUS, KernelId::CollisionV3, KernelId::CollisionGrid);
+    let (detection, why_d) = pick(
+        2.0 * ATOM_RADIUS,
+        KernelId::CollisionV3,
+        KernelId::CollisionGrid,
+    );
     let (force, why_f) = match scene.physics.lj.and_then(|l| l.cutoff) {
         Some(rc) => pick(rc, KernelId::LjV1x2, KernelId::LjCell),
-        None => (KernelId::LjV1x2, "no cutoff: cell lists do not apply, all pairs".to_string()),
+        None => (
+            KernelId::LjV1x2,
+            "no cutoff: cell lists do not apply, all pairs".to_string(),
+        ),
     };
     let mut reason = Vec::new();
     if scene.physics.response != Response::None {
@@ -267,9 +316,8 @@ pub fn apply_lj_params(p: &mut crate::gpu::GpuParams, scene: &Scene) -> u32 {
 /// The twin's view of a scene's LJ parameters, with the constants rounded as the GPU sees them.
 pub fn lj_config(scene: &Scene) -> Option<cpu::lj::LjConfig> {
     let lj = scene.physics.lj?;
-    let periodic = (scene.physics.boundary == Boundary::Periodic).then(|| {
-        [0, 1, 2].map(|c| as_gpu(as_gpu(scene.max_ext[c]) - as_gpu(scene.min_ext[c])))
-    });
+    let periodic = (scene.physics.boundary == Boundary::Periodic)
+        .then(|| [0, 1, 2].map(|c| as_gpu(as_gpu(scene.max_ext[c]) - as_gpu(scene.min_ext[c]))));
     Some(cpu::lj::LjConfig {
         sigma: as_gpu(lj.sigma * lj.sigma).sqrt(),
         epsilon: lj.epsilon,
@@ -306,10 +354,22 @@ impl<'a> Simulation<'a> {
             ContactScheme::Jacobi => 1,
         };
         let mut lj_options = apply_lj_params(&mut state.params, scene);
-        if kernels.iter().any(|k| matches!(k, KernelId::ElasticRotation | KernelId::ElasticProjection)) {
+        if kernels
+            .iter()
+            .any(|k| matches!(k, KernelId::ElasticRotation | KernelId::ElasticProjection))
+        {
             lj_options |= crate::kernels::options::CONTACTS;
         }
-        let mut sim = Self { ctx, state, kernels, pipelines: Pipelines::new(), opts, step: 0, lj_options, physics: scene.physics };
+        let mut sim = Self {
+            ctx,
+            state,
+            kernels,
+            pipelines: Pipelines::new(),
+            opts,
+            step: 0,
+            lj_options,
+            physics: scene.physics,
+        };
         // Compile everything up front so that errors surface before the first step.
         for &k in &sim.kernels.clone() {
             let key = sim.key(k);
@@ -323,7 +383,11 @@ impl<'a> Simulation<'a> {
     }
 
     fn key(&self, kernel: KernelId) -> PipelineKey {
-        let checks = if kernel.allows_unchecked() { self.opts.checks } else { ShaderChecks::Checked };
+        let checks = if kernel.allows_unchecked() {
+            self.opts.checks
+        } else {
+            ShaderChecks::Checked
+        };
         let mut key = PipelineKey::new(kernel, self.opts.workgroup, checks);
         let declared = kernel.overrides().iter().fold(0, |m, (_, bit)| m | bit);
         key.options = self.lj_options & declared;
@@ -366,14 +430,21 @@ impl<'a> Simulation<'a> {
     /// Runs the given kernels once, in order, in one submission, and waits (for tests and
     /// studies that look between kernels). The step counter is not advanced.
     pub fn run_kernels(&mut self, kernels: &[KernelId]) -> Result<(), SimError> {
-        self.state.set_params(self.ctx, self.opts.workgroup, self.step);
-        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:kernels") });
+        self.state
+            .set_params(self.ctx, self.opts.workgroup, self.step);
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("atoms:kernels"),
+            });
         for &k in kernels {
             if k.is_detection() {
                 self.state.encode_clear_detection(&mut encoder);
             }
             let key = self.key(k);
-            self.pipelines.encode(self.ctx, &mut encoder, &self.state, key, None)?;
+            self.pipelines
+                .encode(self.ctx, &mut encoder, &self.state, key, None)?;
         }
         self.ctx.queue.submit([encoder.finish()]);
         crate::bench::timing::wait(self.ctx)?;
@@ -383,22 +454,30 @@ impl<'a> Simulation<'a> {
     /// Advances `steps` steps on the GPU.
     pub fn run(&mut self, steps: u32) -> Result<(), SimError> {
         let needs_step = self.kernels.contains(&KernelId::Eating);
-        let batch = if needs_step { 1 } else { self.opts.steps_per_submit.max(1) };
+        let batch = if needs_step {
+            1
+        } else {
+            self.opts.steps_per_submit.max(1)
+        };
         let mut done = 0;
         while done < steps {
             let this = batch.min(steps - done);
-            self.state.set_params(self.ctx, self.opts.workgroup, self.step);
-            let mut encoder = self
-                .ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:steps") });
+            self.state
+                .set_params(self.ctx, self.opts.workgroup, self.step);
+            let mut encoder =
+                self.ctx
+                    .device
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                        label: Some("atoms:steps"),
+                    });
             for _ in 0..this {
                 for &k in &self.kernels.clone() {
                     if k.is_detection() {
                         self.state.encode_clear_detection(&mut encoder);
                     }
                     let key = self.key(k);
-                    self.pipelines.encode(self.ctx, &mut encoder, &self.state, key, None)?;
+                    self.pipelines
+                        .encode(self.ctx, &mut encoder, &self.state, key, None)?;
                 }
             }
             self.ctx.queue.submit([encoder.finish()]);
@@ -417,7 +496,13 @@ fn as_gpu(x: f64) -> f64 {
 }
 
 /// Advances the CPU twin by `steps` steps of the same kernel sequence.
-pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: &SimOptions, steps: u32) {
+pub fn run_twin(
+    twin: &mut CpuState,
+    kernels: &[KernelId],
+    scene: &Scene,
+    opts: &SimOptions,
+    steps: u32,
+) {
     let capacity = crate::gpu::CONTACT_CAPACITY as usize;
     let mut choice: Vec<u32> = Vec::new();
     let lj = lj_config(scene);
@@ -435,7 +520,10 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: 
         for &k in kernels {
             match k {
                 KernelId::Gravity => cpu::per_atom::gravity(twin, as_gpu(scene.physics.gravity)),
-                KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 | KernelId::CollisionGrid => {
+                KernelId::CollisionV1
+                | KernelId::CollisionV2
+                | KernelId::CollisionV3
+                | KernelId::CollisionGrid => {
                     let sets = if twin.n_atoms() > 4096 {
                         cpu::collision::colliding_pairs_grid(&twin.pos, radius)
                     } else {
@@ -453,16 +541,31 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: 
                     twin.contacts = contacts;
                 }
                 KernelId::Freeze => {
-                    let flagged: Vec<bool> = std::mem::take(&mut twin.contacts).iter().map(|c| !c.is_empty()).collect();
+                    let flagged: Vec<bool> = std::mem::take(&mut twin.contacts)
+                        .iter()
+                        .map(|c| !c.is_empty())
+                        .collect();
                     cpu::per_atom::freeze(twin, &flagged);
                 }
-                KernelId::ContactSelect => choice = cpu::elastic::select(twin, &twin.contacts, opts.approach_test),
+                KernelId::ContactSelect => {
+                    choice = cpu::elastic::select(twin, &twin.contacts, opts.approach_test)
+                }
                 KernelId::ElasticRotation | KernelId::ElasticProjection => {
-                    let method = if k == KernelId::ElasticRotation { cpu::elastic::Method::Rotation } else { cpu::elastic::Method::Projection };
+                    let method = if k == KernelId::ElasticRotation {
+                        cpu::elastic::Method::Rotation
+                    } else {
+                        cpu::elastic::Method::Projection
+                    };
                     match opts.contact_scheme {
                         ContactScheme::Jacobi => {
                             let contacts = std::mem::take(&mut twin.contacts);
-                            cpu::elastic::resolve(twin, &contacts, method, opts.approach_test, capacity);
+                            cpu::elastic::resolve(
+                                twin,
+                                &contacts,
+                                method,
+                                opts.approach_test,
+                                capacity,
+                            );
                         }
                         ContactScheme::Sequential => {
                             let mut contacts = std::mem::take(&mut twin.contacts);
@@ -472,10 +575,18 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: 
                     }
                 }
                 KernelId::Border => cpu::per_atom::border(twin, min_ext, max_ext, radius),
-                KernelId::UpdatePosition => cpu::per_atom::update_position(twin),
+                KernelId::UpdatePosition | KernelId::UpdatePositionAtom => {
+                    cpu::per_atom::update_position(twin)
+                }
                 KernelId::MoveVertices => cpu::per_atom::move_vertices(twin),
-                KernelId::Eating => cpu::per_atom::eating(twin, as_gpu(EATING_AMPLITUDE), EATING_PERIOD),
-                KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas | KernelId::LjCell => {
+                KernelId::Eating => {
+                    cpu::per_atom::eating(twin, as_gpu(EATING_AMPLITUDE), EATING_PERIOD)
+                }
+                KernelId::LjV1
+                | KernelId::LjV1x2
+                | KernelId::LjV2Native
+                | KernelId::LjV2Cas
+                | KernelId::LjCell => {
                     if let Some(cfg) = &lj {
                         twin.force = cpu::lj::forces(&twin.pos, cfg, usize::MAX).0;
                     }
@@ -494,7 +605,9 @@ pub fn run_twin(twin: &mut CpuState, kernels: &[KernelId], scene: &Scene, opts: 
 /// SoA f32 (ROUND(N) blocks) to AoS f64.
 pub fn soa_to_aos(v: &[f32], n: usize) -> Vec<[f64; 3]> {
     let r = crate::gpu::round_n(n);
-    (0..n).map(|i| [v[i] as f64, v[i + r] as f64, v[i + 2 * r] as f64]).collect()
+    (0..n)
+        .map(|i| [v[i] as f64, v[i + r] as f64, v[i + 2 * r] as f64])
+        .collect()
 }
 
 /// A state summary printed and recorded by `run`.
@@ -578,7 +691,9 @@ pub fn deviation(soa: &SoaState, vbo: Option<&[f32]>, twin: &CpuState) -> Deviat
                 d.worst_atom = i;
             }
             let dv = (v[c] as f64 - twin.speed[i][c]).abs();
-            d.max_speed = d.max_speed.max(if dv.is_nan() { f64::INFINITY } else { dv });
+            d.max_speed = d
+                .max_speed
+                .max(if dv.is_nan() { f64::INFINITY } else { dv });
         }
     }
     if let Some(vbo) = vbo {
@@ -620,7 +735,11 @@ pub struct TwinCheck {
 /// One-step tolerance: the f32 rounding of one update of coordinates of size `scale`, with
 /// room for the few operations a step chains (8 ulps of the largest coordinate).
 pub fn lockstep_tolerance(scene: &Scene) -> f64 {
-    let scale = scene.min_ext.iter().chain(&scene.max_ext).fold(1.0f64, |m, x| m.max(x.abs()));
+    let scale = scene
+        .min_ext
+        .iter()
+        .chain(&scene.max_ext)
+        .fold(1.0f64, |m, x| m.max(x.abs()));
     8.0 * f32::EPSILON as f64 * scale
 }
 
@@ -629,7 +748,12 @@ fn max_dev(d: &Deviation) -> f64 {
 }
 
 /// Runs `steps` steps on the GPU, one submission each, checking against the twin.
-pub fn run_checked(ctx: &GpuContext, sim: &mut Simulation<'_>, scene: &Scene, steps: u32) -> Result<(SoaState, TwinCheck), SimError> {
+pub fn run_checked(
+    ctx: &GpuContext,
+    sim: &mut Simulation<'_>,
+    scene: &Scene,
+    steps: u32,
+) -> Result<(SoaState, TwinCheck), SimError> {
     let kernels = sim.kernels.clone();
     let with_mesh = needs_mesh(&kernels);
     let (_, mut free) = initial_states(scene, with_mesh);
@@ -642,10 +766,18 @@ pub fn run_checked(ctx: &GpuContext, sim: &mut Simulation<'_>, scene: &Scene, st
         ..Default::default()
     };
     let mut gpu = sim.state.read_soa(ctx)?;
-    let mut gpu_vbo = if with_mesh { Some(sim.state.read_vbo(ctx)?) } else { None };
+    let mut gpu_vbo = if with_mesh {
+        Some(sim.state.read_vbo(ctx)?)
+    } else {
+        None
+    };
     let mut free_left = false;
     let has_lj = scene.physics.lj.is_some();
-    let mut lock_force = if has_lj { soa_to_aos(&sim.state.read_force(ctx)?, gpu.n_atoms) } else { Vec::new() };
+    let mut lock_force = if has_lj {
+        soa_to_aos(&sim.state.read_force(ctx)?, gpu.n_atoms)
+    } else {
+        Vec::new()
+    };
     free.force = lock_force.clone();
     for k in 0..steps {
         let mut lock = CpuState {
@@ -653,7 +785,11 @@ pub fn run_checked(ctx: &GpuContext, sim: &mut Simulation<'_>, scene: &Scene, st
             speed: gpu.speed_aos(),
             vbo: gpu_vbo
                 .as_ref()
-                .map(|v| v.chunks(3).map(|c| [c[0] as f64, c[1] as f64, c[2] as f64]).collect())
+                .map(|v| {
+                    v.chunks(3)
+                        .map(|c| [c[0] as f64, c[1] as f64, c[2] as f64])
+                        .collect()
+                })
                 .unwrap_or_default(),
             step: sim.step,
             contacts: Vec::new(),
@@ -661,8 +797,16 @@ pub fn run_checked(ctx: &GpuContext, sim: &mut Simulation<'_>, scene: &Scene, st
         };
         sim.run(1)?;
         gpu = sim.state.read_soa(ctx)?;
-        lock_force = if has_lj { soa_to_aos(&sim.state.read_force(ctx)?, gpu.n_atoms) } else { Vec::new() };
-        gpu_vbo = if with_mesh { Some(sim.state.read_vbo(ctx)?) } else { None };
+        lock_force = if has_lj {
+            soa_to_aos(&sim.state.read_force(ctx)?, gpu.n_atoms)
+        } else {
+            Vec::new()
+        };
+        gpu_vbo = if with_mesh {
+            Some(sim.state.read_vbo(ctx)?)
+        } else {
+            None
+        };
         let opts = sim.opts.clone();
         run_twin(&mut lock, &kernels, scene, &opts, 1);
         run_twin(&mut free, &kernels, scene, &opts, 1);

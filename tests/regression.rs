@@ -13,8 +13,16 @@ use std::process::{Command, Output};
 /// (collision-v1 at N = 512 took 0.8 ms in one run and 1.5 ms in the next): their drift would
 /// drown any real change.
 const SWEEPS: &[(&str, &str, &str)] = &[
-    (".ci/baseline-lavapipe-collision.json", "collision-v1,v2,v3", "2048,4096"),
-    (".ci/baseline-lavapipe-per-atom.json", "update-position,border,gravity,freeze", "256k"),
+    (
+        ".ci/baseline-lavapipe-collision.json",
+        "collision-v1,v2,v3",
+        "2048,4096",
+    ),
+    (
+        ".ci/baseline-lavapipe-per-atom.json",
+        "update-position,border,gravity,freeze",
+        "256k",
+    ),
     (".ci/baseline-lavapipe-mesh.json", "move-vertices", "4k"),
 ];
 /// Relative change a kernel may show before it can count as a slowdown: lavapipe runs on the
@@ -38,7 +46,11 @@ fn temp(name: &str) -> PathBuf {
 }
 
 fn show(o: &Output) -> String {
-    format!("stdout:\n{}\nstderr:\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 fn gpu_available() -> bool {
@@ -80,7 +92,12 @@ fn regression_sweep(kernels: &str, atoms: &str, out: &Path) -> Output {
 }
 
 fn compare(base: &Path, new: &Path) -> Output {
-    bin().args(["compare", "--threshold", THRESHOLD]).arg(base).arg(new).output().unwrap()
+    bin()
+        .args(["compare", "--threshold", THRESHOLD])
+        .arg(base)
+        .arg(new)
+        .output()
+        .unwrap()
 }
 
 #[test]
@@ -92,19 +109,32 @@ fn lavapipe_sweep_has_no_regression_against_the_baseline() {
         let baseline = root().join(baseline);
         let new = temp(&format!("new-{i}.json"));
         let run = regression_sweep(kernels, atoms, &new);
-        assert!(run.status.success(), "the regression sweep failed:\n{}", show(&run));
+        assert!(
+            run.status.success(),
+            "the regression sweep failed:\n{}",
+            show(&run)
+        );
         if std::env::var("ATOMS_BENCH_BLESS").is_ok_and(|v| v == "1") {
             std::fs::copy(&new, &baseline).unwrap();
             eprintln!("blessed {}", baseline.display());
             continue;
         }
-        let adapter = atoms_bench::bench::results::Document::load(&new).unwrap().adapter.name;
+        let adapter = atoms_bench::bench::results::Document::load(&new)
+            .unwrap()
+            .adapter
+            .name;
         if !adapter.contains("llvmpipe") {
             eprintln!("NOTE: the baseline is for lavapipe and this adapter is {adapter}: timings are compared anyway, normalised by calib-fma");
         }
         let c = compare(&baseline, &new);
         println!("{}", show(&c));
-        assert_eq!(c.status.code(), Some(0), "regression against {}:\n{}", baseline.display(), show(&c));
+        assert_eq!(
+            c.status.code(),
+            Some(0),
+            "regression against {}:\n{}",
+            baseline.display(),
+            show(&c)
+        );
     }
 }
 
@@ -122,7 +152,12 @@ fn compare_exits_1_on_a_doctored_slowdown_and_on_worse_correctness() {
             for key in ["median_ns", "min_ns", "mean_ns", "mad_ns", "stdev_ns"] {
                 t[key] = serde_json::json!(t[key].as_f64().unwrap() * 2.0);
             }
-            let samples: Vec<f64> = t["samples_ns"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() * 2.0).collect();
+            let samples: Vec<f64> = t["samples_ns"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap() * 2.0)
+                .collect();
             t["samples_ns"] = serde_json::json!(samples);
             doctored += 1;
         }
@@ -131,11 +166,21 @@ fn compare_exits_1_on_a_doctored_slowdown_and_on_worse_correctness() {
     let slow_path = temp("slow.json");
     std::fs::write(&slow_path, serde_json::to_string(&slow).unwrap()).unwrap();
     let c = compare(&baseline, &slow_path);
-    assert_eq!(c.status.code(), Some(1), "a 2x slowdown must fail the gate:\n{}", show(&c));
+    assert_eq!(
+        c.status.code(),
+        Some(1),
+        "a 2x slowdown must fail the gate:\n{}",
+        show(&c)
+    );
     assert!(String::from_utf8_lossy(&c.stdout).contains("Slower"));
 
     let same = compare(&baseline, &baseline);
-    assert_eq!(same.status.code(), Some(0), "a run equals itself:\n{}", show(&same));
+    assert_eq!(
+        same.status.code(),
+        Some(0),
+        "a run equals itself:\n{}",
+        show(&same)
+    );
 
     let mut wrong: serde_json::Value = serde_json::from_str(&text).unwrap();
     for p in wrong["points"].as_array_mut().unwrap() {
@@ -146,6 +191,11 @@ fn compare_exits_1_on_a_doctored_slowdown_and_on_worse_correctness() {
     let wrong_path = temp("wrong.json");
     std::fs::write(&wrong_path, serde_json::to_string(&wrong).unwrap()).unwrap();
     let c = compare(&baseline, &wrong_path);
-    assert_eq!(c.status.code(), Some(1), "worse correctness must fail the gate:\n{}", show(&c));
+    assert_eq!(
+        c.status.code(),
+        Some(1),
+        "worse correctness must fail the gate:\n{}",
+        show(&c)
+    );
     assert!(String::from_utf8_lossy(&c.stdout).contains("Worse"));
 }

@@ -40,13 +40,25 @@ pub struct Comparison {
 impl Comparison {
     /// A clear slowdown or a worse correctness figure fails the gate.
     pub fn failed(&self) -> bool {
-        self.rows.iter().any(|r| matches!(r.verdict, Verdict::Slower | Verdict::Worse | Verdict::Missing))
+        self.rows.iter().any(|r| {
+            matches!(
+                r.verdict,
+                Verdict::Slower | Verdict::Worse | Verdict::Missing
+            )
+        })
     }
 }
 
 fn median_and_noise(p: &Point) -> Option<(f64, f64)> {
     let t = p.timing.as_ref()?;
-    Some((t.median_ns, if t.rel_noise.is_finite() { t.rel_noise } else { 1.0 }))
+    Some((
+        t.median_ns,
+        if t.rel_noise.is_finite() {
+            t.rel_noise
+        } else {
+            1.0
+        },
+    ))
 }
 
 fn correctness_ok(p: &Point) -> bool {
@@ -57,15 +69,28 @@ fn correctness_ok(p: &Point) -> bool {
 /// however small the noise (run-to-run drift of the device).
 pub fn compare(base: &Document, new: &Document, threshold: f64) -> Comparison {
     let find = |d: &Document, id: &str| d.points.iter().find(|p| p.id == id).cloned();
-    let refs = (find(base, REFERENCE_ID).and_then(|p| median_and_noise(&p)), find(new, REFERENCE_ID).and_then(|p| median_and_noise(&p)));
+    let refs = (
+        find(base, REFERENCE_ID).and_then(|p| median_and_noise(&p)),
+        find(new, REFERENCE_ID).and_then(|p| median_and_noise(&p)),
+    );
     let reference_ratio = match refs {
         (Some(b), Some(n)) => Some(n.0 / b.0),
         _ => None,
     };
     let mut rows = Vec::new();
-    for b in base.points.iter().filter(|p| p.id != REFERENCE_ID && p.kernel != "calib-copy") {
+    for b in base
+        .points
+        .iter()
+        .filter(|p| p.id != REFERENCE_ID && p.kernel != "calib-copy")
+    {
         let Some(n) = find(new, &b.id) else {
-            rows.push(Row { id: b.id.clone(), ratio: None, noise: None, verdict: Verdict::Missing, note: "absent from the new run".into() });
+            rows.push(Row {
+                id: b.id.clone(),
+                ratio: None,
+                noise: None,
+                verdict: Verdict::Missing,
+                note: "absent from the new run".into(),
+            });
             continue;
         };
         if b.status == Status::Ok && n.status != Status::Ok {
@@ -74,17 +99,38 @@ pub fn compare(base: &Document, new: &Document, threshold: f64) -> Comparison {
                 ratio: None,
                 noise: None,
                 verdict: Verdict::Worse,
-                note: format!("status {:?} -> {:?}: {}", b.status, n.status, n.reason.clone().unwrap_or_default()),
+                note: format!(
+                    "status {:?} -> {:?}: {}",
+                    b.status,
+                    n.status,
+                    n.reason.clone().unwrap_or_default()
+                ),
             });
             continue;
         }
         if correctness_ok(b) && !correctness_ok(&n) {
-            let detail = n.correctness.as_ref().and_then(|c| c.detail.clone()).unwrap_or_default();
-            rows.push(Row { id: b.id.clone(), ratio: None, noise: None, verdict: Verdict::Worse, note: format!("correctness failed: {detail}") });
+            let detail = n
+                .correctness
+                .as_ref()
+                .and_then(|c| c.detail.clone())
+                .unwrap_or_default();
+            rows.push(Row {
+                id: b.id.clone(),
+                ratio: None,
+                noise: None,
+                verdict: Verdict::Worse,
+                note: format!("correctness failed: {detail}"),
+            });
             continue;
         }
         let (Some((tb, nb)), Some((tn, nn))) = (median_and_noise(b), median_and_noise(&n)) else {
-            rows.push(Row { id: b.id.clone(), ratio: None, noise: None, verdict: Verdict::Ambiguous, note: "not timed in both runs".into() });
+            rows.push(Row {
+                id: b.id.clone(),
+                ratio: None,
+                noise: None,
+                verdict: Verdict::Ambiguous,
+                note: "not timed in both runs".into(),
+            });
             continue;
         };
         let (ref_ratio, ref_noise) = match refs {
@@ -112,8 +158,17 @@ pub fn compare(base: &Document, new: &Document, threshold: f64) -> Comparison {
             ratio: Some(ratio),
             noise: Some(noise),
             verdict,
-            note: format!("{:+.1}% (noise ±{:.1}%, threshold {:.0}%)", 100.0 * change, 100.0 * noise, 100.0 * threshold),
+            note: format!(
+                "{:+.1}% (noise ±{:.1}%, threshold {:.0}%)",
+                100.0 * change,
+                100.0 * noise,
+                100.0 * threshold
+            ),
         });
     }
-    Comparison { rows, threshold, reference_ratio }
+    Comparison {
+        rows,
+        threshold,
+        reference_ratio,
+    }
 }

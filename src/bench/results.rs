@@ -146,16 +146,27 @@ pub struct Correctness {
 #[derive(Debug, thiserror::Error)]
 pub enum ResultsError {
     #[error("reading {path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("{path}: not a results document (line {line}, column {column}): {message}")]
-    Parse { path: PathBuf, line: usize, column: usize, message: String },
+    Parse {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
     #[error("{path}: schema version {found}, this build reads version {SCHEMA_VERSION}")]
     Version { path: PathBuf, found: u32 },
 }
 
 impl Document {
     pub fn load(path: &Path) -> Result<Document, ResultsError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ResultsError::Io { path: path.into(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ResultsError::Io {
+            path: path.into(),
+            source,
+        })?;
         let doc: Document = serde_json::from_str(&text).map_err(|e| ResultsError::Parse {
             path: path.into(),
             line: e.line(),
@@ -163,7 +174,10 @@ impl Document {
             message: e.to_string(),
         })?;
         if doc.schema_version != SCHEMA_VERSION {
-            return Err(ResultsError::Version { path: path.into(), found: doc.schema_version });
+            return Err(ResultsError::Version {
+                path: path.into(),
+                found: doc.schema_version,
+            });
         }
         Ok(doc)
     }
@@ -194,7 +208,12 @@ pub fn now_utc() -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
-    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 pub fn host() -> Host {
@@ -208,7 +227,9 @@ pub fn host() -> Host {
         hostname,
         os: std::env::consts::OS.into(),
         arch: std::env::consts::ARCH.into(),
-        cpu_threads: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        cpu_threads: std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
     }
 }
 
@@ -222,11 +243,18 @@ pub fn tool() -> Tool {
             .filter(|o| o.status.success())
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
-    let commit = option_env!("ATOMS_BENCH_GIT_COMMIT").map(str::to_string).or_else(|| git(&["rev-parse", "HEAD"]));
+    let commit = option_env!("ATOMS_BENCH_GIT_COMMIT")
+        .map(str::to_string)
+        .or_else(|| git(&["rev-parse", "HEAD"]));
     let dirty = if option_env!("ATOMS_BENCH_GIT_COMMIT").is_some() {
         None
     } else {
         git(&["status", "--porcelain", "--untracked-files=no"]).map(|s| !s.is_empty())
     };
-    Tool { name: "atoms-bench".into(), version: env!("CARGO_PKG_VERSION").into(), git_commit: commit, git_dirty: dirty }
+    Tool {
+        name: "atoms-bench".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: commit,
+        git_dirty: dirty,
+    }
 }

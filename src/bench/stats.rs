@@ -65,9 +65,26 @@ pub fn summarize(xs: &[f64]) -> Option<Summary> {
     let mad = median(&dev);
     let n = s.len();
     let mean = s.iter().sum::<f64>() / n as f64;
-    let var = if n > 1 { s.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
-    let rel_noise = if n > 1 { 1.4826 * mad / (med * (n as f64).sqrt()) } else { f64::INFINITY };
-    Some(Summary { median: med, min: s[0], max: s[n - 1], mean, mad, stdev: var.sqrt(), rel_noise, n })
+    let var = if n > 1 {
+        s.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64
+    } else {
+        0.0
+    };
+    let rel_noise = if n > 1 {
+        1.4826 * mad / (med * (n as f64).sqrt())
+    } else {
+        f64::INFINITY
+    };
+    Some(Summary {
+        median: med,
+        min: s[0],
+        max: s[n - 1],
+        mean,
+        mad,
+        stdev: var.sqrt(),
+        rel_noise,
+        n,
+    })
 }
 
 #[cfg(test)]

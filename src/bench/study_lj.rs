@@ -29,7 +29,14 @@ use crate::sim::{SimError, SimOptions, Simulation};
 pub const BLOW_UP: f64 = 0.5;
 
 fn series(name: &str, x_label: &str, y_label: &str, x_log: bool, y_log: bool) -> Series {
-    Series { name: name.into(), x_label: x_label.into(), y_label: y_label.into(), x_log, y_log, points: Vec::new() }
+    Series {
+        name: name.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        x_log,
+        y_log,
+        points: Vec::new(),
+    }
 }
 
 fn push(s: &mut Series, x: f64, y: f64) {
@@ -40,7 +47,12 @@ fn push(s: &mut Series, x: f64, y: f64) {
 
 /// The liquid with the given integrator and time step; the assignment's integrator works in
 /// speeds per step with k = dt^2 / m (it is then symplectic Euler: v += F dt / m, x += v dt).
-pub fn liquid(n: usize, seed: u64, integrator: Integrator, dt: f64) -> Result<Scene, scene::SceneError> {
+pub fn liquid(
+    n: usize,
+    seed: u64,
+    integrator: Integrator,
+    dt: f64,
+) -> Result<Scene, scene::SceneError> {
     let mut s = scene::load(&format!("lj-liquid:n={n}"), seed)?;
     let mut p = s.physics;
     p.integrator = integrator;
@@ -60,7 +72,12 @@ pub fn liquid(n: usize, seed: u64, integrator: Integrator, dt: f64) -> Result<Sc
 
 /// One run of the liquid over `span` time units: (largest relative energy error, GPU wall
 /// seconds of the stepping, stable).
-pub fn span_run(ctx: &GpuContext, scene: &Scene, dt: f64, span: f64) -> Result<(f64, f64, bool), SimError> {
+pub fn span_run(
+    ctx: &GpuContext,
+    scene: &Scene,
+    dt: f64,
+    span: f64,
+) -> Result<(f64, f64, bool), SimError> {
     let mut sim = Simulation::new(ctx, scene, SimOptions::default())?;
     let (k0, p0) = sim.energy()?;
     let e0 = k0 + p0;
@@ -86,17 +103,43 @@ pub fn span_run(ctx: &GpuContext, scene: &Scene, dt: f64, span: f64) -> Result<(
     Ok((worst, wall, true))
 }
 
-pub const STABILITY_DTS: [f64; 10] = [0.001, 0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.04];
+pub const STABILITY_DTS: [f64; 10] = [
+    0.001, 0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.04,
+];
 
-pub fn lj_stability(ctx: &GpuContext, n: usize, span: f64, dts: &[f64], seed: u64) -> Result<Value, SimError> {
+pub fn lj_stability(
+    ctx: &GpuContext,
+    n: usize,
+    span: f64,
+    dts: &[f64],
+    seed: u64,
+) -> Result<Value, SimError> {
     let mut out = Vec::new();
     let mut notes = Vec::new();
-    for (integrator, label) in [(Integrator::VelocityVerlet, "velocity Verlet"), (Integrator::Assignment, "assignment (symplectic Euler)")] {
-        let mut drift = series(&format!("energy error, {label}"), "time step dt [tau]", "largest |dE/E| over the span", true, true);
-        let mut work = series(&format!("work-precision, {label}"), "GPU wall time of the span [s]", "largest |dE/E| over the span", true, true);
+    for (integrator, label) in [
+        (Integrator::VelocityVerlet, "velocity Verlet"),
+        (Integrator::Assignment, "assignment (symplectic Euler)"),
+    ] {
+        let mut drift = series(
+            &format!("energy error, {label}"),
+            "time step dt [tau]",
+            "largest |dE/E| over the span",
+            true,
+            true,
+        );
+        let mut work = series(
+            &format!("work-precision, {label}"),
+            "GPU wall time of the span [s]",
+            "largest |dE/E| over the span",
+            true,
+            true,
+        );
         let mut blow_up = None;
         for &dt in dts {
-            let scene = liquid(n, seed, integrator, dt).map_err(|e| SimError::Unsupported { scene: "lj-liquid".into(), message: e.to_string() })?;
+            let scene = liquid(n, seed, integrator, dt).map_err(|e| SimError::Unsupported {
+                scene: "lj-liquid".into(),
+                message: e.to_string(),
+            })?;
             let (err, wall, stable) = span_run(ctx, &scene, dt, span)?;
             if stable {
                 push(&mut drift, dt, err);
@@ -138,17 +181,37 @@ fn min_distance(pos: &[[f64; 3]]) -> f64 {
 pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Result<Value, SimError> {
     let mut out = Vec::new();
     let mut notes = Vec::new();
-    for (response, label) in [(Response::ElasticRotation, "with elastic collisions"), (Response::None, "without collisions")] {
-        let mut s = scene::load(&format!("gas:n={n},density=0.4"), seed).map_err(|e| SimError::Unsupported { scene: "gas".into(), message: e.to_string() })?;
+    for (response, label) in [
+        (Response::ElasticRotation, "with elastic collisions"),
+        (Response::None, "without collisions"),
+    ] {
+        let mut s = scene::load(&format!("gas:n={n},density=0.4"), seed).map_err(|e| {
+            SimError::Unsupported {
+                scene: "gas".into(),
+                message: e.to_string(),
+            }
+        })?;
         let mut p = s.physics;
         // Assignment units: sigma a little more than 2r, a well depth comparable with the
         // kinetic energy per atom (speeds of 0.01-0.04 per step), k = 1.
-        p.lj = Some(LjParams { sigma: 0.42, epsilon: 1e-6, cutoff: None, attraction_only: true, mass: 1.0 });
+        p.lj = Some(LjParams {
+            sigma: 0.42,
+            epsilon: 1e-6,
+            cutoff: None,
+            attraction_only: true,
+            mass: 1.0,
+        });
         p.response = response;
         p.move_vertices = false;
         s.set_physics(p);
         let mut sim = Simulation::new(ctx, &s, SimOptions::default())?;
-        let mut dist = series(&format!("closest approach, {label}"), "step", "smallest centre distance", false, true);
+        let mut dist = series(
+            &format!("closest approach, {label}"),
+            "step",
+            "smallest centre distance",
+            false,
+            true,
+        );
         let every = (steps / 40).max(1);
         let mut step = 0;
         let mut blew = None;
@@ -164,8 +227,13 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
             step += every;
         }
         notes.push(match blew {
-            Some(k) => format!("{label}: positions became non-finite by step {k} (atoms fell into each other)"),
-            None => format!("{label}: finite through step {steps}; closest approach at the end {:.3}", dist.points.last().map(|p| p[1]).unwrap_or(f64::NAN)),
+            Some(k) => format!(
+                "{label}: positions became non-finite by step {k} (atoms fell into each other)"
+            ),
+            None => format!(
+                "{label}: finite through step {steps}; closest approach at the end {:.3}",
+                dist.points.last().map(|p| p[1]).unwrap_or(f64::NAN)
+            ),
         });
         out.push(dist);
     }
@@ -179,7 +247,14 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
     ))
 }
 
-fn document(ctx: &GpuContext, study: &str, description: &str, parameters: Value, series: Vec<Series>, notes: Vec<String>) -> Value {
+fn document(
+    ctx: &GpuContext,
+    study: &str,
+    description: &str,
+    parameters: Value,
+    series: Vec<Series>,
+    notes: Vec<String>,
+) -> Value {
     json!({
         "schema_version": results::SCHEMA_VERSION,
         "kind": "study",

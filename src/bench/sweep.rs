@@ -76,8 +76,15 @@ impl PointSpec {
     }
 
     pub fn id(&self) -> String {
-        let name = if self.auto { "auto".to_string() } else { self.kernel_name() };
-        format!("{}/{}/wg={}/{}", name, self.scene, self.workgroup, self.checks)
+        let name = if self.auto {
+            "auto".to_string()
+        } else {
+            self.kernel_name()
+        };
+        format!(
+            "{}/{}/wg={}/{}",
+            name, self.scene, self.workgroup, self.checks
+        )
     }
 }
 
@@ -89,32 +96,58 @@ pub fn response_kernels(response: Response) -> Vec<KernelId> {
         Response::ElasticRotation => KernelId::ElasticRotation,
         Response::ElasticProjection => KernelId::ElasticProjection,
     };
-    (0..crate::sim::CONTACT_ROUNDS).flat_map(|_| [KernelId::ContactSelect, elastic]).collect()
+    (0..crate::sim::CONTACT_ROUNDS)
+        .flat_map(|_| [KernelId::ContactSelect, elastic])
+        .collect()
 }
 
 /// Expands the axes. Shader-check modes apply to kernels that allow unchecked modules; the
 /// calibration reference is always first so that `compare` can normalise by it.
 pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
-    let calib = |kernel| PointSpec { kernel, scene: "calibration".into(), n_atoms: None, workgroup: 256, checks: ShaderChecks::Checked, response: Response::None, auto: false };
+    let calib = |kernel| PointSpec {
+        kernel,
+        scene: "calibration".into(),
+        n_atoms: None,
+        workgroup: 256,
+        checks: ShaderChecks::Checked,
+        response: Response::None,
+        auto: false,
+    };
     let mut out = vec![calib(KernelId::CalibFma)];
     if cfg.kernels.iter().any(|k| k.family() == "per-atom") {
         out.push(calib(KernelId::CalibCopy));
     }
-    let sizes: Vec<Option<u64>> = if cfg.atoms.is_empty() { vec![None] } else { cfg.atoms.iter().map(|&n| Some(n)).collect() };
+    let sizes: Vec<Option<u64>> = if cfg.atoms.is_empty() {
+        vec![None]
+    } else {
+        cfg.atoms.iter().map(|&n| Some(n)).collect()
+    };
     for &kernel in cfg.kernels.iter().filter(|k| k.family() != "calibration") {
         for &wg in &cfg.workgroups {
             for &checks in &cfg.checks {
                 if checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {
                     continue;
                 }
-                let responses: &[Response] = if kernel.is_detection() { &cfg.responses } else { &[Response::None] };
+                let responses: &[Response] = if kernel.is_detection() {
+                    &cfg.responses
+                } else {
+                    &[Response::None]
+                };
                 for &response in responses {
                     for &n in &sizes {
                         let scene = match n {
                             Some(n) => scene::with_atom_count(&cfg.scene, n as usize)?,
                             None => cfg.scene.clone(),
                         };
-                        out.push(PointSpec { kernel, scene, n_atoms: n, workgroup: wg, checks, response, auto: false });
+                        out.push(PointSpec {
+                            kernel,
+                            scene,
+                            n_atoms: n,
+                            workgroup: wg,
+                            checks,
+                            response,
+                            auto: false,
+                        });
                     }
                 }
             }
@@ -127,7 +160,15 @@ pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
                     Some(n) => scene::with_atom_count(&cfg.scene, n as usize)?,
                     None => cfg.scene.clone(),
                 };
-                out.push(PointSpec { kernel: KernelId::CollisionV3, scene, n_atoms: n, workgroup: wg, checks: *cfg.checks.last().unwrap_or(&ShaderChecks::Checked), response: Response::None, auto: true });
+                out.push(PointSpec {
+                    kernel: KernelId::CollisionV3,
+                    scene,
+                    n_atoms: n,
+                    workgroup: wg,
+                    checks: *cfg.checks.last().unwrap_or(&ShaderChecks::Checked),
+                    response: Response::None,
+                    auto: true,
+                });
             }
         }
     }
@@ -146,7 +187,11 @@ pub fn new_document(ctx: &GpuContext, cfg: &SweepConfig) -> Document {
         command_line: cfg.command_line.clone(),
         adapter: ctx.record.clone(),
         wgpu_version: crate::WGPU_VERSION.into(),
-        settings: Settings { timing: cfg.timing.clone(), check_cap: cfg.check_cap, wall_clock: cfg.wall_clock },
+        settings: Settings {
+            timing: cfg.timing.clone(),
+            check_cap: cfg.check_cap,
+            wall_clock: cfg.wall_clock,
+        },
         device_ceilings: Default::default(),
         points: Vec::new(),
     }
@@ -158,14 +203,22 @@ pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f
     let nf = n as f64;
     let vpa = crate::mesh::VERTICES_PER_ATOM as f64;
     match kernel {
-        KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => ("pair-tests".into(), nf * (nf - 1.0) / 2.0, None),
-        KernelId::UpdatePosition => ("atom-steps".into(), nf, Some(36.0 * nf)),
+        KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
+            ("pair-tests".into(), nf * (nf - 1.0) / 2.0, None)
+        }
+        KernelId::UpdatePosition | KernelId::UpdatePositionAtom => {
+            ("atom-steps".into(), nf, Some(36.0 * nf))
+        }
         KernelId::Border => ("atom-steps".into(), nf, Some(36.0 * nf)),
         KernelId::Gravity => ("atom-steps".into(), nf, Some(8.0 * nf)),
         KernelId::Freeze => ("atom-steps".into(), nf, Some(4.0 * nf)),
-        KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => ("atom-steps".into(), nf, None),
+        KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => {
+            ("atom-steps".into(), nf, None)
+        }
         KernelId::LjV1 | KernelId::LjV1x2 => ("pair-interactions".into(), nf * (nf - 1.0), None),
-        KernelId::LjV2Native | KernelId::LjV2Cas => ("pair-interactions".into(), nf * (nf - 1.0) / 2.0, None),
+        KernelId::LjV2Native | KernelId::LjV2Cas => {
+            ("pair-interactions".into(), nf * (nf - 1.0) / 2.0, None)
+        }
         KernelId::LjKick => ("atom-steps".into(), nf, Some(36.0 * nf)),
         KernelId::CollisionGrid | KernelId::LjCell => ("atom-steps".into(), nf, None),
         KernelId::Drift => ("atom-steps".into(), nf, Some(36.0 * nf)),
@@ -174,7 +227,11 @@ pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f
         KernelId::Eating => ("atom-steps".into(), nf, Some(24.0 * vpa * nf / 2.0)),
         // 8 FMA chains x 4 lanes x 2 per iteration x 256 iterations.
         KernelId::CalibFma => ("fma".into(), threads as f64 * 4.0 * 4.0 * 256.0, None),
-        KernelId::CalibCopy => ("bytes".into(), threads as f64 * 32.0, Some(threads as f64 * 32.0)),
+        KernelId::CalibCopy => (
+            "bytes".into(),
+            threads as f64 * 32.0,
+            Some(threads as f64 * 32.0),
+        ),
     }
 }
 
@@ -193,11 +250,26 @@ pub struct FrameSink {
 
 impl FrameSink {
     fn file_name(s: &str) -> String {
-        s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect()
+        s.chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect()
     }
 
     /// Renders `state` (points or spheres, chosen by N) with a legend naming what it shows.
-    fn write(&mut self, ctx: &GpuContext, state: &GpuState, sc: &scene::Scene, what: &str, name: &str) -> Result<(), String> {
+    fn write(
+        &mut self,
+        ctx: &GpuContext,
+        state: &GpuState,
+        sc: &scene::Scene,
+        what: &str,
+        name: &str,
+    ) -> Result<(), String> {
         let soa = state.read_soa(ctx).map_err(|e| e.to_string())?;
         let n = soa.n_atoms;
         let desc = StateDesc {
@@ -205,7 +277,8 @@ impl FrameSink {
             max_ext: sc.max_ext,
             radius: ATOM_RADIUS,
             gravity: 0.0,
-            with_mesh: crate::render::RenderMode::auto(n as u32) == crate::render::RenderMode::Spheres,
+            with_mesh: crate::render::RenderMode::auto(n as u32)
+                == crate::render::RenderMode::Spheres,
             pair_capacity: 1,
             eating_amplitude: 0.0,
             eating_period: 1,
@@ -218,11 +291,19 @@ impl FrameSink {
             width: 480,
             height: 360,
             mode: crate::render::RenderMode::auto_for(state),
-            legend: vec![sc.name.clone(), format!("N={}", sc.n_atoms()), what.to_string()],
+            legend: vec![
+                sc.name.clone(),
+                format!("N={}", sc.n_atoms()),
+                what.to_string(),
+            ],
             ..Default::default()
         };
-        let img = self.renderer.render(ctx, state, sc.min_ext, sc.max_ext, &opts).map_err(|e| e.to_string())?;
-        img.write_png(&self.dir.join(format!("{}.png", Self::file_name(name)))).map_err(|e| e.to_string())
+        let img = self
+            .renderer
+            .render(ctx, state, sc.min_ext, sc.max_ext, &opts)
+            .map_err(|e| e.to_string())?;
+        img.write_png(&self.dir.join(format!("{}.png", Self::file_name(name))))
+            .map_err(|e| e.to_string())
     }
 }
 
@@ -231,7 +312,15 @@ impl FrameSink {
 pub type TwinCache = std::collections::HashMap<String, std::sync::Arc<cpu::collision::PairSets>>;
 
 /// Runs one point to a finished record; failures become records too, never panics.
-pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, frames: Option<&mut FrameSink>, predicted_s: Option<f64>) -> Point {
+pub fn run_point(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    spec: &PointSpec,
+    pipelines: &mut Pipelines,
+    twins: &mut TwinCache,
+    frames: Option<&mut FrameSink>,
+    predicted_s: Option<f64>,
+) -> Point {
     let t0 = Instant::now();
     let mut point = Point {
         id: spec.id(),
@@ -253,7 +342,10 @@ pub fn run_point(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeline
     if let Some(p) = predicted_s {
         if p > cfg.max_call_s {
             point.status = Status::Skipped;
-            point.reason = Some(format!("predicted {p:.2} s per call from the previous size exceeds --max-call-s {}", cfg.max_call_s));
+            point.reason = Some(format!(
+                "predicted {p:.2} s per call from the previous size exceeds --max-call-s {}",
+                cfg.max_call_s
+            ));
             return point;
         }
     }
@@ -288,17 +380,33 @@ impl From<GpuError> for PointError {
     }
 }
 
-fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipelines: &mut Pipelines, twins: &mut TwinCache, mut frames: Option<&mut FrameSink>, point: &mut Point) -> Result<(), PointError> {
+fn run_point_inner(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    spec: &PointSpec,
+    pipelines: &mut Pipelines,
+    twins: &mut TwinCache,
+    mut frames: Option<&mut FrameSink>,
+    point: &mut Point,
+) -> Result<(), PointError> {
     let mut frame_scene = None;
     let resolved;
     let spec = if spec.auto {
         let sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
         let (detection, force, why) = crate::sim::choose_auto(&sc, &ctx.record.device_type);
-        let kernel = if sc.physics.lj.is_some_and(|l| l.cutoff.is_some()) { force } else { detection };
+        let kernel = if sc.physics.lj.is_some_and(|l| l.cutoff.is_some()) {
+            force
+        } else {
+            detection
+        };
         point.kernel = kernel.name().into();
         point.family = kernel.family().into();
         point.choice = Some(why);
-        resolved = PointSpec { kernel, auto: false, ..spec.clone() };
+        resolved = PointSpec {
+            kernel,
+            auto: false,
+            ..spec.clone()
+        };
         &resolved
     } else {
         spec
@@ -307,21 +415,35 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
     let mut state = if spec.kernel.family() == "calibration" {
         calibration_state(ctx, spec.kernel, pipelines, key)?
     } else {
-        let mut sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
+        let mut sc =
+            scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
         point.n_atoms = sc.n_atoms() as u64;
         if spec.kernel.is_lj_force() && sc.physics.lj.is_none() {
             // A scene without LJ physics (the gas) gets the assignment's suggestion: sigma a
             // little more than two radii, no cutoff (the all-pairs benchmark case).
             let mut p = sc.physics;
-            p.lj = Some(scene::LjParams { sigma: DEFAULT_SWEEP_SIGMA, epsilon: 1.0, cutoff: None, attraction_only: false, mass: 1.0 });
+            p.lj = Some(scene::LjParams {
+                sigma: DEFAULT_SWEEP_SIGMA,
+                epsilon: 1.0,
+                cutoff: None,
+                attraction_only: false,
+                mass: 1.0,
+            });
             sc.set_physics(p);
         }
-        let (soa, twin) = crate::sim::initial_states(&sc, matches!(spec.kernel, KernelId::MoveVertices | KernelId::Eating));
+        let (soa, twin) = crate::sim::initial_states(
+            &sc,
+            matches!(spec.kernel, KernelId::MoveVertices | KernelId::Eating),
+        );
         let desc = StateDesc {
             min_ext: sc.min_ext,
             max_ext: sc.max_ext,
             radius: ATOM_RADIUS,
-            gravity: if sc.physics.gravity != 0.0 { sc.physics.gravity } else { 0.005 },
+            gravity: if sc.physics.gravity != 0.0 {
+                sc.physics.gravity
+            } else {
+                0.005
+            },
             with_mesh: !twin.vbo.is_empty(),
             pair_capacity: (4 * sc.n_atoms()).max(1024) as u32,
             eating_amplitude: crate::sim::EATING_AMPLITUDE,
@@ -330,18 +452,42 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
         };
         let mut state = GpuState::new(ctx, &soa, &desc)?;
         let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
-        let bits = if matches!(spec.response, Response::ElasticRotation | Response::ElasticProjection) { bits | crate::kernels::options::CONTACTS } else { bits };
+        let bits = if matches!(
+            spec.response,
+            Response::ElasticRotation | Response::ElasticProjection
+        ) {
+            bits | crate::kernels::options::CONTACTS
+        } else {
+            bits
+        };
         key.options = bits & spec.kernel.overrides().iter().fold(0, |m, (_, b)| m | b);
         pipelines.prepare(ctx, &state, key)?;
         point.correctness = Some(if spec.kernel.is_lj_force() {
             check_lj(ctx, cfg, key, pipelines, &mut state, &soa, &sc)?
         } else {
-            check_point(ctx, cfg, spec, key, pipelines, twins, &mut state, &soa, twin, desc.gravity)?
+            check_point(
+                ctx,
+                cfg,
+                spec,
+                key,
+                pipelines,
+                twins,
+                &mut state,
+                &soa,
+                twin,
+                desc.gravity,
+            )?
         });
         state.write_soa(ctx, &soa);
         if let Some(f) = frames.as_deref_mut() {
             if f.seen.insert(spec.scene.clone()) {
-                if let Err(e) = f.write(ctx, &state, &sc, "input (first state)", &format!("{}_first", spec.scene)) {
+                if let Err(e) = f.write(
+                    ctx,
+                    &state,
+                    &sc,
+                    "input (first state)",
+                    &format!("{}_first", spec.scene),
+                ) {
                     eprintln!("warning: sanity frame of {} not written: {e}", spec.scene);
                 }
             }
@@ -351,7 +497,10 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
     };
     state.set_params(ctx, spec.workgroup, 0);
     let is_detection = spec.kernel.is_detection();
-    let response: Vec<PipelineKey> = response_kernels(spec.response).into_iter().map(|k| PipelineKey::new(k, spec.workgroup, ShaderChecks::Checked)).collect();
+    let response: Vec<PipelineKey> = response_kernels(spec.response)
+        .into_iter()
+        .map(|k| PipelineKey::new(k, spec.workgroup, ShaderChecks::Checked))
+        .collect();
     for k in &response {
         pipelines.get(ctx, *k)?;
     }
@@ -364,22 +513,42 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
         }
         // Detection then the response passes: the start stamp on the first pass, the end
         // stamp on the last.
-        let first = ts.map(|t| PassTimestamps { begin: t.begin, end: None, ..t });
+        let first = ts.map(|t| PassTimestamps {
+            begin: t.begin,
+            end: None,
+            ..t
+        });
         pipelines.encode(ctx, enc, &state, key, first)?;
         for (i, k) in response.iter().enumerate() {
-            let last = (i + 1 == response.len()).then(|| ts.map(|t| PassTimestamps { begin: None, end: t.end, ..t })).flatten();
+            let last = (i + 1 == response.len())
+                .then(|| {
+                    ts.map(|t| PassTimestamps {
+                        begin: None,
+                        end: t.end,
+                        ..t
+                    })
+                })
+                .flatten();
             pipelines.encode(ctx, enc, &state, *k, last)?;
         }
         Ok(())
     })?;
     if let (Some(f), Some(sc)) = (frames.as_deref_mut(), &frame_scene) {
-        let what = format!("after {} calls of {}", cfg.timing.warmup as usize + measured.samples.len(), spec.kernel_name());
+        let what = format!(
+            "after {} calls of {}",
+            cfg.timing.warmup as usize + measured.samples.len(),
+            spec.kernel_name()
+        );
         if let Err(e) = f.write(ctx, &state, sc, &what, &format!("{}_last", spec.id())) {
             eprintln!("warning: sanity frame of {} not written: {e}", spec.id());
         }
     }
     if spec.kernel.is_grid() {
-        let search = if spec.kernel == KernelId::CollisionGrid { crate::grid::GridSearch::Collision } else { crate::grid::GridSearch::Lj(key.options & !crate::kernels::options::CUTOFF) };
+        let search = if spec.kernel == KernelId::CollisionGrid {
+            crate::grid::GridSearch::Collision
+        } else {
+            crate::grid::GridSearch::Lj(key.options & !crate::kernels::options::CUTOFF)
+        };
         let (gp, grid) = pipelines.grid_for(ctx, &state, key)?;
         match crate::grid::measure_phases(ctx, gp, &state, grid, search, 5) {
             Ok(t) => point.phases_ns = Some(t),
@@ -387,7 +556,10 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
         }
     }
     let Some(sum) = measured.samples.summary() else {
-        return Err(PointError::Fail(format!("no valid timing sample ({} invalid)", measured.n_invalid)));
+        return Err(PointError::Fail(format!(
+            "no valid timing sample ({} invalid)",
+            measured.n_invalid
+        )));
     };
     let gpu_total_s = measured.samples.as_slice().iter().sum::<f64>() * 1e-9;
     point.timing = Some(Timing {
@@ -420,8 +592,15 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
     });
     if let Some(c) = &point.correctness {
         if !c.ok {
-            point.status = if c.value.is_some_and(|v| !v.is_finite()) { Status::Unstable } else { Status::Failed };
-            point.reason = Some(format!("correctness: {}", c.detail.clone().unwrap_or_else(|| "check failed".into())));
+            point.status = if c.value.is_some_and(|v| !v.is_finite()) {
+                Status::Unstable
+            } else {
+                Status::Failed
+            };
+            point.reason = Some(format!(
+                "correctness: {}",
+                c.detail.clone().unwrap_or_else(|| "check failed".into())
+            ));
         }
     }
     Ok(())
@@ -430,15 +609,28 @@ fn run_point_inner(ctx: &GpuContext, cfg: &SweepConfig, spec: &PointSpec, pipeli
 /// Grows the calibration problem until one call takes at least 1 ms of GPU time (timed as
 /// the sweep times kernels), so that launch overhead and low occupancy do not lower the
 /// ceiling: a few thousand threads cannot fill a large GPU.
-fn calibration_state(ctx: &GpuContext, kernel: KernelId, pipelines: &mut Pipelines, key: PipelineKey) -> Result<GpuState, PointError> {
+fn calibration_state(
+    ctx: &GpuContext,
+    kernel: KernelId,
+    pipelines: &mut Pipelines,
+    key: PipelineKey,
+) -> Result<GpuState, PointError> {
     let max_threads = (ctx.caps.max_storage_buffer_binding_size.min(64 << 20) / 16) as u32;
-    let probe = TimingSettings { warmup: 1, min_samples: 3, max_samples: 3, target_rel_noise: 1.0, budget_s: 0.2 };
+    let probe = TimingSettings {
+        warmup: 1,
+        min_samples: 3,
+        max_samples: 3,
+        target_rel_noise: 1.0,
+        budget_s: 0.2,
+    };
     let mut threads = 1u32 << 16;
     loop {
         let mut state = GpuState::calibration(ctx, threads)?;
         state.set_params(ctx, key.workgroup, 0);
         pipelines.get(ctx, key)?;
-        let m = timing::measure(ctx, &probe, false, |enc, ts| pipelines.encode(ctx, enc, &state, key, ts))?;
+        let m = timing::measure(ctx, &probe, false, |enc, ts| {
+            pipelines.encode(ctx, enc, &state, key, ts)
+        })?;
         let median_s = m.samples.summary().map(|s| s.median * 1e-9).unwrap_or(0.0);
         if median_s >= 1e-3 || threads >= max_threads {
             let _ = kernel;
@@ -470,13 +662,22 @@ pub const LJ_ABS_TOLERANCE: f64 = 1e-4;
 /// Force check of an LJ kernel: one call against the f64 all-pairs twin on a capped subset
 /// (relative L2 error and the largest error on an atom), plus, for the atomics kernels, the
 /// run-to-run differences over NONDETERMINISM_RUNS calls.
-fn check_lj(ctx: &GpuContext, cfg: &SweepConfig, key: PipelineKey, pipelines: &mut Pipelines, state: &mut GpuState, soa: &SoaState, sc: &scene::Scene) -> Result<Correctness, PointError> {
+fn check_lj(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    key: PipelineKey,
+    pipelines: &mut Pipelines,
+    state: &mut GpuState,
+    soa: &SoaState,
+    sc: &scene::Scene,
+) -> Result<Correctness, PointError> {
     let n = soa.n_atoms;
     let rows = (cfg.check_cap.min(LJ_CHECK_BUDGET / n.max(1) as u64).max(1) as usize).min(n);
     dispatch_once(ctx, pipelines, state, key)?;
     let first = state.read_force(ctx)?;
     let gpu = crate::sim::soa_to_aos(&first, n);
-    let cfg_lj = crate::sim::lj_config(sc).ok_or_else(|| PointError::Fail("scene has no LJ parameters".into()))?;
+    let cfg_lj = crate::sim::lj_config(sc)
+        .ok_or_else(|| PointError::Fail("scene has no LJ parameters".into()))?;
     let pos = soa.pos_aos();
     let (reference, _) = cpu::lj::forces(&pos, &cfg_lj, rows);
     let (rel_l2, max_err) = cpu::lj::force_errors(&gpu[..rows], &reference);
@@ -551,7 +752,10 @@ fn check_point(
                     ambiguous: None,
                     value: None,
                     tolerance: None,
-                    detail: Some(format!("pair list overflow: {count} pairs > capacity {}", state.params.pair_capacity)),
+                    detail: Some(format!(
+                        "pair list overflow: {count} pairs > capacity {}",
+                        state.params.pair_capacity
+                    )),
                 })
             }
         };
@@ -591,17 +795,47 @@ fn check_point(
     // Per-atom kernels: one call against one twin call, on the first `check_cap` atoms.
     let cap = (cfg.check_cap as usize).min(n);
     let gpu = state.read_soa(ctx)?;
-    let vbo = if twin.vbo.is_empty() { None } else { Some(state.read_vbo(ctx)?) };
+    let vbo = if twin.vbo.is_empty() {
+        None
+    } else {
+        Some(state.read_vbo(ctx)?)
+    };
     let f = |x: f64| x as f32 as f64;
     let p = &state.params;
     match kernel {
-        KernelId::UpdatePosition => cpu::per_atom::update_position(&mut twin),
-        KernelId::Border => cpu::per_atom::border(&mut twin, p.min_ext[..3].iter().map(|&x| x as f64).collect::<Vec<_>>().try_into().unwrap(), p.max_ext[..3].iter().map(|&x| x as f64).collect::<Vec<_>>().try_into().unwrap(), f(ATOM_RADIUS)),
+        KernelId::UpdatePosition | KernelId::UpdatePositionAtom => {
+            cpu::per_atom::update_position(&mut twin)
+        }
+        KernelId::Border => cpu::per_atom::border(
+            &mut twin,
+            p.min_ext[..3]
+                .iter()
+                .map(|&x| x as f64)
+                .collect::<Vec<_>>()
+                .try_into()
+                .unwrap(),
+            p.max_ext[..3]
+                .iter()
+                .map(|&x| x as f64)
+                .collect::<Vec<_>>()
+                .try_into()
+                .unwrap(),
+            f(ATOM_RADIUS),
+        ),
         KernelId::Gravity => cpu::per_atom::gravity(&mut twin, f(gravity)),
         KernelId::MoveVertices => cpu::per_atom::move_vertices(&mut twin),
-        KernelId::Eating => cpu::per_atom::eating(&mut twin, f(crate::sim::EATING_AMPLITUDE), crate::sim::EATING_PERIOD),
+        KernelId::Eating => cpu::per_atom::eating(
+            &mut twin,
+            f(crate::sim::EATING_AMPLITUDE),
+            crate::sim::EATING_PERIOD,
+        ),
         KernelId::Freeze => {}
-        _ => return Err(PointError::Fail(format!("{} has no twin check", kernel.name()))),
+        _ => {
+            return Err(PointError::Fail(format!(
+                "{} has no twin check",
+                kernel.name()
+            )))
+        }
     }
     twin.pos.truncate(cap);
     twin.speed.truncate(cap);
@@ -610,7 +844,9 @@ fn check_point(
     for i in 0..cap {
         let (gp, gv) = (gpu.pos_of(i), gpu.speed_of(i));
         for c in 0..3 {
-            max_err = max_err.max((gp[c] as f64 - twin.pos[i][c]).abs()).max((gv[c] as f64 - twin.speed[i][c]).abs());
+            max_err = max_err
+                .max((gp[c] as f64 - twin.pos[i][c]).abs())
+                .max((gv[c] as f64 - twin.speed[i][c]).abs());
         }
     }
     if let Some(v) = &vbo {
@@ -623,7 +859,12 @@ fn check_point(
     if gpu.pos.iter().chain(&gpu.speed).any(|x| !x.is_finite()) {
         max_err = f64::INFINITY;
     }
-    let scale = state.params.max_ext.iter().chain(&state.params.min_ext).fold(1.0f64, |m, &x| m.max((x as f64).abs()));
+    let scale = state
+        .params
+        .max_ext
+        .iter()
+        .chain(&state.params.min_ext)
+        .fold(1.0f64, |m, &x| m.max((x as f64).abs()));
     let tol = 8.0 * f32::EPSILON as f64 * scale;
     Ok(Correctness {
         metric: "max-abs-err".into(),

@@ -22,7 +22,13 @@ pub struct TimingSettings {
 
 impl Default for TimingSettings {
     fn default() -> Self {
-        Self { warmup: 3, min_samples: 10, max_samples: 2000, target_rel_noise: 0.005, budget_s: 2.0 }
+        Self {
+            warmup: 3,
+            min_samples: 10,
+            max_samples: 2000,
+            target_rel_noise: 0.005,
+            budget_s: 2.0,
+        }
     }
 }
 
@@ -48,7 +54,12 @@ const MAX_BATCH: u32 = 64;
 /// Measures `encode_call`, which records one complete call into the encoder: untimed
 /// preparation first (clears), then its pass(es), writing `begin` at the start of the first
 /// timed pass and `end` at the end of the last one.
-pub fn measure<F>(ctx: &GpuContext, settings: &TimingSettings, force_wall_clock: bool, mut encode_call: F) -> Result<Measured, GpuError>
+pub fn measure<F>(
+    ctx: &GpuContext,
+    settings: &TimingSettings,
+    force_wall_clock: bool,
+    mut encode_call: F,
+) -> Result<Measured, GpuError>
 where
     F: FnMut(&mut wgpu::CommandEncoder, Option<PassTimestamps<'_>>) -> Result<(), GpuError>,
 {
@@ -92,7 +103,12 @@ where
                 break;
             }
         }
-        return Ok(Measured { method: TimingMethod::WallClock, samples, n_invalid, loop_wall_s: start.elapsed().as_secs_f64() });
+        return Ok(Measured {
+            method: TimingMethod::WallClock,
+            samples,
+            n_invalid,
+            loop_wall_s: start.elapsed().as_secs_f64(),
+        });
     }
     let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
         label: Some("atoms:timestamps"),
@@ -118,7 +134,11 @@ where
         let batch_start = Instant::now();
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for c in 0..batch {
-            let ts = PassTimestamps { query_set: &query_set, begin: Some(2 * c), end: Some(2 * c + 1) };
+            let ts = PassTimestamps {
+                query_set: &query_set,
+                begin: Some(2 * c),
+                end: Some(2 * c + 1),
+            };
             encode_call(&mut enc, Some(ts))?;
         }
         enc.resolve_query_set(&query_set, 0..2 * batch, &resolve, 0);
@@ -142,12 +162,20 @@ where
             break;
         }
     }
-    Ok(Measured { method: TimingMethod::GpuTimestamp, samples, n_invalid, loop_wall_s: start.elapsed().as_secs_f64() })
+    Ok(Measured {
+        method: TimingMethod::GpuTimestamp,
+        samples,
+        n_invalid,
+        loop_wall_s: start.elapsed().as_secs_f64(),
+    })
 }
 
 pub fn wait(ctx: &GpuContext) -> Result<(), GpuError> {
     ctx.device
         .poll(wgpu::PollType::wait_indefinitely())
         .map(|_| ())
-        .map_err(|e| GpuError::Readback { what: "queue".into(), message: e.to_string() })
+        .map_err(|e| GpuError::Readback {
+            what: "queue".into(),
+            message: e.to_string(),
+        })
 }

@@ -4,10 +4,15 @@ pub fn list() -> anyhow::Result<i32> {
     println!("adapters (select with --adapter INDEX or a name substring):");
     let adapters = crate::gpu::list_adapters();
     if adapters.is_empty() {
-        println!("  none found (install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers`)");
+        println!(
+            "  none found (install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers`)"
+        );
     }
     for a in &adapters {
-        println!("  [{}] {} ({}, {}, driver {} {})", a.index, a.name, a.backend, a.device_type, a.driver, a.driver_info);
+        println!(
+            "  [{}] {} ({}, {}, driver {} {})",
+            a.index, a.name, a.backend, a.device_type, a.driver, a.driver_info
+        );
     }
     println!("\nkernels:");
     for k in KernelId::ALL {

@@ -10,7 +10,11 @@ mod sweep;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser, Debug)]
-#[command(name = "atoms-bench", version, about = "Benchmark GPU particle-simulation kernels (wgpu + WGSL) against f64 CPU twins")]
+#[command(
+    name = "atoms-bench",
+    version,
+    about = "Benchmark GPU particle-simulation kernels (wgpu + WGSL) against f64 CPU twins"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -45,7 +49,9 @@ pub struct CheckFailed(pub String);
 pub fn exit_code_for(err: &anyhow::Error) -> i32 {
     if err.downcast_ref::<crate::scene::SceneError>().is_some()
         || err.downcast_ref::<InputError>().is_some()
-        || err.downcast_ref::<crate::bench::results::ResultsError>().is_some()
+        || err
+            .downcast_ref::<crate::bench::results::ResultsError>()
+            .is_some()
     {
         2
     } else if err.downcast_ref::<CheckFailed>().is_some() {

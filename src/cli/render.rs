@@ -9,7 +9,9 @@ use clap::{Args, ValueEnum};
 
 use super::InputError;
 use crate::gpu::{GpuContext, GpuState};
-use crate::render::{self, Camera, ColorBy, FrameOptions, Image, RenderError, RenderMode, Renderer};
+use crate::render::{
+    self, Camera, ColorBy, FrameOptions, Image, RenderError, RenderMode, Renderer,
+};
 use crate::scene::{self, Response};
 use crate::sim::{SimOptions, Simulation};
 
@@ -89,14 +91,24 @@ pub fn render_error(e: RenderError) -> anyhow::Error {
 }
 
 /// Renders the simulation's current state with its legend.
-pub fn frame(ctx: &GpuContext, renderer: &mut Renderer, sim: &Simulation<'_>, scene: &scene::Scene, args: &FrameArgs) -> anyhow::Result<Image> {
+pub fn frame(
+    ctx: &GpuContext,
+    renderer: &mut Renderer,
+    sim: &Simulation<'_>,
+    scene: &scene::Scene,
+    args: &FrameArgs,
+) -> anyhow::Result<Image> {
     let legend = render::legend_lines(&scene.name, scene.n_atoms(), sim.step, &sim.kernels);
     let opts = args.options(&sim.state, legend);
-    renderer.render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts).map_err(render_error)
+    renderer
+        .render(ctx, &sim.state, scene.min_ext, scene.max_ext, &opts)
+        .map_err(render_error)
 }
 
 pub fn write_png(image: &Image, path: &Path) -> anyhow::Result<()> {
-    image.write_png(path).with_context(|| format!("writing {}", path.display()))
+    image
+        .write_png(path)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 #[derive(Args, Debug)]
@@ -131,10 +143,18 @@ pub fn render(args: RenderArgs) -> anyhow::Result<i32> {
     let ctx = GpuContext::new(args.adapter.as_deref())?;
     let mut sim = Simulation::new(&ctx, &scene, SimOptions::default())?;
     sim.run(args.steps)?;
-    let mut renderer = Renderer::new(&ctx, args.frame.width, args.frame.height).map_err(render_error)?;
+    let mut renderer =
+        Renderer::new(&ctx, args.frame.width, args.frame.height).map_err(render_error)?;
     let image = frame(&ctx, &mut renderer, &sim, &scene, &args.frame)?;
     write_png(&image, &args.out)?;
-    println!("wrote {} ({}x{}, step {}, {} atoms)", args.out.display(), image.width, image.height, sim.step, scene.n_atoms());
+    println!(
+        "wrote {} ({}x{}, step {}, {} atoms)",
+        args.out.display(),
+        image.width,
+        image.height,
+        sim.step,
+        scene.n_atoms()
+    );
     Ok(0)
 }
 
@@ -190,7 +210,8 @@ pub fn run_with_frames(
         sim.run(every.min(end - sim.step))?;
     }
     if let Some(p) = preview {
-        render::write_apng(&frames, PREVIEW_DELAY_MS, p).with_context(|| format!("writing {}", p.display()))?;
+        render::write_apng(&frames, PREVIEW_DELAY_MS, p)
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(())
 }

@@ -138,7 +138,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
                 energy_series.push((done, ke, pe));
             }
         } else if args.frames.is_some() || args.preview.is_some() {
-            super::render::run_with_frames(&ctx, &mut simulation, &scene, args.steps, args.every, args.frames.as_deref(), args.preview.as_deref(), &args.frame)?;
+            super::render::run_with_frames(
+                &ctx,
+                &mut simulation,
+                &scene,
+                args.steps,
+                args.every,
+                args.frames.as_deref(),
+                args.preview.as_deref(),
+                &args.frame,
+            )?;
         } else {
             simulation.run(args.steps)?;
         }
@@ -151,21 +160,57 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         energy_series.push((args.steps, ke1, pe1));
     }
     let (e0, e1) = (ke0 + pe0, ke1 + pe1);
-    let max_dev = energy_series.iter().map(|e| ((e.1 + e.2 - e0) / e0.abs().max(f64::MIN_POSITIVE)).abs()).fold(0.0, f64::max);
+    let max_dev = energy_series
+        .iter()
+        .map(|e| ((e.1 + e.2 - e0) / e0.abs().max(f64::MIN_POSITIVE)).abs())
+        .fold(0.0, f64::max);
 
-    println!("scene      {} ({}), N = {}, seed {}", scene.name, scene.origin, scene.n_atoms(), scene.seed);
-    println!("adapter    {} ({}, {})", ctx.record.name, ctx.record.backend, ctx.record.driver_info);
-    println!("kernels    {}", kernels.iter().map(|k| k.name()).collect::<Vec<_>>().join(" -> "));
+    println!(
+        "scene      {} ({}), N = {}, seed {}",
+        scene.name,
+        scene.origin,
+        scene.n_atoms(),
+        scene.seed
+    );
+    println!(
+        "adapter    {} ({}, {})",
+        ctx.record.name, ctx.record.backend, ctx.record.driver_info
+    );
+    println!(
+        "kernels    {}",
+        kernels
+            .iter()
+            .map(|k| k.name())
+            .collect::<Vec<_>>()
+            .join(" -> ")
+    );
     if let Some(why) = &auto_reason {
         println!("auto       {why}");
     }
-    println!("steps      {} in {:.3} s wall (including submission and readback{})", args.steps, wall, if args.check { ", one step per submission for the check" } else { "" });
+    println!(
+        "steps      {} in {:.3} s wall (including submission and readback{})",
+        args.steps,
+        wall,
+        if args.check {
+            ", one step per submission for the check"
+        } else {
+            ""
+        }
+    );
     println!("checksum   {}", summary.checksum);
     println!("kinetic E  {:.9e}", summary.kinetic_energy);
-    println!("momentum   [{:.6e}, {:.6e}, {:.6e}]", summary.momentum[0], summary.momentum[1], summary.momentum[2]);
+    println!(
+        "momentum   [{:.6e}, {:.6e}, {:.6e}]",
+        summary.momentum[0], summary.momentum[1], summary.momentum[2]
+    );
     println!(
         "bbox       [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]",
-        summary.bbox_min[0], summary.bbox_min[1], summary.bbox_min[2], summary.bbox_max[0], summary.bbox_max[1], summary.bbox_max[2]
+        summary.bbox_min[0],
+        summary.bbox_min[1],
+        summary.bbox_min[2],
+        summary.bbox_max[0],
+        summary.bbox_max[1],
+        summary.bbox_max[2]
     );
     if summary.non_finite > 0 {
         println!("UNSTABLE   {} atoms have NaN or inf", summary.non_finite);
@@ -193,7 +238,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             if c.free_agrees_until < c.steps { " (a discrete event fell on another step in f32 than in f64; see ARCHITECTURE.md)" } else { "" }
         );
         if !c.lockstep_ok {
-            failed = Some(format!("GPU step deviates from the CPU twin by {:.3e} (> {:.2e}) at step {}", c.lockstep_max, c.lockstep_tolerance, c.lockstep_worst_step));
+            failed = Some(format!(
+                "GPU step deviates from the CPU twin by {:.3e} (> {:.2e}) at step {}",
+                c.lockstep_max, c.lockstep_tolerance, c.lockstep_worst_step
+            ));
         }
     }
     let check_json = serde_json::to_value(&twin_check)?;
@@ -218,9 +266,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         out.pos = soa.pos_aos();
         out.speed = soa.speed_aos();
         out.speeds_given = true;
-        crate::io::write_atomic(path, out.to_conf_string().as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+        crate::io::write_atomic(path, out.to_conf_string().as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
         let sidecar = path.with_extension("toml");
-        crate::io::write_atomic(&sidecar, out.physics_toml().as_bytes()).with_context(|| format!("writing {}", sidecar.display()))?;
+        crate::io::write_atomic(&sidecar, out.physics_toml().as_bytes())
+            .with_context(|| format!("writing {}", sidecar.display()))?;
         println!("dumped     {} (+ {})", path.display(), sidecar.display());
     }
     if let Some(msg) = failed {

@@ -81,7 +81,10 @@ pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
 fn lj_study(args: &StudyArgs) -> anyhow::Result<i32> {
     use crate::bench::study_lj;
     let ctx = GpuContext::new(args.adapter.as_deref())?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/study-{}.json", args.name)));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("out/study-{}.json", args.name)));
     let t0 = std::time::Instant::now();
     let doc = match args.name.as_str() {
         "lj-stability" => study_lj::lj_stability(&ctx, args.atoms.unwrap_or(864), 1.0, &study_lj::STABILITY_DTS, args.seed)?,
@@ -89,10 +92,17 @@ fn lj_study(args: &StudyArgs) -> anyhow::Result<i32> {
         other => return Err(InputError(format!("unknown study {other:?}: expected singularity, tunnelling, clusters, sticking, all, lj-stability or lj-attraction")).into()),
     };
     let text = serde_json::to_string_pretty(&doc)?;
-    crate::io::write_atomic(&out, text.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
+    crate::io::write_atomic(&out, text.as_bytes())
+        .with_context(|| format!("writing {}", out.display()))?;
     for n in doc["notes"].as_array().into_iter().flatten() {
         println!("  {}", n.as_str().unwrap_or_default());
     }
-    println!("study {} on {}: {} ({:.1} s)", args.name, ctx.record.name, out.display(), t0.elapsed().as_secs_f64());
+    println!(
+        "study {} on {}: {} ({:.1} s)",
+        args.name,
+        ctx.record.name,
+        out.display(),
+        t0.elapsed().as_secs_f64()
+    );
     Ok(0)
 }

@@ -8,9 +8,9 @@ use crate::bench::results::{Document, Status};
 use crate::bench::sweep::{self, SweepConfig};
 use crate::bench::timing::TimingSettings;
 use crate::gpu::GpuContext;
+use crate::kernels::parse_kernel_list;
 use crate::kernels::pipelines::Pipelines;
 use crate::kernels::shader::ShaderChecks;
-use crate::kernels::parse_kernel_list;
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
@@ -83,11 +83,16 @@ pub fn parse_atoms(s: &str) -> Result<Vec<u64>, String> {
             }
             1u64 << e
         } else if let Some(k) = t.strip_suffix(['k', 'K']) {
-            k.parse::<u64>().map_err(|_| format!("bad atom count {t:?}"))? * 1024
+            k.parse::<u64>()
+                .map_err(|_| format!("bad atom count {t:?}"))?
+                * 1024
         } else if let Some(m) = t.strip_suffix(['m', 'M']) {
-            m.parse::<u64>().map_err(|_| format!("bad atom count {t:?}"))? << 20
+            m.parse::<u64>()
+                .map_err(|_| format!("bad atom count {t:?}"))?
+                << 20
         } else {
-            t.parse().map_err(|_| format!("bad atom count {t:?}: expected e.g. 4096, 4k, 1M or 2^12"))?
+            t.parse()
+                .map_err(|_| format!("bad atom count {t:?}: expected e.g. 4096, 4k, 1M or 2^12"))?
         };
         if v == 0 {
             return Err("an atom count must be at least 1".into());
@@ -96,12 +101,19 @@ pub fn parse_atoms(s: &str) -> Result<Vec<u64>, String> {
     };
     if let Some((a, b)) = s.split_once("..") {
         let (b, stride) = match b.split_once(':') {
-            Some((b, st)) => (b, st.parse::<u32>().map_err(|_| format!("bad stride in {s:?}"))?.max(1)),
+            Some((b, st)) => (
+                b,
+                st.parse::<u32>()
+                    .map_err(|_| format!("bad stride in {s:?}"))?
+                    .max(1),
+            ),
             None => (b, 1),
         };
         let (lo, hi) = (one(a)?, one(b)?);
         if !lo.is_power_of_two() || !hi.is_power_of_two() || lo > hi {
-            return Err(format!("range {s:?}: expected powers of two lo..hi with lo <= hi, e.g. 2^10..2^20"));
+            return Err(format!(
+                "range {s:?}: expected powers of two lo..hi with lo <= hi, e.g. 2^10..2^20"
+            ));
         }
         let mut out = Vec::new();
         let mut e = lo.trailing_zeros();
@@ -114,19 +126,44 @@ pub fn parse_atoms(s: &str) -> Result<Vec<u64>, String> {
     s.split(',').map(one).collect()
 }
 
-fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(flag: &str, s: &str) -> Result<Vec<T>, InputError> {
-    s.split(',').map(|t| t.trim().parse::<T>().map_err(|e| InputError(format!("--{flag} {s:?}: {e}")))).collect()
+fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(
+    flag: &str,
+    s: &str,
+) -> Result<Vec<T>, InputError> {
+    s.split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<T>()
+                .map_err(|e| InputError(format!("--{flag} {s:?}: {e}")))
+        })
+        .collect()
 }
 
 pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     // `auto` adds a point per size whose kernel (all pairs or grid) the runner chooses.
     let auto = args.kernels.split(',').any(|k| k.trim() == "auto");
-    let rest: Vec<&str> = args.kernels.split(',').filter(|k| k.trim() != "auto").collect();
-    let kernels = if rest.is_empty() { Vec::new() } else { parse_kernel_list(&rest.join(",")).map_err(InputError)? };
-    let atoms = if args.atoms == "scene" { Vec::new() } else { parse_atoms(&args.atoms).map_err(|e| InputError(format!("--atoms: {e}")))? };
+    let rest: Vec<&str> = args
+        .kernels
+        .split(',')
+        .filter(|k| k.trim() != "auto")
+        .collect();
+    let kernels = if rest.is_empty() {
+        Vec::new()
+    } else {
+        parse_kernel_list(&rest.join(",")).map_err(InputError)?
+    };
+    let atoms = if args.atoms == "scene" {
+        Vec::new()
+    } else {
+        parse_atoms(&args.atoms).map_err(|e| InputError(format!("--atoms: {e}")))?
+    };
     let workgroups: Vec<u32> = parse_list("workgroup", &args.workgroup)?;
     let checks: Vec<ShaderChecks> = parse_list("shader-checks", &args.shader_checks)?;
-    if args.target_noise.is_nan() || args.target_noise <= 0.0 || args.budget_s.is_nan() || args.budget_s <= 0.0 {
+    if args.target_noise.is_nan()
+        || args.target_noise <= 0.0
+        || args.budget_s.is_nan()
+        || args.budget_s <= 0.0
+    {
         return Err(InputError("--target-noise and --budget-s must be positive".into()).into());
     }
     let cfg = SweepConfig {
@@ -173,7 +210,10 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         d
     } else {
         if args.out.exists() && !args.resume {
-            eprintln!("note: replacing {} (use --resume to continue it)", args.out.display());
+            eprintln!(
+                "note: replacing {} (use --resume to continue it)",
+                args.out.display()
+            );
         }
         sweep::new_document(&ctx, &cfg)
     };
@@ -182,13 +222,19 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         specs.len(),
         ctx.record.name,
         ctx.record.backend,
-        if ctx.caps.timestamps && !cfg.wall_clock { "GPU timestamps" } else { "wall clock" },
+        if ctx.caps.timestamps && !cfg.wall_clock {
+            "GPU timestamps"
+        } else {
+            "wall clock"
+        },
         args.out.display()
     );
     let bar = indicatif::ProgressBar::new(specs.len() as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} ETA {eta} {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} ETA {eta} {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut pipelines = Pipelines::new();
     let mut twins = sweep::TwinCache::new();
@@ -196,67 +242,130 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         Some(dir) => {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
             let render_ctx = GpuContext::new(args.adapter.as_deref())?;
-            let renderer = crate::render::Renderer::new(&render_ctx, 480, 360).map_err(|e| anyhow::anyhow!("renderer: {e}"))?;
-            Some(sweep::FrameSink { ctx: render_ctx, renderer, dir: dir.clone(), seen: Default::default() })
+            let renderer = crate::render::Renderer::new(&render_ctx, 480, 360)
+                .map_err(|e| anyhow::anyhow!("renderer: {e}"))?;
+            Some(sweep::FrameSink {
+                ctx: render_ctx,
+                renderer,
+                dir: dir.clone(),
+                seen: Default::default(),
+            })
         }
         None => None,
     };
     for spec in &specs {
         let id = spec.id();
         bar.set_message(id.clone());
-        if doc.points.iter().any(|p| p.id == id && p.status != Status::Failed) {
+        if doc
+            .points
+            .iter()
+            .any(|p| p.id == id && p.status != Status::Failed)
+        {
             bar.inc(1);
             continue;
         }
         doc.points.retain(|p| p.id != id);
         // Predict from the largest finished smaller size of the same variant.
-        let prefix = format!("{}/", if spec.auto { "auto".to_string() } else { spec.kernel_name() });
+        let prefix = format!(
+            "{}/",
+            if spec.auto {
+                "auto".to_string()
+            } else {
+                spec.kernel_name()
+            }
+        );
         let suffix = format!("/wg={}/{}", spec.workgroup, spec.checks);
         let predicted = spec.n_atoms.and_then(|n| {
             doc.points
                 .iter()
-                .filter(|p| p.id.starts_with(&prefix) && p.id.ends_with(&suffix) && p.status == Status::Ok && p.n_atoms < n)
+                .filter(|p| {
+                    p.id.starts_with(&prefix)
+                        && p.id.ends_with(&suffix)
+                        && p.status == Status::Ok
+                        && p.n_atoms < n
+                })
                 .max_by_key(|p| p.n_atoms)
                 .and_then(|p| sweep::predict(p, spec.kernel, n))
         });
-        let point = sweep::run_point(&ctx, &cfg, spec, &mut pipelines, &mut twins, frames.as_mut(), predicted);
+        let point = sweep::run_point(
+            &ctx,
+            &cfg,
+            spec,
+            &mut pipelines,
+            &mut twins,
+            frames.as_mut(),
+            predicted,
+        );
         if point.status != Status::Ok {
-            bar.println(format!("{id}: {:?}: {}", point.status, point.reason.clone().unwrap_or_default()));
+            bar.println(format!(
+                "{id}: {:?}: {}",
+                point.status,
+                point.reason.clone().unwrap_or_default()
+            ));
         }
         doc.points.push(point);
         sweep::update_ceilings(&mut doc);
-        doc.save(&args.out).with_context(|| format!("saving {}", args.out.display()))?;
+        doc.save(&args.out)
+            .with_context(|| format!("saving {}", args.out.display()))?;
         bar.inc(1);
     }
     bar.finish_and_clear();
     println!("{}", markdown_table(&doc));
-    let bad = doc.points.iter().filter(|p| matches!(p.status, Status::Failed | Status::Unstable)).count();
+    let bad = doc
+        .points
+        .iter()
+        .filter(|p| matches!(p.status, Status::Failed | Status::Unstable))
+        .count();
     if bad > 0 {
-        eprintln!("{bad} point(s) failed or were unstable; see the table and {}", args.out.display());
+        eprintln!(
+            "{bad} point(s) failed or were unstable; see the table and {}",
+            args.out.display()
+        );
         return Ok(3);
     }
     Ok(0)
 }
 
 pub fn markdown_table(doc: &Document) -> String {
-    let mut s = format!("Device: {} ({}, {})\n\n", doc.adapter.name, doc.adapter.backend, doc.adapter.driver_info);
+    let mut s = format!(
+        "Device: {} ({}, {})\n\n",
+        doc.adapter.name, doc.adapter.backend, doc.adapter.driver_info
+    );
     s.push_str("| kernel | N | wg | checks | median | ±MAD | samples | throughput | correctness | status |\n");
     s.push_str("| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | --- | --- |\n");
     for p in &doc.points {
         let (med, mad, n) = p
             .timing
             .as_ref()
-            .map(|t| (fmt_time(t.median_ns), fmt_time(1.4826 * t.mad_ns), t.n_samples.to_string()))
+            .map(|t| {
+                (
+                    fmt_time(t.median_ns),
+                    fmt_time(1.4826 * t.mad_ns),
+                    t.n_samples.to_string(),
+                )
+            })
             .unwrap_or(("-".into(), "-".into(), "-".into()));
-        let thr = p.work.as_ref().map(|w| format!("{:.3e} {}/s", w.per_s, w.unit)).unwrap_or("-".into());
+        let thr = p
+            .work
+            .as_ref()
+            .map(|w| format!("{:.3e} {}/s", w.per_s, w.unit))
+            .unwrap_or("-".into());
         let corr = p
             .correctness
             .as_ref()
             .map(|c| {
                 if c.metric == "pair-set" {
-                    format!("{} (ambiguous {})", if c.ok { "pairs equal" } else { "PAIRS DIFFER" }, c.ambiguous.unwrap_or(0))
+                    format!(
+                        "{} (ambiguous {})",
+                        if c.ok { "pairs equal" } else { "PAIRS DIFFER" },
+                        c.ambiguous.unwrap_or(0)
+                    )
                 } else {
-                    format!("{} {:.1e}", if c.ok { "ok" } else { "FAIL" }, c.value.unwrap_or(f64::NAN))
+                    format!(
+                        "{} {:.1e}",
+                        if c.ok { "ok" } else { "FAIL" },
+                        c.value.unwrap_or(f64::NAN)
+                    )
                 }
             })
             .unwrap_or("-".into());
@@ -265,7 +374,10 @@ pub fn markdown_table(doc: &Document) -> String {
             (st, Some(r)) => format!("{st:?}: {r}"),
             (st, None) => format!("{st:?}"),
         };
-        s.push_str(&format!("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", p.kernel, p.n_atoms, p.workgroup, p.shader_checks, med, mad, n, thr, corr, status));
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            p.kernel, p.n_atoms, p.workgroup, p.shader_checks, med, mad, n, thr, corr, status
+        ));
     }
     s
 }
@@ -290,7 +402,10 @@ mod tests {
     fn atom_axes_parse() {
         assert_eq!(parse_atoms("1k,4k,16k").unwrap(), vec![1024, 4096, 16384]);
         assert_eq!(parse_atoms("2^10..2^12").unwrap(), vec![1024, 2048, 4096]);
-        assert_eq!(parse_atoms("2^10..2^14:2").unwrap(), vec![1024, 4096, 16384]);
+        assert_eq!(
+            parse_atoms("2^10..2^14:2").unwrap(),
+            vec![1024, 4096, 16384]
+        );
         assert_eq!(parse_atoms("1000,1M").unwrap(), vec![1000, 1 << 20]);
         assert!(parse_atoms("0").is_err());
         assert!(parse_atoms("2^12..2^10").is_err());

@@ -61,7 +61,10 @@ pub fn check_pairs(gpu_sorted: &[(u32, u32)], twin: &PairSets, limit_rows: usize
     let certain: HashSet<_> = twin.certain.iter().copied().collect();
     let ambiguous: HashSet<_> = twin.ambiguous.iter().copied().collect();
     let mut seen = HashSet::new();
-    let mut check = PairCheck { ambiguous: twin.ambiguous.len() as u64, ..Default::default() };
+    let mut check = PairCheck {
+        ambiguous: twin.ambiguous.len() as u64,
+        ..Default::default()
+    };
     for &p in gpu_sorted.iter().filter(|p| (p.0 as usize) < limit_rows) {
         if !seen.insert(p) {
             check.duplicates += 1;
@@ -84,7 +87,13 @@ pub fn colliding_pairs_grid(pos: &[[f64; 3]], radius: f64) -> PairSets {
     let band = AMBIGUOUS_REL * threshold2;
     // Wide enough that every pair within the band of the threshold is in neighbouring cells.
     let cell = (threshold2 + band).sqrt() * (1.0 + 1e-9);
-    let key = |p: &[f64; 3]| [(p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64, (p[2] / cell).floor() as i64];
+    let key = |p: &[f64; 3]| {
+        [
+            (p[0] / cell).floor() as i64,
+            (p[1] / cell).floor() as i64,
+            (p[2] / cell).floor() as i64,
+        ]
+    };
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
     for (i, p) in pos.iter().enumerate() {
         grid.entry(key(p)).or_default().push(i as u32);
@@ -95,13 +104,16 @@ pub fn colliding_pairs_grid(pos: &[[f64; 3]], radius: f64) -> PairSets {
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    let Some(cell_atoms) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) else { continue };
+                    let Some(cell_atoms) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) else {
+                        continue;
+                    };
                     for &j in cell_atoms {
                         if (j as usize) <= i {
                             continue;
                         }
                         let b = pos[j as usize];
-                        let d2 = (b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2);
+                        let d2 =
+                            (b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2);
                         if (d2 - threshold2).abs() <= band {
                             out.ambiguous.push((i as u32, j));
                         } else if d2 < threshold2 {
@@ -126,7 +138,15 @@ mod tests {
         let mut rng = crate::scene::SplitMix64::new(11);
         for n in [0usize, 1, 2, 50, 700] {
             let side = (n as f64 / 3.0).cbrt().max(0.5);
-            let pos: Vec<[f64; 3]> = (0..n).map(|_| [rng.next_f64() * side - 0.3, rng.next_f64() * side, rng.next_f64() * side]).collect();
+            let pos: Vec<[f64; 3]> = (0..n)
+                .map(|_| {
+                    [
+                        rng.next_f64() * side - 0.3,
+                        rng.next_f64() * side,
+                        rng.next_f64() * side,
+                    ]
+                })
+                .collect();
             let a = colliding_pairs(&pos, 0.2, usize::MAX);
             let b = colliding_pairs_grid(&pos, 0.2);
             assert_eq!(a, b, "n = {n}");
@@ -138,7 +158,12 @@ mod tests {
 
     #[test]
     fn pairs_on_the_threshold_are_ambiguous_and_accepted_either_way() {
-        let pos = [[0.0, 0.0, 0.0], [0.4, 0.0, 0.0], [2.0, 0.0, 0.0], [2.3, 0.0, 0.0]];
+        let pos = [
+            [0.0, 0.0, 0.0],
+            [0.4, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [2.3, 0.0, 0.0],
+        ];
         let s = colliding_pairs(&pos, 0.2, usize::MAX);
         assert_eq!(s.ambiguous, vec![(0, 1)]);
         assert_eq!(s.certain, vec![(2, 3)]);

@@ -68,7 +68,13 @@ pub fn approaching(ca: Vec3, cb: Vec3, va: Vec3, vb: Vec3) -> bool {
 /// speed change each contact alone would give it, from the speeds at the start of the step.
 /// Each pair is evaluated lower index first by both of its atoms. `contacts[i]` must be
 /// sorted; lists longer than `capacity` are cut as on the GPU (the rest are dropped).
-pub fn resolve(s: &mut CpuState, contacts: &[Vec<u32>], method: Method, approach_test: bool, capacity: usize) {
+pub fn resolve(
+    s: &mut CpuState,
+    contacts: &[Vec<u32>],
+    method: Method,
+    approach_test: bool,
+    capacity: usize,
+) {
     let prev = s.speed.clone();
     for (i, list) in contacts.iter().enumerate() {
         if list.is_empty() {
@@ -155,7 +161,13 @@ mod tests {
     #[test]
     fn head_on_exchange_swaps_speeds_for_both_methods() {
         for m in [Method::Rotation, Method::Projection] {
-            let (a, b) = exchange(m, [0.0, 0.0, 0.0], [0.4, 0.0, 0.0], [0.05, 0.0, 0.0], [0.0, 0.0, 0.0]);
+            let (a, b) = exchange(
+                m,
+                [0.0, 0.0, 0.0],
+                [0.4, 0.0, 0.0],
+                [0.05, 0.0, 0.0],
+                [0.0, 0.0, 0.0],
+            );
             assert_eq!(a, [0.0, 0.0, 0.0], "{m:?}");
             assert_eq!(b, [0.05, 0.0, 0.0], "{m:?}");
         }
@@ -177,7 +189,12 @@ mod tests {
 
     #[test]
     fn rotation_is_the_identity_along_minus_x_and_still_exchanges() {
-        let (a, b) = rotation_exchange([1.0, 0.0, 0.0], [0.6, 0.0, 0.0], [-0.02, 0.01, 0.0], [0.03, 0.0, 0.0]);
+        let (a, b) = rotation_exchange(
+            [1.0, 0.0, 0.0],
+            [0.6, 0.0, 0.0],
+            [-0.02, 0.01, 0.0],
+            [0.03, 0.0, 0.0],
+        );
         assert_eq!(a, [0.03, 0.01, 0.0]);
         assert_eq!(b, [-0.02, 0.0, 0.0]);
     }

@@ -33,7 +33,11 @@ pub fn pair(d: [f64; 3], cfg: &LjConfig) -> ([f64; 3], f64) {
     }
     let s2 = cfg.sigma * cfg.sigma / r2;
     let s6 = s2 * s2 * s2;
-    let (f, e) = if cfg.attraction_only { (-s6 / r2, -s6) } else { (s6 * (2.0 * s6 - 1.0) / r2, s6 * (s6 - 1.0)) };
+    let (f, e) = if cfg.attraction_only {
+        (-s6 / r2, -s6)
+    } else {
+        (s6 * (2.0 * s6 - 1.0) / r2, s6 * (s6 - 1.0))
+    };
     let f = 24.0 * cfg.epsilon * f;
     ([f * d[0], f * d[1], f * d[2]], 4.0 * cfg.epsilon * e)
 }
@@ -51,7 +55,10 @@ pub fn forces(pos: &[[f64; 3]], cfg: &LjConfig, rows: usize) -> (Vec<[f64; 3]>, 
             if j == i {
                 continue;
             }
-            let d = minimum_image([pos[i][0] - pj[0], pos[i][1] - pj[1], pos[i][2] - pj[2]], cfg.periodic);
+            let d = minimum_image(
+                [pos[i][0] - pj[0], pos[i][1] - pj[1], pos[i][2] - pj[2]],
+                cfg.periodic,
+            );
             let (fij, eij) = pair(d, cfg);
             for c in 0..3 {
                 acc[c] += fij[c];
@@ -110,7 +117,13 @@ mod tests {
 
     #[test]
     fn force_is_zero_at_the_minimum_and_energy_is_minus_epsilon() {
-        let cfg = LjConfig { sigma: 1.0, epsilon: 2.0, cutoff: None, attraction_only: false, periodic: None };
+        let cfg = LjConfig {
+            sigma: 1.0,
+            epsilon: 2.0,
+            cutoff: None,
+            attraction_only: false,
+            periodic: None,
+        };
         let rmin = 2f64.powf(1.0 / 6.0);
         let (f, e) = pair([rmin, 0.0, 0.0], &cfg);
         assert!(f[0].abs() < 1e-12);
@@ -121,13 +134,25 @@ mod tests {
 
     #[test]
     fn forces_sum_to_zero_and_minimum_image_wraps() {
-        let cfg = LjConfig { sigma: 1.0, epsilon: 1.0, cutoff: Some(2.5), attraction_only: false, periodic: Some([5.0; 3]) };
+        let cfg = LjConfig {
+            sigma: 1.0,
+            epsilon: 1.0,
+            cutoff: Some(2.5),
+            attraction_only: false,
+            periodic: Some([5.0; 3]),
+        };
         let pos = vec![[0.2, 0.1, 0.3], [4.4, 0.2, 0.1], [1.3, 1.1, 4.9]];
         let (f, _) = forces(&pos, &cfg, 3);
         let scale = f.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
         for c in 0..3 {
-            assert!((f[0][c] + f[1][c] + f[2][c]).abs() <= 1e-12 * scale, "{f:?}");
+            assert!(
+                (f[0][c] + f[1][c] + f[2][c]).abs() <= 1e-12 * scale,
+                "{f:?}"
+            );
         }
-        assert!(f[0][0] != 0.0, "atoms 0 and 1 interact through the periodic boundary");
+        assert!(
+            f[0][0] != 0.0,
+            "atoms 0 and 1 interact through the periodic boundary"
+        );
     }
 }

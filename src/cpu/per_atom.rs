@@ -48,7 +48,11 @@ pub fn move_vertices(s: &mut CpuState) {
 /// (reversed on odd half-periods), equator fixed.
 pub fn eating(s: &mut CpuState, amplitude: f64, period: u32) {
     let vpa = crate::mesh::VERTICES_PER_ATOM;
-    let direction = if (s.step / period.max(1)) % 2 == 1 { -1.0 } else { 1.0 };
+    let direction = if (s.step / period.max(1)) % 2 == 1 {
+        -1.0
+    } else {
+        1.0
+    };
     for (k, vert) in s.vbo.iter_mut().enumerate() {
         if (k / vpa) % 2 != 0 {
             continue;

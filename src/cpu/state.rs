@@ -24,13 +24,31 @@ impl CpuState {
         let mut vbo = Vec::with_capacity(pos.len() * sphere.len());
         for c in &pos {
             for s in &sphere {
-                vbo.push([c[0] + s[0] * radius, c[1] + s[1] * radius, c[2] + s[2] * radius]);
+                vbo.push([
+                    c[0] + s[0] * radius,
+                    c[1] + s[1] * radius,
+                    c[2] + s[2] * radius,
+                ]);
             }
         }
-        Self { pos, speed, vbo, step: 0, contacts: Vec::new(), force: Vec::new() }
+        Self {
+            pos,
+            speed,
+            vbo,
+            step: 0,
+            contacts: Vec::new(),
+            force: Vec::new(),
+        }
     }
 
     pub fn without_mesh(pos: Vec<[f64; 3]>, speed: Vec<[f64; 3]>) -> Self {
-        Self { pos, speed, vbo: Vec::new(), step: 0, contacts: Vec::new(), force: Vec::new() }
+        Self {
+            pos,
+            speed,
+            vbo: Vec::new(),
+            step: 0,
+            contacts: Vec::new(),
+            force: Vec::new(),
+        }
     }
 }

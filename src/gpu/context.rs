@@ -156,8 +156,19 @@ impl GpuContext {
     pub fn new(selector: Option<&str>) -> Result<Self, GpuError> {
         // GL joins the search only when asked for by name or when nothing native exists.
         let wants_gl = selector.is_some_and(|s| s.eq_ignore_ascii_case("gl"));
-        let mut instance = instance_for(if wants_gl { backends() } else { native_backends() });
-        let mut adapters = sorted_adapters(&instance, if wants_gl { backends() } else { native_backends() });
+        let mut instance = instance_for(if wants_gl {
+            backends()
+        } else {
+            native_backends()
+        });
+        let mut adapters = sorted_adapters(
+            &instance,
+            if wants_gl {
+                backends()
+            } else {
+                native_backends()
+            },
+        );
         if adapters.is_empty() {
             instance = instance_for(backends());
             adapters = sorted_adapters(&instance, backends());
@@ -183,7 +194,10 @@ impl GpuContext {
                     .join(", "),
             })?,
         };
-        let adapter = adapters.into_iter().nth(chosen).expect("index from records");
+        let adapter = adapters
+            .into_iter()
+            .nth(chosen)
+            .expect("index from records");
         let record = records[chosen].clone();
 
         // Ask for every optional feature we can use, and the adapter's real limits: the
@@ -256,7 +270,12 @@ impl GpuContext {
     }
 
     /// Fails when a workgroup size exceeds the adapter's limits.
-    pub fn check_workgroup(&self, kernel: &str, size: u32, shared_bytes: u32) -> Result<(), GpuError> {
+    pub fn check_workgroup(
+        &self,
+        kernel: &str,
+        size: u32,
+        shared_bytes: u32,
+    ) -> Result<(), GpuError> {
         if size > self.caps.max_invocations_per_workgroup {
             return Err(GpuError::Limit {
                 what: format!("kernel {kernel} with workgroup size {size}"),
@@ -310,7 +329,7 @@ fn pick(records: &[AdapterRecord], sel: &str) -> Option<usize> {
         return records.iter().position(|r| r.index == i);
     }
     let s = sel.to_lowercase();
-    records.iter().position(|r| {
-        r.name.to_lowercase().contains(&s) || r.backend.to_lowercase() == s
-    })
+    records
+        .iter()
+        .position(|r| r.name.to_lowercase().contains(&s) || r.backend.to_lowercase() == s)
 }

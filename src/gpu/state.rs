@@ -79,7 +79,11 @@ impl SoaState {
                 v[i + c * r] = speed[i][c] as f32;
             }
         }
-        Self { n_atoms: n, pos: p, speed: v }
+        Self {
+            n_atoms: n,
+            pos: p,
+            speed: v,
+        }
     }
     pub fn pos_of(&self, i: usize) -> [f32; 3] {
         let r = round_n(self.n_atoms);
@@ -90,10 +94,14 @@ impl SoaState {
         [self.speed[i], self.speed[i + r], self.speed[i + 2 * r]]
     }
     pub fn pos_aos(&self) -> Vec<[f64; 3]> {
-        (0..self.n_atoms).map(|i| self.pos_of(i).map(|x| x as f64)).collect()
+        (0..self.n_atoms)
+            .map(|i| self.pos_of(i).map(|x| x as f64))
+            .collect()
     }
     pub fn speed_aos(&self) -> Vec<[f64; 3]> {
-        (0..self.n_atoms).map(|i| self.speed_of(i).map(|x| x as f64)).collect()
+        (0..self.n_atoms)
+            .map(|i| self.speed_of(i).map(|x| x as f64))
+            .collect()
     }
 }
 
@@ -139,11 +147,15 @@ pub struct GpuState {
 }
 
 fn storage(ctx: &GpuContext, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
-    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents: bytes,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST | extra,
-    })
+    ctx.device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytes,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST
+                | extra,
+        })
 }
 
 impl GpuState {
@@ -155,18 +167,38 @@ impl GpuState {
         let vpa = crate::mesh::VERTICES_PER_ATOM;
         let soa_bytes = (3 * r * 4) as u64;
         ctx.check_storage_binding(&format!("positions of {n} atoms"), soa_bytes)?;
-        let mesh_bytes = if desc.with_mesh { (n * vpa * 12) as u64 } else { 16 };
-        ctx.check_storage_binding(&format!("sphere mesh of {n} atoms x {vpa} vertices"), mesh_bytes)?;
+        let mesh_bytes = if desc.with_mesh {
+            (n * vpa * 12) as u64
+        } else {
+            16
+        };
+        ctx.check_storage_binding(
+            &format!("sphere mesh of {n} atoms x {vpa} vertices"),
+            mesh_bytes,
+        )?;
         let pair_bytes = desc.pair_capacity.max(1) as u64 * 8;
-        ctx.check_storage_binding(&format!("pair list of {} pairs", desc.pair_capacity), pair_bytes)?;
+        ctx.check_storage_binding(
+            &format!("pair list of {} pairs", desc.pair_capacity),
+            pair_bytes,
+        )?;
         let tiles_guess = 0;
         let params = GpuParams {
             n_atoms: n as u32,
             round_n: r as u32,
             vertices_per_atom: vpa as u32,
             step: 0,
-            min_ext: [desc.min_ext[0] as f32, desc.min_ext[1] as f32, desc.min_ext[2] as f32, 0.0],
-            max_ext: [desc.max_ext[0] as f32, desc.max_ext[1] as f32, desc.max_ext[2] as f32, 0.0],
+            min_ext: [
+                desc.min_ext[0] as f32,
+                desc.min_ext[1] as f32,
+                desc.min_ext[2] as f32,
+                0.0,
+            ],
+            max_ext: [
+                desc.max_ext[0] as f32,
+                desc.max_ext[1] as f32,
+                desc.max_ext[2] as f32,
+                0.0,
+            ],
             radius: desc.radius as f32,
             gravity: desc.gravity as f32,
             pair_capacity: desc.pair_capacity,
@@ -194,13 +226,25 @@ impl GpuState {
             pad3: 0,
             pad4: 0,
         };
-        let params_buf = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("atoms:params"),
-            contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        });
-        let pos = storage(ctx, "atoms:pos", bytemuck::cast_slice(&soa.pos), wgpu::BufferUsages::empty());
-        let speed = storage(ctx, "atoms:speed", bytemuck::cast_slice(&soa.speed), wgpu::BufferUsages::empty());
+        let params_buf = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("atoms:params"),
+                contents: bytemuck::bytes_of(&params),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            });
+        let pos = storage(
+            ctx,
+            "atoms:pos",
+            bytemuck::cast_slice(&soa.pos),
+            wgpu::BufferUsages::empty(),
+        );
+        let speed = storage(
+            ctx,
+            "atoms:speed",
+            bytemuck::cast_slice(&soa.speed),
+            wgpu::BufferUsages::empty(),
+        );
         let vbo_data: Vec<f32> = if desc.with_mesh {
             let sphere = crate::mesh::unit_sphere();
             let mut v = Vec::with_capacity(n * vpa * 3);
@@ -216,15 +260,30 @@ impl GpuState {
         } else {
             vec![0.0; 4]
         };
-        let vbo = storage(ctx, "atoms:vbo", bytemuck::cast_slice(&vbo_data), wgpu::BufferUsages::VERTEX);
-        let flags = storage(ctx, "atoms:flags", &vec![0u8; r.max(1) * 4], wgpu::BufferUsages::empty());
+        let vbo = storage(
+            ctx,
+            "atoms:vbo",
+            bytemuck::cast_slice(&vbo_data),
+            wgpu::BufferUsages::VERTEX,
+        );
+        let flags = storage(
+            ctx,
+            "atoms:flags",
+            &vec![0u8; r.max(1) * 4],
+            wgpu::BufferUsages::empty(),
+        );
         let pairs = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("atoms:pairs"),
             size: pair_bytes,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let counters = storage(ctx, "atoms:counters", &[0u8; 16], wgpu::BufferUsages::empty());
+        let counters = storage(
+            ctx,
+            "atoms:counters",
+            &[0u8; 16],
+            wgpu::BufferUsages::empty(),
+        );
         let scratch_bytes = desc.scratch_bytes.max(16).next_multiple_of(16);
         ctx.check_storage_binding("calibration scratch buffer", scratch_bytes)?;
         let scratch = |label| {
@@ -236,7 +295,10 @@ impl GpuState {
             })
         };
         let contact_bytes = (n.max(1) as u64) * CONTACT_CAPACITY as u64 * 4;
-        ctx.check_storage_binding(&format!("contact lists of {n} atoms x {CONTACT_CAPACITY}"), contact_bytes)?;
+        ctx.check_storage_binding(
+            &format!("contact lists of {n} atoms x {CONTACT_CAPACITY}"),
+            contact_bytes,
+        )?;
         let contacts = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("atoms:contacts"),
             size: contact_bytes,
@@ -259,13 +321,18 @@ impl GpuState {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         };
         let force = plain("atoms:force", soa_bytes);
         let epot = plain("atoms:epot", (r.max(1) * 4) as u64);
-        let partials = plain("atoms:energy-partials", (n.div_ceil(ENERGY_WG as usize).max(1) * 8) as u64);
+        let partials = plain(
+            "atoms:energy-partials",
+            (n.div_ceil(ENERGY_WG as usize).max(1) * 8) as u64,
+        );
         let scratch_a = scratch("atoms:scratch-a");
         let scratch_b = scratch("atoms:scratch-b");
         Ok(Self {
@@ -294,7 +361,11 @@ impl GpuState {
     /// A state for the calibration kernels: `threads` vec4 slots in each scratch buffer and
     /// no atoms (the atom buffers are minimal; `n_atoms` carries the thread count).
     pub fn calibration(ctx: &GpuContext, threads: u32) -> Result<Self, GpuError> {
-        let soa = SoaState { n_atoms: 1, pos: vec![0.0; 48], speed: vec![0.0; 48] };
+        let soa = SoaState {
+            n_atoms: 1,
+            pos: vec![0.0; 48],
+            speed: vec![0.0; 48],
+        };
         let desc = StateDesc {
             min_ext: [0.0; 3],
             max_ext: [1.0; 3],
@@ -338,7 +409,8 @@ impl GpuState {
     pub fn set_params(&mut self, ctx: &GpuContext, wg: u32, step: u32) {
         self.params.n_tiles = self.n_atoms.div_ceil(wg.max(1));
         self.params.step = step;
-        ctx.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+        ctx.queue
+            .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
     }
 
     /// Reads the forces back (SoA, like positions).
@@ -362,7 +434,11 @@ impl GpuState {
     pub fn read_soa(&self, ctx: &GpuContext) -> Result<SoaState, GpuError> {
         let pos = read_buffer::<f32>(ctx, &self.pos, "positions")?;
         let speed = read_buffer::<f32>(ctx, &self.speed, "speeds")?;
-        Ok(SoaState { n_atoms: self.n_atoms as usize, pos, speed })
+        Ok(SoaState {
+            n_atoms: self.n_atoms as usize,
+            pos,
+            speed,
+        })
     }
 
     pub fn read_vbo(&self, ctx: &GpuContext) -> Result<Vec<f32>, GpuError> {
@@ -383,7 +459,10 @@ impl GpuState {
             return Ok(Err(count));
         }
         let raw = read_buffer::<u32>(ctx, &self.pairs, "pair list")?;
-        let mut pairs: Vec<(u32, u32)> = raw[..2 * count as usize].chunks(2).map(|c| (c[0], c[1])).collect();
+        let mut pairs: Vec<(u32, u32)> = raw[..2 * count as usize]
+            .chunks(2)
+            .map(|c| (c[0], c[1]))
+            .collect();
         pairs.sort_unstable();
         Ok(Ok(pairs))
     }
@@ -400,13 +479,19 @@ impl GpuState {
     }
 
     pub fn write_soa(&self, ctx: &GpuContext, soa: &SoaState) {
-        ctx.queue.write_buffer(&self.pos, 0, bytemuck::cast_slice(&soa.pos));
-        ctx.queue.write_buffer(&self.speed, 0, bytemuck::cast_slice(&soa.speed));
+        ctx.queue
+            .write_buffer(&self.pos, 0, bytemuck::cast_slice(&soa.pos));
+        ctx.queue
+            .write_buffer(&self.speed, 0, bytemuck::cast_slice(&soa.speed));
     }
 }
 
 /// Copies a GPU buffer into a mappable one in a new submission, waits, and reads it.
-pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, what: &str) -> Result<Vec<T>, GpuError> {
+pub fn read_buffer<T: Pod>(
+    ctx: &GpuContext,
+    buffer: &wgpu::Buffer,
+    what: &str,
+) -> Result<Vec<T>, GpuError> {
     let size = buffer.size();
     let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("atoms:readback"),
@@ -414,30 +499,54 @@ pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, what: &str) 
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:readback") });
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("atoms:readback"),
+        });
     encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
     ctx.queue.submit([encoder.finish()]);
     map_and_read(ctx, &staging, what)
 }
 
 /// Maps a MAP_READ buffer, waits for the GPU, and copies its contents out.
-pub fn map_and_read<T: Pod>(ctx: &GpuContext, staging: &wgpu::Buffer, what: &str) -> Result<Vec<T>, GpuError> {
+pub fn map_and_read<T: Pod>(
+    ctx: &GpuContext,
+    staging: &wgpu::Buffer,
+    what: &str,
+) -> Result<Vec<T>, GpuError> {
     let (tx, rx) = std::sync::mpsc::channel();
     staging.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
     });
     ctx.device
         .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Readback { what: what.into(), message: e.to_string() })?;
+        .map_err(|e| GpuError::Readback {
+            what: what.into(),
+            message: e.to_string(),
+        })?;
     match rx.recv() {
         Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(GpuError::Readback { what: what.into(), message: e.to_string() }),
-        Err(e) => return Err(GpuError::Readback { what: what.into(), message: e.to_string() }),
+        Ok(Err(e)) => {
+            return Err(GpuError::Readback {
+                what: what.into(),
+                message: e.to_string(),
+            })
+        }
+        Err(e) => {
+            return Err(GpuError::Readback {
+                what: what.into(),
+                message: e.to_string(),
+            })
+        }
     }
     let data = {
         let view = staging
             .get_mapped_range(..)
-            .map_err(|e| GpuError::Readback { what: what.into(), message: e.to_string() })?;
+            .map_err(|e| GpuError::Readback {
+                what: what.into(),
+                message: e.to_string(),
+            })?;
         bytemuck::cast_slice::<u8, T>(&view).to_vec()
     };
     staging.unmap();

@@ -29,10 +29,13 @@ pub mod slot {
 }
 
 /// Every kernel atoms-bench can dispatch.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum KernelId {
     UpdatePosition,
+    UpdatePositionAtom,
     Border,
     Gravity,
     MoveVertices,
@@ -85,8 +88,9 @@ pub enum Threads {
 }
 
 impl KernelId {
-    pub const ALL: [KernelId; 23] = [
+    pub const ALL: [KernelId; 24] = [
         KernelId::UpdatePosition,
+        KernelId::UpdatePositionAtom,
         KernelId::Border,
         KernelId::Gravity,
         KernelId::MoveVertices,
@@ -114,6 +118,7 @@ impl KernelId {
     pub fn name(self) -> &'static str {
         match self {
             KernelId::UpdatePosition => "update-position",
+            KernelId::UpdatePositionAtom => "update-position-atom",
             KernelId::Border => "border",
             KernelId::Gravity => "gravity",
             KernelId::MoveVertices => "move-vertices",
@@ -147,7 +152,10 @@ impl KernelId {
         match self {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => "collision",
             KernelId::CollisionGrid | KernelId::LjCell => "grid",
-            KernelId::Freeze | KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => "response",
+            KernelId::Freeze
+            | KernelId::ContactSelect
+            | KernelId::ElasticRotation
+            | KernelId::ElasticProjection => "response",
             KernelId::CalibFma | KernelId::CalibCopy => "calibration",
 
             KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas => "lj",
@@ -159,6 +167,7 @@ impl KernelId {
     pub fn description(self) -> &'static str {
         match self {
             KernelId::UpdatePosition => "pos += speed; one thread per SoA float",
+            KernelId::UpdatePositionAtom => "pos += speed; one thread per atom (the other thread shape, for comparison)",
             KernelId::Border => "bounce off the walls when near AND approaching; one thread per atom",
             KernelId::Gravity => "vy -= g; one thread per atom",
             KernelId::MoveVertices => "add each atom's displacement to its sphere's vertices; one thread per float",
@@ -187,6 +196,7 @@ impl KernelId {
     pub fn shader(self) -> ShaderSpec {
         match self {
             KernelId::UpdatePosition => shader!("update_position", ["common"]),
+            KernelId::UpdatePositionAtom => shader!("update_position_atom", ["common"]),
             KernelId::Border => shader!("border", ["common"]),
             KernelId::Gravity => shader!("gravity", ["common"]),
             KernelId::MoveVertices => shader!("move_vertices", ["common"]),
@@ -196,14 +206,26 @@ impl KernelId {
             KernelId::CollisionV2 => shader!("collision_v2", ["common", "pair_test"]),
             KernelId::CollisionV3 => shader!("collision_v3", ["common", "pair_test"]),
             // The grid kernels are several passes (src/grid/); this is their search kernel.
-            KernelId::CollisionGrid => shader!("grid_collision", ["common", "pair_test", "grid_common"]),
-            KernelId::LjCell => shader!("grid_lj", ["common", "lj_common", "lj_force_plain", "grid_common"]),
+            KernelId::CollisionGrid => {
+                shader!("grid_collision", ["common", "pair_test", "grid_common"])
+            }
+            KernelId::LjCell => shader!(
+                "grid_lj",
+                ["common", "lj_common", "lj_force_plain", "grid_common"]
+            ),
             KernelId::ContactSelect => shader!("contact_select", ["common", "contacts"]),
-            KernelId::ElasticRotation => shader!("elastic_rotation", ["common", "contacts", "elastic_common"]),
-            KernelId::ElasticProjection => shader!("elastic_projection", ["common", "contacts", "elastic_common"]),
+            KernelId::ElasticRotation => {
+                shader!("elastic_rotation", ["common", "contacts", "elastic_common"])
+            }
+            KernelId::ElasticProjection => shader!(
+                "elastic_projection",
+                ["common", "contacts", "elastic_common"]
+            ),
             KernelId::LjV1 => shader!("lj_v1", ["common", "lj_common", "lj_force_plain"]),
             KernelId::LjV1x2 => shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain"]),
-            KernelId::LjV2Native => shader!("lj_v2_native", ["common", "lj_common", "lj_v2_common"]),
+            KernelId::LjV2Native => {
+                shader!("lj_v2_native", ["common", "lj_common", "lj_v2_common"])
+            }
             KernelId::LjV2Cas => shader!("lj_v2_cas", ["common", "lj_common", "lj_v2_common"]),
             KernelId::LjKick => shader!("lj_kick", ["common", "lj_force_plain"]),
             KernelId::Drift => shader!("drift", ["common"]),
@@ -217,7 +239,7 @@ impl KernelId {
     pub fn bindings(self) -> &'static [u32] {
         use slot::*;
         match self {
-            KernelId::UpdatePosition => &[PARAMS, POS, SPEED],
+            KernelId::UpdatePosition | KernelId::UpdatePositionAtom => &[PARAMS, POS, SPEED],
             KernelId::Border => &[PARAMS, POS, SPEED],
             KernelId::Gravity => &[PARAMS, SPEED],
             KernelId::MoveVertices => &[PARAMS, SPEED, VBO],
@@ -229,7 +251,9 @@ impl KernelId {
             KernelId::CollisionGrid => &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS],
             KernelId::LjCell => &[PARAMS, POS, FORCE, EPOT],
             KernelId::ContactSelect => &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
-            KernelId::ElasticRotation | KernelId::ElasticProjection => &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
+            KernelId::ElasticRotation | KernelId::ElasticProjection => {
+                &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE]
+            }
             KernelId::LjV1 | KernelId::LjV1x2 => &[PARAMS, POS, FORCE, EPOT],
             KernelId::LjV2Native | KernelId::LjV2Cas => &[PARAMS, POS, FORCE, EPOT_ATOMIC],
             KernelId::LjKick => &[PARAMS, SPEED, FORCE],
@@ -254,13 +278,18 @@ impl KernelId {
 
     /// Whether the kernel reads `speed_prev`, which is refreshed from `speed` before its pass.
     pub fn needs_speed_snapshot(self) -> bool {
-        matches!(self, KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection)
+        matches!(
+            self,
+            KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection
+        )
     }
 
     /// Bytes of workgroup memory one workgroup of `wg` threads uses.
     pub fn workgroup_bytes(self, wg: u32) -> u32 {
         match self {
-            KernelId::CollisionV3 | KernelId::LjV1 | KernelId::LjV1x2 | KernelId::EnergyReduce => 16 * wg,
+            KernelId::CollisionV3 | KernelId::LjV1 | KernelId::LjV1x2 | KernelId::EnergyReduce => {
+                16 * wg
+            }
             KernelId::LjV2Native | KernelId::LjV2Cas => 32 * wg,
             _ => 0,
         }
@@ -294,7 +323,9 @@ impl KernelId {
                 ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
             ],
             KernelId::Drift => &[("PERIODIC", options::PERIODIC)],
-            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => &[("RECORD_CONTACTS", options::CONTACTS)],
+            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
+                &[("RECORD_CONTACTS", options::CONTACTS)]
+            }
             KernelId::LjCell => &[
                 ("PERIODIC", options::PERIODIC),
                 ("WITH_ENERGY", options::ENERGY),
@@ -311,12 +342,25 @@ impl KernelId {
 
     /// Whether the kernel finds colliding pairs (feeds the collision responses).
     pub fn is_detection(self) -> bool {
-        matches!(self, KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 | KernelId::CollisionGrid)
+        matches!(
+            self,
+            KernelId::CollisionV1
+                | KernelId::CollisionV2
+                | KernelId::CollisionV3
+                | KernelId::CollisionGrid
+        )
     }
 
     /// Whether the kernel computes Lennard-Jones forces.
     pub fn is_lj_force(self) -> bool {
-        matches!(self, KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas | KernelId::LjCell)
+        matches!(
+            self,
+            KernelId::LjV1
+                | KernelId::LjV1x2
+                | KernelId::LjV2Native
+                | KernelId::LjV2Cas
+                | KernelId::LjCell
+        )
     }
 
     /// Whether the kernel accumulates into the force buffer with atomics (it must be cleared first).
@@ -329,7 +373,9 @@ impl KernelId {
         let wg = wg as u64;
         let n = n_atoms as u64;
         let threads = match self.threads() {
-            Threads::Atoms if matches!(self, KernelId::LjV1 | KernelId::EnergyReduce) => return n.div_ceil(wg).max(1),
+            Threads::Atoms if matches!(self, KernelId::LjV1 | KernelId::EnergyReduce) => {
+                return n.div_ceil(wg).max(1)
+            }
             Threads::Atoms if self == KernelId::LjV1x2 => return n.div_ceil(2 * wg).max(1),
             Threads::Atoms => n,
             Threads::SoaFloats => 3 * round_n as u64,
@@ -356,16 +402,22 @@ pub fn parse_kernel_list(list: &str) -> Result<Vec<KernelId>, String> {
             return Err(format!("empty kernel name in list {list:?}"));
         }
         // `v2` or `v2-cas`: a version (and variant) of the family named before it.
-        let version = item.strip_prefix('v').map(|rest| rest.split('-').next().unwrap_or(""));
-        let is_bare_version = version.is_some_and(|v| !v.is_empty() && v.chars().all(|c| c.is_ascii_digit()));
-        let full = if is_bare_version {
-            match &family {
-                Some(f) => format!("{f}-{item}"),
-                None => return Err(format!("{item:?} in {list:?} has no family before it; write e.g. collision-{item}")),
-            }
-        } else {
-            item.to_string()
-        };
+        let version = item
+            .strip_prefix('v')
+            .map(|rest| rest.split('-').next().unwrap_or(""));
+        let is_bare_version =
+            version.is_some_and(|v| !v.is_empty() && v.chars().all(|c| c.is_ascii_digit()));
+        let full =
+            if is_bare_version {
+                match &family {
+                    Some(f) => format!("{f}-{item}"),
+                    None => return Err(format!(
+                        "{item:?} in {list:?} has no family before it; write e.g. collision-{item}"
+                    )),
+                }
+            } else {
+                item.to_string()
+            };
         let id = KernelId::from_name(&full).ok_or_else(|| {
             format!(
                 "unknown kernel {full:?}; known kernels: {}",
@@ -374,7 +426,11 @@ pub fn parse_kernel_list(list: &str) -> Result<Vec<KernelId>, String> {
         })?;
         // The family is the name before its `-vK` part: collision-v3 -> collision, lj-v2-cas -> lj.
         if let Some(pos) = full.find("-v") {
-            if full[pos + 2..].chars().next().is_some_and(|c| c.is_ascii_digit()) {
+            if full[pos + 2..]
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_digit())
+            {
                 family = Some(full[..pos].to_string());
             }
         }
@@ -393,14 +449,25 @@ mod tests {
     fn kernel_lists_continue_the_family() {
         assert_eq!(
             parse_kernel_list("collision-v1,v2,v3").unwrap(),
-            vec![KernelId::CollisionV1, KernelId::CollisionV2, KernelId::CollisionV3]
+            vec![
+                KernelId::CollisionV1,
+                KernelId::CollisionV2,
+                KernelId::CollisionV3
+            ]
         );
         assert_eq!(
             parse_kernel_list("lj-v1,v2-native,v2-cas,collision-v3").unwrap(),
-            vec![KernelId::LjV1, KernelId::LjV2Native, KernelId::LjV2Cas, KernelId::CollisionV3]
+            vec![
+                KernelId::LjV1,
+                KernelId::LjV2Native,
+                KernelId::LjV2Cas,
+                KernelId::CollisionV3
+            ]
         );
         assert!(parse_kernel_list("v2").unwrap_err().contains("no family"));
-        assert!(parse_kernel_list("collision-v9").unwrap_err().contains("collision-v9"));
+        assert!(parse_kernel_list("collision-v9")
+            .unwrap_err()
+            .contains("collision-v9"));
         assert!(parse_kernel_list("collision-v1,,v2").is_err());
     }
 }

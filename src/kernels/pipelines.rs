@@ -18,7 +18,12 @@ pub struct PipelineKey {
 
 impl PipelineKey {
     pub fn new(kernel: KernelId, workgroup: u32, checks: ShaderChecks) -> Self {
-        Self { kernel, workgroup, checks, options: 0 }
+        Self {
+            kernel,
+            workgroup,
+            checks,
+            options: 0,
+        }
     }
 }
 
@@ -66,9 +71,17 @@ impl Pipelines {
     /// Compiles (once) the pipeline for `key`, checking the workgroup against the limits
     /// first. WGSL and validation errors come back as errors naming the kernel. Grid kernels
     /// compile through `grid_for` and have no single pipeline.
-    pub fn get(&mut self, ctx: &GpuContext, key: PipelineKey) -> Result<&wgpu::ComputePipeline, GpuError> {
+    pub fn get(
+        &mut self,
+        ctx: &GpuContext,
+        key: PipelineKey,
+    ) -> Result<&wgpu::ComputePipeline, GpuError> {
         if key.kernel.is_grid() {
-            return Err(GpuError::Kernel { kernel: key.kernel.name().into(), message: "a grid kernel has several pipelines; use Pipelines::encode or grid_for".into() });
+            return Err(GpuError::Kernel {
+                kernel: key.kernel.name().into(),
+                message: "a grid kernel has several pipelines; use Pipelines::encode or grid_for"
+                    .into(),
+            });
         }
         if !self.pipelines.contains_key(&key) {
             let pipeline = compile(ctx, key)?;
@@ -79,7 +92,12 @@ impl Pipelines {
 
     /// Compiles what `key` needs on `state` ahead of the first call: its pipeline, or for a
     /// grid kernel its cell lists and pipelines.
-    pub fn prepare(&mut self, ctx: &GpuContext, state: &GpuState, key: PipelineKey) -> Result<(), GpuError> {
+    pub fn prepare(
+        &mut self,
+        ctx: &GpuContext,
+        state: &GpuState,
+        key: PipelineKey,
+    ) -> Result<(), GpuError> {
         if key.kernel.is_grid() {
             self.grid_for(ctx, state, key).map(|_| ())
         } else {
@@ -88,7 +106,12 @@ impl Pipelines {
     }
 
     /// The cell lists and pipelines for a grid kernel on `state` (built on first use).
-    pub fn grid_for(&mut self, ctx: &GpuContext, state: &GpuState, key: PipelineKey) -> Result<(&mut crate::grid::GridPipelines, &crate::grid::GridState), GpuError> {
+    pub fn grid_for(
+        &mut self,
+        ctx: &GpuContext,
+        state: &GpuState,
+        key: PipelineKey,
+    ) -> Result<(&mut crate::grid::GridPipelines, &crate::grid::GridState), GpuError> {
         use crate::kernels::options;
         let p = &state.params;
         let periodic = key.options & options::PERIODIC != 0;
@@ -96,15 +119,25 @@ impl Pipelines {
             KernelId::CollisionGrid => 2.0 * p.radius,
             _ => {
                 if p.lj_rc2 >= f32::MAX || !p.lj_rc2.is_finite() {
-                    return Err(GpuError::Kernel { kernel: key.kernel.name().into(), message: "cell lists need a cutoff radius (set [lj] cutoff in the scene)".into() });
+                    return Err(GpuError::Kernel {
+                        kernel: key.kernel.name().into(),
+                        message: "cell lists need a cutoff radius (set [lj] cutoff in the scene)"
+                            .into(),
+                    });
                 }
                 p.lj_rc2.sqrt()
             }
         };
         let (min_ext, max_ext) = if periodic {
-            ([p.min_ext[0], p.min_ext[1], p.min_ext[2]], [0, 1, 2].map(|c| p.min_ext[c] + p.box_len[c]))
+            (
+                [p.min_ext[0], p.min_ext[1], p.min_ext[2]],
+                [0, 1, 2].map(|c| p.min_ext[c] + p.box_len[c]),
+            )
         } else {
-            ([p.min_ext[0], p.min_ext[1], p.min_ext[2]], [p.max_ext[0], p.max_ext[1], p.max_ext[2]])
+            (
+                [p.min_ext[0], p.min_ext[1], p.min_ext[2]],
+                [p.max_ext[0], p.max_ext[1], p.max_ext[2]],
+            )
         };
         let gk = GridKey {
             n_atoms: state.n_atoms,
@@ -114,14 +147,27 @@ impl Pipelines {
             periodic,
         };
         if !self.grids.contains_key(&gk) {
-            let g = crate::grid::GridState::new(ctx, state, range as f64, min_ext.map(|x| x as f64), max_ext.map(|x| x as f64), periodic)?;
+            let g = crate::grid::GridState::new(
+                ctx,
+                state,
+                range as f64,
+                min_ext.map(|x| x as f64),
+                max_ext.map(|x| x as f64),
+                periodic,
+            )?;
             self.grids.insert(gk, g);
         }
         let pk = (key.workgroup, key.checks);
         if !self.grid_pipelines.contains_key(&pk) {
-            self.grid_pipelines.insert(pk, crate::grid::GridPipelines::new(ctx, key.workgroup, key.checks)?);
+            self.grid_pipelines.insert(
+                pk,
+                crate::grid::GridPipelines::new(ctx, key.workgroup, key.checks)?,
+            );
         }
-        Ok((self.grid_pipelines.get_mut(&pk).expect("inserted"), &self.grids[&gk]))
+        Ok((
+            self.grid_pipelines.get_mut(&pk).expect("inserted"),
+            &self.grids[&gk],
+        ))
     }
 
     /// Records one call of `key` over `state`: one compute pass, or the grid's passes.
@@ -141,7 +187,12 @@ impl Pipelines {
             let (pipelines, grid) = self.grid_for(ctx, state, key)?;
             return pipelines.encode_spanned(ctx, encoder, state, grid, search, timestamps);
         }
-        let groups = key.kernel.workgroups(state.n_atoms, state.round_n, state.vertices_per_atom, key.workgroup);
+        let groups = key.kernel.workgroups(
+            state.n_atoms,
+            state.round_n,
+            state.vertices_per_atom,
+            key.workgroup,
+        );
         let dims = ctx.fold_dispatch(key.kernel.name(), groups)?;
         let pipeline = self.get(ctx, key)?;
         let layout = pipeline.get_bind_group_layout(0);
@@ -188,13 +239,21 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
     let kernel = key.kernel;
     if key.workgroup == 0 || key.workgroup > ctx.caps.max_invocations_per_workgroup.min(1024) {
         return Err(GpuError::Limit {
-            what: format!("kernel {} with workgroup size {}", kernel.name(), key.workgroup),
+            what: format!(
+                "kernel {} with workgroup size {}",
+                kernel.name(),
+                key.workgroup
+            ),
             limit: "max_compute_invocations_per_workgroup",
             needed: key.workgroup as u64,
             available: ctx.caps.max_invocations_per_workgroup as u64,
         });
     }
-    ctx.check_workgroup(kernel.name(), key.workgroup, kernel.workgroup_bytes(key.workgroup))?;
+    ctx.check_workgroup(
+        kernel.name(),
+        key.workgroup,
+        kernel.workgroup_bytes(key.workgroup),
+    )?;
     if key.checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {
         return Err(GpuError::Kernel {
             kernel: kernel.name().into(),
@@ -202,7 +261,12 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
         });
     }
     let source = kernel.shader().source();
-    let label = format!("atoms:pipeline:{}:wg{}:{}", kernel.name(), key.workgroup, key.checks);
+    let label = format!(
+        "atoms:pipeline:{}:wg{}:{}",
+        kernel.name(),
+        key.workgroup,
+        key.checks
+    );
     let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
     let desc = wgpu::ShaderModuleDescriptor {
         label: Some(&label),
@@ -227,23 +291,31 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
         });
     }
     if kernel == KernelId::EnergyReduce && !key.workgroup.is_power_of_two() {
-        return Err(GpuError::Kernel { kernel: kernel.name().into(), message: format!("the tree reduction needs a power-of-two workgroup, not {}", key.workgroup) });
+        return Err(GpuError::Kernel {
+            kernel: kernel.name().into(),
+            message: format!(
+                "the tree reduction needs a power-of-two workgroup, not {}",
+                key.workgroup
+            ),
+        });
     }
     let mut constants = vec![("WG", key.workgroup as f64)];
     for &(name, bit) in kernel.overrides() {
         constants.push((name, if key.options & bit != 0 { 1.0 } else { 0.0 }));
     }
-    let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(&label),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: wgpu::PipelineCompilationOptions {
-            constants: &constants,
-            zero_initialize_workgroup_memory: false,
-        },
-        cache: None,
-    });
+    let pipeline = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(&label),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                zero_initialize_workgroup_memory: false,
+            },
+            cache: None,
+        });
     if let Some(err) = pollster::block_on(scope.pop()) {
         return Err(GpuError::Validation {
             context: label,
@@ -255,9 +327,18 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
 
 /// Runs one kernel once on `state` and waits for it: the building block of contract tests.
 /// Detection kernels get their pair counter and flags cleared first.
-pub fn dispatch_once(ctx: &GpuContext, pipelines: &mut Pipelines, state: &mut GpuState, key: PipelineKey) -> Result<(), GpuError> {
+pub fn dispatch_once(
+    ctx: &GpuContext,
+    pipelines: &mut Pipelines,
+    state: &mut GpuState,
+    key: PipelineKey,
+) -> Result<(), GpuError> {
     state.set_params(ctx, key.workgroup, state.params.step);
-    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atoms:once") });
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("atoms:once"),
+        });
     if key.kernel.is_detection() {
         state.encode_clear_detection(&mut encoder);
     }
@@ -265,6 +346,9 @@ pub fn dispatch_once(ctx: &GpuContext, pipelines: &mut Pipelines, state: &mut Gp
     ctx.queue.submit([encoder.finish()]);
     ctx.device
         .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Readback { what: key.kernel.name().into(), message: e.to_string() })?;
+        .map_err(|e| GpuError::Readback {
+            what: key.kernel.name().into(),
+            message: e.to_string(),
+        })?;
     Ok(())
 }

@@ -7,11 +7,23 @@ pub const MODULES: &[(&str, &str)] = &[
     ("common", include_str!("../../shaders/common.wgsl")),
     ("pair_test", include_str!("../../shaders/pair_test.wgsl")),
     ("contacts", include_str!("../../shaders/contacts.wgsl")),
-    ("elastic_common", include_str!("../../shaders/elastic_common.wgsl")),
+    (
+        "elastic_common",
+        include_str!("../../shaders/elastic_common.wgsl"),
+    ),
     ("lj_common", include_str!("../../shaders/lj_common.wgsl")),
-    ("lj_force_plain", include_str!("../../shaders/lj_force_plain.wgsl")),
-    ("lj_v2_common", include_str!("../../shaders/lj_v2_common.wgsl")),
-    ("grid_common", include_str!("../../shaders/grid_common.wgsl")),
+    (
+        "lj_force_plain",
+        include_str!("../../shaders/lj_force_plain.wgsl"),
+    ),
+    (
+        "lj_v2_common",
+        include_str!("../../shaders/lj_v2_common.wgsl"),
+    ),
+    (
+        "grid_common",
+        include_str!("../../shaders/grid_common.wgsl"),
+    ),
 ];
 
 /// One kernel's WGSL: the shared modules it imports, then its own file.
@@ -77,7 +89,9 @@ impl std::str::FromStr for ShaderChecks {
         match s {
             "checked" => Ok(ShaderChecks::Checked),
             "unchecked" => Ok(ShaderChecks::Unchecked),
-            _ => Err(format!("unknown shader-checks mode {s:?}: expected checked or unchecked")),
+            _ => Err(format!(
+                "unknown shader-checks mode {s:?}: expected checked or unchecked"
+            )),
         }
     }
 }

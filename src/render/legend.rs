@@ -40,7 +40,10 @@ pub fn kernel_summary(kernels: &[KernelId]) -> String {
     for k in kernels {
         if matches!(
             k,
-            KernelId::Border | KernelId::UpdatePosition | KernelId::MoveVertices
+            KernelId::Border
+                | KernelId::UpdatePosition
+                | KernelId::UpdatePositionAtom
+                | KernelId::MoveVertices
         ) {
             continue;
         }

@@ -346,7 +346,14 @@ fn gas(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
             let pos = (0..n)
                 .map(|_| [0; 3].map(|_| ATOM_RADIUS + rng.uniform(0.0, span)))
                 .collect();
-            return Ok(cube_scene(params, seed, l, pos, random_speeds(n, seed), physics));
+            return Ok(cube_scene(
+                params,
+                seed,
+                l,
+                pos,
+                random_speeds(n, seed),
+                physics,
+            ));
         }
         Some(other) => return Err(params.bad("layout", other, "grid or random")),
     }

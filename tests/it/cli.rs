@@ -18,9 +18,16 @@ fn write(name: &str, text: &str) -> std::path::PathBuf {
 /// Runs `run FILE` and asserts exit code 2 and that stderr contains each fragment.
 fn check_bad(name: &str, text: &str, fragments: &[&str]) {
     let p = write(name, text);
-    let out = bin().args(["run", p.to_str().unwrap(), "--steps", "1"]).output().unwrap();
+    let out = bin()
+        .args(["run", p.to_str().unwrap(), "--steps", "1"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{name}: exit code, stderr: {err}");
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{name}: exit code, stderr: {err}"
+    );
     for f in fragments {
         assert!(err.contains(f), "{name}: stderr lacks {f:?}: {err}");
     }
@@ -28,18 +35,45 @@ fn check_bad(name: &str, text: &str, fragments: &[&str]) {
 
 #[test]
 fn bad_scenes_exit_2_with_file_and_line() {
-    check_bad("trunc.conf", "2\n0 5 0 5 0 5\n1\n1 1 1 0 0 0\n", &["trunc.conf:4", "ends too early"]);
-    check_bad("token.conf", "1\n0 5 0 5\n0 x5\n0\n1 1 1\n", &["token.conf:3", "'x5'"]);
-    check_bad("more.conf", "1\n0 5 0 5 0 5\n0\n1 1 1\n2 2 2\n", &["more.conf:5", "more atoms than N"]);
-    check_bad("minmax.conf", "1\n0 5 3 3 0 5\n0\n1 1 1\n", &["minmax.conf:2", "y range"]);
-    check_bad("outside.conf", "1\n0 5 0 5 0 5\n0\n1 9 1\n", &["outside.conf:4", "outside the box"]);
-    check_bad("nan.conf", "1\n0 5 0 5 0 5\n0\nNaN 1 1\n", &["nan.conf:4", "NaN"]);
+    check_bad(
+        "trunc.conf",
+        "2\n0 5 0 5 0 5\n1\n1 1 1 0 0 0\n",
+        &["trunc.conf:4", "ends too early"],
+    );
+    check_bad(
+        "token.conf",
+        "1\n0 5 0 5\n0 x5\n0\n1 1 1\n",
+        &["token.conf:3", "'x5'"],
+    );
+    check_bad(
+        "more.conf",
+        "1\n0 5 0 5 0 5\n0\n1 1 1\n2 2 2\n",
+        &["more.conf:5", "more atoms than N"],
+    );
+    check_bad(
+        "minmax.conf",
+        "1\n0 5 3 3 0 5\n0\n1 1 1\n",
+        &["minmax.conf:2", "y range"],
+    );
+    check_bad(
+        "outside.conf",
+        "1\n0 5 0 5 0 5\n0\n1 9 1\n",
+        &["outside.conf:4", "outside the box"],
+    );
+    check_bad(
+        "nan.conf",
+        "1\n0 5 0 5 0 5\n0\nNaN 1 1\n",
+        &["nan.conf:4", "NaN"],
+    );
     check_bad("neg.conf", "-3\n0 5 0 5 0 5\n0\n", &["neg.conf:1"]);
 }
 
 #[test]
 fn unknown_kernel_and_scene_are_input_errors() {
-    let out = bin().args(["run", "default", "--kernels", "collision-v9"]).output().unwrap();
+    let out = bin()
+        .args(["run", "default", "--kernels", "collision-v9"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("collision-v9"));
     let out = bin().args(["run", "no-such-scene"]).output().unwrap();
@@ -55,17 +89,43 @@ fn dump_round_trips_through_run() {
     let dir = std::env::temp_dir().join(format!("atoms-bench-dump-{}", std::process::id()));
     let dump = dir.join("state.conf");
     let out = bin()
-        .args(["run", "collide", "--steps", "20", "--response", "freeze", "--dump", dump.to_str().unwrap()])
+        .args([
+            "run",
+            "collide",
+            "--steps",
+            "20",
+            "--response",
+            "freeze",
+            "--dump",
+            dump.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // Continuing 20 + 20 from the dump equals running 40 at once.
-    let cont = bin().args(["run", dump.to_str().unwrap(), "--steps", "20"]).output().unwrap();
-    let full = bin().args(["run", "collide", "--steps", "40", "--response", "freeze"]).output().unwrap();
+    let cont = bin()
+        .args(["run", dump.to_str().unwrap(), "--steps", "20"])
+        .output()
+        .unwrap();
+    let full = bin()
+        .args(["run", "collide", "--steps", "40", "--response", "freeze"])
+        .output()
+        .unwrap();
     let checksum = |o: &std::process::Output| {
-        String::from_utf8_lossy(&o.stdout).lines().find(|l| l.starts_with("checksum")).map(str::to_string)
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .find(|l| l.starts_with("checksum"))
+            .map(str::to_string)
     };
-    assert!(cont.status.success(), "{}", String::from_utf8_lossy(&cont.stderr));
+    assert!(
+        cont.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cont.stderr)
+    );
     assert_eq!(checksum(&cont), checksum(&full));
     assert!(checksum(&full).is_some());
 }

@@ -9,9 +9,18 @@ use atoms_bench::kernels::KernelId;
 
 use crate::{gpu, gpu_lock};
 
-const DETECTORS: [KernelId; 3] = [KernelId::CollisionV1, KernelId::CollisionV2, KernelId::CollisionV3];
+const DETECTORS: [KernelId; 3] = [
+    KernelId::CollisionV1,
+    KernelId::CollisionV2,
+    KernelId::CollisionV3,
+];
 
-fn detect(pos: &[[f64; 3]], kernel: KernelId, wg: u32, checks: ShaderChecks) -> Option<Vec<(u32, u32)>> {
+fn detect(
+    pos: &[[f64; 3]],
+    kernel: KernelId,
+    wg: u32,
+    checks: ShaderChecks,
+) -> Option<Vec<(u32, u32)>> {
     let ctx = gpu()?;
     let _g = gpu_lock();
     let speed = vec![[0.0; 3]; pos.len()];
@@ -29,8 +38,19 @@ fn detect(pos: &[[f64; 3]], kernel: KernelId, wg: u32, checks: ShaderChecks) -> 
     };
     let mut state = GpuState::new(ctx, &soa, &desc).unwrap();
     let mut p = Pipelines::new();
-    dispatch_once(ctx, &mut p, &mut state, PipelineKey::new(kernel, wg, checks)).unwrap();
-    Some(state.read_pairs(ctx).unwrap().expect("pair list does not overflow"))
+    dispatch_once(
+        ctx,
+        &mut p,
+        &mut state,
+        PipelineKey::new(kernel, wg, checks),
+    )
+    .unwrap();
+    Some(
+        state
+            .read_pairs(ctx)
+            .unwrap()
+            .expect("pair list does not overflow"),
+    )
 }
 
 /// A line of atoms along x with chosen gaps: pairs closer than 0.4 collide.
@@ -52,7 +72,9 @@ fn hand_made_pairs_are_found_exactly_by_every_variant() {
     let expected = vec![(0, 1), (2, 3), (4, 5)];
     for k in DETECTORS {
         for wg in [1, 2, 4, 64] {
-            let Some(pairs) = detect(&pos, k, wg, ShaderChecks::Checked) else { return };
+            let Some(pairs) = detect(&pos, k, wg, ShaderChecks::Checked) else {
+                return;
+            };
             assert_eq!(pairs, expected, "{} wg {wg}", k.name());
         }
     }
@@ -62,9 +84,13 @@ fn hand_made_pairs_are_found_exactly_by_every_variant() {
 fn odd_n_middle_row_is_tested_once_by_v2() {
     // Five atoms all within 0.4 of each other: all 10 pairs, each exactly once.
     let pos: Vec<[f64; 3]> = (0..5).map(|i| [1.0 + 0.05 * i as f64, 1.0, 1.0]).collect();
-    let all: Vec<(u32, u32)> = (0..5u32).flat_map(|i| (i + 1..5).map(move |j| (i, j))).collect();
+    let all: Vec<(u32, u32)> = (0..5u32)
+        .flat_map(|i| (i + 1..5).map(move |j| (i, j)))
+        .collect();
     for k in DETECTORS {
-        let Some(pairs) = detect(&pos, k, 2, ShaderChecks::Checked) else { return };
+        let Some(pairs) = detect(&pos, k, 2, ShaderChecks::Checked) else {
+            return;
+        };
         assert_eq!(pairs, all, "{}", k.name());
     }
 }
@@ -84,7 +110,9 @@ fn pairs_across_tile_edges_are_found_by_v3() {
     for k in DETECTORS {
         for wg in [32, 64, 128] {
             for checks in [ShaderChecks::Checked, ShaderChecks::Unchecked] {
-                let Some(pairs) = detect(&pos, k, wg, checks) else { return };
+                let Some(pairs) = detect(&pos, k, wg, checks) else {
+                    return;
+                };
                 assert_eq!(pairs, twin.certain, "{} wg {wg} {checks}", k.name());
             }
         }
@@ -97,19 +125,32 @@ fn random_gases_match_the_twin_for_every_variant_and_size() {
         // A dense gas so that there are many pairs (the generator forbids overlap, so place atoms randomly here).
         let mut rng = atoms_bench::scene::SplitMix64::new(n as u64);
         let side = (n as f64 / 2.0).cbrt().max(1.0);
-        let pos: Vec<[f64; 3]> = (0..n).map(|_| [rng.next_f64() * side, rng.next_f64() * side, rng.next_f64() * side]).collect();
+        let pos: Vec<[f64; 3]> = (0..n)
+            .map(|_| {
+                [
+                    rng.next_f64() * side,
+                    rng.next_f64() * side,
+                    rng.next_f64() * side,
+                ]
+            })
+            .collect();
         let soa = SoaState::from_aos(&pos, &vec![[0.0; 3]; n]);
         let pos32 = soa.pos_aos();
         let twin = colliding_pairs(&pos32, 0.2f32 as f64, usize::MAX);
         for k in DETECTORS {
             for wg in [64, 256] {
-                let Some(pairs) = detect(&pos32, k, wg, ShaderChecks::Unchecked) else { return };
+                let Some(pairs) = detect(&pos32, k, wg, ShaderChecks::Unchecked) else {
+                    return;
+                };
                 let c = check_pairs(&pairs, &twin, usize::MAX);
                 assert!(c.ok(), "{} wg {wg} n {n}: {c:?}", k.name());
             }
         }
         if n >= 257 {
-            assert!(!twin.certain.is_empty(), "the test gas at n = {n} must have collisions");
+            assert!(
+                !twin.certain.is_empty(),
+                "the test gas at n = {n} must have collisions"
+            );
         }
     }
 }

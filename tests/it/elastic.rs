@@ -11,7 +11,10 @@ use crate::{gpu, gpu_lock};
 fn scene_of(atoms: &[[f64; 6]], response: Response) -> Scene {
     let mut text = format!("{}\n0 20 0 20 0 20\n1\n", atoms.len());
     for a in atoms {
-        text.push_str(&format!("{} {} {} {} {} {}\n", a[0], a[1], a[2], a[3], a[4], a[5]));
+        text.push_str(&format!(
+            "{} {} {} {} {} {}\n",
+            a[0], a[1], a[2], a[3], a[4], a[5]
+        ));
     }
     let mut s = scene::parse_conf(&text, "test.conf", 1).unwrap();
     let mut p = s.physics;
@@ -39,8 +42,17 @@ fn head_on_pair_exchanges_speeds_exactly_with_both_methods_and_schemes() {
     for response in [Response::ElasticRotation, Response::ElasticProjection] {
         for scheme in [ContactScheme::Sequential, ContactScheme::Jacobi] {
             // 0.35 apart: colliding, approaching.
-            let s = scene_of(&[[5.0, 5.0, 5.0, 0.0625, 0.0, 0.0], [5.35, 5.0, 5.0, 0.0, 0.0, 0.0]], response);
-            let opts = SimOptions { contact_scheme: scheme, ..SimOptions::default() };
+            let s = scene_of(
+                &[
+                    [5.0, 5.0, 5.0, 0.0625, 0.0, 0.0],
+                    [5.35, 5.0, 5.0, 0.0, 0.0, 0.0],
+                ],
+                response,
+            );
+            let opts = SimOptions {
+                contact_scheme: scheme,
+                ..SimOptions::default()
+            };
             let Some(out) = run(&s, opts, 1) else { return };
             assert_eq!(out.speed_of(0), [0.0, 0.0, 0.0], "{response} {scheme:?}");
             assert_eq!(out.speed_of(1), [0.0625, 0.0, 0.0], "{response} {scheme:?}");
@@ -50,8 +62,16 @@ fn head_on_pair_exchanges_speeds_exactly_with_both_methods_and_schemes() {
 
 #[test]
 fn overlapping_pair_that_recedes_does_not_respond() {
-    let s = scene_of(&[[5.0, 5.0, 5.0, -0.01, 0.0, 0.0], [5.3, 5.0, 5.0, 0.01, 0.0, 0.0]], Response::ElasticRotation);
-    let Some(out) = run(&s, SimOptions::default(), 1) else { return };
+    let s = scene_of(
+        &[
+            [5.0, 5.0, 5.0, -0.01, 0.0, 0.0],
+            [5.3, 5.0, 5.0, 0.01, 0.0, 0.0],
+        ],
+        Response::ElasticRotation,
+    );
+    let Some(out) = run(&s, SimOptions::default(), 1) else {
+        return;
+    };
     assert_eq!(out.speed_of(0), [-0.01f64 as f32, 0.0, 0.0]);
     assert_eq!(out.speed_of(1), [0.01f64 as f32, 0.0, 0.0]);
 }
@@ -61,20 +81,50 @@ fn overlapping_pair_that_recedes_does_not_respond() {
 #[test]
 fn approach_test_prevents_sticking() {
     // Deep overlap, slow approach: one exchange reverses the relative speed.
-    let s = scene_of(&[[5.0, 5.0, 5.0, 0.005, 0.0, 0.0], [5.1, 5.0, 5.0, -0.005, 0.0, 0.0]], Response::ElasticProjection);
+    let s = scene_of(
+        &[
+            [5.0, 5.0, 5.0, 0.005, 0.0, 0.0],
+            [5.1, 5.0, 5.0, -0.005, 0.0, 0.0],
+        ],
+        Response::ElasticProjection,
+    );
     let dist = |o: &SoaState| (o.pos_of(1)[0] - o.pos_of(0)[0]) as f64;
-    let Some(with) = run(&s, SimOptions::default(), 60) else { return };
-    let without = run(&s, SimOptions { approach_test: false, ..SimOptions::default() }, 60).unwrap();
-    assert!(dist(&with) > 0.4, "with the approach test the pair separates: distance {}", dist(&with));
-    assert!(dist(&without) < 0.4, "without it the pair stays overlapping: distance {}", dist(&without));
+    let Some(with) = run(&s, SimOptions::default(), 60) else {
+        return;
+    };
+    let without = run(
+        &s,
+        SimOptions {
+            approach_test: false,
+            ..SimOptions::default()
+        },
+        60,
+    )
+    .unwrap();
+    assert!(
+        dist(&with) > 0.4,
+        "with the approach test the pair separates: distance {}",
+        dist(&with)
+    );
+    assert!(
+        dist(&without) < 0.4,
+        "without it the pair stays overlapping: distance {}",
+        dist(&without)
+    );
 }
 
 #[test]
 fn bounce_leaves_a_moving_at_minus_0_05_and_b_at_rest() {
     let s = scene::load("bounce", 1).unwrap();
     // Contact at step 33; A reaches the far wall only at step ~83.
-    let Some(out) = run(&s, SimOptions::default(), 60) else { return };
-    assert_eq!(out.speed_of(0), [(-0.05f64) as f32, 0.0, 0.0], "A after the impact");
+    let Some(out) = run(&s, SimOptions::default(), 60) else {
+        return;
+    };
+    assert_eq!(
+        out.speed_of(0),
+        [(-0.05f64) as f32, 0.0, 0.0],
+        "A after the impact"
+    );
     assert_eq!(out.speed_of(1), [0.0, 0.0, 0.0], "B after the impact");
 }
 
@@ -93,12 +143,23 @@ fn collide_conserves_momentum_and_energy_to_1e_6() {
         // The impact happens near step 36; atoms reach no wall before step 60.
         let out = run(&sc, SimOptions::default(), 60).unwrap();
         let (e1, p1) = energy_momentum(&out);
-        assert!(((e1 - e0) / e0).abs() <= 1e-6, "{response}: energy {e0} -> {e1}");
-        let pnorm = (p0[0].powi(2) + p0[1].powi(2) + p0[2].powi(2)).sqrt().max(0.05);
+        assert!(
+            ((e1 - e0) / e0).abs() <= 1e-6,
+            "{response}: energy {e0} -> {e1}"
+        );
+        let pnorm = (p0[0].powi(2) + p0[1].powi(2) + p0[2].powi(2))
+            .sqrt()
+            .max(0.05);
         for c in 0..3 {
-            assert!(((p1[c] - p0[c]) / pnorm).abs() <= 1e-6, "{response}: momentum {p0:?} -> {p1:?}");
+            assert!(
+                ((p1[c] - p0[c]) / pnorm).abs() <= 1e-6,
+                "{response}: momentum {p0:?} -> {p1:?}"
+            );
         }
-        assert!(out.speed_of(0)[1] != 0.0, "{response}: the off-centre impact deflects A in y");
+        assert!(
+            out.speed_of(0)[1] != 0.0,
+            "{response}: the off-centre impact deflects A in y"
+        );
     }
 }
 
@@ -121,13 +182,22 @@ fn plan_chain_reaction_conserves_energy_and_momentum_changes_only_at_walls() {
         for k in &kernels {
             simulation.run_kernels(&[*k]).unwrap();
             let after = energy_momentum(&simulation.state.read_soa(ctx).unwrap()).1;
-            let dp = (0..3).map(|c| (after[c] - before[c]).abs()).fold(0.0, f64::max);
+            let dp = (0..3)
+                .map(|c| (after[c] - before[c]).abs())
+                .fold(0.0, f64::max);
             if *k == atoms_bench::kernels::KernelId::Border {
                 wall_dp = wall_dp.max(dp);
             } else {
                 max_response_dp = max_response_dp.max(dp);
             }
-            if k.family() == "collision" && simulation.state.read_flags(ctx).unwrap().iter().any(|&f| f > 0) {
+            if k.family() == "collision"
+                && simulation
+                    .state
+                    .read_flags(ctx)
+                    .unwrap()
+                    .iter()
+                    .any(|&f| f > 0)
+            {
                 contacts_seen = true;
             }
             before = after;
@@ -135,9 +205,15 @@ fn plan_chain_reaction_conserves_energy_and_momentum_changes_only_at_walls() {
         simulation.step += 1;
     }
     let (e1, _) = energy_momentum(&simulation.state.read_soa(ctx).unwrap());
-    assert!(contacts_seen, "the falling atom must hit the layers within 400 steps");
+    assert!(
+        contacts_seen,
+        "the falling atom must hit the layers within 400 steps"
+    );
     assert!(((e1 - e0) / e0).abs() <= 1e-5, "energy {e0} -> {e1}");
-    assert!(max_response_dp <= 1e-7, "collisions changed momentum by {max_response_dp:e}");
+    assert!(
+        max_response_dp <= 1e-7,
+        "collisions changed momentum by {max_response_dp:e}"
+    );
     println!("plan: largest momentum change by a wall pass {wall_dp:.3e}, by any other kernel {max_response_dp:.3e}");
 }
 
@@ -155,7 +231,9 @@ fn default_gas_conserves_energy_over_10k_steps() {
         s.set_physics(p);
         let (soa0, _) = sim::initial_states(&s, false);
         let e0 = energy_momentum(&soa0).0;
-        let Some(out) = run(&s, SimOptions::default(), 10_000) else { return };
+        let Some(out) = run(&s, SimOptions::default(), 10_000) else {
+            return;
+        };
         let e1 = energy_momentum(&out).0;
         let drift = (e1 - e0) / e0;
         println!("default, {response}: kinetic energy drift over 10^4 steps {drift:+.3e}");
@@ -173,19 +251,33 @@ fn elastic_response_is_deterministic_with_many_contacts() {
         s.set_physics(p);
         s
     };
-    let Some(a) = run(&s, SimOptions::default(), 30) else { return };
+    let Some(a) = run(&s, SimOptions::default(), 30) else {
+        return;
+    };
     let b = run(&s, SimOptions::default(), 30).unwrap();
-    assert_eq!(sim::summarize(&a, 0).checksum, sim::summarize(&b, 0).checksum);
+    assert_eq!(
+        sim::summarize(&a, 0).checksum,
+        sim::summarize(&b, 0).checksum
+    );
 }
 
 #[test]
 fn elastic_scenes_agree_with_the_twin_in_lockstep() {
-    for (spec, steps) in [("bounce", 80), ("collide", 80), ("plan", 300), ("default", 200)] {
+    for (spec, steps) in [
+        ("bounce", 80),
+        ("collide", 80),
+        ("plan", 300),
+        ("default", 200),
+    ] {
         let Some(ctx) = gpu() else { return };
         let _g = gpu_lock();
         let s = scene::load(spec, 3).unwrap();
         let mut simulation = Simulation::new(ctx, &s, SimOptions::default()).unwrap();
         let (_, c) = sim::run_checked(ctx, &mut simulation, &s, steps).unwrap();
-        assert!(c.lockstep_ok, "{spec}: lockstep deviation {:.3e} > {:.3e} at step {}", c.lockstep_max, c.lockstep_tolerance, c.lockstep_worst_step);
+        assert!(
+            c.lockstep_ok,
+            "{spec}: lockstep deviation {:.3e} > {:.3e} at step {}",
+            c.lockstep_max, c.lockstep_tolerance, c.lockstep_worst_step
+        );
     }
 }

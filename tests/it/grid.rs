@@ -177,7 +177,10 @@ fn v3_pairs(ctx: &GpuContext, state: &mut GpuState) -> (Vec<(u32, u32)>, Vec<u32
         ctx,
         &mut p,
         state,
-        PipelineKey { options: options::CONTACTS, ..PipelineKey::new(KernelId::CollisionV3, 64, ShaderChecks::Checked) },
+        PipelineKey {
+            options: options::CONTACTS,
+            ..PipelineKey::new(KernelId::CollisionV3, 64, ShaderChecks::Checked)
+        },
     )
     .unwrap();
     let out = (
@@ -549,7 +552,10 @@ fn elastic_rotation_on_grid_contacts_gives_the_speeds_of_collision_v3() {
             ctx,
             &mut p,
             st,
-            PipelineKey { options: options::CONTACTS, ..PipelineKey::new(KernelId::CollisionV3, 64, ShaderChecks::Checked) },
+            PipelineKey {
+                options: options::CONTACTS,
+                ..PipelineKey::new(KernelId::CollisionV3, 64, ShaderChecks::Checked)
+            },
         )
         .unwrap();
     });

@@ -16,7 +16,12 @@ use crate::{gpu, gpu_lock};
 /// Each force sums a few hundred terms of mixed sign; 1e-5 is about 100 f32 ulps.
 const REL_L2_SMALL_N: f64 = 1e-5;
 
-const FORCE_KERNELS: [KernelId; 4] = [KernelId::LjV1, KernelId::LjV1x2, KernelId::LjV2Native, KernelId::LjV2Cas];
+const FORCE_KERNELS: [KernelId; 4] = [
+    KernelId::LjV1,
+    KernelId::LjV1x2,
+    KernelId::LjV2Native,
+    KernelId::LjV2Cas,
+];
 
 fn with_lj(spec: &str, lj: LjParams) -> Scene {
     let mut s = scene::load(spec, 2).unwrap();
@@ -59,9 +64,15 @@ fn gpu_and_twin(s: &Scene, kernel: KernelId, wg: u32) -> Option<(Vec<[f64; 3]>, 
 fn assert_forces_agree(s: &Scene, what: &str) {
     for k in FORCE_KERNELS {
         for wg in [32, 64] {
-            let Some((g, t)) = gpu_and_twin(s, k, wg) else { continue };
+            let Some((g, t)) = gpu_and_twin(s, k, wg) else {
+                continue;
+            };
             let (rel, max) = force_errors(&g, &t);
-            assert!(rel <= REL_L2_SMALL_N, "{what}, {} wg {wg}: relative L2 error {rel:.3e} (largest {max:.3e})", k.name());
+            assert!(
+                rel <= REL_L2_SMALL_N,
+                "{what}, {} wg {wg}: relative L2 error {rel:.3e} (largest {max:.3e})",
+                k.name()
+            );
         }
     }
 }
@@ -69,15 +80,42 @@ fn assert_forces_agree(s: &Scene, what: &str) {
 #[test]
 fn all_pairs_forces_match_the_twin_in_open_space() {
     // 343 atoms (not a multiple of any tile size) on a jittered grid.
-    let s = with_lj("gas:n=343", LjParams { sigma: 0.42, epsilon: 1.0, cutoff: None, attraction_only: false, mass: 1.0 });
+    let s = with_lj(
+        "gas:n=343",
+        LjParams {
+            sigma: 0.42,
+            epsilon: 1.0,
+            cutoff: None,
+            attraction_only: false,
+            mass: 1.0,
+        },
+    );
     assert_forces_agree(&s, "gas, no cutoff");
 }
 
 #[test]
 fn forces_with_a_cutoff_and_attraction_only_match_the_twin() {
-    let s = with_lj("gas:n=300", LjParams { sigma: 0.42, epsilon: 1.0, cutoff: Some(1.5), attraction_only: false, mass: 1.0 });
+    let s = with_lj(
+        "gas:n=300",
+        LjParams {
+            sigma: 0.42,
+            epsilon: 1.0,
+            cutoff: Some(1.5),
+            attraction_only: false,
+            mass: 1.0,
+        },
+    );
     assert_forces_agree(&s, "gas, cutoff 1.5");
-    let s = with_lj("gas:n=300", LjParams { sigma: 0.42, epsilon: 1.0, cutoff: None, attraction_only: true, mass: 1.0 });
+    let s = with_lj(
+        "gas:n=300",
+        LjParams {
+            sigma: 0.42,
+            epsilon: 1.0,
+            cutoff: None,
+            attraction_only: true,
+            mass: 1.0,
+        },
+    );
     assert_forces_agree(&s, "gas, attraction only");
 }
 
@@ -107,13 +145,23 @@ fn gpu_energy_reduction_matches_the_host_sums() {
     let ke_host = sim::summarize(&soa, 0).kinetic_energy;
     let (_, epot) = forces(&soa.pos_aos(), &sim::lj_config(&s).unwrap(), usize::MAX);
     let pe_host: f64 = epot.iter().sum();
-    assert!(((ke - ke_host) / ke_host).abs() < 1e-6, "kinetic {ke} vs {ke_host}");
-    assert!(((pe - pe_host) / pe_host).abs() < 1e-5, "potential {pe} vs {pe_host}");
+    assert!(
+        ((ke - ke_host) / ke_host).abs() < 1e-6,
+        "kinetic {ke} vs {ke_host}"
+    );
+    assert!(
+        ((pe - pe_host) / pe_host).abs() < 1e-5,
+        "potential {pe} vs {pe_host}"
+    );
 }
 
 #[test]
 fn integrators_agree_with_the_twin_in_lockstep() {
-    for (kernel, integrator) in [(KernelId::LjV1, scene::Integrator::VelocityVerlet), (KernelId::LjV2Cas, scene::Integrator::VelocityVerlet), (KernelId::LjV1, scene::Integrator::Assignment)] {
+    for (kernel, integrator) in [
+        (KernelId::LjV1, scene::Integrator::VelocityVerlet),
+        (KernelId::LjV2Cas, scene::Integrator::VelocityVerlet),
+        (KernelId::LjV1, scene::Integrator::Assignment),
+    ] {
         let Some(ctx) = gpu() else { return };
         let _g = gpu_lock();
         let mut s = scene::load("lj-liquid:n=256", 1).unwrap();
@@ -129,10 +177,19 @@ fn integrators_agree_with_the_twin_in_lockstep() {
             p.dt = 1.0;
             s.set_physics(p);
         }
-        let opts = SimOptions { lj_kernel: kernel, ..SimOptions::default() };
+        let opts = SimOptions {
+            lj_kernel: kernel,
+            ..SimOptions::default()
+        };
         let mut simulation = Simulation::new(ctx, &s, opts).unwrap();
         let (_, c) = sim::run_checked(ctx, &mut simulation, &s, 20).unwrap();
-        assert!(c.lockstep_ok, "{} {integrator}: lockstep {:.3e} > {:.3e}", kernel.name(), c.lockstep_max, c.lockstep_tolerance);
+        assert!(
+            c.lockstep_ok,
+            "{} {integrator}: lockstep {:.3e} > {:.3e}",
+            kernel.name(),
+            c.lockstep_max,
+            c.lockstep_tolerance
+        );
     }
 }
 
@@ -155,5 +212,8 @@ fn velocity_verlet_conserves_energy_on_the_benchmark_liquid() {
     }
     println!("velocity Verlet, lj-liquid n=500, 400 steps: largest |dE/E| = {worst:.3e}");
     assert!(worst < 5e-3, "energy drift {worst:e}");
-    assert!(worst > 0.0, "the energy must be measured, not constant by construction");
+    assert!(
+        worst > 0.0,
+        "the energy must be measured, not constant by construction"
+    );
 }

@@ -7,12 +7,12 @@ mod collision;
 mod elastic;
 mod grid;
 mod lj;
-mod study_lj;
 mod per_atom;
 mod render;
 mod scene;
 mod shaders;
 mod study;
+mod study_lj;
 mod twins;
 
 use atoms_bench::gpu::{GpuContext, ALLOW_NO_GPU_ENV};
@@ -21,7 +21,10 @@ use atoms_bench::gpu::{GpuContext, ALLOW_NO_GPU_ENV};
 pub fn gpu() -> Option<&'static GpuContext> {
     use std::sync::OnceLock;
     static CTX: OnceLock<Result<GpuContext, String>> = OnceLock::new();
-    let ctx = CTX.get_or_init(|| GpuContext::new(std::env::var("ATOMS_BENCH_ADAPTER").ok().as_deref()).map_err(|e| e.to_string()));
+    let ctx = CTX.get_or_init(|| {
+        GpuContext::new(std::env::var("ATOMS_BENCH_ADAPTER").ok().as_deref())
+            .map_err(|e| e.to_string())
+    });
     match ctx {
         Ok(c) => Some(c),
         Err(e) => {

@@ -23,7 +23,13 @@ fn desc(with_mesh: bool) -> StateDesc {
 }
 
 /// Runs `kernel` once on the given atoms and returns the state after it.
-fn run(kernel: KernelId, pos: &[[f64; 3]], speed: &[[f64; 3]], with_mesh: bool, step: u32) -> Option<(SoaState, Vec<f32>, Vec<f32>)> {
+fn run(
+    kernel: KernelId,
+    pos: &[[f64; 3]],
+    speed: &[[f64; 3]],
+    with_mesh: bool,
+    step: u32,
+) -> Option<(SoaState, Vec<f32>, Vec<f32>)> {
     let ctx = gpu()?;
     let _g = gpu_lock();
     let soa = SoaState::from_aos(pos, speed);
@@ -31,22 +37,39 @@ fn run(kernel: KernelId, pos: &[[f64; 3]], speed: &[[f64; 3]], with_mesh: bool, 
     let vbo_before = state.read_vbo(ctx).unwrap();
     state.params.step = step;
     let mut p = Pipelines::new();
-    dispatch_once(ctx, &mut p, &mut state, PipelineKey::new(kernel, 64, ShaderChecks::Checked)).unwrap();
-    Some((state.read_soa(ctx).unwrap(), vbo_before, state.read_vbo(ctx).unwrap()))
+    dispatch_once(
+        ctx,
+        &mut p,
+        &mut state,
+        PipelineKey::new(kernel, 64, ShaderChecks::Checked),
+    )
+    .unwrap();
+    Some((
+        state.read_soa(ctx).unwrap(),
+        vbo_before,
+        state.read_vbo(ctx).unwrap(),
+    ))
 }
 
 #[test]
 fn update_position_adds_speed_exactly_and_keeps_padding_zero() {
     let pos = [[1.0, 2.0, 3.0], [0.5, 0.25, 0.125], [3.5, 1.5, 2.5]];
     let speed = [[0.5, -0.25, 0.125], [0.0, 0.0, 0.0], [-1.0, 2.0, -0.5]];
-    let Some((s, _, _)) = run(KernelId::UpdatePosition, &pos, &speed, false, 0) else { return };
-    assert_eq!(s.pos_of(0), [1.5, 1.75, 3.125]);
-    assert_eq!(s.pos_of(1), [0.5, 0.25, 0.125]);
-    assert_eq!(s.pos_of(2), [2.5, 3.5, 2.0]);
-    assert_eq!(s.speed_of(2), [-1.0, 2.0, -0.5], "speeds untouched");
-    let r = atoms_bench::gpu::round_n(3);
-    for c in 0..3 {
-        assert!(s.pos[c * r + 3..(c + 1) * r].iter().all(|&x| x == 0.0), "padding of block {c} stays zero");
+    for kernel in [KernelId::UpdatePosition, KernelId::UpdatePositionAtom] {
+        let Some((s, _, _)) = run(kernel, &pos, &speed, false, 0) else {
+            return;
+        };
+        assert_eq!(s.pos_of(0), [1.5, 1.75, 3.125]);
+        assert_eq!(s.pos_of(1), [0.5, 0.25, 0.125]);
+        assert_eq!(s.pos_of(2), [2.5, 3.5, 2.0]);
+        assert_eq!(s.speed_of(2), [-1.0, 2.0, -0.5], "speeds untouched");
+        let r = atoms_bench::gpu::round_n(3);
+        for c in 0..3 {
+            assert!(
+                s.pos[c * r + 3..(c + 1) * r].iter().all(|&x| x == 0.0),
+                "padding of block {c} stays zero"
+            );
+        }
     }
 }
 
@@ -54,10 +77,10 @@ fn update_position_adds_speed_exactly_and_keeps_padding_zero() {
 fn border_flips_only_atoms_near_a_wall_and_moving_toward_it() {
     // Box [0,4]^3, radius 0.25.
     let pos = [
-        [0.125, 2.0, 2.0], // near x-min, moving toward it: flips vx
-        [0.125, 2.0, 2.0], // near x-min, moving away: keeps
-        [2.0, 3.875, 2.0], // near y-max, moving toward it: flips vy
-        [2.0, 2.0, 2.0],   // in the middle: keeps
+        [0.125, 2.0, 2.0],     // near x-min, moving toward it: flips vx
+        [0.125, 2.0, 2.0],     // near x-min, moving away: keeps
+        [2.0, 3.875, 2.0],     // near y-max, moving toward it: flips vy
+        [2.0, 2.0, 2.0],       // in the middle: keeps
         [3.875, 0.125, 3.875], // near three walls, toward x-max and z-max, away from y-min
     ];
     let speed = [
@@ -67,7 +90,9 @@ fn border_flips_only_atoms_near_a_wall_and_moving_toward_it() {
         [-0.5, 0.5, -0.5],
         [0.5, 0.5, 0.25],
     ];
-    let Some((s, _, _)) = run(KernelId::Border, &pos, &speed, false, 0) else { return };
+    let Some((s, _, _)) = run(KernelId::Border, &pos, &speed, false, 0) else {
+        return;
+    };
     assert_eq!(s.speed_of(0), [0.5, 0.25, 0.0]);
     assert_eq!(s.speed_of(1), [0.5, 0.25, 0.0]);
     assert_eq!(s.speed_of(2), [0.0, -0.5, 0.125]);
@@ -80,7 +105,9 @@ fn border_flips_only_atoms_near_a_wall_and_moving_toward_it() {
 fn gravity_subtracts_g_from_vy_only() {
     let pos = [[1.0, 1.0, 1.0], [2.0, 2.0, 2.0]];
     let speed = [[0.5, 0.5, 0.5], [0.0, -1.0, 0.25]];
-    let Some((s, _, _)) = run(KernelId::Gravity, &pos, &speed, false, 0) else { return };
+    let Some((s, _, _)) = run(KernelId::Gravity, &pos, &speed, false, 0) else {
+        return;
+    };
     assert_eq!(s.speed_of(0), [0.5, 0.375, 0.5]);
     assert_eq!(s.speed_of(1), [0.0, -1.125, 0.25]);
 }
@@ -89,7 +116,9 @@ fn gravity_subtracts_g_from_vy_only() {
 fn move_vertices_moves_every_vertex_by_its_atoms_speed() {
     let pos = [[1.0, 1.0, 1.0], [3.0, 3.0, 3.0], [2.0, 1.0, 3.0]];
     let speed = [[0.5, 0.0, -0.25], [0.0, 0.125, 0.0], [-0.5, -0.5, 0.5]];
-    let Some((_, before, after)) = run(KernelId::MoveVertices, &pos, &speed, true, 0) else { return };
+    let Some((_, before, after)) = run(KernelId::MoveVertices, &pos, &speed, true, 0) else {
+        return;
+    };
     let vpa = atoms_bench::mesh::VERTICES_PER_ATOM;
     assert_eq!(after.len(), 3 * vpa * 3);
     for (k, (b, a)) in before.iter().zip(&after).enumerate() {
@@ -105,14 +134,28 @@ fn eating_moves_even_atoms_hemispheres_apart_and_flips_after_the_period() {
     let speed = [[0.0; 3]; 3];
     let vpa = atoms_bench::mesh::VERTICES_PER_ATOM;
     for (step, direction) in [(0u32, 1.0f32), (8, 1.0), (9, -1.0), (17, -1.0), (18, 1.0)] {
-        let Some((_, before, after)) = run(KernelId::Eating, &pos, &speed, true, step) else { return };
+        let Some((_, before, after)) = run(KernelId::Eating, &pos, &speed, true, step) else {
+            return;
+        };
         for v in 0..3 * vpa {
             let atom = v / vpa;
             let h = atoms_bench::mesh::hemisphere(v % vpa) as f32;
-            let dy = if atom % 2 == 0 { h * direction * 0.0625 } else { 0.0 };
+            let dy = if atom % 2 == 0 {
+                h * direction * 0.0625
+            } else {
+                0.0
+            };
             assert_eq!(after[3 * v], before[3 * v], "x of vertex {v} unchanged");
-            assert_eq!(after[3 * v + 1], before[3 * v + 1] + dy, "y of vertex {v} at step {step}");
-            assert_eq!(after[3 * v + 2], before[3 * v + 2], "z of vertex {v} unchanged");
+            assert_eq!(
+                after[3 * v + 1],
+                before[3 * v + 1] + dy,
+                "y of vertex {v} at step {step}"
+            );
+            assert_eq!(
+                after[3 * v + 2],
+                before[3 * v + 2],
+                "z of vertex {v} unchanged"
+            );
         }
     }
 }
@@ -131,11 +174,16 @@ fn freeze_stops_exactly_the_flagged_atoms_and_clears_flags() {
     dispatch_once(ctx, &mut p, &mut state, key(KernelId::CollisionV1)).unwrap();
     assert_eq!(state.read_flags(ctx).unwrap(), vec![1, 0, 1]);
     let mut enc = ctx.device.create_command_encoder(&Default::default());
-    p.encode(ctx, &mut enc, &state, key(KernelId::Freeze), None).unwrap();
+    p.encode(ctx, &mut enc, &state, key(KernelId::Freeze), None)
+        .unwrap();
     ctx.queue.submit([enc.finish()]);
     let s = state.read_soa(ctx).unwrap();
     assert_eq!(s.speed_of(0), [0.0; 3]);
     assert_eq!(s.speed_of(1), [0.25; 3]);
     assert_eq!(s.speed_of(2), [0.0; 3]);
-    assert_eq!(state.read_flags(ctx).unwrap(), vec![0, 0, 0], "flags cleared for the next step");
+    assert_eq!(
+        state.read_flags(ctx).unwrap(),
+        vec![0, 0, 0],
+        "flags cleared for the next step"
+    );
 }

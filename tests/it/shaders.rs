@@ -7,18 +7,26 @@ use wgpu::naga;
 
 fn parse(kernel: KernelId) -> naga::Module {
     let src = kernel.shader().source();
-    naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}: {}", kernel.name(), e.emit_to_string(&src)))
+    naga::front::wgsl::parse_str(&src)
+        .unwrap_or_else(|e| panic!("{}: {}", kernel.name(), e.emit_to_string(&src)))
 }
 
 #[test]
 fn every_kernel_shader_parses_and_validates() {
     for kernel in KernelId::ALL {
         let module = parse(kernel);
-        let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
+        let mut validator = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        );
         validator
             .validate(&module)
             .unwrap_or_else(|e| panic!("{} does not validate: {:?}", kernel.name(), e));
-        assert!(module.entry_points.iter().any(|e| e.name == "main"), "{} has no main", kernel.name());
+        assert!(
+            module.entry_points.iter().any(|e| e.name == "main"),
+            "{} has no main",
+            kernel.name()
+        );
     }
 }
 
@@ -32,26 +40,56 @@ fn params_struct_layout_matches_wgsl() {
         .expect("struct Params in common.wgsl");
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
-    let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("Params is not a struct") };
-    assert_eq!(*span as usize, std::mem::size_of::<GpuParams>(), "size of Params");
-    assert_eq!(layouter[handle].size as usize, std::mem::size_of::<GpuParams>());
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("Params is not a struct")
+    };
+    assert_eq!(
+        *span as usize,
+        std::mem::size_of::<GpuParams>(),
+        "size of Params"
+    );
+    assert_eq!(
+        layouter[handle].size as usize,
+        std::mem::size_of::<GpuParams>()
+    );
     let host: &[(&str, usize)] = &[
         ("n_atoms", std::mem::offset_of!(GpuParams, n_atoms)),
         ("round_n", std::mem::offset_of!(GpuParams, round_n)),
-        ("vertices_per_atom", std::mem::offset_of!(GpuParams, vertices_per_atom)),
+        (
+            "vertices_per_atom",
+            std::mem::offset_of!(GpuParams, vertices_per_atom),
+        ),
         ("step", std::mem::offset_of!(GpuParams, step)),
         ("min_ext", std::mem::offset_of!(GpuParams, min_ext)),
         ("max_ext", std::mem::offset_of!(GpuParams, max_ext)),
         ("radius", std::mem::offset_of!(GpuParams, radius)),
         ("gravity", std::mem::offset_of!(GpuParams, gravity)),
-        ("pair_capacity", std::mem::offset_of!(GpuParams, pair_capacity)),
+        (
+            "pair_capacity",
+            std::mem::offset_of!(GpuParams, pair_capacity),
+        ),
         ("half_rows", std::mem::offset_of!(GpuParams, half_rows)),
         ("n_tiles", std::mem::offset_of!(GpuParams, n_tiles)),
-        ("eating_amplitude", std::mem::offset_of!(GpuParams, eating_amplitude)),
-        ("eating_period", std::mem::offset_of!(GpuParams, eating_period)),
-        ("contact_capacity", std::mem::offset_of!(GpuParams, contact_capacity)),
-        ("approach_test", std::mem::offset_of!(GpuParams, approach_test)),
-        ("contact_scheme", std::mem::offset_of!(GpuParams, contact_scheme)),
+        (
+            "eating_amplitude",
+            std::mem::offset_of!(GpuParams, eating_amplitude),
+        ),
+        (
+            "eating_period",
+            std::mem::offset_of!(GpuParams, eating_period),
+        ),
+        (
+            "contact_capacity",
+            std::mem::offset_of!(GpuParams, contact_capacity),
+        ),
+        (
+            "approach_test",
+            std::mem::offset_of!(GpuParams, approach_test),
+        ),
+        (
+            "contact_scheme",
+            std::mem::offset_of!(GpuParams, contact_scheme),
+        ),
         ("pad1", std::mem::offset_of!(GpuParams, pad1)),
         ("pad2", std::mem::offset_of!(GpuParams, pad2)),
         ("lj_sigma2", std::mem::offset_of!(GpuParams, lj_sigma2)),
@@ -75,7 +113,11 @@ fn params_struct_layout_matches_wgsl() {
 fn every_import_is_a_known_module() {
     for kernel in KernelId::ALL {
         for import in kernel.shader().imports {
-            assert!(MODULES.iter().any(|(n, _)| n == import), "{} imports {import}", kernel.name());
+            assert!(
+                MODULES.iter().any(|(n, _)| n == import),
+                "{} imports {import}",
+                kernel.name()
+            );
         }
     }
 }

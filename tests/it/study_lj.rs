@@ -26,10 +26,18 @@ fn energy_error_grows_with_dt_and_large_steps_blow_up() {
     let doc = study_lj::lj_stability(ctx, 256, 0.2, &[0.002, 0.01, 0.05], 1).unwrap();
     let vv = points(&doc, "energy error, velocity Verlet");
     assert!(vv.len() >= 2, "{vv:?}");
-    assert!(vv[0][1] < vv[1][1], "error at dt 0.002 ({}) below error at 0.01 ({})", vv[0][1], vv[1][1]);
+    assert!(
+        vv[0][1] < vv[1][1],
+        "error at dt 0.002 ({}) below error at 0.01 ({})",
+        vv[0][1],
+        vv[1][1]
+    );
     let notes = doc["notes"].to_string();
     println!("{notes}");
-    assert!(notes.contains("unstable") || vv.len() == 3, "dt = 0.05 is either recorded or reported unstable");
+    assert!(
+        notes.contains("unstable") || vv.len() == 3,
+        "dt = 0.05 is either recorded or reported unstable"
+    );
 }
 
 #[test]
@@ -42,6 +50,12 @@ fn attraction_only_needs_the_collisions() {
     println!("{}", doc["notes"]);
     let last_with = with.last().unwrap()[1];
     let min_without = without.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
-    assert!(last_with > 0.25, "with collisions atoms stay near contact: {last_with}");
-    assert!(min_without < last_with, "without collisions atoms come closer ({min_without} vs {last_with})");
+    assert!(
+        last_with > 0.25,
+        "with collisions atoms stay near contact: {last_with}"
+    );
+    assert!(
+        min_without < last_with,
+        "without collisions atoms come closer ({min_without} vs {last_with})"
+    );
 }

@@ -6,7 +6,12 @@ use atoms_bench::sim::{self, SimOptions, Simulation};
 use crate::{gpu, gpu_lock};
 
 /// Runs `spec` for `steps` steps in lockstep with the twin and returns the check.
-fn check_scene(spec: &str, response: Option<Response>, gravity: Option<f64>, steps: u32) -> Option<sim::TwinCheck> {
+fn check_scene(
+    spec: &str,
+    response: Option<Response>,
+    gravity: Option<f64>,
+    steps: u32,
+) -> Option<sim::TwinCheck> {
     let ctx = gpu()?;
     let _g = gpu_lock();
     let mut s = scene::load(spec, 7).unwrap();
@@ -25,9 +30,19 @@ fn check_scene(spec: &str, response: Option<Response>, gravity: Option<f64>, ste
 
 /// Named tolerance: see `sim::lockstep_tolerance` (8 f32 ulps of the largest coordinate per step).
 fn assert_agrees(spec: &str, response: Option<Response>, gravity: Option<f64>, steps: u32) {
-    let Some(c) = check_scene(spec, response, gravity, steps) else { return };
-    assert!(c.lockstep_ok, "{spec}: lockstep deviation {:.3e} > {:.3e} at step {}", c.lockstep_max, c.lockstep_tolerance, c.lockstep_worst_step);
-    assert_eq!(c.free_agrees_until, steps, "{spec}: free run left the tolerance at step {}", c.free_agrees_until);
+    let Some(c) = check_scene(spec, response, gravity, steps) else {
+        return;
+    };
+    assert!(
+        c.lockstep_ok,
+        "{spec}: lockstep deviation {:.3e} > {:.3e} at step {}",
+        c.lockstep_max, c.lockstep_tolerance, c.lockstep_worst_step
+    );
+    assert_eq!(
+        c.free_agrees_until, steps,
+        "{spec}: free run left the tolerance at step {}",
+        c.free_agrees_until
+    );
 }
 
 #[test]
@@ -36,7 +51,9 @@ fn bounce_without_response_agrees_with_twin() {
     // (x - min_ext = radius), at step 90: a knife edge where f32 and f64 may flip on different
     // steps. The free run is asserted up to step 85; lockstep holds past it.
     assert_agrees("bounce", Some(Response::None), None, 85);
-    let Some(c) = check_scene("bounce", Some(Response::None), None, 150) else { return };
+    let Some(c) = check_scene("bounce", Some(Response::None), None, 150) else {
+        return;
+    };
     assert!(c.lockstep_ok, "lockstep through the knife edge: {c:?}");
 }
 
