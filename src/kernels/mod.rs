@@ -407,17 +407,18 @@ pub fn parse_kernel_list(list: &str) -> Result<Vec<KernelId>, String> {
             .map(|rest| rest.split('-').next().unwrap_or(""));
         let is_bare_version =
             version.is_some_and(|v| !v.is_empty() && v.chars().all(|c| c.is_ascii_digit()));
-        let full =
-            if is_bare_version {
-                match &family {
-                    Some(f) => format!("{f}-{item}"),
-                    None => return Err(format!(
+        let full = if is_bare_version {
+            match &family {
+                Some(f) => format!("{f}-{item}"),
+                None => {
+                    return Err(format!(
                         "{item:?} in {list:?} has no family before it; write e.g. collision-{item}"
-                    )),
+                    ))
                 }
-            } else {
-                item.to_string()
-            };
+            }
+        } else {
+            item.to_string()
+        };
         let id = KernelId::from_name(&full).ok_or_else(|| {
             format!(
                 "unknown kernel {full:?}; known kernels: {}",
