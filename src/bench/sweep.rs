@@ -413,7 +413,7 @@ fn run_point_inner(
     };
     let mut key = PipelineKey::new(spec.kernel, spec.workgroup, spec.checks);
     let mut state = if spec.kernel.family() == "calibration" {
-        calibration_state(ctx, spec.kernel, pipelines, key)?
+        calibration_state(ctx, pipelines, key)?
     } else {
         let mut sc =
             scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
@@ -611,7 +611,6 @@ fn run_point_inner(
 /// ceiling: a few thousand threads cannot fill a large GPU.
 fn calibration_state(
     ctx: &GpuContext,
-    kernel: KernelId,
     pipelines: &mut Pipelines,
     key: PipelineKey,
 ) -> Result<GpuState, PointError> {
@@ -633,7 +632,6 @@ fn calibration_state(
         })?;
         let median_s = m.samples.summary().map(|s| s.median * 1e-9).unwrap_or(0.0);
         if median_s >= 1e-3 || threads >= max_threads {
-            let _ = kernel;
             return Ok(state);
         }
         threads = (threads * 2).min(max_threads);

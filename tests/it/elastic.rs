@@ -131,7 +131,9 @@ fn bounce_leaves_a_moving_at_minus_0_05_and_b_at_rest() {
 #[test]
 fn collide_conserves_momentum_and_energy_to_1e_6() {
     let s = scene::load("collide", 1).unwrap();
-    let Some(ctx) = gpu() else { return };
+    if gpu().is_none() {
+        return;
+    }
     let (soa0, _) = sim::initial_states(&s, false);
     let (e0, p0) = energy_momentum(&soa0);
     for response in [Response::ElasticRotation, Response::ElasticProjection] {
@@ -139,7 +141,6 @@ fn collide_conserves_momentum_and_energy_to_1e_6() {
         let mut p = sc.physics;
         p.response = response;
         sc.set_physics(p);
-        let _ = ctx;
         // The impact happens near step 36; atoms reach no wall before step 60.
         let out = run(&sc, SimOptions::default(), 60).unwrap();
         let (e1, p1) = energy_momentum(&out);
