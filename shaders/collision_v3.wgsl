@@ -7,21 +7,6 @@
 
 var<workgroup> tile: array<vec4<f32>, WG>;
 
-// Maps a linear index over the lower triangle (a >= b) to (a, b). f32 sqrt gives a first
-// guess that the two loops correct exactly.
-fn triangle_coords(w: u32) -> vec2<u32> {
-    var a = u32((sqrt(8.0 * f32(w) + 1.0) - 1.0) * 0.5);
-    loop {
-        if (a * (a + 1u) / 2u <= w) { break; }
-        a = a - 1u;
-    }
-    loop {
-        if ((a + 1u) * (a + 2u) / 2u > w) { break; }
-        a = a + 1u;
-    }
-    return vec2<u32>(a, w - a * (a + 1u) / 2u);
-}
-
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
         @builtin(local_invocation_index) local: u32) {

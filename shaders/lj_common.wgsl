@@ -44,3 +44,17 @@ fn lj_pair(r2: f32) -> vec2<f32> {
     }
     return vec2<f32>(f, e);
 }
+
+// The force factor times the separation (xyz) and the pair energy / (4 eps) (w) on atom i
+// from j; w of each position is 1 for a real atom and 0 for tile padding. With periodic
+// boundaries padding is masked by select, not by a product: a folded sentinel can land at
+// distance 0, where the pair terms are inf.
+fn pair_force(pi: vec4<f32>, pj: vec4<f32>) -> vec4<f32> {
+    let d = minimum_image(pi.xyz - pj.xyz);
+    var fe = lj_pair(dot(d, d));
+    if (PERIODIC) {
+        fe = select(vec2<f32>(0.0), fe, pi.w * pj.w > 0.0);
+    }
+    return vec4<f32>(fe.x * d, fe.y);
+}
+

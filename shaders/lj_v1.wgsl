@@ -9,17 +9,6 @@
 
 var<workgroup> tile: array<vec4<f32>, WG>;
 
-fn accumulate(pi: vec3<f32>, pj: vec4<f32>, acc: ptr<function, vec4<f32>>) {
-    let d = minimum_image(pi - pj.xyz);
-    let r2 = dot(d, d);
-    var fe = lj_pair(r2);
-    if (PERIODIC) {
-        // select, not a product: a folded sentinel can land at distance 0, where fe is inf.
-        fe = select(vec2<f32>(0.0), fe, pj.w > 0.0);
-    }
-    (*acc) = (*acc) + vec4<f32>(fe.x * d, fe.y);
-}
-
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
         @builtin(local_invocation_index) local: u32) {
@@ -44,12 +33,12 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
         if (t == ti) {
             for (var k = 0u; k < WG; k++) {
                 if (k != local) {
-                    accumulate(pi, tile[k], &acc);
+                    acc += pair_force(vec4<f32>(pi, 1.0), tile[k]);
                 }
             }
         } else {
             for (var k = 0u; k < WG; k++) {
-                accumulate(pi, tile[k], &acc);
+                acc += pair_force(vec4<f32>(pi, 1.0), tile[k]);
             }
         }
     }

@@ -5,15 +5,6 @@
 
 var<workgroup> tile: array<vec4<f32>, WG>;
 
-fn accumulate2(pi: vec3<f32>, pj: vec4<f32>, acc: ptr<function, vec4<f32>>) {
-    let d = minimum_image(pi - pj.xyz);
-    var fe = lj_pair(dot(d, d));
-    if (PERIODIC) {
-        fe = select(vec2<f32>(0.0), fe, pj.w > 0.0);
-    }
-    (*acc) = (*acc) + vec4<f32>(fe.x * d, fe.y);
-}
-
 fn store_result(i: u32, acc: vec4<f32>) {
     let r = params.round_n;
     let f = params.lj_eps24 * acc.xyz;
@@ -59,17 +50,17 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
             for (var k = 0u; k < WG; k++) {
                 let pj = tile[k];
                 if (!(t == own0 && k == local)) {
-                    accumulate2(p0, pj, &acc0);
+                    acc0 += pair_force(vec4<f32>(p0, 1.0), pj);
                 }
                 if (!(t == own1 && k == local)) {
-                    accumulate2(p1, pj, &acc1);
+                    acc1 += pair_force(vec4<f32>(p1, 1.0), pj);
                 }
             }
         } else {
             for (var k = 0u; k < WG; k++) {
                 let pj = tile[k];
-                accumulate2(p0, pj, &acc0);
-                accumulate2(p1, pj, &acc1);
+                acc0 += pair_force(vec4<f32>(p0, 1.0), pj);
+                acc1 += pair_force(vec4<f32>(p1, 1.0), pj);
             }
         }
     }

@@ -24,29 +24,6 @@ fn shared_add(index: u32, value: f32) {
     }
 }
 
-fn triangle_coords(w: u32) -> vec2<u32> {
-    var a = u32((sqrt(8.0 * f32(w) + 1.0) - 1.0) * 0.5);
-    loop {
-        if (a * (a + 1u) / 2u <= w) { break; }
-        a = a - 1u;
-    }
-    loop {
-        if ((a + 1u) * (a + 2u) / 2u > w) { break; }
-        a = a + 1u;
-    }
-    return vec2<u32>(a, w - a * (a + 1u) / 2u);
-}
-
-fn pair_force(pi: vec4<f32>, pj: vec4<f32>) -> vec4<f32> {
-    let d = minimum_image(pi.xyz - pj.xyz);
-    var fe = lj_pair(dot(d, d));
-    if (PERIODIC) {
-        // select, not a product: a folded sentinel can land at distance 0, where fe is inf.
-        fe = select(vec2<f32>(0.0), fe, pi.w * pj.w > 0.0);
-    }
-    return vec4<f32>(fe.x * d, fe.y);
-}
-
 fn add_to_slot(m: u32, f: vec4<f32>) {
     shared_add(4u * m, -f.x);
     shared_add(4u * m + 1u, -f.y);

@@ -204,7 +204,7 @@ impl KernelId {
             KernelId::Freeze => shader!("freeze", ["common"]),
             KernelId::CollisionV1 => shader!("collision_v1", ["common", "pair_test"]),
             KernelId::CollisionV2 => shader!("collision_v2", ["common", "pair_test"]),
-            KernelId::CollisionV3 => shader!("collision_v3", ["common", "pair_test"]),
+            KernelId::CollisionV3 => shader!("collision_v3", ["common", "pair_test", "tiles"]),
             // The grid kernels are several passes (src/grid/); this is their search kernel.
             KernelId::CollisionGrid => {
                 shader!("grid_collision", ["common", "pair_test", "grid_common"])
@@ -224,9 +224,9 @@ impl KernelId {
             KernelId::LjV1 => shader!("lj_v1", ["common", "lj_common", "lj_force_plain"]),
             KernelId::LjV1x2 => shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain"]),
             KernelId::LjV2Native => {
-                shader!("lj_v2_native", ["common", "lj_common", "lj_v2_common"])
+                shader!("lj_v2_native", ["common", "lj_common", "tiles", "lj_v2_common"])
             }
-            KernelId::LjV2Cas => shader!("lj_v2_cas", ["common", "lj_common", "lj_v2_common"]),
+            KernelId::LjV2Cas => shader!("lj_v2_cas", ["common", "lj_common", "tiles", "lj_v2_common"]),
             KernelId::LjKick => shader!("lj_kick", ["common", "lj_force_plain"]),
             KernelId::Drift => shader!("drift", ["common"]),
             KernelId::EnergyReduce => shader!("energy_reduce", ["common"]),

@@ -6,6 +6,7 @@
 pub const MODULES: &[(&str, &str)] = &[
     ("common", include_str!("../../shaders/common.wgsl")),
     ("pair_test", include_str!("../../shaders/pair_test.wgsl")),
+    ("tiles", include_str!("../../shaders/tiles.wgsl")),
     ("contacts", include_str!("../../shaders/contacts.wgsl")),
     (
         "elastic_common",
