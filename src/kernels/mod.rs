@@ -224,9 +224,15 @@ impl KernelId {
             KernelId::LjV1 => shader!("lj_v1", ["common", "lj_common", "lj_force_plain"]),
             KernelId::LjV1x2 => shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain"]),
             KernelId::LjV2Native => {
-                shader!("lj_v2_native", ["common", "lj_common", "tiles", "lj_v2_common"])
+                shader!(
+                    "lj_v2_native",
+                    ["common", "lj_common", "tiles", "lj_v2_common"]
+                )
             }
-            KernelId::LjV2Cas => shader!("lj_v2_cas", ["common", "lj_common", "tiles", "lj_v2_common"]),
+            KernelId::LjV2Cas => shader!(
+                "lj_v2_cas",
+                ["common", "lj_common", "tiles", "lj_v2_common"]
+            ),
             KernelId::LjKick => shader!("lj_kick", ["common", "lj_force_plain"]),
             KernelId::Drift => shader!("drift", ["common"]),
             KernelId::EnergyReduce => shader!("energy_reduce", ["common"]),
