@@ -216,24 +216,11 @@ pub fn compile(
     if kernel == GridKernel::Lj {
         label.push_str(&format!(":opt{options}"));
     }
-    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let desc = wgpu::ShaderModuleDescriptor {
-        label: Some(&label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    };
-    let module = match checks {
-        ShaderChecks::Checked => ctx.device.create_shader_module(desc),
-        // SAFETY: the grid kernels index only within bounds established by construction: cell
-        // coordinates are clamped or wrapped into the grid, the counting sort gives every atom
-        // one slot below N (cell_start is the exclusive scan of the counts it was binned with,
-        // in the same call), and scan indices are tested against the level's length. The
-        // integration tests (tests/it/grid.rs) run them unchecked at odd sizes, tiny grids and
-        // atoms outside the box.
-        ShaderChecks::Unchecked => unsafe {
-            ctx.device
-                .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
-        },
-    };
+    // The grid kernels index only within bounds established by construction: cell
+    // coordinates are clamped or wrapped into the grid, the counting sort gives every atom one
+    // slot below N (cell_start is the exclusive scan of the counts it was binned with, in the
+    // same call), and scan indices are tested against the level's length. tests/it/grid.rs
+    // runs them unchecked at odd sizes, tiny grids and atoms outside the box.
     let mut constants = vec![("WG", wg as f64)];
     if kernel == GridKernel::Lj {
         constants.push(("USE_CUTOFF", 1.0));
@@ -241,26 +228,7 @@ pub fn compile(
     for &(name, bit) in kernel.overrides() {
         constants.push((name, if options & bit != 0 { 1.0 } else { 0.0 }));
     }
-    let pipeline = ctx
-        .device
-        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(&label),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &constants,
-                zero_initialize_workgroup_memory: false,
-            },
-            cache: None,
-        });
-    if let Some(err) = pollster::block_on(scope.pop()) {
-        return Err(GpuError::Validation {
-            context: label,
-            message: err.to_string(),
-        });
-    }
-    Ok(pipeline)
+    crate::kernels::pipelines::build_pipeline(ctx, label, source, checks, &constants)
 }
 
 /// Records one dispatch of `groups` workgroups (folded into 2-D past the per-dimension limit)

@@ -267,21 +267,6 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
         key.workgroup,
         key.checks
     );
-    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let desc = wgpu::ShaderModuleDescriptor {
-        label: Some(&label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    };
-    let module = match key.checks {
-        ShaderChecks::Checked => ctx.device.create_shader_module(desc),
-        // SAFETY: only kernels with `allows_unchecked` reach here; their indexing is bounded
-        // by construction (loops stop at N, tiles pad with sentinels) and covered by the
-        // contract tests at odd sizes and tile edges.
-        ShaderChecks::Unchecked => unsafe {
-            ctx.device
-                .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
-        },
-    };
     if kernel == KernelId::LjV2Native && !ctx.caps.f32_atomics {
         return Err(GpuError::Limit {
             what: format!("kernel {}", kernel.name()),
@@ -303,6 +288,37 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
     for &(name, bit) in kernel.overrides() {
         constants.push((name, if key.options & bit != 0 { 1.0 } else { 0.0 }));
     }
+    build_pipeline(ctx, label, source, key.checks, &constants)
+}
+
+/// Creates a compute pipeline (entry point `main`, automatic layout) from WGSL source, with
+/// the given override constants, inside a validation error scope so that a WGSL or validation
+/// error comes back as an error naming `label`. The one place shader modules are created.
+///
+/// `Unchecked` creates a trusted module without naga's runtime checks: callers pass it only
+/// for kernels whose indexing is bounded by construction and covered by tests at odd sizes
+/// (`KernelId::allows_unchecked`, and the grid kernels, see `src/grid/kernels.rs`).
+pub fn build_pipeline(
+    ctx: &GpuContext,
+    label: String,
+    source: String,
+    checks: ShaderChecks,
+    constants: &[(&str, f64)],
+) -> Result<wgpu::ComputePipeline, GpuError> {
+    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let desc = wgpu::ShaderModuleDescriptor {
+        label: Some(&label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    };
+    let module = match checks {
+        ShaderChecks::Checked => ctx.device.create_shader_module(desc),
+        // SAFETY: see the function's documentation: only kernels whose indexing is bounded by
+        // construction and covered by the tests reach here unchecked.
+        ShaderChecks::Unchecked => unsafe {
+            ctx.device
+                .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
+        },
+    };
     let pipeline = ctx
         .device
         .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -311,7 +327,7 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
             module: &module,
             entry_point: Some("main"),
             compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &constants,
+                constants,
                 zero_initialize_workgroup_memory: false,
             },
             cache: None,
