@@ -25,22 +25,13 @@ const WG: u32 = 64;
 // ---- shaders (naga, no GPU) ----
 
 fn parse(kernel: GridKernel) -> naga::Module {
-    let src = kernel.source();
-    naga::front::wgsl::parse_str(&src)
-        .unwrap_or_else(|e| panic!("{}: {}", kernel.name(), e.emit_to_string(&src)))
+    crate::parse_wgsl(kernel.name(), &kernel.source())
 }
 
 #[test]
 fn grid_shaders_parse_and_validate() {
     for kernel in GridKernel::ALL {
-        let module = parse(kernel);
-        let mut validator = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::all(),
-        );
-        validator
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{} does not validate: {:?}", kernel.name(), e));
+        let module = crate::validate_wgsl(kernel.name(), &kernel.source());
         assert!(
             module.entry_points.iter().any(|e| e.name == "main"),
             "{} has no main",

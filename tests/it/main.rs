@@ -45,3 +45,20 @@ pub fn gpu_lock() -> std::sync::MutexGuard<'static, ()> {
     static LOCK: Mutex<()> = Mutex::new(());
     LOCK.lock().unwrap_or_else(|p| p.into_inner())
 }
+
+/// Parses WGSL with naga, panicking with the rendered error and `name` (no GPU needed).
+pub fn parse_wgsl(name: &str, src: &str) -> wgpu::naga::Module {
+    wgpu::naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)))
+}
+
+/// Parses and validates WGSL with naga (all capabilities), the shader compile check of every
+/// kernel family.
+pub fn validate_wgsl(name: &str, src: &str) -> wgpu::naga::Module {
+    use wgpu::naga::valid::{Capabilities, ValidationFlags, Validator};
+    let module = parse_wgsl(name, src);
+    Validator::new(ValidationFlags::all(), Capabilities::all())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name} does not validate: {e:?}"));
+    module
+}

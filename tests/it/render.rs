@@ -474,22 +474,10 @@ fn auto_mode_switches_to_points_above_the_threshold() {
     );
 }
 
-fn parse(name: &str, src: &str) -> naga::Module {
-    naga::front::wgsl::parse_str(src)
-        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)))
-}
-
 #[test]
 fn render_shaders_parse_and_validate() {
     for (name, src) in shader_sources() {
-        let module = parse(name, &src);
-        let mut validator = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::all(),
-        );
-        validator
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{name} does not validate: {e:?}"));
+        let module = crate::validate_wgsl(name, &src);
         assert!(
             module.entry_points.len() >= 2,
             "{name} has a vertex and a fragment entry point"
@@ -500,7 +488,7 @@ fn render_shaders_parse_and_validate() {
 #[test]
 fn frame_uniforms_layout_matches_wgsl() {
     let (name, src) = &shader_sources()[0];
-    let module = parse(name, src);
+    let module = crate::parse_wgsl(name, src);
     let (handle, ty) = module
         .types
         .iter()

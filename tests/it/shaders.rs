@@ -6,22 +6,13 @@ use atoms_bench::kernels::KernelId;
 use wgpu::naga;
 
 fn parse(kernel: KernelId) -> naga::Module {
-    let src = kernel.shader().source();
-    naga::front::wgsl::parse_str(&src)
-        .unwrap_or_else(|e| panic!("{}: {}", kernel.name(), e.emit_to_string(&src)))
+    crate::parse_wgsl(kernel.name(), &kernel.shader().source())
 }
 
 #[test]
 fn every_kernel_shader_parses_and_validates() {
     for kernel in KernelId::ALL {
-        let module = parse(kernel);
-        let mut validator = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::all(),
-        );
-        validator
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{} does not validate: {:?}", kernel.name(), e));
+        let module = crate::validate_wgsl(kernel.name(), &kernel.shader().source());
         assert!(
             module.entry_points.iter().any(|e| e.name == "main"),
             "{} has no main",
