@@ -117,12 +117,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         contact_scheme: args.contact_scheme,
         ..SimOptions::default()
     };
+    let steps_per_submit = opts.steps_per_submit;
     let mut simulation = Simulation::new(&ctx, &scene, opts)?;
     let kernels = simulation.kernels.clone();
     let (ke0, pe0) = simulation.energy()?;
     let mut energy_series = vec![(0u32, ke0, pe0)];
     let t0 = std::time::Instant::now();
     let mut twin_check = None;
+    // Submission of the first step until the GPU is idle after the last, on the plain path only
+    // (the check, the energy samples and the frames add their own readbacks).
+    let mut step_wall = None;
     let soa = if args.check {
         let (soa, check) = sim::run_checked(&ctx, &mut simulation, &scene, args.steps)?;
         twin_check = Some(check);
@@ -150,6 +154,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             )?;
         } else {
             simulation.run(args.steps)?;
+            ctx.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| {
+                    anyhow::anyhow!("waiting for the GPU after {} steps: {e}", args.steps)
+                })?;
+            step_wall = Some(t0.elapsed().as_secs_f64());
         }
         simulation.state.read_soa(&ctx)?
     };
@@ -197,6 +207,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             ""
         }
     );
+    if let Some(w) = step_wall {
+        println!(
+            "throughput {:.3e} atom-steps/s ({} atoms x {} steps in {:.3} s, first submission to GPU idle, {} steps per submission)",
+            scene.n_atoms() as f64 * args.steps as f64 / w,
+            scene.n_atoms(),
+            args.steps,
+            w,
+            steps_per_submit
+        );
+    }
     println!("checksum   {}", summary.checksum);
     println!("kinetic E  {:.9e}", summary.kinetic_energy);
     println!(
@@ -254,6 +274,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             "kernels": kernels.iter().map(|k| k.name()).collect::<Vec<_>>(),
             "auto_choice": auto_reason,
             "steps": args.steps,
+            "wall_s": step_wall,
+            "wall_s_means": "first submission to GPU idle after the last step, without readback; null when --check, --energy-every or frames add readbacks",
+            "wall_total_s": wall,
+            "atom_steps_per_s": step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
+            "steps_per_submit": steps_per_submit,
             "summary": summary,
             "energy": { "series": energy_series.iter().map(|e| serde_json::json!({ "step": e.0, "kinetic": e.1, "potential": e.2, "total": e.1 + e.2 })).collect::<Vec<_>>(), "relative_drift": (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE), "max_relative_deviation": max_dev },
             "check": check_json,

@@ -53,20 +53,21 @@ struct Generator {
 const GENERATORS: &[Generator] = &[
     Generator {
         name: "gas",
-        usage: "gas:n=N[,density=D][,layout=grid|random][,seed=S] — N atoms at number density D \
-                (default 0.8, the default scene's) on a jittered grid with no \
+        usage: "gas:n=N[,density=D][,layout=grid|random][,mesh=on|off][,seed=S] — N atoms at \
+                number density D (default 0.8, the default scene's) on a jittered grid with no \
                 overlap (layout=random: uniform positions, overlaps allowed, a \
-                snapshot with collisions for detection benchmarks), random speeds; walls, freeze",
-        keys: &["n", "density", "layout", "seed"],
+                snapshot with collisions for detection benchmarks), random speeds; walls, freeze; \
+                the sphere mesh moves (move-vertices) by default only up to 20000 atoms",
+        keys: &["n", "density", "layout", "mesh", "seed"],
         build: gas,
     },
     Generator {
         name: "fcc",
-        usage: "fcc:n=N|cells=C[,a=A][,jitter=J][,seed=S] — FCC crystal of C³ \
+        usage: "fcc:n=N|cells=C[,a=A][,jitter=J][,mesh=on|off][,seed=S] — FCC crystal of C³ \
                 cells (4C³ atoms, N rounded down), lattice constant A (default \
                 1.709976), optional position jitter ±J, random speeds; walls, \
-                elastic-rotation",
-        keys: &["n", "cells", "a", "jitter", "seed"],
+                elastic-rotation; the sphere mesh moves by default only up to 20000 atoms",
+        keys: &["n", "cells", "a", "jitter", "mesh", "seed"],
         build: fcc,
     },
     Generator {
@@ -195,6 +196,20 @@ impl<'a> Params<'a> {
         match v.parse::<f64>() {
             Ok(x) if x.is_finite() && (x > 0.0 || (zero_ok && x == 0.0)) => Ok(x),
             _ => Err(self.bad(key, v, expected)),
+        }
+    }
+
+    /// Reads `mesh=on|off`: whether the scene moves its sphere mesh every step (move-vertices).
+    /// By default it does up to [`crate::render::AUTO_SPHERES_MAX_ATOMS`] atoms, the largest
+    /// scene whose frames draw spheres; above that frames draw points from the positions, and
+    /// a mesh of 212 vertices per atom would only cost memory and time (at 4M atoms it needs
+    /// 10 GiB, more than one storage binding may hold).
+    fn mesh(&self, n: usize) -> Result<bool, SceneError> {
+        match self.raw("mesh") {
+            None => Ok(n <= crate::render::AUTO_SPHERES_MAX_ATOMS as usize),
+            Some("on") => Ok(true),
+            Some("off") => Ok(false),
+            Some(v) => Err(self.bad("mesh", v, "on or off")),
         }
     }
 
@@ -334,6 +349,7 @@ fn gas(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
     let physics = Physics {
         boundary: Boundary::Walls,
         response: Response::Freeze,
+        move_vertices: params.mesh(n)?,
         ..Physics::default()
     };
     match params.raw("layout") {
@@ -449,6 +465,7 @@ fn fcc(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
     let physics = Physics {
         boundary: Boundary::Walls,
         response: Response::ElasticRotation,
+        move_vertices: params.mesh(n)?,
         ..Physics::default()
     };
     Ok(cube_scene(

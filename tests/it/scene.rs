@@ -755,7 +755,7 @@ fn generator_errors_name_the_spec_and_key() {
         &[
             "'gas:n=10,dens=1'",
             "unknown key 'dens'",
-            "n, density, layout, seed",
+            "n, density, layout, mesh, seed",
         ],
     );
     check_load_err(
@@ -767,6 +767,7 @@ fn generator_errors_name_the_spec_and_key() {
     check_load_err("gas:n=10,density=-1", &["'density'", "> 0", "'-1'"]);
     check_load_err("gas:n=10,density=nan", &["'density'", "finite", "'nan'"]);
     check_load_err("gas:n=10,seed=x", &["'seed'", "'x'"]);
+    check_load_err("gas:n=10,mesh=yes", &["'mesh'", "on or off", "'yes'"]);
     check_load_err(
         "gas:density=1",
         &["'gas:density=1'", "'n' is required", "gas:n=N"],
@@ -938,4 +939,25 @@ fn set_physics_widens_only_walls() {
     assert_eq!((s.min_ext, s.max_ext), (s.box_min, s.box_max));
     s.set_physics(walls);
     assert_eq!(s.min_ext, [-ATOM_RADIUS; 3]);
+}
+
+/// The generated scenes move their sphere mesh only while frames would draw spheres (the mesh
+/// of 4M atoms would not fit one storage binding); `mesh=on|off` overrides that.
+#[test]
+fn generated_scenes_move_the_mesh_only_while_frames_draw_spheres() {
+    let max = atoms_bench::render::AUTO_SPHERES_MAX_ATOMS as usize;
+    let cases = [
+        (format!("gas:n={max}"), true),
+        (format!("gas:n={}", max + 1), false),
+        (format!("gas:n={},mesh=on", max + 1), true),
+        ("gas:n=100,mesh=off".to_string(), false),
+        ("fcc:cells=3".to_string(), true),
+        ("fcc:cells=20".to_string(), false),
+        ("fcc:cells=20,mesh=on".to_string(), true),
+    ];
+    for (spec, want) in cases {
+        let s = load(&spec, 1).unwrap();
+        assert_eq!(s.physics.move_vertices, want, "{spec}");
+    }
+    assert!(load("default", 1).unwrap().physics.move_vertices);
 }

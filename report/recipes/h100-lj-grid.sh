@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# The H100 run behind the report's Lennard-Jones and grid data (issues 5 and 7), most important
+# first, each step under its own time limit so that one slow step cannot starve the rest:
+#   bash report/recipes/h100-lj-grid.sh BIN OUT
+# Every sweep writes its JSON after each point, so a step cut off by its limit keeps what it
+# measured (`sweep --resume` continues it). SMOKE=1 shrinks every size for a quick local try.
+set -u
+BIN=${1:?usage: h100-lj-grid.sh BIN OUT}
+OUT=${2:?usage: h100-lj-grid.sh BIN OUT}
+mkdir -p "$OUT"
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
+log() { echo "== $(date -u +%H:%M:%S) $*" | tee -a "$OUT/log.txt"; }
+# step LIMIT_S CMD...: runs CMD for at most LIMIT_S seconds, keeping the tail of its output.
+step() {
+  local limit=$1
+  shift
+  log "$*"
+  timeout "$limit" "$@" 2>&1 | tail -n 10 | tee -a "$OUT/log.txt"
+  log "exit ${PIPESTATUS[0]}"
+}
+if [ "${SMOKE:-0}" = 1 ]; then
+  LIQ=2^9..2^11:2 GAS=2^9..2^11:2 LJ=2^8,2^9 RUN_LIQ=2048 RUN_GAS=4096
+else
+  LIQ=2^12..2^22:2 GAS=2^12..2^24:2 LJ=2^12..2^20:2 RUN_LIQ=1048576 RUN_GAS=4194304
+fi
+FAST=(--shader-checks unchecked --budget-s 0.25 --max-call-s 1.5)
+
+# The benchmark liquid: all pairs against the cell lists, and what auto picks (lj-cell target,
+# crossover N).
+step 150 "$BIN" sweep --kernels lj-v1-x2,lj-cell,auto --scene lj-liquid --atoms "$LIQ" --workgroup 128 \
+  "${FAST[@]}" --out "$OUT/h100-grid-liquid.json"
+# Whole velocity Verlet steps of the liquid, and whole freeze steps of the gas (atom-steps/s).
+step 60 "$BIN" run "lj-liquid:n=$RUN_LIQ" --steps 200 --kernels auto --workgroup 128 \
+  --shader-checks unchecked --json "$OUT/h100-run-liquid-1m.json"
+step 60 "$BIN" run "gas:n=$RUN_GAS" --steps 200 --kernels auto --workgroup 128 \
+  --shader-checks unchecked --json "$OUT/h100-run-gas-4m.json"
+# The gas: tiles against the grid, and auto (collision-grid target, crossover N).
+step 150 "$BIN" sweep --kernels collision-v3,collision-grid,auto --atoms "$GAS" --workgroup 256 \
+  "${FAST[@]}" --out "$OUT/h100-grid-gas.json"
+# All-pairs LJ without a cutoff, every variant (the 1.5e12 target, v2 against v1).
+step 150 "$BIN" sweep --kernels lj-v1,v1-x2,v2-native,v2-cas --atoms "$LJ" --workgroup 128 \
+  "${FAST[@]}" --scene gas --out "$OUT/h100-lj.json"
+ls -la "$OUT"
