@@ -51,8 +51,11 @@ pub struct SimOptions {
     pub contact_rounds: u32,
     /// The elastic response's approach test (off only for the sticking study).
     pub approach_test: bool,
-    /// The Lennard-Jones force kernel (lj-v1, lj-v2-native or lj-v2-cas).
+    /// The Lennard-Jones force kernel (lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas, lj-cell or
+    /// lj-verlet).
     pub lj_kernel: KernelId,
+    /// The skin of lj-verlet's neighbour list, in length units.
+    pub verlet_skin: f64,
 }
 
 impl Default for SimOptions {
@@ -66,6 +69,7 @@ impl Default for SimOptions {
             contact_rounds: CONTACT_ROUNDS,
             approach_test: true,
             lj_kernel: KernelId::LjV1,
+            verlet_skin: crate::grid::verlet::DEFAULT_SKIN,
         }
     }
 }
@@ -370,6 +374,7 @@ impl<'a> Simulation<'a> {
             lj_options,
             physics: scene.physics,
         };
+        sim.pipelines.set_verlet_skin(sim.opts.verlet_skin);
         // Compile everything up front so that errors surface before the first step.
         for &k in &sim.kernels.clone() {
             let key = sim.key(k);
@@ -395,6 +400,22 @@ impl<'a> Simulation<'a> {
             key.workgroup = crate::gpu::ENERGY_WG;
         }
         key
+    }
+
+    /// The counters of the Verlet list (None unless the plan runs lj-verlet), after a check that
+    /// no build lost pairs: a full cell or list is an error naming the limit.
+    pub fn verlet_stats(&self) -> Result<Option<crate::grid::verlet::VerletStats>, SimError> {
+        if !self.kernels.contains(&KernelId::LjVerlet) {
+            return Ok(None);
+        }
+        let all = self.pipelines.verlet_stats(self.ctx)?;
+        let Some(first) = all.first().copied() else {
+            return Ok(None);
+        };
+        for s in &all {
+            s.check()?;
+        }
+        Ok(Some(first))
     }
 
     /// Kinetic and potential energy of the current state, reduced on the GPU (per-workgroup
@@ -586,7 +607,8 @@ pub fn run_twin(
                 | KernelId::LjV1x2
                 | KernelId::LjV2Native
                 | KernelId::LjV2Cas
-                | KernelId::LjCell => {
+                | KernelId::LjCell
+                | KernelId::LjVerlet => {
                     if let Some(cfg) = &lj {
                         twin.force = cpu::lj::forces(&twin.pos, cfg, usize::MAX).0;
                     }

@@ -220,7 +220,9 @@ pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f
             ("pair-interactions".into(), nf * (nf - 1.0) / 2.0, None)
         }
         KernelId::LjKick => ("atom-steps".into(), nf, Some(36.0 * nf)),
-        KernelId::CollisionGrid | KernelId::LjCell => ("atom-steps".into(), nf, None),
+        KernelId::CollisionGrid | KernelId::LjCell | KernelId::LjVerlet => {
+            ("atom-steps".into(), nf, None)
+        }
         KernelId::Drift => ("atom-steps".into(), nf, Some(36.0 * nf)),
         KernelId::EnergyReduce => ("atom-steps".into(), nf, Some(16.0 * nf)),
         KernelId::MoveVertices => ("atom-steps".into(), nf, Some((24.0 * vpa + 12.0) * nf)),

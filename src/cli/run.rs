@@ -48,9 +48,14 @@ pub struct RunArgs {
     /// Record the total energy every K steps (0: only at the start and the end).
     #[arg(long, default_value_t = 0)]
     pub energy_every: u32,
-    /// LJ force kernel: lj-v1, lj-v2-native or lj-v2-cas.
+    /// LJ force kernel: lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas, lj-cell or lj-verlet
+    /// (`--kernels auto` chooses between all pairs and lj-cell instead).
     #[arg(long, default_value = "lj-v1")]
     pub lj_kernel: String,
+    /// Skin of lj-verlet's neighbour list, in length units: the list holds pairs within
+    /// rc + skin and is rebuilt when an atom has moved more than skin / 2.
+    #[arg(long, default_value_t = crate::grid::verlet::DEFAULT_SKIN)]
+    pub verlet_skin: f64,
     /// Contact scheme of the elastic response: sequential or jacobi.
     #[arg(long, default_value = "sequential")]
     pub contact_scheme: crate::sim::ContactScheme,
@@ -107,14 +112,22 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         Some(k) => k,
         None => KernelId::from_name(&args.lj_kernel)
             .filter(|k| k.is_lj_force())
-            .ok_or_else(|| InputError(format!("--lj-kernel {:?}: expected lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas or lj-cell", args.lj_kernel)))?,
+            .ok_or_else(|| InputError(format!("--lj-kernel {:?}: expected lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas, lj-cell or lj-verlet", args.lj_kernel)))?,
     };
+    if !(args.verlet_skin.is_finite() && args.verlet_skin >= 0.0) {
+        return Err(InputError(format!(
+            "--verlet-skin {}: expected a finite number >= 0",
+            args.verlet_skin
+        ))
+        .into());
+    }
     let opts = SimOptions {
         detection,
         workgroup: args.workgroup,
         checks: args.shader_checks,
         lj_kernel,
         contact_scheme: args.contact_scheme,
+        verlet_skin: args.verlet_skin,
         ..SimOptions::default()
     };
     let steps_per_submit = opts.steps_per_submit;
@@ -164,6 +177,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         simulation.state.read_soa(&ctx)?
     };
     let wall = t0.elapsed().as_secs_f64();
+    // A Verlet list that lost pairs gave wrong forces: an error, not a result.
+    let verlet = simulation.verlet_stats()?;
     let summary = sim::summarize(&soa, simulation.step);
     let (ke1, pe1) = simulation.energy()?;
     if energy_series.last().map(|e| e.0) != Some(args.steps) {
@@ -207,6 +222,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             ""
         }
     );
+    if let Some(v) = &verlet {
+        println!(
+            "verlet     skin {}: {} builds in {} steps (one per {:.1} steps), at most {} neighbours of {} slots",
+            args.verlet_skin,
+            v.builds,
+            args.steps,
+            args.steps as f64 / v.builds.max(1) as f64,
+            v.max_neighbours,
+            crate::grid::verlet::NBR_CAPACITY
+        );
+    }
     if let Some(w) = step_wall {
         println!(
             "throughput {:.3e} atom-steps/s ({} atoms x {} steps in {:.3} s, first submission to GPU idle, {} steps per submission)",
@@ -279,6 +305,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             "wall_total_s": wall,
             "atom_steps_per_s": step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
             "steps_per_submit": steps_per_submit,
+            "verlet": verlet.map(|v| serde_json::json!({ "skin": args.verlet_skin, "stats": v })),
             "summary": summary,
             "energy": { "series": energy_series.iter().map(|e| serde_json::json!({ "step": e.0, "kinetic": e.1, "potential": e.2, "total": e.1 + e.2 })).collect::<Vec<_>>(), "relative_drift": (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE), "max_relative_deviation": max_dev },
             "check": check_json,

@@ -152,6 +152,16 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     } else {
         parse_kernel_list(&rest.join(",")).map_err(InputError)?
     };
+    if let Some(k) = kernels.iter().find(|k| k.is_verlet()) {
+        return Err(InputError(format!(
+            "--kernels: sweep does not time {}: its cost depends on how often the list is rebuilt, \
+             which only a trajectory shows; time whole steps with \
+             `atoms-bench run lj-liquid:n=N --lj-kernel {} --json FILE` (the rebuild count is recorded)",
+            k.name(),
+            k.name()
+        ))
+        .into());
+    }
     let atoms = if args.atoms == "scene" {
         Vec::new()
     } else {

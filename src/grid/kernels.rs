@@ -26,6 +26,14 @@ pub mod grid_slot {
     pub const UNSORTED: u32 = 24;
     pub const SORTED_INDEX: u32 = 25;
     pub const SORTED_POS: u32 = 26;
+    /// Declared by `shaders/verlet_common.wgsl`.
+    pub const VERLET: u32 = 27;
+    pub const CTL: u32 = 28;
+    pub const VCELL_COUNT: u32 = 29;
+    pub const VCELL_ATOMS: u32 = 30;
+    pub const NBR: u32 = 31;
+    pub const NBR_COUNT: u32 = 32;
+    pub const REF_POS: u32 = 33;
 }
 use grid_slot::*;
 
@@ -40,10 +48,15 @@ pub enum GridKernel {
     Order,
     Collision,
     Lj,
+    VerletCheck,
+    VerletClear,
+    VerletBin,
+    VerletBuild,
+    VerletLj,
 }
 
 impl GridKernel {
-    pub const ALL: [GridKernel; 8] = [
+    pub const ALL: [GridKernel; 13] = [
         GridKernel::Clear,
         GridKernel::Bin,
         GridKernel::Scan,
@@ -52,6 +65,11 @@ impl GridKernel {
         GridKernel::Order,
         GridKernel::Collision,
         GridKernel::Lj,
+        GridKernel::VerletCheck,
+        GridKernel::VerletClear,
+        GridKernel::VerletBin,
+        GridKernel::VerletBuild,
+        GridKernel::VerletLj,
     ];
 
     pub fn name(self) -> &'static str {
@@ -64,6 +82,11 @@ impl GridKernel {
             GridKernel::Order => "grid-order",
             GridKernel::Collision => "grid-collision",
             GridKernel::Lj => "grid-lj",
+            GridKernel::VerletCheck => "verlet-check",
+            GridKernel::VerletClear => "verlet-clear",
+            GridKernel::VerletBin => "verlet-bin",
+            GridKernel::VerletBuild => "verlet-build",
+            GridKernel::VerletLj => "lj-verlet",
         }
     }
 
@@ -77,6 +100,11 @@ impl GridKernel {
             GridKernel::Order => include_str!("../../shaders/grid_order.wgsl"),
             GridKernel::Collision => include_str!("../../shaders/grid_collision.wgsl"),
             GridKernel::Lj => include_str!("../../shaders/grid_lj.wgsl"),
+            GridKernel::VerletCheck => include_str!("../../shaders/verlet_check.wgsl"),
+            GridKernel::VerletClear => include_str!("../../shaders/verlet_clear.wgsl"),
+            GridKernel::VerletBin => include_str!("../../shaders/verlet_bin.wgsl"),
+            GridKernel::VerletBuild => include_str!("../../shaders/verlet_build.wgsl"),
+            GridKernel::VerletLj => include_str!("../../shaders/lj_verlet.wgsl"),
         }
     }
 
@@ -91,6 +119,11 @@ impl GridKernel {
             GridKernel::Order => "grid_order",
             GridKernel::Collision => "grid_collision",
             GridKernel::Lj => "grid_lj",
+            GridKernel::VerletCheck => "verlet_check",
+            GridKernel::VerletClear => "verlet_clear",
+            GridKernel::VerletBin => "verlet_bin",
+            GridKernel::VerletBuild => "verlet_build",
+            GridKernel::VerletLj => "lj_verlet",
         }
     }
 
@@ -99,9 +132,22 @@ impl GridKernel {
     pub fn imports(self) -> &'static [&'static str] {
         match self {
             GridKernel::Collision => &["pair_test"],
-            GridKernel::Lj => &["lj_common", "lj_force_plain"],
+            GridKernel::Lj | GridKernel::VerletLj => &["lj_common", "lj_force_plain"],
+            GridKernel::VerletCheck | GridKernel::VerletBuild => &["lj_common"],
             _ => &[],
         }
+    }
+
+    /// Whether the kernel belongs to the Verlet neighbour list (it imports verlet_common).
+    pub fn is_verlet(self) -> bool {
+        matches!(
+            self,
+            GridKernel::VerletCheck
+                | GridKernel::VerletClear
+                | GridKernel::VerletBin
+                | GridKernel::VerletBuild
+                | GridKernel::VerletLj
+        )
     }
 
     /// The full WGSL handed to wgpu/naga: common, the imports, grid_common, the kernel.
@@ -124,6 +170,15 @@ impl GridKernel {
         out.push_str("// ---- module grid_common ----\n");
         out.push_str(GRID_COMMON);
         out.push('\n');
+        if self.is_verlet() {
+            let (_, text) = MODULES
+                .iter()
+                .find(|(name, _)| *name == "verlet_common")
+                .expect("verlet_common is in kernels::shader::MODULES");
+            out.push_str("// ---- module verlet_common ----\n");
+            out.push_str(text);
+            out.push('\n');
+        }
         out.push_str(&format!("// ---- kernel {} ----\n", self.file()));
         out.push_str(self.body());
         out
@@ -166,6 +221,22 @@ impl GridKernel {
                 SORTED_INDEX,
                 SORTED_POS,
             ],
+            GridKernel::VerletCheck => &[PARAMS, POS, VERLET, CTL, REF_POS],
+            GridKernel::VerletClear => &[GRID, CTL, VCELL_COUNT],
+            GridKernel::VerletBin => &[PARAMS, POS, GRID, VERLET, CTL, VCELL_COUNT, VCELL_ATOMS],
+            GridKernel::VerletBuild => &[
+                PARAMS,
+                POS,
+                GRID,
+                VERLET,
+                CTL,
+                VCELL_COUNT,
+                VCELL_ATOMS,
+                NBR,
+                NBR_COUNT,
+                REF_POS,
+            ],
+            GridKernel::VerletLj => &[PARAMS, POS, FORCE, EPOT, VERLET, NBR, NBR_COUNT],
         }
     }
 
@@ -181,11 +252,12 @@ impl GridKernel {
     /// the cutoff on.
     pub fn overrides(self) -> &'static [(&'static str, u32)] {
         match self {
-            GridKernel::Lj => &[
+            GridKernel::Lj | GridKernel::VerletLj => &[
                 ("PERIODIC", options::PERIODIC),
                 ("WITH_ENERGY", options::ENERGY),
                 ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
             ],
+            GridKernel::VerletCheck | GridKernel::VerletBuild => &[("PERIODIC", options::PERIODIC)],
             _ => &[],
         }
     }
@@ -213,7 +285,7 @@ pub fn compile(
     ctx.check_workgroup(name, wg, kernel.workgroup_bytes(wg))?;
     let source = kernel.source();
     let mut label = format!("atoms:pipeline:{name}:wg{wg}:{checks}");
-    if kernel == GridKernel::Lj {
+    if !kernel.overrides().is_empty() {
         label.push_str(&format!(":opt{options}"));
     }
     // The grid kernels index only within bounds established by construction: cell
@@ -222,7 +294,7 @@ pub fn compile(
     // same call), and scan indices are tested against the level's length. tests/it/grid.rs
     // runs them unchecked at odd sizes, tiny grids and atoms outside the box.
     let mut constants = vec![("WG", wg as f64)];
-    if kernel == GridKernel::Lj {
+    if matches!(kernel, GridKernel::Lj | GridKernel::VerletLj) {
         constants.push(("USE_CUTOFF", 1.0));
     }
     for &(name, bit) in kernel.overrides() {

@@ -27,6 +27,7 @@
 
 pub mod kernels;
 pub mod scan;
+pub mod verlet;
 
 use std::collections::HashMap;
 
@@ -203,35 +204,7 @@ impl GridState {
         max_ext: [f64; 3],
         periodic: bool,
     ) -> Result<Self, GpuError> {
-        if !(range.is_finite() && range > 0.0) {
-            return Err(grid_error(format!(
-                "the interaction range must be finite and positive, not {range}"
-            )));
-        }
-        let target = range.max(if width.is_finite() { width } else { 0.0 }) * (1.0 + WIDTH_MARGIN);
-        let mut dims = [1u32; 3];
-        let mut cell = [0.0f64; 3];
-        let mut total = 1.0f64;
-        for c in 0..3 {
-            let extent = max_ext[c] - min_ext[c];
-            if !(extent.is_finite() && extent > 0.0 && min_ext[c].is_finite()) {
-                return Err(grid_error(format!("the box must have a finite positive extent on every axis; axis {c} spans [{}, {}]", min_ext[c], max_ext[c])));
-            }
-            let n = (extent / target).floor().max(1.0);
-            total *= n;
-            if total > (u32::MAX / 2) as f64 {
-                return Err(GpuError::Limit {
-                    what: format!(
-                        "a grid of cells {target} wide over the box [{min_ext:?}, {max_ext:?}]"
-                    ),
-                    limit: "u32 cell indices (cells of the grid)",
-                    needed: total as u64,
-                    available: (u32::MAX / 2) as u64,
-                });
-            }
-            dims[c] = n as u32;
-            cell[c] = extent / n;
-        }
+        let (dims, cell) = cell_geometry(range, width, min_ext, max_ext)?;
         let n_cells = dims[0] * dims[1] * dims[2];
         let n = state.n_atoms as u64;
         ctx.check_storage_binding(
@@ -249,20 +222,7 @@ impl GridState {
             scan_workgroup(ctx),
             &format!("the cell counts of {n_cells} cells"),
         )?;
-        let params = GridParams {
-            dims: [dims[0], dims[1], dims[2], n_cells],
-            origin: [min_ext[0] as f32, min_ext[1] as f32, min_ext[2] as f32, 0.0],
-            inv_width: [
-                (1.0 / cell[0]) as f32,
-                (1.0 / cell[1]) as f32,
-                (1.0 / cell[2]) as f32,
-                0.0,
-            ],
-            periodic: periodic as u32,
-            n_atoms: state.n_atoms,
-            pad0: 0,
-            pad1: 0,
-        };
+        let params = grid_params(dims, cell, min_ext, periodic, state.n_atoms);
         let params_buf = ctx
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -645,6 +605,73 @@ impl GridPipelines {
         let resolve = grid.resolve(state);
         let mut pass = begin_pass(encoder, Phase::Search, writes);
         dispatch(ctx, &mut pass, kernel, pipeline, &resolve, atoms)
+    }
+}
+
+/// The cells of a grid over [min_ext, max_ext] at least max(range, width) · (1 + WIDTH_MARGIN)
+/// wide: per axis, floor(extent / that) cells (at least 1) and their exact width.
+pub(crate) fn cell_geometry(
+    range: f64,
+    width: f64,
+    min_ext: [f64; 3],
+    max_ext: [f64; 3],
+) -> Result<([u32; 3], [f64; 3]), GpuError> {
+    if !(range.is_finite() && range > 0.0) {
+        return Err(grid_error(format!(
+            "the interaction range must be finite and positive, not {range}"
+        )));
+    }
+    let target = range.max(if width.is_finite() { width } else { 0.0 }) * (1.0 + WIDTH_MARGIN);
+    let mut dims = [1u32; 3];
+    let mut cell = [0.0f64; 3];
+    let mut total = 1.0f64;
+    for c in 0..3 {
+        let extent = max_ext[c] - min_ext[c];
+        if !(extent.is_finite() && extent > 0.0 && min_ext[c].is_finite()) {
+            return Err(grid_error(format!(
+                "the box must have a finite positive extent on every axis; axis {c} spans [{}, {}]",
+                min_ext[c], max_ext[c]
+            )));
+        }
+        let n = (extent / target).floor().max(1.0);
+        total *= n;
+        if total > (u32::MAX / 2) as f64 {
+            return Err(GpuError::Limit {
+                what: format!(
+                    "a grid of cells {target} wide over the box [{min_ext:?}, {max_ext:?}]"
+                ),
+                limit: "u32 cell indices (cells of the grid)",
+                needed: total as u64,
+                available: (u32::MAX / 2) as u64,
+            });
+        }
+        dims[c] = n as u32;
+        cell[c] = extent / n;
+    }
+    Ok((dims, cell))
+}
+
+/// The grid uniform of `dims` cells of width `cell` from `min_ext`.
+pub(crate) fn grid_params(
+    dims: [u32; 3],
+    cell: [f64; 3],
+    min_ext: [f64; 3],
+    periodic: bool,
+    n_atoms: u32,
+) -> GridParams {
+    GridParams {
+        dims: [dims[0], dims[1], dims[2], dims[0] * dims[1] * dims[2]],
+        origin: [min_ext[0] as f32, min_ext[1] as f32, min_ext[2] as f32, 0.0],
+        inv_width: [
+            (1.0 / cell[0]) as f32,
+            (1.0 / cell[1]) as f32,
+            (1.0 / cell[2]) as f32,
+            0.0,
+        ],
+        periodic: periodic as u32,
+        n_atoms,
+        pad0: 0,
+        pad1: 0,
     }
 }
 

@@ -53,6 +53,7 @@ pub enum KernelId {
     LjV2Native,
     LjV2Cas,
     LjCell,
+    LjVerlet,
     LjKick,
     Drift,
     EnergyReduce,
@@ -88,7 +89,7 @@ pub enum Threads {
 }
 
 impl KernelId {
-    pub const ALL: [KernelId; 24] = [
+    pub const ALL: [KernelId; 25] = [
         KernelId::UpdatePosition,
         KernelId::UpdatePositionAtom,
         KernelId::Border,
@@ -108,6 +109,7 @@ impl KernelId {
         KernelId::LjV2Native,
         KernelId::LjV2Cas,
         KernelId::LjCell,
+        KernelId::LjVerlet,
         KernelId::LjKick,
         KernelId::Drift,
         KernelId::EnergyReduce,
@@ -136,6 +138,7 @@ impl KernelId {
             KernelId::LjV2Native => "lj-v2-native",
             KernelId::LjV2Cas => "lj-v2-cas",
             KernelId::LjCell => "lj-cell",
+            KernelId::LjVerlet => "lj-verlet",
             KernelId::LjKick => "lj-kick",
             KernelId::Drift => "drift",
             KernelId::EnergyReduce => "energy-reduce",
@@ -151,7 +154,7 @@ impl KernelId {
     pub fn family(self) -> &'static str {
         match self {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => "collision",
-            KernelId::CollisionGrid | KernelId::LjCell => "grid",
+            KernelId::CollisionGrid | KernelId::LjCell | KernelId::LjVerlet => "grid",
             KernelId::Freeze
             | KernelId::ContactSelect
             | KernelId::ElasticRotation
@@ -178,6 +181,7 @@ impl KernelId {
             KernelId::CollisionV3 => "detection, workgroup tiles in shared memory, one workgroup per tile pair",
             KernelId::CollisionGrid => "detection through a uniform grid of cells >= 2r (counting sort on an own prefix scan, 27-cell search)",
             KernelId::LjCell => "Lennard-Jones within the cutoff through a uniform grid of cells >= rc (cell lists)",
+            KernelId::LjVerlet => "Lennard-Jones within the cutoff over a Verlet neighbour list (rc + skin), rebuilt on the GPU when an atom has moved skin/2",
             KernelId::ContactSelect => "response: one matching round of the sequential contact scheme (pick the smallest approaching pair)",
             KernelId::ElasticRotation => "response: elastic exchange by the assignment's rotation matrix, per-atom contact lists",
             KernelId::ElasticProjection => "response: elastic exchange by projection on the line of centres, per-atom contact lists",
@@ -212,6 +216,17 @@ impl KernelId {
             KernelId::LjCell => shader!(
                 "grid_lj",
                 ["common", "lj_common", "lj_force_plain", "grid_common"]
+            ),
+            // Several dispatches (src/grid/verlet.rs); this is the force kernel.
+            KernelId::LjVerlet => shader!(
+                "lj_verlet",
+                [
+                    "common",
+                    "lj_common",
+                    "lj_force_plain",
+                    "grid_common",
+                    "verlet_common"
+                ]
             ),
             KernelId::ContactSelect => shader!("contact_select", ["common", "contacts"]),
             KernelId::ElasticRotation => {
@@ -256,6 +271,7 @@ impl KernelId {
             }
             KernelId::CollisionGrid => &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS],
             KernelId::LjCell => &[PARAMS, POS, FORCE, EPOT],
+            KernelId::LjVerlet => &[PARAMS, POS, FORCE, EPOT],
             KernelId::ContactSelect => &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
             KernelId::ElasticRotation | KernelId::ElasticProjection => {
                 &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE]
@@ -315,6 +331,7 @@ impl KernelId {
                 | KernelId::LjV2Native
                 | KernelId::LjV2Cas
                 | KernelId::LjCell
+                | KernelId::LjVerlet
         )
     }
 
@@ -332,7 +349,7 @@ impl KernelId {
             KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
                 &[("RECORD_CONTACTS", options::CONTACTS)]
             }
-            KernelId::LjCell => &[
+            KernelId::LjCell | KernelId::LjVerlet => &[
                 ("PERIODIC", options::PERIODIC),
                 ("WITH_ENERGY", options::ENERGY),
                 ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
@@ -344,6 +361,11 @@ impl KernelId {
     /// Whether the kernel runs through the cell lists of `src/grid/` (several passes).
     pub fn is_grid(self) -> bool {
         matches!(self, KernelId::CollisionGrid | KernelId::LjCell)
+    }
+
+    /// Whether the kernel runs over the Verlet neighbour list of `src/grid/verlet.rs`.
+    pub fn is_verlet(self) -> bool {
+        self == KernelId::LjVerlet
     }
 
     /// Whether the kernel finds colliding pairs (feeds the collision responses).
@@ -366,6 +388,7 @@ impl KernelId {
                 | KernelId::LjV2Native
                 | KernelId::LjV2Cas
                 | KernelId::LjCell
+                | KernelId::LjVerlet
         )
     }
 

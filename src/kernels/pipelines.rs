@@ -34,6 +34,14 @@ pub struct Pipelines {
     /// Cell lists by the geometry they were built for (atoms, range, box, periodic): the
     /// buffers depend only on sizes, so states of one geometry share them.
     grids: HashMap<GridKey, crate::grid::GridState>,
+    /// The Verlet kernels' pipelines, by (workgroup, checks).
+    verlet_pipelines: HashMap<(u32, ShaderChecks), crate::grid::verlet::VerletPipelines>,
+    /// Verlet lists by geometry (range rc + skin). Sharing one between states is safe: a list
+    /// is rebuilt whenever an atom of the state it is used on is more than skin / 2 from the
+    /// positions it was built from.
+    verlets: HashMap<GridKey, crate::grid::verlet::VerletList>,
+    /// The skin of the Verlet lists made from now on.
+    verlet_skin: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -65,7 +73,15 @@ impl Pipelines {
             pipelines: HashMap::new(),
             grid_pipelines: HashMap::new(),
             grids: HashMap::new(),
+            verlet_pipelines: HashMap::new(),
+            verlets: HashMap::new(),
+            verlet_skin: crate::grid::verlet::DEFAULT_SKIN,
         }
+    }
+
+    /// Sets the skin of the Verlet lists made from now on (lj-verlet).
+    pub fn set_verlet_skin(&mut self, skin: f64) {
+        self.verlet_skin = skin;
     }
 
     /// Compiles (once) the pipeline for `key`, checking the workgroup against the limits
@@ -100,6 +116,9 @@ impl Pipelines {
     ) -> Result<(), GpuError> {
         if key.kernel.is_grid() {
             self.grid_for(ctx, state, key).map(|_| ())
+        } else if key.kernel.is_verlet() {
+            let (pipelines, _) = self.verlet_for(ctx, state, key)?;
+            pipelines.prepare(ctx, key.options)
         } else {
             self.get(ctx, key).map(|_| ())
         }
@@ -112,40 +131,8 @@ impl Pipelines {
         state: &GpuState,
         key: PipelineKey,
     ) -> Result<(&mut crate::grid::GridPipelines, &crate::grid::GridState), GpuError> {
-        use crate::kernels::options;
-        let p = &state.params;
-        let periodic = key.options & options::PERIODIC != 0;
-        let range = match key.kernel {
-            KernelId::CollisionGrid => 2.0 * p.radius,
-            _ => {
-                if p.lj_rc2 >= f32::MAX || !p.lj_rc2.is_finite() {
-                    return Err(GpuError::Kernel {
-                        kernel: key.kernel.name().into(),
-                        message: "cell lists need a cutoff radius (set [lj] cutoff in the scene)"
-                            .into(),
-                    });
-                }
-                p.lj_rc2.sqrt()
-            }
-        };
-        let (min_ext, max_ext) = if periodic {
-            (
-                [p.min_ext[0], p.min_ext[1], p.min_ext[2]],
-                [0, 1, 2].map(|c| p.min_ext[c] + p.box_len[c]),
-            )
-        } else {
-            (
-                [p.min_ext[0], p.min_ext[1], p.min_ext[2]],
-                [p.max_ext[0], p.max_ext[1], p.max_ext[2]],
-            )
-        };
-        let gk = GridKey {
-            n_atoms: state.n_atoms,
-            range_bits: range.to_bits(),
-            min_ext: min_ext.map(f32::to_bits),
-            max_ext: max_ext.map(f32::to_bits),
-            periodic,
-        };
+        let (range, min_ext, max_ext, periodic) = extent_of(state, key)?;
+        let gk = GridKey::new(state, range, min_ext, max_ext, periodic);
         if !self.grids.contains_key(&gk) {
             let g = crate::grid::GridState::new(
                 ctx,
@@ -170,6 +157,53 @@ impl Pipelines {
         ))
     }
 
+    /// The Verlet list and pipelines for lj-verlet on `state` (made on first use, with the skin
+    /// of [`Pipelines::set_verlet_skin`]).
+    pub fn verlet_for(
+        &mut self,
+        ctx: &GpuContext,
+        state: &GpuState,
+        key: PipelineKey,
+    ) -> Result<
+        (
+            &mut crate::grid::verlet::VerletPipelines,
+            &crate::grid::verlet::VerletList,
+        ),
+        GpuError,
+    > {
+        let (rc, min_ext, max_ext, periodic) = extent_of(state, key)?;
+        let skin = self.verlet_skin;
+        let gk = GridKey::new(state, rc + skin as f32, min_ext, max_ext, periodic);
+        if !self.verlets.contains_key(&gk) {
+            let list = crate::grid::verlet::VerletList::new(
+                ctx,
+                state,
+                rc as f64,
+                skin,
+                min_ext.map(|x| x as f64),
+                max_ext.map(|x| x as f64),
+                periodic,
+            )?;
+            self.verlets.insert(gk, list);
+        }
+        let pk = (key.workgroup, key.checks);
+        self.verlet_pipelines.entry(pk).or_insert_with(|| {
+            crate::grid::verlet::VerletPipelines::new(key.workgroup, key.checks)
+        });
+        Ok((
+            self.verlet_pipelines.get_mut(&pk).expect("inserted"),
+            &self.verlets[&gk],
+        ))
+    }
+
+    /// The counters of every Verlet list made so far (empty when lj-verlet never ran).
+    pub fn verlet_stats(
+        &self,
+        ctx: &GpuContext,
+    ) -> Result<Vec<crate::grid::verlet::VerletStats>, GpuError> {
+        self.verlets.values().map(|l| l.stats(ctx)).collect()
+    }
+
     /// Records one call of `key` over `state`: one compute pass, or the grid's passes.
     pub fn encode(
         &mut self,
@@ -186,6 +220,11 @@ impl Pipelines {
             };
             let (pipelines, grid) = self.grid_for(ctx, state, key)?;
             return pipelines.encode_spanned(ctx, encoder, state, grid, search, timestamps);
+        }
+        if key.kernel.is_verlet() {
+            let options = key.options & !crate::kernels::options::CUTOFF;
+            let (pipelines, list) = self.verlet_for(ctx, state, key)?;
+            return pipelines.encode(ctx, encoder, state, list, options, timestamps);
         }
         let groups = key.kernel.workgroups(
             state.n_atoms,
@@ -233,6 +272,55 @@ impl Pipelines {
         }
         Ok(())
     }
+}
+
+impl GridKey {
+    fn new(
+        state: &GpuState,
+        range: f32,
+        min_ext: [f32; 3],
+        max_ext: [f32; 3],
+        periodic: bool,
+    ) -> Self {
+        Self {
+            n_atoms: state.n_atoms,
+            range_bits: range.to_bits(),
+            min_ext: min_ext.map(f32::to_bits),
+            max_ext: max_ext.map(f32::to_bits),
+            periodic,
+        }
+    }
+}
+
+/// The interaction range of a grid or Verlet kernel on `state` (2 radii for collisions, the
+/// cutoff for Lennard-Jones) and the box its cells cover: (range, min, max, periodic).
+fn extent_of(
+    state: &GpuState,
+    key: PipelineKey,
+) -> Result<(f32, [f32; 3], [f32; 3], bool), GpuError> {
+    use crate::kernels::options;
+    let p = &state.params;
+    let periodic = key.options & options::PERIODIC != 0;
+    let range = match key.kernel {
+        KernelId::CollisionGrid => 2.0 * p.radius,
+        _ => {
+            if p.lj_rc2 >= f32::MAX || !p.lj_rc2.is_finite() {
+                return Err(GpuError::Kernel {
+                    kernel: key.kernel.name().into(),
+                    message: "cell lists need a cutoff radius (set [lj] cutoff in the scene)"
+                        .into(),
+                });
+            }
+            p.lj_rc2.sqrt()
+        }
+    };
+    let min_ext = [p.min_ext[0], p.min_ext[1], p.min_ext[2]];
+    let max_ext = if periodic {
+        [0, 1, 2].map(|c| p.min_ext[c] + p.box_len[c])
+    } else {
+        [p.max_ext[0], p.max_ext[1], p.max_ext[2]]
+    };
+    Ok((range, min_ext, max_ext, periodic))
 }
 
 fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, GpuError> {

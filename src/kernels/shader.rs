@@ -25,6 +25,10 @@ pub const MODULES: &[(&str, &str)] = &[
         "grid_common",
         include_str!("../../shaders/grid_common.wgsl"),
     ),
+    (
+        "verlet_common",
+        include_str!("../../shaders/verlet_common.wgsl"),
+    ),
 ];
 
 /// One kernel's WGSL: the shared modules it imports, then its own file.

@@ -129,3 +129,55 @@ fn dump_round_trips_through_run() {
     assert_eq!(checksum(&cont), checksum(&full));
     assert!(checksum(&full).is_some());
 }
+
+#[test]
+fn lj_verlet_runs_record_rebuilds_and_sweep_refuses_them() {
+    let out = bin()
+        .args(["sweep", "--kernels", "lj-cell,lj-verlet", "--atoms", "1k"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("lj-verlet") && err.contains("run"), "{err}");
+    let out = bin()
+        .args([
+            "run",
+            "lj-liquid:n=500",
+            "--lj-kernel",
+            "lj-verlet",
+            "--verlet-skin=-1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--verlet-skin"));
+    if crate::gpu().is_none() {
+        return;
+    }
+    let json = write("verlet-run.json", "");
+    let out = bin()
+        .args([
+            "run",
+            "lj-liquid:n=2048",
+            "--steps",
+            "60",
+            "--lj-kernel",
+            "lj-verlet",
+        ])
+        .args(["--json", json.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let builds = doc["verlet"]["stats"]["builds"].as_u64().unwrap();
+    assert!((2..60).contains(&builds), "{builds} builds in 60 steps");
+    assert_eq!(doc["verlet"]["skin"].as_f64(), Some(0.3));
+    assert!(doc["wall_s"].as_f64().is_some_and(|w| w > 0.0));
+    assert!(doc["atom_steps_per_s"].as_f64().is_some_and(|r| r > 0.0));
+    assert_eq!(doc["kernels"][2], "lj-verlet");
+}

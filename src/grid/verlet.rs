@@ -1,0 +1,384 @@
+//! The Verlet neighbour list with a skin (`lj-verlet`): Lennard-Jones forces summed over a list
+//! of each atom's neighbours within rc + skin, rebuilt only when some atom has moved more than
+//! skin / 2 since the last build.
+//!
+//! Everything stays on the GPU: one call is one compute pass of five dispatches.
+//!
+//! 1. `verlet-check` sets a flag when any atom has moved more than skin / 2 (or no list exists).
+//! 2. `verlet-clear`, `verlet-bin` and `verlet-build` run only when the flag is set: every one of
+//!    their threads reads it first and returns. They bin the atoms into cells of a fixed
+//!    capacity (at least rc + skin wide, on the geometry of [`super::cell_geometry`]), then give
+//!    every atom its neighbours, sorted by index, and record the positions of the build.
+//! 3. `lj-verlet` sums the pair forces over the list from the current positions.
+//!
+//! A full cell or a full list loses pairs; both are counted on the GPU and [`VerletList::stats`]
+//! reports them, so that a runner can refuse the result (see `sim::Simulation::verlet_stats`).
+//! Whether the list pays depends on how often it is rebuilt, which only a trajectory shows:
+//! `atoms-bench run SCENE --lj-kernel lj-verlet --json` measures whole steps and records the
+//! rebuild count; `sweep` does not time it.
+
+use std::collections::HashMap;
+
+use wgpu::util::DeviceExt;
+
+use super::kernels::{compile, dispatch, grid_slot, GridKernel};
+use super::{cell_geometry, grid_error, grid_params, GridState};
+use crate::gpu::{read_buffer, GpuContext, GpuError, GpuState};
+use crate::kernels::options;
+use crate::kernels::pipelines::PassTimestamps;
+use crate::kernels::shader::ShaderChecks;
+
+/// Neighbours kept per atom; must equal `NBR_CAPACITY` in `shaders/verlet_common.wgsl` (a naga
+/// test checks it). The LJ liquid (ρ = 0.8442) has about 78 neighbours within rc + skin = 2.8.
+pub const NBR_CAPACITY: u32 = 128;
+
+/// The default skin, in length units (LAMMPS's `in.lj` uses 0.3 σ).
+pub const DEFAULT_SKIN: f64 = 0.3;
+
+/// Words of the control buffer (`CTL_*` in `shaders/verlet_common.wgsl`).
+const CTL_WORDS: u64 = 8;
+
+/// Mirror of `struct VerletParams` in `shaders/verlet_common.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable, PartialEq)]
+pub struct VerletParams {
+    pub list_range2: f32,
+    pub half_skin2: f32,
+    pub cell_capacity: u32,
+    pub stride: u32,
+}
+
+/// What the GPU counted since the list was made.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct VerletStats {
+    /// Builds of the list (the first call always builds).
+    pub builds: u32,
+    /// Atoms that found their cell full at a build: their pairs were lost.
+    pub cell_overflow: u32,
+    /// Neighbours beyond [`NBR_CAPACITY`] at a build: lost pairs.
+    pub list_overflow: u32,
+    /// The most neighbours any atom had at a build (before truncation).
+    pub max_neighbours: u32,
+    /// Slots per cell.
+    pub cell_capacity: u32,
+}
+
+impl VerletStats {
+    /// An error naming the limit when a build lost pairs.
+    pub fn check(&self) -> Result<(), GpuError> {
+        if self.cell_overflow > 0 {
+            return Err(GpuError::Limit {
+                what: format!(
+                    "the Verlet list's cells ({} atoms found their cell full)",
+                    self.cell_overflow
+                ),
+                limit: "atoms per cell of the Verlet list (3 x the mean + 16)",
+                needed: self.cell_capacity as u64 + 1,
+                available: self.cell_capacity as u64,
+            });
+        }
+        if self.list_overflow > 0 {
+            return Err(GpuError::Limit {
+                what: format!(
+                    "the Verlet list ({} neighbours did not fit; use a smaller skin or lj-cell)",
+                    self.list_overflow
+                ),
+                limit: "neighbours per atom of the Verlet list (NBR_CAPACITY)",
+                needed: self.max_neighbours as u64,
+                available: NBR_CAPACITY as u64,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The list of one state: its cells, neighbours, reference positions and counters.
+pub struct VerletList {
+    n_atoms: u32,
+    rc: f64,
+    skin: f64,
+    n_cells: u32,
+    params: VerletParams,
+    grid_buf: wgpu::Buffer,
+    params_buf: wgpu::Buffer,
+    ctl: wgpu::Buffer,
+    cell_count: wgpu::Buffer,
+    cell_atoms: wgpu::Buffer,
+    nbr: wgpu::Buffer,
+    nbr_count: wgpu::Buffer,
+    ref_pos: wgpu::Buffer,
+}
+
+impl VerletList {
+    /// A list for `state` with cutoff `rc` and `skin` over the box [min_ext, max_ext] (walls) or
+    /// the periodic box of that extent. Sizes are checked against the adapter's limits first.
+    pub fn new(
+        ctx: &GpuContext,
+        state: &GpuState,
+        rc: f64,
+        skin: f64,
+        min_ext: [f64; 3],
+        max_ext: [f64; 3],
+        periodic: bool,
+    ) -> Result<Self, GpuError> {
+        if !(skin.is_finite() && skin >= 0.0) {
+            return Err(grid_error(format!(
+                "the Verlet skin must be finite and >= 0, not {skin}"
+            )));
+        }
+        let range = rc + skin;
+        let volume: f64 = (0..3).map(|c| max_ext[c] - min_ext[c]).product();
+        let width = GridState::default_width(state.n_atoms as usize, volume, range);
+        let (dims, cell) = cell_geometry(range, width, min_ext, max_ext)?;
+        let n_cells = dims[0] * dims[1] * dims[2];
+        let n = state.n_atoms.max(1) as u64;
+        let mean = state.n_atoms as f64 / n_cells as f64;
+        let cell_capacity = ((3.0 * mean + 16.0).ceil() as u32).next_multiple_of(8);
+        ctx.check_storage_binding(
+            &format!("Verlet cells: {n_cells} cells x {cell_capacity} atoms"),
+            n_cells as u64 * cell_capacity as u64 * 4,
+        )?;
+        ctx.check_storage_binding(
+            &format!("Verlet list: {n} atoms x {NBR_CAPACITY} neighbours"),
+            n * NBR_CAPACITY as u64 * 4,
+        )?;
+        let params = VerletParams {
+            list_range2: (range * range) as f32,
+            half_skin2: (0.25 * skin * skin) as f32,
+            cell_capacity,
+            stride: n as u32,
+        };
+        let grid = grid_params(dims, cell, min_ext, periodic, state.n_atoms);
+        let uniform = |label: &str, bytes: &[u8]| {
+            ctx.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents: bytes,
+                    usage: wgpu::BufferUsages::UNIFORM,
+                })
+        };
+        let storage = |label: &str, bytes: u64| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        Ok(Self {
+            n_atoms: state.n_atoms,
+            rc,
+            skin,
+            n_cells,
+            params,
+            grid_buf: uniform("atoms:verlet:grid", bytemuck::bytes_of(&grid)),
+            params_buf: uniform("atoms:verlet:params", bytemuck::bytes_of(&params)),
+            // Zeroed at creation: CTL_VALID = 0 makes the first call build.
+            ctl: storage("atoms:verlet:ctl", CTL_WORDS * 4),
+            cell_count: storage("atoms:verlet:cell-count", n_cells as u64 * 4),
+            cell_atoms: storage(
+                "atoms:verlet:cell-atoms",
+                n_cells as u64 * cell_capacity as u64 * 4,
+            ),
+            nbr: storage("atoms:verlet:nbr", n * NBR_CAPACITY as u64 * 4),
+            nbr_count: storage("atoms:verlet:nbr-count", n * 4),
+            ref_pos: storage("atoms:verlet:ref-pos", n * 16),
+        })
+    }
+
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    pub fn cutoff(&self) -> f64 {
+        self.rc
+    }
+
+    pub fn params(&self) -> &VerletParams {
+        &self.params
+    }
+
+    /// Reads the GPU's counters (a readback: call it after a run, not inside one).
+    pub fn stats(&self, ctx: &GpuContext) -> Result<VerletStats, GpuError> {
+        let w = read_buffer::<u32>(ctx, &self.ctl, "Verlet list counters")?;
+        Ok(VerletStats {
+            builds: w[1],
+            cell_overflow: w[2],
+            list_overflow: w[3],
+            max_neighbours: w[5],
+            cell_capacity: self.params.cell_capacity,
+        })
+    }
+
+    /// The neighbour lists of the last build, sorted by index (for tests).
+    pub fn read_lists(&self, ctx: &GpuContext) -> Result<Vec<Vec<u32>>, GpuError> {
+        let nbr = read_buffer::<u32>(ctx, &self.nbr, "Verlet neighbours")?;
+        let count = read_buffer::<u32>(ctx, &self.nbr_count, "Verlet neighbour counts")?;
+        let stride = self.params.stride as usize;
+        Ok((0..self.n_atoms as usize)
+            .map(|i| {
+                (0..count[i] as usize)
+                    .map(|k| nbr[k * stride + i])
+                    .collect()
+            })
+            .collect())
+    }
+
+    fn resolve<'b>(&'b self, state: &'b GpuState) -> impl Fn(u32) -> &'b wgpu::Buffer {
+        move |slot| match slot {
+            grid_slot::GRID => &self.grid_buf,
+            grid_slot::VERLET => &self.params_buf,
+            grid_slot::CTL => &self.ctl,
+            grid_slot::VCELL_COUNT => &self.cell_count,
+            grid_slot::VCELL_ATOMS => &self.cell_atoms,
+            grid_slot::NBR => &self.nbr,
+            grid_slot::NBR_COUNT => &self.nbr_count,
+            grid_slot::REF_POS => &self.ref_pos,
+            _ => state.buffer(slot),
+        }
+    }
+}
+
+/// Option bits lj-verlet understands (CUTOFF is implied and accepted).
+const OPTIONS: u32 =
+    options::CUTOFF | options::PERIODIC | options::ENERGY | options::ATTRACTION_ONLY;
+
+/// The five pipelines of one option set.
+struct Set {
+    check: wgpu::ComputePipeline,
+    clear: wgpu::ComputePipeline,
+    bin: wgpu::ComputePipeline,
+    build: wgpu::ComputePipeline,
+    force: wgpu::ComputePipeline,
+}
+
+/// The Verlet kernels at one workgroup size and shader-checks mode, compiled once per option
+/// set on first use.
+pub struct VerletPipelines {
+    workgroup: u32,
+    checks: ShaderChecks,
+    sets: HashMap<u32, Set>,
+}
+
+impl VerletPipelines {
+    pub fn new(workgroup: u32, checks: ShaderChecks) -> Self {
+        Self {
+            workgroup,
+            checks,
+            sets: HashMap::new(),
+        }
+    }
+
+    /// Compiles (once) the pipelines for `options`, checking the bits.
+    pub fn prepare(&mut self, ctx: &GpuContext, options: u32) -> Result<(), GpuError> {
+        if options & !OPTIONS != 0 {
+            return Err(GpuError::Kernel {
+                kernel: GridKernel::VerletLj.name().into(),
+                message: format!(
+                    "unknown option bits {:#x} (lj-verlet takes CUTOFF, PERIODIC, ENERGY, ATTRACTION_ONLY)",
+                    options & !OPTIONS
+                ),
+            });
+        }
+        let key = options & !options::CUTOFF;
+        if !self.sets.contains_key(&key) {
+            let (wg, checks) = (self.workgroup, self.checks);
+            let periodic = key & options::PERIODIC;
+            let set = Set {
+                check: compile(ctx, GridKernel::VerletCheck, wg, checks, periodic)?,
+                clear: compile(ctx, GridKernel::VerletClear, wg, checks, 0)?,
+                bin: compile(ctx, GridKernel::VerletBin, wg, checks, 0)?,
+                build: compile(ctx, GridKernel::VerletBuild, wg, checks, periodic)?,
+                force: compile(ctx, GridKernel::VerletLj, wg, checks, key)?,
+            };
+            self.sets.insert(key, set);
+        }
+        Ok(())
+    }
+
+    /// Records one call: check, the gated rebuild, and the forces into `state.force` (and
+    /// `state.epot` with ENERGY), in lj-cell's layout and units. `timestamps` go at the start
+    /// and the end of the one compute pass. Uses the uploaded `state.params` (LJ constants,
+    /// lj_rc2 equal to the list's cutoff, box_len when PERIODIC).
+    pub fn encode(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        list: &VerletList,
+        options: u32,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) -> Result<(), GpuError> {
+        if state.n_atoms != list.n_atoms || state.params.n_atoms != list.n_atoms {
+            return Err(grid_error(format!(
+                "the Verlet list was made for {} atoms, the state has {}",
+                list.n_atoms, state.n_atoms
+            )));
+        }
+        let rc = (state.params.lj_rc2 as f64).sqrt();
+        if !(rc.is_finite() && (rc - list.rc).abs() <= 1e-6 * list.rc.max(1.0)) {
+            return Err(grid_error(format!(
+                "lj-verlet's list was made for the cutoff {}, and params.lj_rc2 gives rc = {rc}",
+                list.rc
+            )));
+        }
+        self.prepare(ctx, options)?;
+        let set = &self.sets[&(options & !options::CUTOFF)];
+        let wg = self.workgroup as u64;
+        let atoms = (list.n_atoms as u64).div_ceil(wg);
+        let cells = (list.n_cells as u64).div_ceil(wg);
+        let resolve = list.resolve(state);
+        encoder.clear_buffer(&list.ctl, 0, Some(4));
+        let timestamp_writes = timestamps.map(|t| wgpu::ComputePassTimestampWrites {
+            query_set: t.query_set,
+            beginning_of_pass_write_index: t.begin,
+            end_of_pass_write_index: t.end,
+        });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("atoms:pass:lj-verlet"),
+            timestamp_writes,
+        });
+        dispatch(
+            ctx,
+            &mut pass,
+            GridKernel::VerletCheck,
+            &set.check,
+            &resolve,
+            atoms,
+        )?;
+        dispatch(
+            ctx,
+            &mut pass,
+            GridKernel::VerletClear,
+            &set.clear,
+            &resolve,
+            cells,
+        )?;
+        dispatch(
+            ctx,
+            &mut pass,
+            GridKernel::VerletBin,
+            &set.bin,
+            &resolve,
+            atoms,
+        )?;
+        dispatch(
+            ctx,
+            &mut pass,
+            GridKernel::VerletBuild,
+            &set.build,
+            &resolve,
+            atoms,
+        )?;
+        dispatch(
+            ctx,
+            &mut pass,
+            GridKernel::VerletLj,
+            &set.force,
+            &resolve,
+            atoms,
+        )
+    }
+}
