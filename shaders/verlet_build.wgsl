@@ -46,7 +46,7 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
                         continue;
                     }
                     // Written as loop/break: a `while (s > 0u && list[s - 1u] > j)` form gave
-                    // unsorted lists with spurious zeros on lavapipe (checked mode).
+                    // unsorted lists with spurious zeros on llvmpipe through wgpu's GL backend.
                     var s = n;
                     loop {
                         if (s == 0u) {

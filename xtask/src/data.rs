@@ -317,6 +317,24 @@ pub struct RunDoc {
     /// Wall time of the steps in seconds, when the document records one.
     #[serde(alias = "wall_time_s")]
     pub wall_s: Option<f64>,
+    /// The Verlet list of an lj-verlet run: its skin and the GPU's counters.
+    #[serde(deserialize_with = "null_default")]
+    pub verlet: Option<RunVerlet>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct RunVerlet {
+    pub skin: Option<f64>,
+    #[serde(deserialize_with = "null_default")]
+    pub stats: RunVerletStats,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct RunVerletStats {
+    pub builds: Option<u64>,
+    pub max_neighbours: Option<u64>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]

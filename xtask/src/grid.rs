@@ -308,6 +308,40 @@ pub fn run_label(doc: &RunDoc) -> String {
     }
 }
 
+/// The force or detection kernel of a run (lj-*, collision-*), if its plan has one.
+pub fn force_kernel(doc: &RunDoc) -> Option<&str> {
+    doc.kernels
+        .iter()
+        .map(String::as_str)
+        .find(|k| (k.starts_with("lj-") && *k != "lj-kick") || k.starts_with("collision-"))
+}
+
+/// Pairs of run documents that differ only in the force kernel, lj-cell against lj-verlet:
+/// (cell file, cell doc, verlet file, verlet doc). Same device, scene, N and steps.
+pub fn verlet_duels<'a>(
+    runs: &[(&'a str, &'a RunDoc)],
+) -> Vec<(&'a str, &'a RunDoc, &'a str, &'a RunDoc)> {
+    let mut out = Vec::new();
+    for (vf, v) in runs {
+        if force_kernel(v) != Some("lj-verlet") {
+            continue;
+        }
+        let same = |d: &RunDoc| {
+            run_label(d) == run_label(v)
+                && d.scene.name == v.scene.name
+                && d.scene.n_atoms == v.scene.n_atoms
+                && d.steps == v.steps
+        };
+        if let Some((cf, c)) = runs
+            .iter()
+            .find(|(_, d)| force_kernel(d) == Some("lj-cell") && same(d))
+        {
+            out.push((*cf, *c, *vf, *v));
+        }
+    }
+    out
+}
+
 /// n_atoms · steps / wall time, when the document has all three.
 pub fn run_rate(doc: &RunDoc) -> Option<f64> {
     let n = doc.scene.n_atoms? as f64;
@@ -619,6 +653,7 @@ pub fn write_section(s: &mut String, report: &Report, figs: &FigureIndex) {
         }
     }
     runs_section(s, &runs);
+    verlet_section(s, &runs);
 }
 
 fn scene_section(s: &mut String, g: &SceneGroup, figs: &FigureIndex) {
@@ -1005,6 +1040,82 @@ fn phases_section(s: &mut String, g: &SceneGroup, kernel: &str, figs: &FigureInd
     }
 }
 
+/// "skin 0.3: 48 builds (one per 8.3 steps), ≤ 86 neighbours", or — without a list.
+fn verlet_cell(doc: &RunDoc) -> String {
+    let Some(v) = &doc.verlet else {
+        return "—".into();
+    };
+    let skin = v.skin.map(|x| fmt_sig(x, 3)).unwrap_or_else(|| "?".into());
+    match (v.stats.builds, doc.steps) {
+        (Some(b), Some(steps)) if b > 0 => format!(
+            "skin {skin}: {b} builds (one per {} steps), ≤ {} neighbours",
+            fmt_sig(steps as f64 / b as f64, 3),
+            v.stats
+                .max_neighbours
+                .map(|m| m.to_string())
+                .unwrap_or_else(|| "?".into())
+        ),
+        _ => format!("skin {skin}"),
+    }
+}
+
+/// Does the Verlet list pay? Whole-step rates of lj-verlet against lj-cell, from run pairs.
+fn verlet_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
+    s.push_str("### Does the Verlet neighbour list pay?\n\n");
+    let duels = verlet_duels(runs);
+    if duels.is_empty() {
+        s.push_str(
+            "No pair of run documents compares lj-verlet with lj-cell on the same device, \
+             scene, N and steps yet (`atoms-bench run lj-liquid:n=N --lj-kernel lj-verlet \
+             --json …` and the same with `--lj-kernel lj-cell`).\n\n",
+        );
+        return;
+    }
+    s.push_str(
+        "lj-verlet sums the forces over a list of the pairs within rc + skin and rebuilds it \
+         (binning and a 27-cell gather) only when an atom has moved skin / 2; lj-cell bins, \
+         sorts and searches 27 cells every step. Both runs below are whole velocity Verlet \
+         steps, timed by the wall clock from the first submission to the GPU going idle.\n\n\
+         | device | scene | N | steps | lj-cell atom-steps/s | lj-verlet atom-steps/s | verlet / cell | list | files |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for (cf, c, vf, v) in &duels {
+        let (rc, rv) = (run_rate(c), run_rate(v));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | `{}`, `{}` |",
+            cell(&run_label(v)),
+            cell(v.scene.name.as_deref().unwrap_or("—")),
+            v.scene.n_atoms.map(fmt_n).unwrap_or_else(|| "—".into()),
+            v.steps.map(|k| k.to_string()).unwrap_or_else(|| "—".into()),
+            rc.map(fmt_sci).unwrap_or_else(|| "—".into()),
+            rv.map(fmt_sci).unwrap_or_else(|| "—".into()),
+            match (rc, rv) {
+                (Some(a), Some(b)) => format!("{}×", fmt_sig(b / a, 3)),
+                _ => "—".into(),
+            },
+            cell(&verlet_cell(v)),
+            cell(cf),
+            cell(vf),
+        );
+    }
+    s.push('\n');
+    let ratios: Vec<f64> = duels
+        .iter()
+        .filter_map(|(_, c, _, v)| Some(run_rate(v)? / run_rate(c)?))
+        .collect();
+    if !ratios.is_empty() {
+        let pays = ratios.iter().filter(|r| **r > 1.0).count();
+        let _ = writeln!(
+            s,
+            "The list paid in {pays} of {} comparisons (lj-verlet over lj-cell from {} to {}).\n",
+            ratios.len(),
+            fmt_sig(ratios.iter().cloned().fold(f64::INFINITY, f64::min), 3),
+            fmt_sig(ratios.iter().cloned().fold(0.0, f64::max), 3)
+        );
+    }
+}
+
 fn runs_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
     s.push_str("### Whole steps (`data/runs/`)\n\n");
     if runs.is_empty() {
@@ -1018,14 +1129,14 @@ fn runs_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
     s.push_str(
         "Whole simulation steps (`atoms-bench run --json`): atom-steps/s = N · steps / wall \
          time, where the document records a wall time.\n\n\
-         | file | device | scene | N | steps | kernels | auto | wall time | atom-steps / s | energy drift |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+         | file | device | scene | N | steps | kernels | auto | Verlet list | wall time | atom-steps / s | energy drift |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for (file, doc) in runs {
         let scene = doc.scene.name.as_deref().unwrap_or("—");
         let _ = writeln!(
             s,
-            "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             cell(file),
             cell(&run_label(doc)),
             cell(scene),
@@ -1045,6 +1156,7 @@ fn runs_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
                     .as_deref()
                     .unwrap_or("—")
             ),
+            verlet_cell(doc),
             doc.wall_s
                 .map(|w| format!("{} s", fmt_sig(w, 3)))
                 .unwrap_or_else(|| "not recorded".into()),

@@ -361,10 +361,11 @@ pub fn write_section(s: &mut String, report: &Report) {
         let (measured, verdict) = match grid::run_rate(doc) {
             Some(r) => (
                 format!(
-                    "{} atom-steps/s ({} steps of N = {})",
+                    "{} atom-steps/s ({} steps of N = {}, {})",
                     fmt_sci(r),
                     doc.steps.unwrap_or(0),
-                    fmt_n(n)
+                    fmt_n(n),
+                    grid::force_kernel(doc).unwrap_or("no force kernel")
                 ),
                 match target {
                     Some(t) if crate::model::is_h100(&label) => {
