@@ -427,7 +427,7 @@ fn analyses_are_computed_from_the_data() {
             "#### Scene `lj-liquid`",
             "**Crossover:** between N = 4000 and 32000",
             "The search phase takes the most time at every N measured. At the largest N, 4194304 (2^22), it takes 60.0% of the phase sum.",
-            "| `runs/h100-run-liquid-1m.json` | NVIDIA H100 80GB HBM3 (Vulkan) | lj-liquid:n=1048576 | 2^20 | 200 | lj-cell → lj-kick → drift | forces: lj-cell | not recorded | — | -2.50e-6 |",
+            "| `runs/h100-run-liquid-1m.json` | NVIDIA H100 80GB HBM3 (Vulkan) | lj-liquid:n=1048576 | 2^20 | 200 | lj-cell → lj-kick → drift | forces: lj-cell | — | not recorded | — | -2.50e-6 |",
             "| `runs/h100-run-gas-4m.json` | NVIDIA H100 80GB HBM3 (Vulkan) | gas:n=4194304 | 2^22 | 200 | collision-grid | — | 0.500 s | 1.68e9 | 0.00e0 |",
             "1 of 2 document(s) record no wall time",
         ],
