@@ -351,7 +351,8 @@ pub fn write_section(s: &mut String, report: &Report) {
         let label = grid::run_label(doc);
         let n = doc.scene.n_atoms.unwrap_or(0);
         let scene = doc.scene.name.as_deref().unwrap_or("");
-        let target = if scene.starts_with("lj-liquid") {
+        let near_1m = ((n as f64) / grid::LJ_CELL_TARGET_N as f64).log2().abs() <= 1.0;
+        let target = if scene.starts_with("lj-liquid") && near_1m {
             Some(grid::LJ_CELL_TARGET)
         } else if scene.starts_with("gas") && n >= grid::GAS_TARGET_MIN_N {
             Some(grid::GAS_TARGET)

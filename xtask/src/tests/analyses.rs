@@ -325,6 +325,26 @@ fn write_analyses_sample(root: &Path) {
             "summary": {}, "energy": {"relative_drift": 0.0}
         }),
     );
+    for (file, kernel, wall, verlet) in [
+        ("runs/h100-cell-32k.json", "lj-cell", 0.5, json!(null)),
+        (
+            "runs/h100-verlet-32k.json",
+            "lj-verlet",
+            0.4,
+            json!({"skin": 0.3, "stats": {"builds": 10, "max_neighbours": 95}}),
+        ),
+    ] {
+        write_json(
+            &data.join(file),
+            &json!({
+                "scene": {"name": "lj-liquid:n=32000", "n_atoms": 32000},
+                "adapter": {"name": h100, "backend": "Vulkan"},
+                "kernels": ["lj-kick", "drift", kernel, "lj-kick"], "steps": 100,
+                "wall_s": wall, "verlet": verlet,
+                "summary": {}, "energy": {"relative_drift": -1e-4}
+            }),
+        );
+    }
     let frames = root.join("frames");
     std::fs::create_dir_all(&frames).unwrap();
     for (name, w, h, anim) in [
@@ -382,7 +402,7 @@ fn analyses_are_computed_from_the_data() {
     );
     assert_has(
         &readme,
-        &["Run documents (`atoms-bench run --json`, whole simulation steps; listed with the grid): `runs/h100-run-gas-4m.json`, `runs/h100-run-liquid-1m.json`."],
+        &["Run documents (`atoms-bench run --json`, whole simulation steps; listed with the grid): `runs/h100-cell-32k.json`, `runs/h100-run-gas-4m.json`, `runs/h100-run-liquid-1m.json`, `runs/h100-verlet-32k.json`."],
     );
 
     // Lennard-Jones: time at equal N, the atomics, run to run, error growth.
@@ -428,8 +448,11 @@ fn analyses_are_computed_from_the_data() {
             "**Crossover:** between N = 4000 and 32000",
             "The search phase takes the most time at every N measured. At the largest N, 4194304 (2^22), it takes 60.0% of the phase sum.",
             "| `runs/h100-run-liquid-1m.json` | NVIDIA H100 80GB HBM3 (Vulkan) | lj-liquid:n=1048576 | 2^20 | 200 | lj-cell → lj-kick → drift | forces: lj-cell | — | not recorded | — | -2.50e-6 |",
-            "| `runs/h100-run-gas-4m.json` | NVIDIA H100 80GB HBM3 (Vulkan) | gas:n=4194304 | 2^22 | 200 | collision-grid | — | 0.500 s | 1.68e9 | 0.00e0 |",
-            "1 of 2 document(s) record no wall time",
+            "| `runs/h100-run-gas-4m.json` | NVIDIA H100 80GB HBM3 (Vulkan) | gas:n=4194304 | 2^22 | 200 | collision-grid | — | — | 0.500 s | 1.68e9 | 0.00e0 |",
+            // lj-verlet against lj-cell over the same steps: 0.4 s against 0.5 s is 1.25x.
+            "| NVIDIA H100 80GB HBM3 (Vulkan) | lj-liquid:n=32000 | 32000 | 100 | 6.40e6 | 8.00e6 | 1.25× | skin 0.300: 10 builds (one per 10.0 steps), ≤ 95 neighbours | `runs/h100-cell-32k.json`, `runs/h100-verlet-32k.json` |",
+            "The list paid in 1 of 1 comparisons",
+            "1 of 4 document(s) record no wall time",
         ],
     );
 
@@ -442,8 +465,10 @@ fn analyses_are_computed_from_the_data() {
             "| lj-cell on lj-liquid at N ≈ 2^20 ≥ 1.00e9 atom-steps/s (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 1.19e9 (lj-cell wg=128 unchecked at N = 2^20) | met (118.6% of the target) |",
             "| collision-grid on gas at N ≥ 2^22 ≥ 2.00e9 atom-steps/s (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 2.96e9 (collision-grid wg=256 unchecked at N = 2^22) | met (147.9% of the target) |",
             "|  | llvmpipe (LLVM 15.0.7, 256 bits) (Vulkan) | 2.96e9 (collision-grid wg=256 unchecked at N = 2^22) | — (an H100 target) |",
-            "| whole steps of `runs/h100-run-gas-4m.json` (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 1.68e9 atom-steps/s (200 steps of N = 2^22) | **missed** (83.9% of 2.00e9) |",
+            "| whole steps of `runs/h100-run-gas-4m.json` (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 1.68e9 atom-steps/s (200 steps of N = 2^22, collision-grid) | **missed** (83.9% of 2.00e9) |",
             "| whole steps of `runs/h100-run-liquid-1m.json` (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | no wall time in the document | — |",
+            // The 1e9 target is for N near 1M: a 32k liquid is not judged against it.
+            "| whole steps of `runs/h100-verlet-32k.json` (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 8.00e6 atom-steps/s (100 steps of N = 32000, lj-verlet) | — |",
             "| collision-v3 ≥ 2.00e12 pair tests/s at N ≥ 2^18 (issue 3) | NVIDIA H100 80GB HBM3 (Vulkan) | 2.10e12",
             "| collision-v3 faster than v1 at every N ≥ 4096 (issue 3) | NVIDIA H100 80GB HBM3 (Vulkan) | faster beyond the noise at 3 of 3 N",
         ],
