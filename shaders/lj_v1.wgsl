@@ -45,12 +45,5 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     if (i >= n) {
         return;
     }
-    let r = params.round_n;
-    let f = params.lj_eps24 * acc.xyz;
-    force[i] = f.x;
-    force[i + r] = f.y;
-    force[i + 2u * r] = f.z;
-    if (WITH_ENERGY) {
-        epot[i] = 0.5 * params.lj_eps4 * acc.w;
-    }
+    store_force(i, acc);
 }

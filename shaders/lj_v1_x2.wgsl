@@ -5,17 +5,6 @@
 
 var<workgroup> tile: array<vec4<f32>, WG>;
 
-fn store_result(i: u32, acc: vec4<f32>) {
-    let r = params.round_n;
-    let f = params.lj_eps24 * acc.xyz;
-    force[i] = f.x;
-    force[i + r] = f.y;
-    force[i + 2u * r] = f.z;
-    if (WITH_ENERGY) {
-        epot[i] = 0.5 * params.lj_eps4 * acc.w;
-    }
-}
-
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
         @builtin(local_invocation_index) local: u32) {
@@ -65,9 +54,9 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
         }
     }
     if (i0 < n) {
-        store_result(i0, acc0);
+        store_force(i0, acc0);
     }
     if (i1 < n) {
-        store_result(i1, acc1);
+        store_force(i1, acc1);
     }
 }

@@ -132,7 +132,7 @@ impl GridKernel {
     pub fn imports(self) -> &'static [&'static str] {
         match self {
             GridKernel::Collision => &["pair_test"],
-            GridKernel::Lj | GridKernel::VerletLj => &["lj_common", "lj_force_plain"],
+            GridKernel::Lj | GridKernel::VerletLj => &["lj_common", "lj_force_plain", "lj_store"],
             GridKernel::VerletCheck | GridKernel::VerletBuild => &["lj_common"],
             _ => &[],
         }

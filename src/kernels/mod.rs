@@ -215,7 +215,13 @@ impl KernelId {
             }
             KernelId::LjCell => shader!(
                 "grid_lj",
-                ["common", "lj_common", "lj_force_plain", "grid_common"]
+                [
+                    "common",
+                    "lj_common",
+                    "lj_force_plain",
+                    "lj_store",
+                    "grid_common"
+                ]
             ),
             // Several dispatches (src/grid/verlet.rs); this is the force kernel.
             KernelId::LjVerlet => shader!(
@@ -224,6 +230,7 @@ impl KernelId {
                     "common",
                     "lj_common",
                     "lj_force_plain",
+                    "lj_store",
                     "grid_common",
                     "verlet_common"
                 ]
@@ -236,8 +243,14 @@ impl KernelId {
                 "elastic_projection",
                 ["common", "contacts", "elastic_common"]
             ),
-            KernelId::LjV1 => shader!("lj_v1", ["common", "lj_common", "lj_force_plain"]),
-            KernelId::LjV1x2 => shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain"]),
+            KernelId::LjV1 => shader!(
+                "lj_v1",
+                ["common", "lj_common", "lj_force_plain", "lj_store"]
+            ),
+            KernelId::LjV1x2 => shader!(
+                "lj_v1_x2",
+                ["common", "lj_common", "lj_force_plain", "lj_store"]
+            ),
             KernelId::LjV2Native => {
                 shader!(
                     "lj_v2_native",

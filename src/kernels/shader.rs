@@ -17,6 +17,7 @@ pub const MODULES: &[(&str, &str)] = &[
         "lj_force_plain",
         include_str!("../../shaders/lj_force_plain.wgsl"),
     ),
+    ("lj_store", include_str!("../../shaders/lj_store.wgsl")),
     (
         "lj_v2_common",
         include_str!("../../shaders/lj_v2_common.wgsl"),
