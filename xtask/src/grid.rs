@@ -332,9 +332,16 @@ pub fn verlet_duels<'a>(
                 && d.scene.n_atoms == v.scene.n_atoms
                 && d.steps == v.steps
         };
-        if let Some((cf, c)) = runs
-            .iter()
-            .find(|(_, d)| force_kernel(d) == Some("lj-cell") && same(d))
+        // The run named like this one with lj-cell for lj-verlet (repetitions pair up), else
+        // the first that matches.
+        let twin_name = vf.replace("lj-verlet", "lj-cell");
+        let candidates = || {
+            runs.iter()
+                .filter(|(_, d)| force_kernel(d) == Some("lj-cell") && same(d))
+        };
+        if let Some((cf, c)) = candidates()
+            .find(|(f, _)| *f == twin_name)
+            .or_else(|| candidates().next())
         {
             out.push((*cf, *c, *vf, *v));
         }
