@@ -1112,10 +1112,14 @@ fn verlet_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
         .filter_map(|(_, c, _, v)| Some(run_rate(v)? / run_rate(c)?))
         .collect();
     if !ratios.is_empty() {
-        let pays = ratios.iter().filter(|r| **r > 1.0).count();
+        // Whole-step wall times of one run vary by a few percent: within 5% is no verdict.
+        let pays = ratios.iter().filter(|r| **r > 1.05).count();
+        let costs = ratios.iter().filter(|r| **r < 1.0 / 1.05).count();
         let _ = writeln!(
             s,
-            "The list paid in {pays} of {} comparisons (lj-verlet over lj-cell from {} to {}).\n",
+            "lj-verlet was more than 5% faster than lj-cell in {pays}, more than 5% slower in \
+             {costs}, and within 5% in {} of {} comparisons (lj-verlet over lj-cell from {} to {}).\n",
+            ratios.len() - pays - costs,
             ratios.len(),
             fmt_sig(ratios.iter().cloned().fold(f64::INFINITY, f64::min), 3),
             fmt_sig(ratios.iter().cloned().fold(0.0, f64::max), 3)
