@@ -9,6 +9,8 @@ BIN=${1:?usage: h100-collision-response.sh BIN OUT}
 OUT=${2:?usage: h100-collision-response.sh BIN OUT}
 mkdir -p "$OUT"
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
+# File prefix: the card, so that documents from an H200 are not named h100.
+DEV=${DEV:-h100}
 log() { echo "== $(date -u +%H:%M:%S) $*" | tee -a "$OUT/log.txt"; }
 step() {
   local limit=$1
@@ -25,9 +27,9 @@ fi
 FAST=(--budget-s 0.25 --max-call-s 1.5)
 
 step 200 "$BIN" sweep --kernels collision-v1,v2,v3 --atoms "$DET" --workgroup 64,256 \
-  --shader-checks checked,unchecked "${FAST[@]}" --out "$OUT/h100-collision-2.json"
+  --shader-checks checked,unchecked "${FAST[@]}" --out "$OUT/$DEV-collision-2.json"
 step 150 "$BIN" sweep --kernels collision-v3,collision-grid --response none,freeze,elastic-rotation,elastic-projection \
-  --atoms "$RESP" --workgroup 256 --shader-checks unchecked "${FAST[@]}" --out "$OUT/h100-response.json"
+  --atoms "$RESP" --workgroup 256 --shader-checks unchecked "${FAST[@]}" --out "$OUT/$DEV-response.json"
 step 150 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze \
-  --atoms "$ATOM" --workgroup 64,256 --scene gas --budget-s 0.2 --out "$OUT/h100-per-atom.json"
+  --atoms "$ATOM" --workgroup 64,256 --scene gas --budget-s 0.2 --out "$OUT/$DEV-per-atom.json"
 ls -la "$OUT"

@@ -9,6 +9,8 @@ BIN=${1:?usage: h100-lj-grid.sh BIN OUT}
 OUT=${2:?usage: h100-lj-grid.sh BIN OUT}
 mkdir -p "$OUT"
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
+# File prefix: the card, so that documents from an H200 are not named h100.
+DEV=${DEV:-h100}
 log() { echo "== $(date -u +%H:%M:%S) $*" | tee -a "$OUT/log.txt"; }
 # step LIMIT_S CMD...: runs CMD for at most LIMIT_S seconds, keeping the tail of its output.
 step() {
@@ -28,19 +30,19 @@ FAST=(--shader-checks unchecked --budget-s 0.25 --max-call-s 1.5)
 # The benchmark liquid: all pairs against the cell lists, and what auto picks (lj-cell target,
 # crossover N).
 step 140 "$BIN" sweep --kernels lj-v1-x2,lj-cell,auto --scene lj-liquid --atoms "$LIQ" --workgroup 128 \
-  "${FAST[@]}" --out "$OUT/h100-grid-liquid.json"
+  "${FAST[@]}" --out "$OUT/$DEV-grid-liquid.json"
 # Whole velocity Verlet steps of the liquid (atom-steps/s): cell lists, then the Verlet list
 # (does it pay?), then whole freeze steps of the gas.
 step 45 "$BIN" run "lj-liquid:n=$RUN_LIQ" --steps 1000 --kernels auto --workgroup 128 \
-  --shader-checks unchecked --json "$OUT/h100-run-liquid-1m.json"
+  --shader-checks unchecked --json "$OUT/$DEV-run-liquid-1m.json"
 step 45 "$BIN" run "lj-liquid:n=$RUN_LIQ" --steps 1000 --lj-kernel lj-verlet --workgroup 128 \
-  --shader-checks unchecked --json "$OUT/h100-run-liquid-1m-verlet.json"
+  --shader-checks unchecked --json "$OUT/$DEV-run-liquid-1m-verlet.json"
 step 45 "$BIN" run "gas:n=$RUN_GAS" --steps 200 --kernels auto --workgroup 128 \
-  --shader-checks unchecked --json "$OUT/h100-run-gas-4m.json"
+  --shader-checks unchecked --json "$OUT/$DEV-run-gas-4m.json"
 # The gas: tiles against the grid, and auto (collision-grid target, crossover N).
 step 130 "$BIN" sweep --kernels collision-v3,collision-grid,auto --atoms "$GAS" --workgroup 256 \
-  "${FAST[@]}" --out "$OUT/h100-grid-gas.json"
+  "${FAST[@]}" --out "$OUT/$DEV-grid-gas.json"
 # All-pairs LJ without a cutoff, every variant (the 1.5e12 target, v2 against v1).
 step 120 "$BIN" sweep --kernels lj-v1,v1-x2,v2-native,v2-cas --atoms "$LJ" --workgroup 128 \
-  "${FAST[@]}" --scene gas --out "$OUT/h100-lj.json"
+  "${FAST[@]}" --scene gas --out "$OUT/$DEV-lj.json"
 ls -la "$OUT"
