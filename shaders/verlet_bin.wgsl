@@ -11,6 +11,7 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     }
     let c = cell_index(cell_coord(load_pos(i)));
     let k = atomicAdd(&vcell_count[c], 1u);
+    atomicMax(&ctl[CTL_MAX_CELL], k + 1u);
     if (k < verlet.cell_capacity) {
         vcell_atoms[c * verlet.cell_capacity + k] = i;
     } else {

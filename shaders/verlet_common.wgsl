@@ -38,6 +38,8 @@ const CTL_LIST_OVERFLOW: u32 = 3u;
 const CTL_VALID: u32 = 4u;
 // The largest neighbour count seen at a build (before truncation).
 const CTL_MAX_COUNT: u32 = 5u;
+// The most atoms binned into one cell at a build (before truncation).
+const CTL_MAX_CELL: u32 = 6u;
 
 @group(0) @binding(27) var<uniform> verlet: VerletParams;
 @group(0) @binding(28) var<storage, read_write> ctl: array<atomic<u32>>;

@@ -135,10 +135,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
     let kernels = simulation.kernels.clone();
     let (ke0, pe0) = simulation.energy()?;
     let mut energy_series = vec![(0u32, ke0, pe0)];
+    // The list's builds so far (Simulation::new and the energy call build it before any step).
+    let builds_before = simulation.verlet_stats()?.map_or(0, |v| v.builds);
     let t0 = std::time::Instant::now();
     let mut twin_check = None;
-    // Submission of the first step until the GPU is idle after the last, on the plain path only
-    // (the check, the energy samples and the frames add their own readbacks).
+    // From encoding the first batch of steps until the GPU is idle after the last, on the plain
+    // path only (the check, the energy samples and the frames add their own readbacks).
     let mut step_wall = None;
     let soa = if args.check {
         let (soa, check) = sim::run_checked(&ctx, &mut simulation, &scene, args.steps)?;
@@ -177,10 +179,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         simulation.state.read_soa(&ctx)?
     };
     let wall = t0.elapsed().as_secs_f64();
-    // A Verlet list that lost pairs gave wrong forces: an error, not a result.
-    let verlet = simulation.verlet_stats()?;
     let summary = sim::summarize(&soa, simulation.step);
     let (ke1, pe1) = simulation.energy()?;
+    // A Verlet list that lost pairs gave wrong forces: an error, not a result.
+    let verlet = simulation.verlet_stats()?;
+    let rebuilds = verlet.map(|v| v.builds.saturating_sub(builds_before));
     if energy_series.last().map(|e| e.0) != Some(args.steps) {
         energy_series.push((args.steps, ke1, pe1));
     }
@@ -222,20 +225,22 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             ""
         }
     );
-    if let Some(v) = &verlet {
+    if let (Some(v), Some(r)) = (&verlet, rebuilds) {
         println!(
-            "verlet     skin {}: {} builds in {} steps (one per {:.1} steps), at most {} neighbours of {} slots",
+            "verlet     skin {}: {r} rebuilds in {} steps (one per {:.1} steps; {} builds in all), at most {} neighbours of {} slots, {} atoms in a cell of {} slots",
             args.verlet_skin,
-            v.builds,
             args.steps,
-            args.steps as f64 / v.builds.max(1) as f64,
+            args.steps as f64 / r.max(1) as f64,
+            v.builds,
             v.max_neighbours,
-            crate::grid::verlet::NBR_CAPACITY
+            crate::grid::verlet::NBR_CAPACITY,
+            v.max_cell_atoms,
+            v.cell_capacity
         );
     }
     if let Some(w) = step_wall {
         println!(
-            "throughput {:.3e} atom-steps/s ({} atoms x {} steps in {:.3} s, first submission to GPU idle, {} steps per submission)",
+            "throughput {:.3e} atom-steps/s ({} atoms x {} steps in {:.3} s, encoding to GPU idle, {} steps per submission)",
             scene.n_atoms() as f64 * args.steps as f64 / w,
             scene.n_atoms(),
             args.steps,
@@ -301,11 +306,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             "auto_choice": auto_reason,
             "steps": args.steps,
             "wall_s": step_wall,
-            "wall_s_means": "first submission to GPU idle after the last step, without readback; null when --check, --energy-every or frames add readbacks",
+            "wall_s_means": "from encoding the first batch of steps until the GPU is idle after the last, without readback; null when --check, --energy-every or frames add readbacks",
             "wall_total_s": wall,
             "atom_steps_per_s": step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
             "steps_per_submit": steps_per_submit,
-            "verlet": verlet.map(|v| serde_json::json!({ "skin": args.verlet_skin, "stats": v })),
+            "verlet": verlet.map(|v| serde_json::json!({ "skin": args.verlet_skin, "rebuilds_during_steps": rebuilds, "stats": v })),
             "summary": summary,
             "energy": { "series": energy_series.iter().map(|e| serde_json::json!({ "step": e.0, "kinetic": e.1, "potential": e.2, "total": e.1 + e.2 })).collect::<Vec<_>>(), "relative_drift": (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE), "max_relative_deviation": max_dev },
             "check": check_json,

@@ -35,7 +35,7 @@ pub const NBR_CAPACITY: u32 = 128;
 /// The default skin, in length units (LAMMPS's `in.lj` uses 0.3 σ).
 pub const DEFAULT_SKIN: f64 = 0.3;
 
-/// Words of the control buffer (`CTL_*` in `shaders/verlet_common.wgsl`).
+/// Words of the control buffer (`CTL_*` in `shaders/verlet_common.wgsl`, 7 used).
 const CTL_WORDS: u64 = 8;
 
 /// Mirror of `struct VerletParams` in `shaders/verlet_common.wgsl`.
@@ -59,6 +59,8 @@ pub struct VerletStats {
     pub list_overflow: u32,
     /// The most neighbours any atom had at a build (before truncation).
     pub max_neighbours: u32,
+    /// The most atoms any cell had at a build (before truncation).
+    pub max_cell_atoms: u32,
     /// Slots per cell.
     pub cell_capacity: u32,
 }
@@ -72,8 +74,8 @@ impl VerletStats {
                     "the Verlet list's cells ({} atoms found their cell full)",
                     self.cell_overflow
                 ),
-                limit: "atoms per cell of the Verlet list (3 x the mean + 16)",
-                needed: self.cell_capacity as u64 + 1,
+                limit: "atoms per cell of the Verlet list (3 x the mean + 16, rounded up to 8)",
+                needed: self.max_cell_atoms as u64,
                 available: self.cell_capacity as u64,
             });
         }
@@ -142,9 +144,14 @@ impl VerletList {
             &format!("Verlet list: {n} atoms x {NBR_CAPACITY} neighbours"),
             n * NBR_CAPACITY as u64 * 4,
         )?;
+        // Both comparisons run in f32: the list range is widened by a relative 1e-6 (and kept
+        // above the cutoff the force kernel tests, so that skin = 0 loses no pair to rounding),
+        // and the rebuild distance narrowed by as much, so that rounding can only rebuild early.
+        let list_range2 = ((range * (1.0 + 1e-6)).powi(2) as f32)
+            .max(f32::from_bits(state.params.lj_rc2.to_bits() + 1));
         let params = VerletParams {
-            list_range2: (range * range) as f32,
-            half_skin2: (0.25 * skin * skin) as f32,
+            list_range2,
+            half_skin2: (0.25 * skin * skin * (1.0 - 1e-6)) as f32,
             cell_capacity,
             stride: n as u32,
         };
@@ -208,6 +215,7 @@ impl VerletList {
             cell_overflow: w[2],
             list_overflow: w[3],
             max_neighbours: w[5],
+            max_cell_atoms: w[6],
             cell_capacity: self.params.cell_capacity,
         })
     }

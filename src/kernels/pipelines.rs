@@ -36,10 +36,10 @@ pub struct Pipelines {
     grids: HashMap<GridKey, crate::grid::GridState>,
     /// The Verlet kernels' pipelines, by (workgroup, checks).
     verlet_pipelines: HashMap<(u32, ShaderChecks), crate::grid::verlet::VerletPipelines>,
-    /// Verlet lists by geometry (range rc + skin). Sharing one between states is safe: a list
+    /// Verlet lists by geometry (range rc) and skin. Sharing one between states is safe: a list
     /// is rebuilt whenever an atom of the state it is used on is more than skin / 2 from the
     /// positions it was built from.
-    verlets: HashMap<GridKey, crate::grid::verlet::VerletList>,
+    verlets: HashMap<(GridKey, u64), crate::grid::verlet::VerletList>,
     /// The skin of the Verlet lists made from now on.
     verlet_skin: f64,
 }
@@ -173,7 +173,10 @@ impl Pipelines {
     > {
         let (rc, min_ext, max_ext, periodic) = extent_of(state, key)?;
         let skin = self.verlet_skin;
-        let gk = GridKey::new(state, rc + skin as f32, min_ext, max_ext, periodic);
+        let gk = (
+            GridKey::new(state, rc, min_ext, max_ext, periodic),
+            skin.to_bits(),
+        );
         if !self.verlets.contains_key(&gk) {
             let list = crate::grid::verlet::VerletList::new(
                 ctx,

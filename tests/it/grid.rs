@@ -1080,21 +1080,40 @@ fn verlet_lists_hold_every_pair_within_rc_plus_skin_and_give_the_forces_of_the_t
         let mut p = p;
         let (_, list) = p.verlet_for(ctx, &r.state, key).unwrap();
         let got = list.read_lists(ctx).unwrap();
-        // Pairs within f32 rounding of rc + skin may go either way; no other may differ.
-        let mut differ = 0;
+        // Only pairs within rounding of rc + skin (the f32 list range is widened by 1e-6) may
+        // differ from the f64 pairs within rc + skin.
+        let pos = r.soa.pos_aos();
+        let len: Vec<f64> = (0..3)
+            .map(|c| spec_scene.max_ext[c] - spec_scene.min_ext[c])
+            .collect();
+        let dist = |i: usize, j: usize| {
+            (0..3)
+                .map(|c| {
+                    let mut d = pos[i][c] - pos[j][c];
+                    if periodic {
+                        d -= len[c] * (d / len[c]).round();
+                    }
+                    d * d
+                })
+                .sum::<f64>()
+                .sqrt()
+        };
+        let range = r.rc + skin;
         for i in 0..want.len() {
-            if got[i] != want[i] {
-                differ += 1;
-            }
             assert!(
                 got[i].windows(2).all(|w| w[0] < w[1]),
                 "{what}: list of {i} is sorted"
             );
+            let only_got = got[i].iter().filter(|j| !want[i].contains(j));
+            let only_want = want[i].iter().filter(|j| !got[i].contains(j));
+            for &j in only_got.chain(only_want) {
+                let d = dist(i, j as usize);
+                assert!(
+                    (d - range).abs() <= 1e-5 * range,
+                    "{what}: pair ({i}, {j}) at {d} differs from the f64 list (range {range})"
+                );
+            }
         }
-        assert!(
-            differ <= want.len() / 1000,
-            "{what}: {differ} lists differ from the f64 pairs within rc + skin"
-        );
         assert_eq!(
             stats.max_neighbours as usize,
             got.iter().map(Vec::len).max().unwrap(),
@@ -1278,15 +1297,56 @@ fn verlet_steps_follow_lj_cell_on_the_liquid() {
         v.0
     );
     // The same terms in another order: trajectories part only by f32 rounding over 100 steps.
+    eprintln!("final energies: lj-cell {}, lj-verlet {}", c.1, v.1);
     assert!(
-        (c.1 - v.1).abs() <= 1e-4 * c.1.abs(),
+        (c.1 - v.1).abs() <= 1e-5 * c.1.abs(),
         "final energies {} vs {}",
         c.1,
         v.1
     );
-    let (dpos, _) = force_errors(&v.2.pos_aos(), &c.2.pos_aos());
+    // Displacements over the run (minimum image), not positions, whose size is the box's.
+    let len: Vec<f64> = (0..3).map(|k| s.max_ext[k] - s.min_ext[k]).collect();
+    let moved = |soa: &SoaState| -> Vec<[f64; 3]> {
+        soa.pos_aos()
+            .iter()
+            .zip(&s.pos)
+            .map(|(p, p0)| {
+                std::array::from_fn(|k| {
+                    let d = p[k] - p0[k];
+                    d - len[k] * (d / len[k]).round()
+                })
+            })
+            .collect()
+    };
+    let (ddisp, _) = force_errors(&moved(&v.2), &moved(&c.2));
+    eprintln!("displacements differ by rel L2 {ddisp:.3e}");
     assert!(
-        dpos < 1e-4,
-        "positions after 100 steps differ by rel L2 {dpos:.3e}"
+        ddisp < 1e-4,
+        "displacements over 100 steps differ by rel L2 {ddisp:.3e}"
     );
+}
+
+#[test]
+fn a_verlet_list_without_skin_rebuilds_every_step_and_loses_no_pair() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let s = walled_lj_gas(2000, 6);
+    let mut r = lj_setup(ctx, &s, None);
+    let cfg = sim::lj_config(&s).unwrap();
+    let mut p = Pipelines::new();
+    p.set_verlet_skin(0.0);
+    for round in 0..3u32 {
+        if round > 0 {
+            shift_atoms(ctx, &mut r, |i| [1e-4 * (i % 7) as f64, 0.0, -1e-4]);
+        }
+        let (f, _) = verlet_lj(ctx, &mut p, &mut r.state, r.options);
+        let stats = only_list(&p, ctx);
+        assert_eq!(stats.builds, round + 1, "skin 0: every move rebuilds");
+        let (reference, _) = forces(&r.soa.pos_aos(), &cfg, usize::MAX);
+        let (rel, max) = force_errors(&sim::soa_to_aos(&f, r.soa.n_atoms), &reference);
+        assert!(
+            rel < 1e-5,
+            "skin 0, round {round}: rel L2 {rel:.3e} (max {max:.3e})"
+        );
+    }
 }

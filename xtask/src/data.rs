@@ -326,6 +326,8 @@ pub struct RunDoc {
 #[serde(default)]
 pub struct RunVerlet {
     pub skin: Option<f64>,
+    /// Builds during the timed steps (the documents' `stats.builds` adds the first build).
+    pub rebuilds_during_steps: Option<u64>,
     #[serde(deserialize_with = "null_default")]
     pub stats: RunVerletStats,
 }

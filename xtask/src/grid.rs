@@ -1047,15 +1047,15 @@ fn phases_section(s: &mut String, g: &SceneGroup, kernel: &str, figs: &FigureInd
     }
 }
 
-/// "skin 0.3: 48 builds (one per 8.3 steps), ≤ 86 neighbours", or — without a list.
+/// "skin 0.3: 48 rebuilds (one per 8.3 steps), ≤ 86 neighbours", or — without a list.
 fn verlet_cell(doc: &RunDoc) -> String {
     let Some(v) = &doc.verlet else {
         return "—".into();
     };
     let skin = v.skin.map(|x| fmt_sig(x, 3)).unwrap_or_else(|| "?".into());
-    match (v.stats.builds, doc.steps) {
+    match (v.rebuilds_during_steps.or(v.stats.builds), doc.steps) {
         (Some(b), Some(steps)) if b > 0 => format!(
-            "skin {skin}: {b} builds (one per {} steps), ≤ {} neighbours",
+            "skin {skin}: {b} rebuilds (one per {} steps), ≤ {} neighbours",
             fmt_sig(steps as f64 / b as f64, 3),
             v.stats
                 .max_neighbours
@@ -1082,7 +1082,7 @@ fn verlet_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
         "lj-verlet sums the forces over a list of the pairs within rc + skin and rebuilds it \
          (binning and a 27-cell gather) only when an atom has moved skin / 2; lj-cell bins, \
          sorts and searches 27 cells every step. Both runs below are whole velocity Verlet \
-         steps, timed by the wall clock from the first submission to the GPU going idle.\n\n\
+         steps, timed by the wall clock from encoding the first batch to the GPU going idle.\n\n\
          | device | scene | N | steps | lj-cell atom-steps/s | lj-verlet atom-steps/s | verlet / cell | list | files |\n\
          | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );

@@ -450,7 +450,7 @@ fn analyses_are_computed_from_the_data() {
             "| `runs/h100-run-liquid-1m.json` | NVIDIA H100 80GB HBM3 (Vulkan) | lj-liquid:n=1048576 | 2^20 | 200 | lj-cell → lj-kick → drift | forces: lj-cell | — | not recorded | — | -2.50e-6 |",
             "| `runs/h100-run-gas-4m.json` | NVIDIA H100 80GB HBM3 (Vulkan) | gas:n=4194304 | 2^22 | 200 | collision-grid | — | — | 0.500 s | 1.68e9 | 0.00e0 |",
             // lj-verlet against lj-cell over the same steps: 0.4 s against 0.5 s is 1.25x.
-            "| NVIDIA H100 80GB HBM3 (Vulkan) | lj-liquid:n=32000 | 32000 | 100 | 6.40e6 | 8.00e6 | 1.25× | skin 0.300: 10 builds (one per 10.0 steps), ≤ 95 neighbours | `runs/h100-cell-32k.json`, `runs/h100-verlet-32k.json` |",
+            "| NVIDIA H100 80GB HBM3 (Vulkan) | lj-liquid:n=32000 | 32000 | 100 | 6.40e6 | 8.00e6 | 1.25× | skin 0.300: 10 rebuilds (one per 10.0 steps), ≤ 95 neighbours | `runs/h100-cell-32k.json`, `runs/h100-verlet-32k.json` |",
             "lj-verlet was more than 5% faster than lj-cell in 1, more than 5% slower in 0, and within 5% in 0 of 1 comparisons",
             "1 of 4 document(s) record no wall time",
         ],
