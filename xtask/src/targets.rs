@@ -359,6 +359,11 @@ pub fn write_section(s: &mut String, report: &Report) {
         } else {
             None
         };
+        // Only runs at the targets' sizes are lines here; the grid section lists every run.
+        let Some(target) = target else {
+            continue;
+        };
+        let target = Some(target);
         let (measured, verdict) = match grid::run_rate(doc) {
             Some(r) => (
                 format!(

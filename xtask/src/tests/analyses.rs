@@ -370,6 +370,8 @@ fn analyses_are_computed_from_the_data() {
     write_analyses_sample(&tmp.0);
     let files = report::generate(&tmp.data(), &tmp.0).unwrap();
     let readme = readme_of(&files);
+    // The 1e9 whole-step target is for N near 1M: a 32k liquid run is not a target line.
+    assert!(!readme.contains("| whole steps of `runs/h100-verlet-32k.json`"));
     let names: Vec<String> = files
         .iter()
         .map(|(p, _)| {
@@ -467,8 +469,6 @@ fn analyses_are_computed_from_the_data() {
             "|  | llvmpipe (LLVM 15.0.7, 256 bits) (Vulkan) | 2.96e9 (collision-grid wg=256 unchecked at N = 2^22) | — (an H100 target) |",
             "| whole steps of `runs/h100-run-gas-4m.json` (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 1.68e9 atom-steps/s (200 steps of N = 2^22, collision-grid) | **missed** (83.9% of 2.00e9) |",
             "| whole steps of `runs/h100-run-liquid-1m.json` (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | no wall time in the document | — |",
-            // The 1e9 target is for N near 1M: a 32k liquid is not judged against it.
-            "| whole steps of `runs/h100-verlet-32k.json` (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 8.00e6 atom-steps/s (100 steps of N = 32000, lj-verlet) | — |",
             "| collision-v3 ≥ 2.00e12 pair tests/s at N ≥ 2^18 (issue 3) | NVIDIA H100 80GB HBM3 (Vulkan) | 2.10e12",
             "| collision-v3 faster than v1 at every N ≥ 4096 (issue 3) | NVIDIA H100 80GB HBM3 (Vulkan) | faster beyond the noise at 3 of 3 N",
         ],
