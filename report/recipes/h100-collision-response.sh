@@ -30,6 +30,6 @@ step 200 "$BIN" sweep --kernels collision-v1,v2,v3 --atoms "$DET" --workgroup 64
   --shader-checks checked,unchecked "${FAST[@]}" --out "$OUT/$DEV-collision-2.json"
 step 150 "$BIN" sweep --kernels collision-v3,collision-grid --response none,freeze,elastic-rotation,elastic-projection \
   --atoms "$RESP" --workgroup 256 --shader-checks unchecked "${FAST[@]}" --out "$OUT/$DEV-response.json"
-step 150 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze \
+step 150 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick \
   --atoms "$ATOM" --workgroup 64,256 --scene gas --budget-s 0.2 --out "$OUT/$DEV-per-atom.json"
 ls -la "$OUT"

@@ -737,6 +737,22 @@ fn check_point(
 ) -> Result<Correctness, PointError> {
     let n = soa.n_atoms;
     let kernel = spec.kernel;
+    if kernel == KernelId::LjKick {
+        // The sweep's scenes carry no force: give the kick a deterministic field to apply, so
+        // that the check compares real speed changes.
+        let r = state.round_n as usize;
+        let mut field = vec![0f32; 3 * r];
+        for i in 0..n {
+            for c in 0..3 {
+                field[i + c * r] = 0.01 * ((3 * i + c) as f32 * 0.618).sin();
+            }
+        }
+        ctx.queue
+            .write_buffer(&state.force, 0, bytemuck::cast_slice(&field));
+        twin.force = (0..n)
+            .map(|i| [0, 1, 2].map(|c| field[i + c * r] as f64))
+            .collect();
+    }
     dispatch_once(ctx, pipelines, state, key)?;
     if kernel.is_detection() {
         let pairs = match state.read_pairs(ctx)? {
@@ -830,6 +846,16 @@ fn check_point(
             crate::sim::EATING_PERIOD,
         ),
         KernelId::Freeze => {}
+        KernelId::LjKick => cpu::lj::kick(&mut twin, p.kick as f64),
+        KernelId::Drift => {
+            let periodic = (key.options & crate::kernels::options::PERIODIC != 0).then(|| {
+                (
+                    [0, 1, 2].map(|c| p.min_ext[c] as f64),
+                    [0, 1, 2].map(|c| p.box_len[c] as f64),
+                )
+            });
+            cpu::lj::drift(&mut twin, p.dt as f64, periodic)
+        }
         _ => {
             return Err(PointError::Fail(format!(
                 "{} has no twin check",

@@ -68,27 +68,24 @@ pub struct VerletStats {
 impl VerletStats {
     /// An error naming the limit when a build lost pairs.
     pub fn check(&self) -> Result<(), GpuError> {
+        let lost = |message: String| GpuError::Kernel {
+            kernel: "lj-verlet".into(),
+            message,
+        };
         if self.cell_overflow > 0 {
-            return Err(GpuError::Limit {
-                what: format!(
-                    "the Verlet list's cells ({} atoms found their cell full)",
-                    self.cell_overflow
-                ),
-                limit: "atoms per cell of the Verlet list (3 x the mean + 16, rounded up to 8)",
-                needed: self.max_cell_atoms as u64,
-                available: self.cell_capacity as u64,
-            });
+            return Err(lost(format!(
+                "{} atoms found their cell of the list's grid full: a cell held {} atoms, it has \
+                 {} slots (3 x the mean + 16, rounded up to 8), and their pairs were lost; the \
+                 scene is too uneven for the list, use lj-cell",
+                self.cell_overflow, self.max_cell_atoms, self.cell_capacity
+            )));
         }
         if self.list_overflow > 0 {
-            return Err(GpuError::Limit {
-                what: format!(
-                    "the Verlet list ({} neighbours did not fit; use a smaller skin or lj-cell)",
-                    self.list_overflow
-                ),
-                limit: "neighbours per atom of the Verlet list (NBR_CAPACITY)",
-                needed: self.max_neighbours as u64,
-                available: NBR_CAPACITY as u64,
-            });
+            return Err(lost(format!(
+                "{} neighbours did not fit: an atom had {} neighbours within rc + skin, the list \
+                 holds {NBR_CAPACITY} (NBR_CAPACITY); use a smaller --verlet-skin or lj-cell",
+                self.list_overflow, self.max_neighbours
+            )));
         }
         Ok(())
     }

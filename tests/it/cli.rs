@@ -181,3 +181,48 @@ fn lj_verlet_runs_record_rebuilds_and_sweep_refuses_them() {
     assert!(doc["atom_steps_per_s"].as_f64().is_some_and(|r| r > 0.0));
     assert_eq!(doc["kernels"][2], "lj-verlet");
 }
+
+/// The integrator kernels are checked against their twins in a sweep: drift on a walled gas and
+/// on the periodic liquid, lj-kick with the field the sweep gives it.
+#[test]
+fn sweep_checks_the_integrator_kernels() {
+    if crate::gpu().is_none() {
+        return;
+    }
+    for scene in ["gas", "lj-liquid"] {
+        let out_json = write(&format!("integrators-{scene}.json"), "");
+        let out = bin()
+            .args([
+                "sweep",
+                "--kernels",
+                "drift,lj-kick",
+                "--atoms",
+                "2k",
+                "--scene",
+                scene,
+            ])
+            .args(["--budget-s", "0.05", "--min-samples", "3"])
+            .args(["--out", out_json.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{scene}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap();
+        let points: Vec<&serde_json::Value> = doc["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["kernel"] == "drift" || p["kernel"] == "lj-kick")
+            .collect();
+        assert_eq!(points.len(), 2, "{scene}");
+        for p in points {
+            let c = &p["correctness"];
+            assert_eq!(c["ok"], true, "{scene}: {c}");
+            assert!(c["value"].as_f64().unwrap() <= c["tolerance"].as_f64().unwrap());
+        }
+    }
+}

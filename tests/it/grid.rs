@@ -1247,7 +1247,10 @@ fn a_verlet_list_that_loses_pairs_is_an_error() {
         "{stats:?}"
     );
     let err = stats.check().unwrap_err().to_string();
-    assert!(err.contains("Verlet list") && err.contains("128"), "{err}");
+    assert!(
+        err.contains("lj-verlet") && err.contains("NBR_CAPACITY") && err.contains("128"),
+        "{err}"
+    );
     // 400 atoms squeezed into a corner of the same box: cells overflow first.
     let mut s = walled_lj_gas(400, 5);
     let mut rng = SplitMix64::new(9);
@@ -1260,7 +1263,7 @@ fn a_verlet_list_that_loses_pairs_is_an_error() {
     let stats = only_list(&p, ctx);
     assert!(stats.cell_overflow > 0, "{stats:?}");
     let err = stats.check().unwrap_err().to_string();
-    assert!(err.contains("Verlet list's cells"), "{err}");
+    assert!(err.contains("cell of the list's grid full"), "{err}");
 }
 
 #[test]
