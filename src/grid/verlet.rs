@@ -95,7 +95,6 @@ impl VerletStats {
 pub struct VerletList {
     n_atoms: u32,
     rc: f64,
-    skin: f64,
     n_cells: u32,
     params: VerletParams,
     grid_buf: wgpu::Buffer,
@@ -174,7 +173,6 @@ impl VerletList {
         Ok(Self {
             n_atoms: state.n_atoms,
             rc,
-            skin,
             n_cells,
             params,
             grid_buf: uniform("atoms:verlet:grid", bytemuck::bytes_of(&grid)),
@@ -190,18 +188,6 @@ impl VerletList {
             nbr_count: storage("atoms:verlet:nbr-count", n * 4),
             ref_pos: storage("atoms:verlet:ref-pos", n * 16),
         })
-    }
-
-    pub fn skin(&self) -> f64 {
-        self.skin
-    }
-
-    pub fn cutoff(&self) -> f64 {
-        self.rc
-    }
-
-    pub fn params(&self) -> &VerletParams {
-        &self.params
     }
 
     /// Reads the GPU's counters (a readback: call it after a run, not inside one).
@@ -345,45 +331,16 @@ impl VerletPipelines {
             label: Some("atoms:pass:lj-verlet"),
             timestamp_writes,
         });
-        dispatch(
-            ctx,
-            &mut pass,
-            GridKernel::VerletCheck,
-            &set.check,
-            &resolve,
-            atoms,
-        )?;
-        dispatch(
-            ctx,
-            &mut pass,
-            GridKernel::VerletClear,
-            &set.clear,
-            &resolve,
-            cells,
-        )?;
-        dispatch(
-            ctx,
-            &mut pass,
-            GridKernel::VerletBin,
-            &set.bin,
-            &resolve,
-            atoms,
-        )?;
-        dispatch(
-            ctx,
-            &mut pass,
-            GridKernel::VerletBuild,
-            &set.build,
-            &resolve,
-            atoms,
-        )?;
-        dispatch(
-            ctx,
-            &mut pass,
-            GridKernel::VerletLj,
-            &set.force,
-            &resolve,
-            atoms,
-        )
+        let steps = [
+            (GridKernel::VerletCheck, &set.check, atoms),
+            (GridKernel::VerletClear, &set.clear, cells),
+            (GridKernel::VerletBin, &set.bin, atoms),
+            (GridKernel::VerletBuild, &set.build, atoms),
+            (GridKernel::VerletLj, &set.force, atoms),
+        ];
+        for (kernel, pipeline, groups) in steps {
+            dispatch(ctx, &mut pass, kernel, pipeline, &resolve, groups)?;
+        }
+        Ok(())
     }
 }
