@@ -3,22 +3,12 @@
 # first H100 collision sweep's ceiling was too low), the cost of each collision response next
 # to detection alone (issue 4), and the per-atom kernels (issue 2's thread shapes):
 #   bash report/recipes/h100-collision-response.sh BIN OUT
-# Same conventions as h100-lj-grid.sh: per-step limits, JSON rewritten after every point.
+# Same conventions as h100-lj-grid.sh (helpers in common.sh): per-step limits, JSON rewritten
+# after every point.
 set -u
 BIN=${1:?usage: h100-collision-response.sh BIN OUT}
 OUT=${2:?usage: h100-collision-response.sh BIN OUT}
-mkdir -p "$OUT"
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
-# File prefix: the card, so that documents from an H200 are not named h100.
-DEV=${DEV:-h100}
-log() { echo "== $(date -u +%H:%M:%S) $*" | tee -a "$OUT/log.txt"; }
-step() {
-  local limit=$1
-  shift
-  log "$*"
-  timeout "$limit" "$@" 2>&1 | tail -n 10 | tee -a "$OUT/log.txt"
-  log "exit ${PIPESTATUS[0]}"
-}
+. "$(dirname "$0")/common.sh"
 if [ "${SMOKE:-0}" = 1 ]; then
   DET=2^8..2^10:2 RESP=2^9 ATOM=2^12,2^14
 else

@@ -8,19 +8,7 @@
 set -u
 BIN=${1:?usage: h100-lj-grid.sh BIN OUT}
 OUT=${2:?usage: h100-lj-grid.sh BIN OUT}
-mkdir -p "$OUT"
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
-# File prefix: the card, so that documents from an H200 are not named h100.
-DEV=${DEV:-h100}
-log() { echo "== $(date -u +%H:%M:%S) $*" | tee -a "$OUT/log.txt"; }
-# step LIMIT_S CMD...: runs CMD for at most LIMIT_S seconds, keeping the tail of its output.
-step() {
-  local limit=$1
-  shift
-  log "$*"
-  timeout "$limit" "$@" 2>&1 | tail -n 10 | tee -a "$OUT/log.txt"
-  log "exit ${PIPESTATUS[0]}"
-}
+. "$(dirname "$0")/common.sh"
 if [ "${SMOKE:-0}" = 1 ]; then
   LIQ=2^9..2^11:2 GAS=2^9..2^11:2 LJ=2^8,2^9 RUN_LIQ=2048 RUN_GAS=4096
 elif [ "${COMPACT:-0}" = 1 ]; then
