@@ -248,12 +248,17 @@ fn fastest_by_rate<'r, 'a>(rows: Vec<&'r Row<'a>>) -> Option<(f64, &'r Row<'a>)>
         })
 }
 
+/// How many factors of 2 N is from the lj-cell target's N (2^20): within 1 counts as "≈ 1M".
+pub fn octaves_from_lj_target_n(n: u64) -> f64 {
+    ((n as f64) / LJ_CELL_TARGET_N as f64).log2().abs()
+}
+
 /// lj-cell on the liquid at the N nearest 2^20 (within a factor 2): the fastest point there.
 pub fn lj_cell_target<'r, 'a>(
     report: &'r Report<'a>,
     machine: usize,
 ) -> Option<(f64, &'r Row<'a>)> {
-    let dist = |n: u64| ((n as f64) / LJ_CELL_TARGET_N as f64).log2().abs();
+    let dist = octaves_from_lj_target_n;
     let rows = best_grid_row(report, machine, "lj-cell", "lj-liquid", |r| {
         dist(r.n) <= 1.0
     });

@@ -351,19 +351,15 @@ pub fn write_section(s: &mut String, report: &Report) {
         let label = grid::run_label(doc);
         let n = doc.scene.n_atoms.unwrap_or(0);
         let scene = doc.scene.name.as_deref().unwrap_or("");
-        let near_1m = ((n as f64) / grid::LJ_CELL_TARGET_N as f64).log2().abs() <= 1.0;
-        let target = if scene.starts_with("lj-liquid") && near_1m {
-            Some(grid::LJ_CELL_TARGET)
-        } else if scene.starts_with("gas") && n >= grid::GAS_TARGET_MIN_N {
-            Some(grid::GAS_TARGET)
-        } else {
-            None
-        };
+        let near_1m = grid::octaves_from_lj_target_n(n) <= 1.0;
         // Only runs at the targets' sizes are lines here; the grid section lists every run.
-        let Some(target) = target else {
+        let target = if scene.starts_with("lj-liquid") && near_1m {
+            grid::LJ_CELL_TARGET
+        } else if scene.starts_with("gas") && n >= grid::GAS_TARGET_MIN_N {
+            grid::GAS_TARGET
+        } else {
             continue;
         };
-        let target = Some(target);
         let (measured, verdict) = match grid::run_rate(doc) {
             Some(r) => (
                 format!(
@@ -373,15 +369,16 @@ pub fn write_section(s: &mut String, report: &Report) {
                     fmt_n(n),
                     grid::force_kernel(doc).unwrap_or("no force kernel")
                 ),
-                match target {
-                    Some(t) if crate::model::is_h100(&label) => {
-                        if r >= t {
-                            format!("met ({} of {})", fmt_pct(r / t), fmt_sci(t))
-                        } else {
-                            format!("**missed** ({} of {})", fmt_pct(r / t), fmt_sci(t))
-                        }
-                    }
-                    _ => "—".into(),
+                if !crate::model::is_h100(&label) {
+                    "—".into()
+                } else if r >= target {
+                    format!("met ({} of {})", fmt_pct(r / target), fmt_sci(target))
+                } else {
+                    format!(
+                        "**missed** ({} of {})",
+                        fmt_pct(r / target),
+                        fmt_sci(target)
+                    )
                 },
             ),
             None => ("no wall time in the document".into(), "—".into()),
