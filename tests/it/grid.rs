@@ -1000,26 +1000,27 @@ fn verlet_lj(
     (f, e)
 }
 
+/// The distance of atoms i and j of `pos` in the box of `s` (minimum image when `periodic`).
+fn image_dist(s: &Scene, pos: &[[f64; 3]], i: usize, j: usize, periodic: bool) -> f64 {
+    (0..3)
+        .map(|c| {
+            let len = s.max_ext[c] - s.min_ext[c];
+            let mut d = pos[i][c] - pos[j][c];
+            if periodic {
+                d -= len * (d / len).round();
+            }
+            d * d
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// Every j != i within `range` of i (minimum image when `periodic`), by increasing j, in f64.
 fn pairs_within(s: &Scene, pos: &[[f64; 3]], range: f64, periodic: bool) -> Vec<Vec<u32>> {
-    let len: Vec<f64> = (0..3).map(|c| s.max_ext[c] - s.min_ext[c]).collect();
     (0..pos.len())
         .map(|i| {
             (0..pos.len())
-                .filter(|&j| {
-                    j != i && {
-                        let d2: f64 = (0..3)
-                            .map(|c| {
-                                let mut d = pos[i][c] - pos[j][c];
-                                if periodic {
-                                    d -= len[c] * (d / len[c]).round();
-                                }
-                                d * d
-                            })
-                            .sum();
-                        d2 < range * range
-                    }
-                })
+                .filter(|&j| j != i && image_dist(s, pos, i, j, periodic) < range)
                 .map(|j| j as u32)
                 .collect()
         })
@@ -1083,21 +1084,7 @@ fn verlet_lists_hold_every_pair_within_rc_plus_skin_and_give_the_forces_of_the_t
         // Only pairs within rounding of rc + skin (the f32 list range is widened by 1e-6) may
         // differ from the f64 pairs within rc + skin.
         let pos = r.soa.pos_aos();
-        let len: Vec<f64> = (0..3)
-            .map(|c| spec_scene.max_ext[c] - spec_scene.min_ext[c])
-            .collect();
-        let dist = |i: usize, j: usize| {
-            (0..3)
-                .map(|c| {
-                    let mut d = pos[i][c] - pos[j][c];
-                    if periodic {
-                        d -= len[c] * (d / len[c]).round();
-                    }
-                    d * d
-                })
-                .sum::<f64>()
-                .sqrt()
-        };
+        let dist = |i: usize, j: usize| image_dist(&spec_scene, &pos, i, j, periodic);
         let range = r.rc + skin;
         for i in 0..want.len() {
             assert!(
