@@ -45,6 +45,10 @@ pub struct Host {
     pub os: String,
     pub arch: String,
     pub cpu_threads: usize,
+    /// `nvidia-smi`'s view of the GPUs when the document was created (name, driver, clocks,
+    /// power limit, temperature), one map per GPU; absent where there is no `nvidia-smi`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nvidia_smi: Option<Vec<serde_json::Map<String, serde_json::Value>>>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -230,7 +234,35 @@ pub fn host() -> Host {
         cpu_threads: std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1),
+        nvidia_smi: nvidia_smi(),
     }
+}
+
+/// The fields `nvidia-smi --query-gpu` reports for the provenance: clocks now and at most, so a
+/// reader can tell a throttled or boosted card from the timings' context.
+const NVIDIA_SMI_FIELDS: &str = "name,driver_version,pstate,clocks.sm,clocks.max.sm,clocks.mem,clocks.max.mem,power.limit,temperature.gpu";
+
+fn nvidia_smi() -> Option<Vec<serde_json::Map<String, serde_json::Value>>> {
+    let out = std::process::Command::new("nvidia-smi")
+        .args([
+            &format!("--query-gpu={NVIDIA_SMI_FIELDS}"),
+            "--format=csv,noheader",
+        ])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())?;
+    let keys: Vec<&str> = NVIDIA_SMI_FIELDS.split(',').collect();
+    let gpus: Vec<_> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|line| {
+            keys.iter()
+                .zip(line.split(','))
+                .map(|(k, v)| (k.to_string(), serde_json::Value::from(v.trim())))
+                .collect()
+        })
+        .collect();
+    (!gpus.is_empty()).then_some(gpus)
 }
 
 /// The commit the binary runs from: the build-time value if any, else `git` in the cwd.
@@ -246,8 +278,9 @@ pub fn tool() -> Tool {
     let commit = option_env!("ATOMS_BENCH_GIT_COMMIT")
         .map(str::to_string)
         .or_else(|| git(&["rev-parse", "HEAD"]));
+    // A build for another machine (the device recipes) names its commit and state at build time.
     let dirty = if option_env!("ATOMS_BENCH_GIT_COMMIT").is_some() {
-        None
+        option_env!("ATOMS_BENCH_GIT_DIRTY").map(|d| d == "1" || d == "true")
     } else {
         git(&["status", "--porcelain", "--untracked-files=no"]).map(|s| !s.is_empty())
     };

@@ -298,6 +298,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
     let check_json = serde_json::to_value(&twin_check)?;
     if let Some(path) = &args.json {
         let doc = serde_json::json!({
+            "tool": crate::bench::results::tool(),
+            "host": crate::bench::results::host(),
             "command_line": std::env::args().collect::<Vec<_>>(),
             "scene": { "name": scene.name, "origin": scene.origin, "n_atoms": scene.n_atoms(), "seed": scene.seed, "physics": scene.physics },
             "adapter": ctx.record,
