@@ -172,3 +172,150 @@ pub fn compare(base: &Document, new: &Document, threshold: f64) -> Comparison {
         reference_ratio,
     }
 }
+
+/// The fewest paired rounds with which a sign test can reach `alpha`: with R rounds the
+/// smallest one-sided p-value is 2^-R.
+pub fn min_rounds(alpha: f64) -> usize {
+    (1..=64)
+        .find(|&r| 0.5f64.powi(r as i32) < alpha)
+        .unwrap_or(64)
+}
+
+/// One-sided sign test: the probability that at least `k` of `r` fair coin flips land heads.
+pub fn sign_test_p(k: usize, r: usize) -> f64 {
+    let mut choose = 1.0f64;
+    let mut tail = 0.0;
+    for i in 0..=r {
+        if i >= k {
+            tail += choose;
+        }
+        choose = choose * (r - i) as f64 / (i + 1) as f64;
+    }
+    tail * 0.5f64.powi(r as i32)
+}
+
+/// Compares sweeps measured in paired rounds on one machine: `base[i]` ran just before
+/// `new[i]` (A B A B ...), so slow drift of the machine hits both sides of a pair alike and
+/// no calibration kernel is needed. A point is `Slower` only when its median ratio new/base is
+/// above `1 + threshold` and the new side was slower in enough rounds for a one-sided sign
+/// test at `alpha` (a point that jumps between two speeds from process to process cannot
+/// pass that test by chance). Any change of status or correctness in any round is `Worse`.
+pub fn compare_rounds(
+    base: &[Document],
+    new: &[Document],
+    threshold: f64,
+    alpha: f64,
+) -> Comparison {
+    let rounds = base.len().min(new.len());
+    fn find<'a>(d: &'a Document, id: &str) -> Option<&'a Point> {
+        d.points.iter().find(|p| p.id == id)
+    }
+    let mut rows = Vec::new();
+    let row = |id: &str, ratio, noise, verdict, note: String| Row {
+        id: id.to_string(),
+        ratio,
+        noise,
+        verdict,
+        note,
+    };
+    for b0 in base[0]
+        .points
+        .iter()
+        .filter(|p| !p.kernel.starts_with("calib-"))
+    {
+        let id = b0.id.as_str();
+        let mut ratios = Vec::new();
+        let mut problem = None;
+        for i in 0..rounds {
+            let (Some(b), Some(n)) = (find(&base[i], id), find(&new[i], id)) else {
+                problem = Some((Verdict::Missing, format!("absent from round {}", i + 1)));
+                break;
+            };
+            if b.status != n.status || correctness_ok(b) != correctness_ok(n) {
+                let detail = n
+                    .correctness
+                    .as_ref()
+                    .and_then(|c| c.detail.clone())
+                    .or_else(|| n.reason.clone())
+                    .unwrap_or_default();
+                problem = Some((
+                    Verdict::Worse,
+                    format!(
+                        "round {}: status {:?} -> {:?}, correctness ok {} -> {}: {detail}",
+                        i + 1,
+                        b.status,
+                        n.status,
+                        correctness_ok(b),
+                        correctness_ok(n)
+                    ),
+                ));
+                break;
+            }
+            match (median_and_noise(b), median_and_noise(n)) {
+                (Some((tb, _)), Some((tn, _))) if tb > 0.0 => ratios.push(tn / tb),
+                _ => {}
+            }
+        }
+        if let Some((verdict, note)) = problem {
+            rows.push(row(id, None, None, verdict, note));
+            continue;
+        }
+        if ratios.len() < rounds {
+            let note = if ratios.is_empty() && b0.status != Status::Ok {
+                format!("{:?} in every round on both sides", b0.status)
+            } else {
+                format!("timed in {} of {rounds} rounds", ratios.len())
+            };
+            rows.push(row(id, None, None, Verdict::Ambiguous, note));
+            continue;
+        }
+        let mut logs: Vec<f64> = ratios.iter().map(|r| r.ln()).collect();
+        logs.sort_by(f64::total_cmp);
+        let med = super::stats::median(&logs);
+        let mut dev: Vec<f64> = logs.iter().map(|l| (l - med).abs()).collect();
+        dev.sort_by(f64::total_cmp);
+        let spread = 1.4826 * super::stats::median(&dev);
+        let slower = ratios.iter().filter(|&&r| r > 1.0).count();
+        let faster = ratios.iter().filter(|&&r| r < 1.0).count();
+        let (p_slow, p_fast) = (sign_test_p(slower, rounds), sign_test_p(faster, rounds));
+        let ratio = med.exp();
+        let bound = (1.0 + threshold).ln();
+        let verdict = if med > bound && p_slow < alpha {
+            Verdict::Slower
+        } else if med < -bound && p_fast < alpha {
+            Verdict::Faster
+        } else if med.abs() <= bound {
+            Verdict::Same
+        } else {
+            Verdict::Ambiguous
+        };
+        let note = format!(
+            "{:+.1}% median of {rounds} paired rounds; new slower in {slower} (sign test p = {:.3}), \
+             faster in {faster} (p = {:.3}); round-to-round spread ±{:.1}%; threshold {:.0}%",
+            100.0 * (ratio - 1.0),
+            p_slow,
+            p_fast,
+            100.0 * spread,
+            100.0 * threshold
+        );
+        rows.push(row(id, Some(ratio), Some(spread), verdict, note));
+    }
+    Comparison {
+        rows,
+        threshold,
+        reference_ratio: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sign_test_tails_are_binomial() {
+        assert!((sign_test_p(6, 6) - 1.0 / 64.0).abs() < 1e-12);
+        assert!((sign_test_p(5, 6) - 7.0 / 64.0).abs() < 1e-12);
+        assert!((sign_test_p(0, 6) - 1.0).abs() < 1e-12);
+        assert_eq!(min_rounds(0.05), 5);
+    }
+}

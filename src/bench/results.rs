@@ -163,6 +163,13 @@ pub enum ResultsError {
     },
     #[error("{path}: schema version {found}, this build reads version {SCHEMA_VERSION}")]
     Version { path: PathBuf, found: u32 },
+    #[error("{path}: point {point}: {field} = {value}: a duration must be finite and >= 0")]
+    Invalid {
+        path: PathBuf,
+        point: String,
+        field: &'static str,
+        value: f64,
+    },
 }
 
 impl Document {
@@ -183,7 +190,37 @@ impl Document {
                 found: doc.schema_version,
             });
         }
+        doc.validate()
+            .map_err(|(point, field, value)| ResultsError::Invalid {
+                path: path.into(),
+                point,
+                field,
+                value,
+            })?;
         Ok(doc)
+    }
+
+    /// Every duration a comparison or the report reads is finite and not negative: a document
+    /// edited by hand (or written by a broken build) is refused, not averaged in.
+    fn validate(&self) -> Result<(), (String, &'static str, f64)> {
+        for p in &self.points {
+            let Some(t) = &p.timing else { continue };
+            let fields = [
+                ("median_ns", t.median_ns),
+                ("min_ns", t.min_ns),
+                ("mean_ns", t.mean_ns),
+                ("mad_ns", t.mad_ns),
+            ];
+            let samples = t.samples_ns.iter().map(|&v| ("samples_ns", v));
+            if let Some((field, value)) = fields
+                .into_iter()
+                .chain(samples)
+                .find(|(_, v)| !(v.is_finite() && *v >= 0.0))
+            {
+                return Err((p.id.clone(), field, value));
+            }
+        }
+        Ok(())
     }
 
     /// Rewrites the whole document atomically (temporary file, then rename).

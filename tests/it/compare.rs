@@ -1,0 +1,207 @@
+//! The regression gate's verdicts (`atoms-bench compare`), on documents made from a committed
+//! sweep with known changes: no timing is measured here, so the verdicts cannot depend on the
+//! speed of the machine that runs the test.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_atoms-bench"))
+}
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("atoms-bench-compare-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn template() -> Value {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/report/data/lavapipe-collision.json"
+    );
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Multiplies every duration of the points of `kernel` ("" for all) by `factor`.
+fn scale(doc: &mut Value, kernel: &str, factor: f64) {
+    for p in doc["points"].as_array_mut().unwrap() {
+        if !(kernel.is_empty() || p["kernel"] == kernel) || p["timing"].is_null() {
+            continue;
+        }
+        let t = &mut p["timing"];
+        for key in ["median_ns", "min_ns", "mean_ns", "mad_ns", "stdev_ns"] {
+            t[key] = Value::from(t[key].as_f64().unwrap() * factor);
+        }
+        let s: Vec<f64> = t["samples_ns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap() * factor)
+            .collect();
+        t["samples_ns"] = Value::from(s);
+    }
+}
+
+/// Writes `rounds` base and new documents; `base_f(i)` and `new_f(i)` give round i's factors
+/// on all points, `slow(i)` an extra factor of the new side's collision-v3.
+fn rounds(
+    tag: &str,
+    n: usize,
+    base_f: impl Fn(usize) -> f64,
+    new_f: impl Fn(usize) -> f64,
+    edit_new: impl Fn(usize, &mut Value),
+) -> (String, String) {
+    let d = dir();
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        let mut base = template();
+        scale(&mut base, "", base_f(i));
+        let mut new = template();
+        scale(&mut new, "", new_f(i));
+        edit_new(i, &mut new);
+        for (doc, side, list) in [(&base, "a", &mut a), (&new, "b", &mut b)] {
+            let p = d.join(format!("{tag}-{side}{i}.json"));
+            std::fs::write(&p, doc.to_string()).unwrap();
+            list.push(p.to_str().unwrap().to_string());
+        }
+    }
+    (a.join(","), b.join(","))
+}
+
+fn compare(base: &str, new: &str) -> Output {
+    bin()
+        .args(["compare", "--threshold", "0.25", base, new])
+        .output()
+        .unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A machine that is two times slower in some rounds than in others, on both sides alike (the
+/// bimodal lavapipe seen in CI), raises no alarm: pairs are compared within their round.
+#[test]
+fn paired_rounds_pass_an_unchanged_tree_on_a_bimodal_machine() {
+    let mode = |i: usize| if i % 3 == 0 { 2.0 } else { 1.0 };
+    let jitter = |i: usize| 1.0 + 0.04 * ((i * 7 % 5) as f64 - 2.0);
+    let (a, b) = rounds("same", 6, mode, |i| mode(i) * jitter(i), |_, _| {});
+    let o = compare(&a, &b);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("Same") && !text(&o).contains("Slower"));
+}
+
+/// The gate's catch: collision-v3 twice as slow in every round fails, by name.
+#[test]
+fn paired_rounds_fail_on_a_consistent_slowdown() {
+    let (a, b) = rounds(
+        "slow",
+        6,
+        |_| 1.0,
+        |i| 1.0 + 0.03 * (i % 2) as f64,
+        |_, d| scale(d, "collision-v3", 2.0),
+    );
+    let o = compare(&a, &b);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let t = text(&o);
+    for line in t.lines().filter(|l| l.starts_with("| collision-")) {
+        assert_eq!(
+            line.contains("Slower"),
+            line.starts_with("| collision-v3/"),
+            "{line}"
+        );
+    }
+}
+
+/// A slowdown in only some rounds (one slow process on the new side) is not significant.
+#[test]
+fn paired_rounds_do_not_fail_on_one_slow_round() {
+    let (a, b) = rounds(
+        "one",
+        6,
+        |_| 1.0,
+        |i| if i == 2 { 3.0 } else { 1.0 },
+        |_, _| {},
+    );
+    let o = compare(&a, &b);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+}
+
+/// A point whose correctness fails in any round of the new side fails the gate, however fast.
+#[test]
+fn paired_rounds_fail_on_a_change_of_correctness() {
+    let (a, b) = rounds(
+        "wrong",
+        6,
+        |_| 1.0,
+        |_| 0.5,
+        |i, d| {
+            if i == 4 {
+                for p in d["points"].as_array_mut().unwrap() {
+                    if p["kernel"] == "collision-v2" {
+                        p["correctness"]["ok"] = Value::from(false);
+                    }
+                }
+            }
+        },
+    );
+    let o = compare(&a, &b);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("Worse") && text(&o).contains("round 5"));
+}
+
+/// Too few rounds for the sign test, unequal sides and rounds from two machines are bad
+/// input (exit 2), not a verdict.
+#[test]
+fn paired_rounds_refuse_what_cannot_give_a_verdict() {
+    let (a, b) = rounds("few", 3, |_| 1.0, |_| 1.0, |_, _| {});
+    let o = compare(&a, &b);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("at least 5"), "{}", text(&o));
+
+    let (a, b) = rounds("uneven", 6, |_| 1.0, |_| 1.0, |_, _| {});
+    let short: Vec<&str> = b.split(',').take(5).collect();
+    let o = compare(&a, &short.join(","));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+
+    let (a, b) = rounds(
+        "hosts",
+        6,
+        |_| 1.0,
+        |_| 1.0,
+        |i, d| {
+            if i == 1 {
+                d["host"]["hostname"] = Value::from("other-machine");
+            }
+        },
+    );
+    let o = compare(&a, &b);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("different machines"), "{}", text(&o));
+}
+
+/// A negative or non-finite duration in a document is refused with the point and the field.
+#[test]
+fn compare_refuses_a_document_with_a_negative_duration() {
+    let mut doc = template();
+    let id = doc["points"][1]["id"].as_str().unwrap().to_string();
+    doc["points"][1]["timing"]["median_ns"] = Value::from(-5.0);
+    let p = dir().join("negative.json");
+    std::fs::write(&p, doc.to_string()).unwrap();
+    let good = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/report/data/lavapipe-collision.json"
+    );
+    let o = compare(good, p.to_str().unwrap());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    for f in ["negative.json", &id, "median_ns = -5"] {
+        assert!(text(&o).contains(f), "lacks {f:?}: {}", text(&o));
+    }
+}
