@@ -95,10 +95,17 @@ impl Scene {
     /// Writes the physics sidecar as TOML (the `scenarios/*.toml` format),
     /// so that a dump written as `X.conf` can get its physics as `X.toml`.
     pub fn physics_toml(&self) -> String {
+        // A TOML comment may hold no control character but tab: a name taken from a file
+        // name or a generator spec could carry one, and the sidecar would not read back.
+        let printable = |s: &str| -> String {
+            s.chars()
+                .map(|c| if c.is_control() && c != '\t' { ' ' } else { c })
+                .collect()
+        };
         format!(
             "# Physics of scene '{}' (from {}), written by atoms-bench.\n{}",
-            self.name.replace(['\n', '\r'], " "),
-            self.origin.replace(['\n', '\r'], " "),
+            printable(&self.name),
+            printable(&self.origin),
             self.physics.to_toml()
         )
     }
