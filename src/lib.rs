@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod cli;
 pub mod cpu;
+pub mod fault;
 pub mod gpu;
 pub mod grid;
 pub mod io;

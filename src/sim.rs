@@ -1,7 +1,7 @@
 //! A scene's step pipeline: which kernels its physics needs, in which order, on the GPU and
 //! on the CPU twin. A scene runs no kernel it does not need.
 
-use crate::cpu::{self, CpuState};
+use crate::cpu::{self, CpuState, Edge};
 use crate::gpu::{GpuContext, GpuError, GpuState, SoaState, StateDesc};
 use crate::kernels::pipelines::{PipelineKey, Pipelines};
 use crate::kernels::shader::ShaderChecks;
@@ -358,6 +358,10 @@ impl<'a> Simulation<'a> {
             ContactScheme::Jacobi => 1,
         };
         let mut lj_options = apply_lj_params(&mut state.params, scene);
+        // A deliberately wrong force kernel, for the test that the check catches one.
+        let wrong = crate::fault::lj_epsilon_factor();
+        state.params.lj_eps24 *= wrong;
+        state.params.lj_eps4 *= wrong;
         if kernels
             .iter()
             .any(|k| matches!(k, KernelId::ElasticRotation | KernelId::ElasticProjection))
@@ -509,6 +513,50 @@ impl<'a> Simulation<'a> {
     }
 }
 
+/// Whether a scene's total energy should stay put: LJ forces integrated by velocity Verlet
+/// with nothing else adding or taking energy.
+pub fn conserves_energy(scene: &Scene) -> bool {
+    let p = &scene.physics;
+    p.lj.is_some()
+        && p.integrator == Integrator::VelocityVerlet
+        && p.gravity == 0.0
+        && p.response == Response::None
+        && !p.eating
+}
+
+/// Replays a run from its initial state one step at a time and returns the first step after
+/// which an atom is not finite or, where the energy is conserved, the total energy is off its
+/// start by more than `study_lj::BLOW_UP` of it. Only called once a run has blown up: the
+/// readback of every step is the price of naming the step.
+pub fn first_unstable_step(
+    ctx: &GpuContext,
+    scene: &Scene,
+    opts: SimOptions,
+    steps: u32,
+) -> Result<Option<u32>, SimError> {
+    let mut sim = Simulation::new(ctx, scene, opts)?;
+    let e0 = if conserves_energy(scene) {
+        let (k, p) = sim.energy()?;
+        Some(k + p)
+    } else {
+        None
+    };
+    for step in 1..=steps {
+        sim.run(1)?;
+        if summarize(&sim.state.read_soa(ctx)?, step).non_finite > 0 {
+            return Ok(Some(step));
+        }
+        if let Some(e0) = e0 {
+            let (k, p) = sim.energy()?;
+            let rel = (k + p - e0).abs() / e0.abs().max(f64::MIN_POSITIVE);
+            if !(rel <= crate::bench::study_lj::BLOW_UP) {
+                return Ok(Some(step));
+            }
+        }
+    }
+    Ok(None)
+}
+
 /// Rounds a constant the way the GPU sees it. The twin takes the same inputs as the kernels,
 /// and the uniform parameters are f32: with f64 constants a wall test such as
 /// `max_ext - y < radius` can flip on a different step than on the GPU.
@@ -516,14 +564,37 @@ fn as_gpu(x: f64) -> f64 {
     x as f32 as f64
 }
 
-/// Advances the CPU twin by `steps` steps of the same kernel sequence.
+/// The largest coordinate magnitude of a scene (at least 1): the scale of the f32 rounding of
+/// its positions, which sets the tolerances and the bands of the edge events.
+pub fn coordinate_scale(scene: &Scene) -> f64 {
+    scene
+        .min_ext
+        .iter()
+        .chain(&scene.max_ext)
+        .fold(1.0f64, |m, x| m.max(x.abs()))
+}
+
+/// The events on a threshold (within f32 rounding of it) that the twin met.
+#[derive(Clone, Debug, Default)]
+pub struct EdgeEvents {
+    /// Pairs on the LJ cutoff or at a contact distance of exactly 2r, atoms on a wall band's edge.
+    pub count: usize,
+    /// The LJ pairs on the cutoff in the last step: (atom, the pair's force on it), twice a pair.
+    pub lj: Vec<(u32, [f64; 3])>,
+}
+
+/// Advances the CPU twin by `steps` steps of the same kernel sequence, deciding the events on
+/// a threshold as `edge` says, and returns the events it met.
 pub fn run_twin(
     twin: &mut CpuState,
     kernels: &[KernelId],
     scene: &Scene,
     opts: &SimOptions,
     steps: u32,
-) {
+    edge: Edge,
+) -> EdgeEvents {
+    let mut on_edge = EdgeEvents::default();
+    let scale = coordinate_scale(scene);
     let capacity = crate::gpu::CONTACT_CAPACITY as usize;
     let mut choice: Vec<u32> = Vec::new();
     let lj = lj_config(scene);
@@ -551,7 +622,12 @@ pub fn run_twin(
                         cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX)
                     };
                     let mut contacts = vec![Vec::new(); twin.n_atoms()];
-                    for &(i, j) in sets.certain.iter().chain(&sets.ambiguous) {
+                    on_edge.count += sets.ambiguous.len();
+                    let ambiguous: &[(u32, u32)] = match edge {
+                        Edge::AsComputed | Edge::Inside => &sets.ambiguous,
+                        Edge::Outside => &[],
+                    };
+                    for &(i, j) in sets.certain.iter().chain(ambiguous) {
                         contacts[i as usize].push(j);
                         contacts[j as usize].push(i);
                     }
@@ -595,7 +671,10 @@ pub fn run_twin(
                         }
                     }
                 }
-                KernelId::Border => cpu::per_atom::border(twin, min_ext, max_ext, radius),
+                KernelId::Border => {
+                    on_edge.count +=
+                        cpu::per_atom::border(twin, min_ext, max_ext, radius, scale, edge)
+                }
                 KernelId::UpdatePosition | KernelId::UpdatePositionAtom => {
                     cpu::per_atom::update_position(twin)
                 }
@@ -610,7 +689,10 @@ pub fn run_twin(
                 | KernelId::LjCell
                 | KernelId::LjVerlet => {
                     if let Some(cfg) = &lj {
-                        twin.force = cpu::lj::forces(&twin.pos, cfg, usize::MAX).0;
+                        let f = cpu::lj::forces_edge(&twin.pos, cfg, scale, edge);
+                        twin.force = f.force;
+                        on_edge.count += f.on_edge.len() / 2;
+                        on_edge.lj = f.on_edge;
                     }
                 }
                 KernelId::LjKick => cpu::lj::kick(twin, kick),
@@ -622,6 +704,7 @@ pub fn run_twin(
         }
         twin.step += 1;
     }
+    on_edge
 }
 
 /// SoA f32 (ROUND(N) blocks) to AoS f64.
@@ -701,28 +784,86 @@ pub struct Deviation {
     pub worst_atom: usize,
 }
 
-pub fn deviation(soa: &SoaState, vbo: Option<&[f32]>, twin: &CpuState) -> Deviation {
+/// The box lengths of a periodic scene as the GPU sees them: positions are compared through
+/// the minimum image there, since an atom wrapped on one side and not on the other is still in
+/// the same place.
+pub fn periodic_box(scene: &Scene) -> Option<[f64; 3]> {
+    lj_config(scene).and_then(|c| c.periodic)
+}
+
+fn finite_or_inf(x: f64) -> f64 {
+    if x.is_nan() {
+        f64::INFINITY
+    } else {
+        x
+    }
+}
+
+/// Atom i's largest position and speed deviation from the twin.
+fn atom_deviation(
+    soa: &SoaState,
+    twin: &CpuState,
+    i: usize,
+    periodic: Option<[f64; 3]>,
+) -> (f64, f64) {
+    let (p, v) = (soa.pos_of(i), soa.speed_of(i));
+    let (mut dp, mut dv) = (0.0f64, 0.0f64);
+    for c in 0..3 {
+        let mut d = p[c] as f64 - twin.pos[i][c];
+        if let Some(l) = periodic {
+            d -= l[c] * (d / l[c]).round();
+        }
+        dp = dp.max(finite_or_inf(d.abs()));
+        dv = dv.max(finite_or_inf((v[c] as f64 - twin.speed[i][c]).abs()));
+    }
+    (dp, dv)
+}
+
+/// Each atom's largest deviation from the twin over its position, speed and mesh vertices.
+fn atom_deviations(
+    soa: &SoaState,
+    vbo: Option<&[f32]>,
+    twin: &CpuState,
+    periodic: Option<[f64; 3]>,
+) -> Vec<f64> {
+    let mut out: Vec<f64> = (0..soa.n_atoms)
+        .map(|i| {
+            let (dp, dv) = atom_deviation(soa, twin, i, periodic);
+            dp.max(dv)
+        })
+        .collect();
+    if let Some(vbo) = vbo {
+        let vpa = crate::mesh::VERTICES_PER_ATOM;
+        for (k, t) in twin.vbo.iter().enumerate() {
+            for c in 0..3 {
+                let d = finite_or_inf((vbo[3 * k + c] as f64 - t[c]).abs());
+                out[k / vpa] = out[k / vpa].max(d);
+            }
+        }
+    }
+    out
+}
+
+pub fn deviation(
+    soa: &SoaState,
+    vbo: Option<&[f32]>,
+    twin: &CpuState,
+    periodic: Option<[f64; 3]>,
+) -> Deviation {
     let mut d = Deviation::default();
     for i in 0..soa.n_atoms {
-        let p = soa.pos_of(i);
-        let v = soa.speed_of(i);
-        for c in 0..3 {
-            let dp = (p[c] as f64 - twin.pos[i][c]).abs();
-            if dp > d.max_pos || dp.is_nan() {
-                d.max_pos = if dp.is_nan() { f64::INFINITY } else { dp };
-                d.worst_atom = i;
-            }
-            let dv = (v[c] as f64 - twin.speed[i][c]).abs();
-            d.max_speed = d
-                .max_speed
-                .max(if dv.is_nan() { f64::INFINITY } else { dv });
+        let (dp, dv) = atom_deviation(soa, twin, i, periodic);
+        if dp > d.max_pos {
+            d.max_pos = dp;
+            d.worst_atom = i;
         }
+        d.max_speed = d.max_speed.max(dv);
     }
     if let Some(vbo) = vbo {
         let mut m: f64 = 0.0;
         for (k, t) in twin.vbo.iter().enumerate() {
             for c in 0..3 {
-                m = m.max((vbo[3 * k + c] as f64 - t[c]).abs());
+                m = m.max(finite_or_inf((vbo[3 * k + c] as f64 - t[c]).abs()));
             }
         }
         d.max_vertex = Some(m);
@@ -730,11 +871,61 @@ pub fn deviation(soa: &SoaState, vbo: Option<&[f32]>, twin: &CpuState) -> Deviat
     d
 }
 
+/// Atoms with two or more LJ pairs on the cutoff in one step may have had some counted and
+/// others not: for each such atom still beyond `tol`, every subset of its edge pairs is added
+/// to the twin evaluated with none, and the atom is a tie if one subset matches the GPU.
+/// Returns how many atoms became ties.
+fn mixed_ties(
+    gpu: &SoaState,
+    outside: &CpuState,
+    edge_pairs: &[(u32, [f64; 3])],
+    kick: f64,
+    tol: f64,
+    periodic: Option<[f64; 3]>,
+    per_atom: &mut [f64],
+) -> usize {
+    let mut by_atom: std::collections::BTreeMap<u32, Vec<[f64; 3]>> = Default::default();
+    for &(i, f) in edge_pairs {
+        by_atom.entry(i).or_default().push(f);
+    }
+    let mut ties = 0;
+    for (i, forces) in by_atom {
+        let i = i as usize;
+        if forces.len() < 2 || per_atom[i] <= tol {
+            continue;
+        }
+        let (dp, _) = atom_deviation(gpu, outside, i, periodic);
+        let v = gpu.speed_of(i);
+        let best = (1u32..(1 << forces.len().min(12)))
+            .map(|subset| {
+                (0..3)
+                    .map(|c| {
+                        let added: f64 = (0..forces.len())
+                            .filter(|b| subset & (1 << b) != 0)
+                            .map(|b| forces[b][c])
+                            .sum();
+                        (v[c] as f64 - outside.speed[i][c] - kick * added).abs()
+                    })
+                    .fold(dp, f64::max)
+            })
+            .fold(f64::INFINITY, f64::min);
+        if best <= tol {
+            per_atom[i] = best;
+            ties += 1;
+        }
+    }
+    ties
+}
+
 /// Result of `run --check`: the GPU against its twin in two ways.
 ///
 /// * Lockstep: before every step the twin is set to the GPU's exact f32 state, advances one
 ///   step in f64, and is compared with the GPU's next state. This checks that each kernel
 ///   computes the twin's function, for any number of steps, chaotic or not.
+///   A discrete event on its threshold within f32 rounding (a pair at the LJ cutoff, a contact
+///   at exactly 2r, an atom on a wall band's edge) may go either way on the GPU: the twin then
+///   evaluates the step both ways and each atom may match either. Such atoms are counted as
+///   ties, not failures.
 /// * Free run: the twin runs on its own from the same initial state. Discrete events (a wall
 ///   flip, a collision) decided on the knife edge can fall on different steps in f32 and f64,
 ///   after which the trajectories part; the check reports for how many steps they agreed.
@@ -746,6 +937,12 @@ pub struct TwinCheck {
     pub lockstep_worst_step: u32,
     pub lockstep_tolerance: f64,
     pub lockstep_ok: bool,
+    /// Events on a threshold that the lockstep twin met, over all steps.
+    #[serde(default)]
+    pub lockstep_edge_events: usize,
+    /// Atom-steps that matched the twin only with an edge event decided the other way.
+    #[serde(default)]
+    pub lockstep_ties: usize,
     /// Deviation of the free-running twin after the last step.
     pub free_final: Deviation,
     /// Tolerance of the free run: `lockstep_tolerance` per step.
@@ -757,12 +954,7 @@ pub struct TwinCheck {
 /// One-step tolerance: the f32 rounding of one update of coordinates of size `scale`, with
 /// room for the few operations a step chains (8 ulps of the largest coordinate).
 pub fn lockstep_tolerance(scene: &Scene) -> f64 {
-    let scale = scene
-        .min_ext
-        .iter()
-        .chain(&scene.max_ext)
-        .fold(1.0f64, |m, x| m.max(x.abs()));
-    8.0 * f32::EPSILON as f64 * scale
+    8.0 * f32::EPSILON as f64 * coordinate_scale(scene)
 }
 
 fn max_dev(d: &Deviation) -> f64 {
@@ -780,6 +972,17 @@ pub fn run_checked(
     let with_mesh = needs_mesh(&kernels);
     let (_, mut free) = initial_states(scene, with_mesh);
     let tol = lockstep_tolerance(scene);
+    let periodic = periodic_box(scene);
+    // In velocity Verlet the forces of a step enter only its last half kick, v += F kick, so
+    // each LJ pair on the cutoff moves its atoms' speeds by exactly its force times the kick.
+    let last_kick = (scene.physics.lj.is_some()
+        && scene.physics.integrator == Integrator::VelocityVerlet
+        && kernels.last() == Some(&KernelId::LjKick))
+    .then(|| {
+        let mut gp = crate::gpu::GpuParams::default();
+        apply_lj_params(&mut gp, scene);
+        gp.kick as f64
+    });
     let mut check = TwinCheck {
         steps,
         lockstep_tolerance: tol,
@@ -830,14 +1033,32 @@ pub fn run_checked(
             None
         };
         let opts = sim.opts.clone();
-        run_twin(&mut lock, &kernels, scene, &opts, 1);
-        run_twin(&mut free, &kernels, scene, &opts, 1);
-        let d = max_dev(&deviation(&gpu, gpu_vbo.as_deref(), &lock));
-        if d > check.lockstep_max || d.is_nan() {
-            check.lockstep_max = if d.is_nan() { f64::INFINITY } else { d };
+        let mut other = lock.clone();
+        let events = run_twin(&mut lock, &kernels, scene, &opts, 1, Edge::Inside);
+        run_twin(&mut free, &kernels, scene, &opts, 1, Edge::AsComputed);
+        let mut per_atom = atom_deviations(&gpu, gpu_vbo.as_deref(), &lock, periodic);
+        if events.count > 0 {
+            // The same step with every edge event decided the other way.
+            check.lockstep_edge_events += events.count;
+            run_twin(&mut other, &kernels, scene, &opts, 1, Edge::Outside);
+            let outside = atom_deviations(&gpu, gpu_vbo.as_deref(), &other, periodic);
+            for (d, o) in per_atom.iter_mut().zip(outside) {
+                if *d > tol && o <= tol {
+                    check.lockstep_ties += 1;
+                }
+                *d = d.min(o);
+            }
+            if let Some(kick) = last_kick {
+                check.lockstep_ties +=
+                    mixed_ties(&gpu, &other, &events.lj, kick, tol, periodic, &mut per_atom);
+            }
+        }
+        let d = per_atom.iter().copied().fold(0.0, f64::max);
+        if d > check.lockstep_max {
+            check.lockstep_max = d;
             check.lockstep_worst_step = k + 1;
         }
-        let fd = deviation(&gpu, gpu_vbo.as_deref(), &free);
+        let fd = deviation(&gpu, gpu_vbo.as_deref(), &free, periodic);
         if !free_left && max_dev(&fd) > tol * (k + 1) as f64 {
             free_left = true;
             check.free_agrees_until = k;

@@ -313,6 +313,27 @@ impl FrameSink {
 /// so the (expensive at large N) twin runs once per scene.
 pub type TwinCache = std::collections::HashMap<String, std::sync::Arc<cpu::collision::PairSets>>;
 
+/// The record of a point that could not run, with why.
+pub fn failed_point(cfg: &SweepConfig, spec: &PointSpec, reason: String) -> Point {
+    Point {
+        id: spec.id(),
+        kernel: spec.kernel_name(),
+        family: spec.family().into(),
+        scene: spec.scene.clone(),
+        n_atoms: spec.n_atoms.unwrap_or(0),
+        workgroup: spec.workgroup,
+        shader_checks: spec.checks.to_string(),
+        seed: cfg.seed,
+        status: Status::Failed,
+        reason: Some(reason),
+        timing: None,
+        work: None,
+        correctness: None,
+        choice: None,
+        phases_ns: None,
+    }
+}
+
 /// Runs one point to a finished record; failures become records too, never panics.
 pub fn run_point(
     ctx: &GpuContext,
@@ -324,23 +345,9 @@ pub fn run_point(
     predicted_s: Option<f64>,
 ) -> Point {
     let t0 = Instant::now();
-    let mut point = Point {
-        id: spec.id(),
-        kernel: spec.kernel_name(),
-        family: spec.family().into(),
-        scene: spec.scene.clone(),
-        n_atoms: spec.n_atoms.unwrap_or(0),
-        workgroup: spec.workgroup,
-        shader_checks: spec.checks.to_string(),
-        seed: cfg.seed,
-        status: Status::Ok,
-        reason: None,
-        timing: None,
-        work: None,
-        correctness: None,
-        choice: None,
-        phases_ns: None,
-    };
+    let mut point = failed_point(cfg, spec, String::new());
+    point.status = Status::Ok;
+    point.reason = None;
     if let Some(p) = predicted_s {
         if p > cfg.max_call_s {
             point.status = Status::Skipped;
@@ -822,22 +829,32 @@ fn check_point(
         KernelId::UpdatePosition | KernelId::UpdatePositionAtom => {
             cpu::per_atom::update_position(&mut twin)
         }
-        KernelId::Border => cpu::per_atom::border(
-            &mut twin,
-            p.min_ext[..3]
+        KernelId::Border => {
+            let scale = p.min_ext[..3]
                 .iter()
-                .map(|&x| x as f64)
-                .collect::<Vec<_>>()
-                .try_into()
-                .unwrap(),
-            p.max_ext[..3]
-                .iter()
-                .map(|&x| x as f64)
-                .collect::<Vec<_>>()
-                .try_into()
-                .unwrap(),
-            f(ATOM_RADIUS),
-        ),
+                .chain(&p.max_ext[..3])
+                .fold(1.0f64, |m, &x| m.max((x as f64).abs()));
+            // One evaluation: the per-atom check compares with a tolerance, and an atom on the
+            // band's edge within f32 rounding is as rare as a wall at an exact coordinate.
+            cpu::per_atom::border(
+                &mut twin,
+                p.min_ext[..3]
+                    .iter()
+                    .map(|&x| x as f64)
+                    .collect::<Vec<_>>()
+                    .try_into()
+                    .unwrap(),
+                p.max_ext[..3]
+                    .iter()
+                    .map(|&x| x as f64)
+                    .collect::<Vec<_>>()
+                    .try_into()
+                    .unwrap(),
+                f(ATOM_RADIUS),
+                scale,
+                cpu::Edge::AsComputed,
+            );
+        }
         KernelId::Gravity => cpu::per_atom::gravity(&mut twin, f(gravity)),
         KernelId::MoveVertices => cpu::per_atom::move_vertices(&mut twin),
         KernelId::Eating => cpu::per_atom::eating(

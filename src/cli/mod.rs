@@ -1,5 +1,6 @@
 //! Command-line interface: `list`, `run`, `sweep`, `compare`.
 
+pub mod args;
 mod compare;
 mod list;
 mod render;
@@ -32,7 +33,8 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Render one frame of a scene after some steps into a PNG.
     Render(render::RenderArgs),
-    /// Run a stability study of the collision responses (singularity, tunnelling, clusters, sticking, all); write JSON.
+    /// Run a stability study (singularity, tunnelling, clusters, sticking, all of those four,
+    /// lj-stability, lj-attraction); write JSON.
     Study(study::StudyArgs),
 }
 
@@ -52,6 +54,10 @@ pub fn exit_code_for(err: &anyhow::Error) -> i32 {
         || err
             .downcast_ref::<crate::bench::results::ResultsError>()
             .is_some()
+        || matches!(
+            err.downcast_ref::<crate::gpu::GpuError>(),
+            Some(crate::gpu::GpuError::Limit { .. } | crate::gpu::GpuError::AdapterNotFound { .. })
+        )
     {
         2
     } else if err.downcast_ref::<CheckFailed>().is_some() {
@@ -61,8 +67,31 @@ pub fn exit_code_for(err: &anyhow::Error) -> i32 {
     }
 }
 
+/// Mesa's Vulkan drivers print "error: XDG_RUNTIME_DIR is invalid or not set" when they probe
+/// for a Wayland display. A headless benchmark has none; a private runtime folder keeps that
+/// probe quiet, so that no line starting with "error" appears on a run that went well.
+fn quiet_display_probe() {
+    let valid = std::env::var_os("XDG_RUNTIME_DIR")
+        .map(std::path::PathBuf::from)
+        .is_some_and(|d| d.is_dir());
+    if valid {
+        return;
+    }
+    let dir = std::env::temp_dir().join("atoms-bench-runtime");
+    if std::fs::create_dir_all(&dir).is_ok() {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+        }
+        // Set before any thread starts: nothing else reads the environment yet.
+        std::env::set_var("XDG_RUNTIME_DIR", dir);
+    }
+}
+
 pub fn main() -> anyhow::Result<i32> {
     let cli = Cli::parse();
+    quiet_display_probe();
     match cli.command {
         Command::List => list::list(),
         Command::Run(args) => run::run(args),

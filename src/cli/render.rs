@@ -32,11 +32,11 @@ pub enum ColorArg {
 /// Frame options shared by `render`, `run --frames` and `sweep --frames`.
 #[derive(Args, Debug, Clone)]
 pub struct FrameArgs {
-    /// Image width in pixels.
-    #[arg(long, default_value_t = 640)]
+    /// Image width in pixels (1 to 16384).
+    #[arg(long, default_value_t = 640, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub width: u32,
-    /// Image height in pixels.
-    #[arg(long, default_value_t = 480)]
+    /// Image height in pixels (1 to 16384).
+    #[arg(long, default_value_t = 480, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub height: u32,
     /// Camera angle around the vertical axis, in degrees from +z toward +x (default 35).
     #[arg(long, allow_negative_numbers = true)]
@@ -122,11 +122,14 @@ pub struct RenderArgs {
     /// The PNG to write.
     #[arg(long)]
     pub out: PathBuf,
+    /// Seed of a generated scene's random placements and speeds.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Override the scene's collision response (none, freeze, elastic-rotation, elastic-projection).
     #[arg(long)]
     pub response: Option<Response>,
+    /// The adapter: an index that `atoms-bench list` prints, or a substring of its name or
+    /// backend (vulkan, gl, ...). Default: the first native adapter.
     #[arg(long)]
     pub adapter: Option<String>,
     #[command(flatten)]
@@ -134,6 +137,7 @@ pub struct RenderArgs {
 }
 
 pub fn render(args: RenderArgs) -> anyhow::Result<i32> {
+    crate::io::prepare_output("--out", &args.out).map_err(super::InputError)?;
     let mut scene = scene::load(&args.scene, args.seed)?;
     if let Some(r) = args.response {
         let mut p = scene.physics;

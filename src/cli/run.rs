@@ -13,12 +13,15 @@ pub struct RunArgs {
     /// A builtin scene (default, bounce, collide, plan, huge), a .conf path, or a generator such as gas:n=4096.
     #[arg(default_value = "default")]
     pub scene: String,
+    /// Steps to run (0 runs none and reports the initial state).
     #[arg(long, default_value_t = 100)]
     pub steps: u32,
-    /// Detection kernel used by the collision response (collision-v1, v2, v3 or grid), or `auto`:
-    /// all pairs or the grid by N, density and range (the choice and its reason are printed and recorded).
+    /// Detection kernel used by the collision response: collision-v1, collision-v2,
+    /// collision-v3 or collision-grid; or `auto`: all pairs or the grid by N, density and range
+    /// (the choice and its reason are printed and recorded).
     #[arg(long)]
     pub kernels: Option<String>,
+    /// Seed of a generated scene's random placements and speeds.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Compare with the f64 CPU twin after the same steps; exit 3 beyond the tolerance.
@@ -30,18 +33,21 @@ pub struct RunArgs {
     /// Write the final state as a .conf scene (S = 1) with its .toml physics beside it.
     #[arg(long)]
     pub dump: Option<std::path::PathBuf>,
+    /// The adapter: an index that `atoms-bench list` prints, or a substring of its name or
+    /// backend (vulkan, gl, ...). Default: the first native adapter.
     #[arg(long)]
     pub adapter: Option<String>,
     /// Override the scene's collision response (none, freeze, elastic-rotation, elastic-projection).
     #[arg(long)]
     pub response: Option<Response>,
     /// Override gravity (speed change per step on vy; the assignment uses 0.005).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::args::finite)]
     pub gravity: Option<f64>,
     /// Turn the eating demo on.
     #[arg(long)]
     pub eating: bool,
-    #[arg(long, default_value_t = 64)]
+    /// Workgroup size of every kernel, 1 to 1024 (the adapter's own limit is checked too).
+    #[arg(long, default_value_t = 64, value_parser = super::args::workgroup)]
     pub workgroup: u32,
     #[arg(long, default_value = "checked")]
     pub shader_checks: ShaderChecks,
@@ -54,7 +60,7 @@ pub struct RunArgs {
     pub lj_kernel: String,
     /// Skin of lj-verlet's neighbour list, in length units: the list holds pairs within
     /// rc + skin and is rebuilt when an atom has moved more than skin / 2.
-    #[arg(long, default_value_t = crate::grid::verlet::DEFAULT_SKIN)]
+    #[arg(long, default_value_t = crate::grid::verlet::DEFAULT_SKIN, allow_negative_numbers = true, value_parser = super::args::non_negative)]
     pub verlet_skin: f64,
     /// Contact scheme of the elastic response: sequential or jacobi.
     #[arg(long, default_value = "sequential")]
@@ -73,54 +79,51 @@ pub struct RunArgs {
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<i32> {
+    for (flag, path) in [
+        ("--json", &args.json),
+        ("--dump", &args.dump),
+        ("--preview", &args.preview),
+    ] {
+        if let Some(p) = path {
+            crate::io::prepare_output(flag, p).map_err(InputError)?;
+        }
+    }
     let mut scene = scene::load(&args.scene, args.seed)?;
     let mut physics = scene.physics;
     if let Some(r) = args.response {
         physics.response = r;
     }
     if let Some(g) = args.gravity {
-        if !g.is_finite() {
-            return Err(InputError(format!("--gravity {g} is not finite")).into());
-        }
         physics.gravity = g;
     }
     if args.eating {
         physics.eating = true;
     }
     scene.set_physics(physics);
-    let mut auto_reason = None;
-    let mut auto_force = None;
-    let detection = match &args.kernels {
-        None => KernelId::CollisionV3,
-        Some(list) if list == "auto" => {
-            let device = GpuContext::new(args.adapter.as_deref())?.record.device_type;
-            let (d, f, why) = sim::choose_auto(&scene, &device);
-            auto_reason = Some(why);
-            auto_force = Some(f);
-            d
-        }
+    let named_lj_kernel = KernelId::from_name(&args.lj_kernel)
+        .filter(|k| k.is_lj_force())
+        .ok_or_else(|| InputError(format!("--lj-kernel {:?}: expected lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas, lj-cell or lj-verlet", args.lj_kernel)))?;
+    // Every flag is validated before the device opens: `None` here means `auto`.
+    let fixed_detection = match args.kernels.as_deref() {
+        None => Some(KernelId::CollisionV3),
+        Some("auto") => None,
         Some(list) => {
             let ks = parse_kernel_list(list).map_err(InputError)?;
             match ks.as_slice() {
-                [k] if k.is_detection() => *k,
+                [k] if k.is_detection() => Some(*k),
                 _ => return Err(InputError(format!("--kernels {list:?}: run takes one detection kernel (collision-v1, collision-v2, collision-v3 or collision-grid) or auto")).into()),
             }
         }
     };
     let ctx = GpuContext::new(args.adapter.as_deref())?;
-    let lj_kernel = match auto_force {
-        Some(k) => k,
-        None => KernelId::from_name(&args.lj_kernel)
-            .filter(|k| k.is_lj_force())
-            .ok_or_else(|| InputError(format!("--lj-kernel {:?}: expected lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas, lj-cell or lj-verlet", args.lj_kernel)))?,
+    ctx.check_workgroup("every kernel of the step", args.workgroup, 0)?;
+    let (detection, lj_kernel, auto_reason) = match fixed_detection {
+        Some(d) => (d, named_lj_kernel, None),
+        None => {
+            let (d, f, why) = sim::choose_auto(&scene, &ctx.record.device_type);
+            (d, f, Some(why))
+        }
     };
-    if !(args.verlet_skin.is_finite() && args.verlet_skin >= 0.0) {
-        return Err(InputError(format!(
-            "--verlet-skin {}: expected a finite number >= 0",
-            args.verlet_skin
-        ))
-        .into());
-    }
     let opts = SimOptions {
         detection,
         workgroup: args.workgroup,
@@ -141,7 +144,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
     let mut twin_check = None;
     // From encoding the first batch of steps until the GPU is idle after the last, on the plain
     // path only (the check, the energy samples and the frames add their own readbacks).
-    let mut step_wall = None;
+    let mut step_wall: Option<f64> = None;
     let soa = if args.check {
         let (soa, check) = sim::run_checked(&ctx, &mut simulation, &scene, args.steps)?;
         twin_check = Some(check);
@@ -192,6 +195,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         .iter()
         .map(|e| ((e.1 + e.2 - e0) / e0.abs().max(f64::MIN_POSITIVE)).abs())
         .fold(0.0, f64::max);
+    // A run that blew up is never a timing: its steps are replayed to name the first bad one.
+    let blew_up = summary.non_finite > 0
+        || (sim::conserves_energy(&scene) && !(max_dev <= crate::bench::study_lj::BLOW_UP));
+    let unstable_at = if blew_up {
+        step_wall = None;
+        sim::first_unstable_step(&ctx, &scene, simulation.opts.clone(), args.steps)?
+            .or(Some(args.steps))
+    } else {
+        None
+    };
 
     println!(
         "scene      {} ({}), N = {}, seed {}",
@@ -263,8 +276,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         summary.bbox_max[1],
         summary.bbox_max[2]
     );
-    if summary.non_finite > 0 {
-        println!("UNSTABLE   {} atoms have NaN or inf", summary.non_finite);
+    if let Some(step) = unstable_at {
+        println!(
+            "UNSTABLE   from step {step}: {} atoms not finite at the end, largest |dE/E| {max_dev:.3e} (limit {}); not timed",
+            summary.non_finite,
+            crate::bench::study_lj::BLOW_UP
+        );
     }
     println!(
         "energy     kinetic {ke0:.9e} -> {ke1:.9e}, potential {pe0:.9e} -> {pe1:.9e}, total {e0:.9e} -> {e1:.9e} (relative drift {:+.3e}, largest |dE/E| over {} samples {max_dev:.3e}; GPU per-workgroup sums added in f64)",
@@ -280,6 +297,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             c.lockstep_tolerance,
             if c.lockstep_ok { "AGREES" } else { "DISAGREES" }
         );
+        if c.lockstep_edge_events > 0 {
+            println!(
+                "check      ties: the twin met {} events on a threshold within f32 rounding (a pair on the cutoff, a contact at 2r, a wall band's edge) and evaluated each step both ways; {} atom-steps matched the GPU only the other way, which is a tie, not a failure",
+                c.lockstep_edge_events, c.lockstep_ties
+            );
+        }
         println!(
             "check      free run (twin on its own from step 0): agrees within {:.2e}/step for {} of {} steps; final max |pos - twin| = {:.3e}{}",
             c.free_tolerance_per_step,
@@ -307,6 +330,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             "kernels": kernels.iter().map(|k| k.name()).collect::<Vec<_>>(),
             "auto_choice": auto_reason,
             "steps": args.steps,
+            "status": if unstable_at.is_some() { "unstable" } else { "ok" },
+            "unstable_at_step": unstable_at,
             "wall_s": step_wall,
             "wall_s_means": "from encoding the first batch of steps until the GPU is idle after the last, without readback; null when --check, --energy-every or frames add readbacks",
             "wall_total_s": wall,
@@ -334,6 +359,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
     }
     if let Some(msg) = failed {
         return Err(CheckFailed(msg).into());
+    }
+    if let Some(step) = unstable_at {
+        return Err(CheckFailed(format!(
+            "the run blew up at step {step} (see the UNSTABLE line); a smaller dt or another scene is needed"
+        ))
+        .into());
     }
     Ok(0)
 }

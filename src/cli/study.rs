@@ -15,13 +15,15 @@ pub struct StudyArgs {
     /// The study: singularity, tunnelling, clusters, sticking (elastic collisions), all (those
     /// four), or lj-stability, lj-attraction (Lennard-Jones).
     pub name: String,
-    /// Atoms of the LJ studies (lj-stability: the liquid; lj-attraction: the gas).
-    #[arg(long)]
-    pub atoms: Option<usize>,
+    /// Atoms of the LJ studies (lj-stability: the liquid; lj-attraction: the gas), at least 2.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..=1 << 22))]
+    pub atoms: Option<u64>,
     /// Output file (default out/study-NAME.json). With `all`, a directory that gets one
     /// study-NAME.json per study (default out).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// The adapter: an index that `atoms-bench list` prints, or a substring of its name or
+    /// backend (vulkan, gl, ...). Default: the first native adapter.
     #[arg(long)]
     pub adapter: Option<String>,
     /// Seed of the studies' random placements and speeds.
@@ -29,8 +31,12 @@ pub struct StudyArgs {
     pub seed: u64,
 }
 
+/// Every study name `study` takes, for its help and its errors.
+const NAMES: &str =
+    "singularity, tunnelling, clusters, sticking, all (those four), lj-stability or lj-attraction";
+
 pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
-    if args.name.starts_with("lj-") {
+    if matches!(args.name.as_str(), "lj-stability" | "lj-attraction") {
         return lj_study(&args);
     }
     let (names, targets): (Vec<StudyName>, Vec<PathBuf>) = if args.name == "all" {
@@ -50,13 +56,16 @@ pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
         let name: StudyName = args
             .name
             .parse()
-            .map_err(|e: String| InputError(format!("{e}, or all")))?;
+            .map_err(|_| InputError(format!("unknown study {:?}: expected {NAMES}", args.name)))?;
         let out = args
             .out
             .clone()
             .unwrap_or_else(|| PathBuf::from(format!("out/study-{name}.json")));
         (vec![name], vec![out])
     };
+    for out in &targets {
+        crate::io::prepare_output("--out", out).map_err(InputError)?;
+    }
     let ctx = GpuContext::new(args.adapter.as_deref())?;
     let command_line: Vec<String> = std::env::args().collect();
     for (name, out) in names.into_iter().zip(targets) {
@@ -80,16 +89,26 @@ pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
 /// The LJ studies of `bench::study_lj`, at a standard size unless --atoms is given.
 fn lj_study(args: &StudyArgs) -> anyhow::Result<i32> {
     use crate::bench::study_lj;
-    let ctx = GpuContext::new(args.adapter.as_deref())?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("out/study-{}.json", args.name)));
+    crate::io::prepare_output("--out", &out).map_err(InputError)?;
+    let ctx = GpuContext::new(args.adapter.as_deref())?;
+    let atoms = args.atoms.map(|n| n as usize);
     let t0 = std::time::Instant::now();
     let doc = match args.name.as_str() {
-        "lj-stability" => study_lj::lj_stability(&ctx, args.atoms.unwrap_or(864), 1.0, &study_lj::STABILITY_DTS, args.seed)?,
-        "lj-attraction" => study_lj::lj_attraction(&ctx, args.atoms.unwrap_or(1000), 3000, args.seed)?,
-        other => return Err(InputError(format!("unknown study {other:?}: expected singularity, tunnelling, clusters, sticking, all, lj-stability or lj-attraction")).into()),
+        "lj-stability" => study_lj::lj_stability(
+            &ctx,
+            atoms.unwrap_or(864),
+            1.0,
+            &study_lj::STABILITY_DTS,
+            args.seed,
+        )?,
+        "lj-attraction" => study_lj::lj_attraction(&ctx, atoms.unwrap_or(1000), 3000, args.seed)?,
+        other => {
+            return Err(InputError(format!("unknown study {other:?}: expected {NAMES}")).into())
+        }
     };
     let text = serde_json::to_string_pretty(&doc)?;
     crate::io::write_atomic(&out, text.as_bytes())

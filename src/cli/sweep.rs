@@ -3,7 +3,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
-use super::InputError;
+use super::{args, InputError};
 use crate::bench::results::{Document, Status};
 use crate::bench::sweep::{self, SweepConfig};
 use crate::bench::timing::TimingSettings;
@@ -25,41 +25,50 @@ pub struct SweepArgs {
     /// kernels have pairs to find and the pair-set check is not vacuous.
     #[arg(long, default_value = "gas:layout=random")]
     pub scene: String,
-    /// Workgroup (tile) sizes.
-    #[arg(long, default_value = "64")]
-    pub workgroup: String,
+    /// Workgroup (tile) sizes, a comma-separated list of 1 to 1024 (the adapter's own limit
+    /// is checked before anything runs).
+    #[arg(long, default_value = "64", value_delimiter = ',', value_parser = args::workgroup)]
+    pub workgroup: Vec<u32>,
     /// Shader-check modes: checked, unchecked, or both (checked,unchecked).
     #[arg(long, default_value = "checked")]
     pub shader_checks: String,
+    /// The results document, rewritten after every point; its folder is created. A lock file
+    /// beside it (`F.lock`) keeps a second sweep from writing the same file.
     #[arg(long, default_value = "out/sweep.json")]
     pub out: PathBuf,
     /// Continue an interrupted sweep in --out: finished points are kept, the rest run.
     #[arg(long)]
     pub resume: bool,
+    /// Seed of the generated scenes' random placements and speeds.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Untimed calls before sampling.
     #[arg(long, default_value_t = 3)]
     pub warmup: u32,
-    #[arg(long, default_value_t = 10)]
+    /// Samples taken before the noise test may stop a point (at least 1).
+    #[arg(long, default_value_t = 10, value_parser = args::at_least_one)]
     pub min_samples: u32,
-    #[arg(long, default_value_t = 2000)]
+    /// Samples after which a point stops whatever its noise (at least 1).
+    #[arg(long, default_value_t = 2000, value_parser = args::at_least_one)]
     pub max_samples: u32,
-    /// Stop sampling once the relative noise of the median is below this.
-    #[arg(long, default_value_t = 0.005)]
+    /// Stop sampling once the relative noise of the median is below this (a fraction > 0).
+    #[arg(long, default_value_t = 0.005, allow_negative_numbers = true, value_parser = args::fraction)]
     pub target_noise: f64,
-    /// Time budget per point, in seconds.
-    #[arg(long, default_value_t = 2.0)]
+    /// Time budget per point, in seconds (> 0).
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true, value_parser = args::positive)]
     pub budget_s: f64,
     /// Check per-atom kernels on at most this many atoms; pair sets use the all-pairs twin up to
     /// this N and the exhaustive grid twin above.
     #[arg(long, default_value_t = 8192)]
     pub check_cap: u64,
-    /// Skip sizes predicted to take longer than this per call, in seconds.
-    #[arg(long, default_value_t = 2.0)]
+    /// Skip sizes predicted to take longer than this per call, in seconds (> 0).
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true, value_parser = args::positive)]
     pub max_call_s: f64,
     /// Time with the host clock even when the adapter has timestamps.
     #[arg(long)]
     pub wall_clock: bool,
+    /// The adapter: an index that `atoms-bench list` prints, or a substring of its name or
+    /// backend (vulkan, gl, ...). Default: the first native adapter.
     #[arg(long)]
     pub adapter: Option<String>,
     /// Write sanity frames (PNG) of each scene's input and of each point's final state here.
@@ -78,7 +87,7 @@ pub fn parse_atoms(s: &str) -> Result<Vec<u64>, String> {
         let t = t.trim();
         let v = if let Some(e) = t.strip_prefix("2^") {
             let e: u32 = e.parse().map_err(|_| format!("bad exponent in {t:?}"))?;
-            if e > 40 {
+            if e > 63 {
                 return Err(format!("{t:?} is too large"));
             }
             1u64 << e
@@ -96,6 +105,13 @@ pub fn parse_atoms(s: &str) -> Result<Vec<u64>, String> {
         };
         if v == 0 {
             return Err("an atom count must be at least 1".into());
+        }
+        if v > args::MAX_ATOMS {
+            return Err(format!(
+                "{t} = {v} atoms is more than {} (2^30), the most that u32 indices over three \
+                 coordinate blocks can address",
+                args::MAX_ATOMS
+            ));
         }
         Ok(v)
     };
@@ -167,14 +183,14 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     } else {
         parse_atoms(&args.atoms).map_err(|e| InputError(format!("--atoms: {e}")))?
     };
-    let workgroups: Vec<u32> = parse_list("workgroup", &args.workgroup)?;
+    let workgroups = args.workgroup.clone();
     let checks: Vec<ShaderChecks> = parse_list("shader-checks", &args.shader_checks)?;
-    if args.target_noise.is_nan()
-        || args.target_noise <= 0.0
-        || args.budget_s.is_nan()
-        || args.budget_s <= 0.0
-    {
-        return Err(InputError("--target-noise and --budget-s must be positive".into()).into());
+    if args.max_samples < args.min_samples {
+        return Err(InputError(format!(
+            "--max-samples {} is below --min-samples {}",
+            args.max_samples, args.min_samples
+        ))
+        .into());
     }
     let cfg = SweepConfig {
         kernels,
@@ -185,8 +201,8 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         seed: args.seed,
         timing: TimingSettings {
             warmup: args.warmup,
-            min_samples: args.min_samples.max(1),
-            max_samples: args.max_samples.max(args.min_samples.max(1)),
+            min_samples: args.min_samples,
+            max_samples: args.max_samples,
             target_rel_noise: args.target_noise,
             budget_s: args.budget_s,
         },
@@ -200,7 +216,18 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         auto,
     };
     let specs = sweep::expand(&cfg)?;
+    crate::io::prepare_output("--out", &args.out).map_err(InputError)?;
+    let _lock = crate::io::OutputLock::acquire(&args.out).map_err(InputError)?;
     let ctx = GpuContext::new(args.adapter.as_deref())?;
+    // Every point must fit the adapter before the first one runs: a limit found at the last
+    // point would waste the whole sweep.
+    for spec in &specs {
+        ctx.check_workgroup(&spec.kernel_name(), spec.workgroup, 0)?;
+        if let Some(n) = spec.n_atoms {
+            crate::gpu::check_atoms_fit(&ctx, n, false)
+                .with_context(|| format!("sweep point {}", spec.id()))?;
+        }
+    }
     let mut doc = if args.resume && args.out.exists() {
         let d = Document::load(&args.out)?;
         if d.adapter.name != ctx.record.name || d.adapter.backend != ctx.record.backend {
@@ -263,9 +290,24 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         }
         None => None,
     };
+    let mut ran = 0;
     for spec in &specs {
         let id = spec.id();
         bar.set_message(id.clone());
+        if let Some(why) = ctx.lost_reason() {
+            // Nothing more can run on this device: the point is recorded as failed, and the
+            // document stays a valid record of what was measured.
+            doc.points.retain(|p| p.id != id);
+            doc.points.push(sweep::failed_point(
+                &cfg,
+                spec,
+                format!("device lost before this point: {why}"),
+            ));
+            doc.save(&args.out)
+                .with_context(|| format!("saving {}", args.out.display()))?;
+            bar.inc(1);
+            continue;
+        }
         if doc
             .points
             .iter()
@@ -318,9 +360,19 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         doc.save(&args.out)
             .with_context(|| format!("saving {}", args.out.display()))?;
         bar.inc(1);
+        ran += 1;
+        if crate::fault::active() == Some(crate::fault::Fault::LoseDeviceAfter(ran)) {
+            ctx.lose_device(&format!("{}=lose-device-after={ran}", crate::fault::ENV));
+        }
     }
     bar.finish_and_clear();
     println!("{}", markdown_table(&doc));
+    if let Some(why) = ctx.lost_reason() {
+        return Err(anyhow::anyhow!(
+            "the device was lost ({why}); the points after it are marked failed in {}; rerun with --resume to measure them",
+            args.out.display()
+        ));
+    }
     let bad = doc
         .points
         .iter()

@@ -1,7 +1,7 @@
-//! Twins of the Lennard-Jones kernels (`shaders/lj_v1.wgsl`, `lj_v2_*.wgsl`) and of the
-//! integrator kernels (`lj_kick.wgsl`, `drift.wgsl`), in f64, all pairs.
+//! Twins of the Lennard-Jones kernels (`shaders/lj_v1.wgsl`, `lj_v2_*.wgsl`, `grid_lj.wgsl`,
+//! `lj_verlet.wgsl`) and of the integrator kernels (`lj_kick.wgsl`, `drift.wgsl`), in f64.
 
-use super::CpuState;
+use super::{CpuState, Edge};
 
 /// The pair potential's parameters as the kernels see them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -71,6 +71,124 @@ pub fn forces(pos: &[[f64; 3]], cfg: &LjConfig, rows: usize) -> (Vec<[f64; 3]>, 
     (f, e)
 }
 
+/// Half-width of the band around rc^2 in which f32 and f64 may put a pair on either side of
+/// the cutoff. In a lockstep step the twin drifts in f64 what the GPU drifts and rounds to
+/// f32, so each coordinate differs by up to half an ulp of the largest coordinate (`scale`):
+/// d^2 then differs by up to 2 sqrt(3) rc eps scale, and the GPU's own squares and sums add a
+/// few ulps of rc^2. The band is twice that bound.
+pub fn cutoff_band(rc: f64, scale: f64) -> f64 {
+    let eps = f32::EPSILON as f64;
+    4.0 * eps * (2.0 * 3f64.sqrt() * rc * scale.max(rc) + 3.0 * rc * rc)
+}
+
+/// Forces of one evaluation, and the pairs on the cutoff's edge that it met.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EdgeForces {
+    pub force: Vec<[f64; 3]>,
+    /// For each pair on the edge, twice: (atom, the pair's force on that atom), whichever way
+    /// the evaluation counted it.
+    pub on_edge: Vec<(u32, [f64; 3])>,
+}
+
+/// Forces on every atom, with the pairs on the cutoff's edge (within [`cutoff_band`] of it)
+/// counted inside or outside as `edge` says. With a cutoff the candidates come from cells at
+/// least rc wide, which makes the twin O(N); without one, from all pairs. Every candidate goes
+/// through the same f64 [`pair`].
+pub fn forces_edge(pos: &[[f64; 3]], cfg: &LjConfig, scale: f64, edge: Edge) -> EdgeForces {
+    let mut f = vec![[0.0; 3]; pos.len()];
+    let mut on_edge = Vec::new();
+    let Some(rc) = cfg.cutoff else {
+        return EdgeForces {
+            force: forces(pos, cfg, usize::MAX).0,
+            on_edge,
+        };
+    };
+    let band = cutoff_band(rc, scale);
+    let rc2 = rc * rc;
+    let reach = (rc2 + band).sqrt() * (1.0 + 1e-9);
+    let no_cut = LjConfig {
+        cutoff: None,
+        ..*cfg
+    };
+    for_each_candidate(pos, reach, cfg.periodic, |i, _, d| {
+        let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let near = (r2 - rc2).abs() <= band;
+        let counted = match edge {
+            _ if !near => r2 < rc2,
+            Edge::AsComputed => r2 < rc2,
+            Edge::Inside => true,
+            Edge::Outside => false,
+        };
+        if counted {
+            let (fij, _) = pair(d, &no_cut);
+            for c in 0..3 {
+                f[i][c] += fij[c];
+            }
+        }
+        if near {
+            on_edge.push((i as u32, pair(d, &no_cut).0));
+        }
+    });
+    EdgeForces { force: f, on_edge }
+}
+
+/// Calls `visit(i, j, d)` with d = r_i - r_j (minimum image) for every ordered pair i != j that
+/// may lie within `reach`: through a grid of cells at least `reach` wide, or all pairs when
+/// the periodic box holds fewer than three cells a side.
+fn for_each_candidate(
+    pos: &[[f64; 3]],
+    reach: f64,
+    periodic: Option<[f64; 3]>,
+    mut visit: impl FnMut(usize, usize, [f64; 3]),
+) {
+    use std::collections::HashMap;
+    let n = pos.len();
+    let cells: [i64; 3] = match periodic {
+        Some(l) => l.map(|len| (len / reach).floor() as i64),
+        None => [i64::MAX; 3],
+    };
+    if cells.iter().any(|&m| m < 3) || n < 64 {
+        for i in 0..n {
+            for j in (0..n).filter(|&j| j != i) {
+                let d = minimum_image([0, 1, 2].map(|c| pos[i][c] - pos[j][c]), periodic);
+                visit(i, j, d);
+            }
+        }
+        return;
+    }
+    let key = |p: &[f64; 3]| -> [i64; 3] {
+        [0, 1, 2].map(|c| match periodic {
+            Some(l) => ((p[c].rem_euclid(l[c]) / l[c] * cells[c] as f64) as i64).min(cells[c] - 1),
+            None => (p[c] / reach).floor() as i64,
+        })
+    };
+    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    for (i, p) in pos.iter().enumerate() {
+        grid.entry(key(p)).or_default().push(i);
+    }
+    for (i, a) in pos.iter().enumerate() {
+        let k = key(a);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let mut nb = [k[0] + dx, k[1] + dy, k[2] + dz];
+                    if periodic.is_some() {
+                        for c in 0..3 {
+                            nb[c] = nb[c].rem_euclid(cells[c]);
+                        }
+                    }
+                    for &j in grid.get(&nb).into_iter().flatten() {
+                        if j != i {
+                            let d = minimum_image([0, 1, 2].map(|c| a[c] - pos[j][c]), periodic);
+                            visit(i, j, d);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// lj-kick: speed += force * kick.
 pub fn kick(s: &mut CpuState, kick: f64) {
     for (v, f) in s.speed.iter_mut().zip(&s.force) {
@@ -114,6 +232,68 @@ pub fn force_errors(gpu: &[[f64; 3]], reference: &[[f64; 3]]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cells_give_the_all_pairs_forces_and_edge_pairs_go_either_way() {
+        let l = 12.0;
+        let cfg = LjConfig {
+            sigma: 1.0,
+            epsilon: 1.0,
+            cutoff: Some(2.5),
+            attraction_only: false,
+            periodic: Some([l; 3]),
+        };
+        // A jittered 7^3 lattice (no close overlaps), with atoms 0 and 1 moved onto the
+        // cutoff across the periodic boundary.
+        let mut rng = crate::scene::rng::SplitMix64::new(3);
+        let h = l / 7.0;
+        let mut pos: Vec<[f64; 3]> = (0..343)
+            .map(|k| {
+                [k % 7, k / 7 % 7, k / 49].map(|q| (q as f64 + 0.5) * h + rng.uniform(-0.3, 0.3))
+            })
+            .collect();
+        pos[0] = [0.5, 6.0, 6.0];
+        pos[1] = [0.5 + l - 2.5, 6.0, 6.0];
+        let (a0, a1) = (pos[0], pos[1]);
+        let far = |p: &[f64; 3], q: [f64; 3]| {
+            let d = minimum_image([0, 1, 2].map(|c| p[c] - q[c]), cfg.periodic);
+            d.iter().map(|x| x * x).sum::<f64>() > 1.5 * 1.5
+        };
+        let mut k = 0;
+        pos.retain(|p| {
+            k += 1;
+            k <= 2 || (far(p, a0) && far(p, a1))
+        });
+        let (all, _) = forces(&pos, &cfg, usize::MAX);
+        let (a, b) = (
+            forces_edge(&pos, &cfg, l, Edge::Inside),
+            forces_edge(&pos, &cfg, l, Edge::Outside),
+        );
+        assert!(
+            !a.on_edge.is_empty() && a.on_edge == b.on_edge,
+            "{:?}",
+            a.on_edge
+        );
+        assert!(a.on_edge.iter().any(|e| e.0 == 0) && a.on_edge.iter().any(|e| e.0 == 1));
+        let (inside, outside) = (a.force, b.force);
+        for i in 0..pos.len() {
+            if inside[i] == outside[i] {
+                for c in 0..3 {
+                    let (a, b) = (all[i][c], inside[i][c]);
+                    assert!(
+                        (a - b).abs() <= 1e-9 * a.abs().max(1.0),
+                        "atom {i}: {a} {b}"
+                    );
+                }
+            }
+        }
+        let no_cut = LjConfig {
+            cutoff: None,
+            ..cfg
+        };
+        let f_rc = pair([2.5, 0.0, 0.0], &no_cut).0[0];
+        assert!((inside[0][0] - outside[0][0] - f_rc).abs() <= 1e-9 * f_rc.abs());
+    }
 
     #[test]
     fn force_is_zero_at_the_minimum_and_energy_is_minus_epsilon() {

@@ -1,7 +1,7 @@
 //! Twins of the per-atom kernels (`shaders/update_position.wgsl`, `border.wgsl`,
 //! `gravity.wgsl`, `move_vertices.wgsl`, `eating.wgsl`, `freeze.wgsl`).
 
-use super::CpuState;
+use super::{CpuState, Edge};
 
 /// update-position: pos += speed.
 pub fn update_position(s: &mut CpuState) {
@@ -14,16 +14,40 @@ pub fn update_position(s: &mut CpuState) {
 
 /// border: flip a speed component when the centre is within `radius` of a wall of
 /// [min_ext, max_ext] and the atom moves toward that wall.
-pub fn border(s: &mut CpuState, min_ext: [f64; 3], max_ext: [f64; 3], radius: f64) {
+pub fn border(
+    s: &mut CpuState,
+    min_ext: [f64; 3],
+    max_ext: [f64; 3],
+    radius: f64,
+    scale: f64,
+    edge: Edge,
+) -> usize {
+    // The GPU's `p - min_ext` carries half an ulp of the coordinates: an atom that close to
+    // the band's edge may flip or not.
+    let band = f32::EPSILON as f64 * scale;
+    let mut on_edge = 0;
+    let mut near = |gap: f64| {
+        if (gap - radius).abs() <= band {
+            on_edge += 1;
+            match edge {
+                Edge::AsComputed => gap < radius,
+                Edge::Inside => true,
+                Edge::Outside => false,
+            }
+        } else {
+            gap < radius
+        }
+    };
     for (p, v) in s.pos.iter().zip(s.speed.iter_mut()) {
         for c in 0..3 {
-            let near_min = p[c] - min_ext[c] < radius && v[c] < 0.0;
-            let near_max = max_ext[c] - p[c] < radius && v[c] > 0.0;
+            let near_min = v[c] < 0.0 && near(p[c] - min_ext[c]);
+            let near_max = v[c] > 0.0 && near(max_ext[c] - p[c]);
             if near_min || near_max {
                 v[c] = -v[c];
             }
         }
     }
+    on_edge
 }
 
 /// gravity: vy -= g.

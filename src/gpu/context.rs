@@ -85,6 +85,8 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     pub record: AdapterRecord,
     pub caps: Capabilities,
+    /// Why the device was lost, once it is: set by wgpu's device-lost callback.
+    lost: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 /// Backends to search: all that wgpu was built with, unless `WGPU_BACKEND` narrows them.
@@ -154,22 +156,17 @@ impl GpuContext {
     /// Opens a device on the adapter named by `selector` (an index from `list`, or a
     /// case-insensitive substring of its name or backend), or on the first one.
     pub fn new(selector: Option<&str>) -> Result<Self, GpuError> {
-        // GL joins the search only when asked for by name or when nothing native exists.
-        let wants_gl = selector.is_some_and(|s| s.eq_ignore_ascii_case("gl"));
-        let mut instance = instance_for(if wants_gl {
+        // With a selector, search every backend, in the order `list` prints them, so that the
+        // index `list` shows selects that adapter. Without one, GL joins the search only when
+        // nothing native exists: probing it costs EGL start-up (and its noise) on every run.
+        let first = if selector.is_some() {
             backends()
         } else {
             native_backends()
-        });
-        let mut adapters = sorted_adapters(
-            &instance,
-            if wants_gl {
-                backends()
-            } else {
-                native_backends()
-            },
-        );
-        if adapters.is_empty() {
+        };
+        let mut instance = instance_for(first);
+        let mut adapters = sorted_adapters(&instance, first);
+        if adapters.is_empty() && first != backends() {
             instance = instance_for(backends());
             adapters = sorted_adapters(&instance, backends());
         }
@@ -243,13 +240,43 @@ impl GpuContext {
             max_invocations_per_workgroup: limits.max_compute_invocations_per_workgroup,
             max_storage_buffers_per_stage: limits.max_storage_buffers_per_shader_stage,
         };
+        // A lost device (a driver reset, an unplugged card) is recorded, so that a sweep can
+        // mark the points it can no longer run; errors of a lost device's objects are expected
+        // then. Any other uncaptured error still panics, as wgpu's default handler does.
+        let lost = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+        let on_lost = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            let mut l = on_lost.lock().unwrap_or_else(|p| p.into_inner());
+            l.get_or_insert(format!("{reason:?}: {message}"));
+        });
+        let on_error = lost.clone();
+        device.on_uncaptured_error(std::sync::Arc::new(move |e: wgpu::Error| {
+            if on_error.lock().map(|l| l.is_none()).unwrap_or(true) {
+                panic!("wgpu error not handled by an error scope: {e}");
+            }
+        }));
         Ok(Self {
             adapter,
             device,
             queue,
             record,
             caps,
+            lost,
         })
+    }
+
+    /// Why the device was lost, or None while it works.
+    pub fn lost_reason(&self) -> Option<String> {
+        self.lost.lock().unwrap_or_else(|p| p.into_inner()).clone()
+    }
+
+    /// Destroys the device as a driver reset would (the `lose-device-after` fault).
+    pub fn lose_device(&self, why: &str) {
+        self.lost
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get_or_insert_with(|| why.to_string());
+        self.device.destroy();
     }
 
     /// Fails with a message naming the limit when a storage binding of `bytes` does not fit.

@@ -119,6 +119,26 @@ pub struct StateDesc {
     pub scratch_bytes: u64,
 }
 
+/// Checks the per-atom storage bindings that a state of `n` atoms needs (positions, contact
+/// lists, the sphere mesh if asked) against the adapter's limits, without allocating: a sweep
+/// calls it for every point before it runs any, and `GpuState::new` before its first buffer.
+pub fn check_atoms_fit(ctx: &GpuContext, n: u64, with_mesh: bool) -> Result<(), GpuError> {
+    let r = round_n(n as usize) as u64;
+    ctx.check_storage_binding(&format!("positions of {n} atoms (3 x {r} f32)"), 3 * r * 4)?;
+    ctx.check_storage_binding(
+        &format!("contact lists of {n} atoms x {CONTACT_CAPACITY}"),
+        n.max(1) * CONTACT_CAPACITY as u64 * 4,
+    )?;
+    if with_mesh {
+        let vpa = crate::mesh::VERTICES_PER_ATOM as u64;
+        ctx.check_storage_binding(
+            &format!("sphere mesh of {n} atoms x {vpa} vertices"),
+            n * vpa * 12,
+        )?;
+    }
+    Ok(())
+}
+
 pub struct GpuState {
     pub n_atoms: u32,
     pub round_n: u32,
@@ -166,16 +186,7 @@ impl GpuState {
         let r = round_n(n);
         let vpa = crate::mesh::VERTICES_PER_ATOM;
         let soa_bytes = (3 * r * 4) as u64;
-        ctx.check_storage_binding(&format!("positions of {n} atoms"), soa_bytes)?;
-        let mesh_bytes = if desc.with_mesh {
-            (n * vpa * 12) as u64
-        } else {
-            16
-        };
-        ctx.check_storage_binding(
-            &format!("sphere mesh of {n} atoms x {vpa} vertices"),
-            mesh_bytes,
-        )?;
+        check_atoms_fit(ctx, n as u64, desc.with_mesh)?;
         let pair_bytes = desc.pair_capacity.max(1) as u64 * 8;
         ctx.check_storage_binding(
             &format!("pair list of {} pairs", desc.pair_capacity),
@@ -295,10 +306,6 @@ impl GpuState {
             })
         };
         let contact_bytes = (n.max(1) as u64) * CONTACT_CAPACITY as u64 * 4;
-        ctx.check_storage_binding(
-            &format!("contact lists of {n} atoms x {CONTACT_CAPACITY}"),
-            contact_bytes,
-        )?;
         let contacts = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("atoms:contacts"),
             size: contact_bytes,

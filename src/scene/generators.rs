@@ -72,11 +72,11 @@ const GENERATORS: &[Generator] = &[
     },
     Generator {
         name: "lj-liquid",
-        usage: "lj-liquid[:n=N|cells=C][,density=0.8442][,temp=1.44][,seed=S] — \
+        usage: "lj-liquid[:n=N|cells=C][,density=0.8442][,temp=1.44][,dt=0.005][,seed=S] — \
                 LAMMPS in.lj benchmark: FCC at reduced density, Gaussian \
                 velocities at temperature T, periodic box, LJ cutoff 2.5, \
-                velocity Verlet dt 0.005 (default N = 32000)",
-        keys: &["n", "cells", "density", "temp", "seed"],
+                velocity Verlet with time step dt (default N = 32000)",
+        keys: &["n", "cells", "density", "temp", "dt", "seed"],
         build: lj_liquid,
     },
 ];
@@ -508,6 +508,7 @@ fn lj_liquid(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
     let cells = params.fcc_cells(Some(LJ_DEFAULT_N))?;
     let density = params.positive("density", LJ_DENSITY, false)?;
     let temp = params.positive("temp", LJ_TEMPERATURE, false)?;
+    let dt = params.positive("dt", 0.005, false)?;
     let a = (4.0 / density).cbrt();
 
     let mut pos = Vec::with_capacity(4 * cells * cells * cells);
@@ -558,7 +559,7 @@ fn lj_liquid(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
             mass,
         }),
         integrator: Integrator::VelocityVerlet,
-        dt: 0.005,
+        dt,
         force_k: 1.0,
         move_vertices: false,
         eating: false,

@@ -4,11 +4,15 @@
 
 mod cli;
 mod collision;
+mod compare;
 mod elastic;
+mod faults;
 mod grid;
+mod inputs;
 mod lj;
 mod per_atom;
 mod render;
+mod roundtrip;
 mod scene;
 mod shaders;
 mod study;

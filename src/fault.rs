@@ -1,0 +1,47 @@
+//! Faults injected on purpose, so that tests can show a check catches a wrong kernel and a
+//! sweep survives a lost device. Read from `ATOMS_BENCH_FAULT`, which nothing sets in normal
+//! use; every injected fault is announced on stderr, so a result made with one is never
+//! mistaken for a real one.
+//!
+//! * `lj-epsilon` — the GPU's LJ kernels get epsilon 0.1% too large (the twin keeps the right
+//!   one): a deliberately wrong force kernel, which `run --check` must fail.
+//! * `lose-device-after=K` — a sweep destroys its device after K points, as a driver reset
+//!   would.
+
+pub const ENV: &str = "ATOMS_BENCH_FAULT";
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fault {
+    LjEpsilon,
+    LoseDeviceAfter(usize),
+}
+
+/// The injected fault, if any (announced once per process).
+pub fn active() -> Option<Fault> {
+    use std::sync::OnceLock;
+    static FAULT: OnceLock<Option<Fault>> = OnceLock::new();
+    *FAULT.get_or_init(|| {
+        let v = std::env::var(ENV).ok()?;
+        let fault = match v.split_once('=') {
+            None if v == "lj-epsilon" => Some(Fault::LjEpsilon),
+            Some(("lose-device-after", k)) => k.parse().ok().map(Fault::LoseDeviceAfter),
+            _ => None,
+        };
+        match fault {
+            Some(f) => eprintln!("note: {ENV}={v}: injecting the fault {f:?} on purpose"),
+            None => eprintln!(
+                "note: {ENV}={v} is not a known fault (lj-epsilon, lose-device-after=K); none injected"
+            ),
+        }
+        fault
+    })
+}
+
+/// The factor the GPU's LJ epsilon is multiplied by.
+pub fn lj_epsilon_factor() -> f32 {
+    if active() == Some(Fault::LjEpsilon) {
+        1.001
+    } else {
+        1.0
+    }
+}
