@@ -3,105 +3,75 @@
 
 use std::process::Command;
 
-fn bad(args: &[&str], fragments: &[&str]) {
+/// One bad input of `tests/data/bad-inputs.json` (the same table the report's reliability
+/// table is measured from): `{dir}` in an argument is an existing directory.
+#[derive(serde::Deserialize)]
+struct Case {
+    args: Vec<String>,
+    expect: Vec<String>,
+}
+
+fn root() -> &'static str {
+    env!("CARGO_MANIFEST_DIR")
+}
+
+#[test]
+fn every_bad_input_exits_2_and_names_the_value() {
+    let dir = std::env::temp_dir().join(format!("atoms-bench-inputs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let table = std::fs::read_to_string(format!("{}/tests/data/bad-inputs.json", root())).unwrap();
+    let cases: Vec<Case> = serde_json::from_str(&table).unwrap();
+    assert!(cases.len() >= 30, "the table lost its cases");
+    let mut failures = Vec::new();
+    for c in &cases {
+        let args: Vec<String> = c
+            .args
+            .iter()
+            .map(|a| a.replace("{dir}", dir.to_str().unwrap()))
+            .collect();
+        let o = Command::new(env!("CARGO_BIN_EXE_atoms-bench"))
+            .args(&args)
+            .current_dir(root())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        let lacks: Vec<&String> = c
+            .expect
+            .iter()
+            .filter(|f| !err.contains(f.as_str()))
+            .collect();
+        if o.status.code() != Some(2) || !lacks.is_empty() || err.contains("XDG_RUNTIME_DIR") {
+            failures.push(format!(
+                "{args:?}: exit {:?}, lacks {lacks:?}: {err}",
+                o.status.code()
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Output folders that do not exist yet are created, by every command that writes.
+#[test]
+fn missing_output_folders_are_created() {
+    if crate::gpu().is_none() {
+        return;
+    }
+    let d = std::env::temp_dir().join(format!("atoms-bench-outdirs-{}", std::process::id()));
+    let png = d.join("missing/dir/f.png");
     let o = Command::new(env!("CARGO_BIN_EXE_atoms-bench"))
-        .args(args)
+        .args([
+            "render", "bounce", "--width", "64", "--height", "48", "--out",
+        ])
+        .arg(&png)
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    for f in fragments {
-        assert!(err.contains(f), "{args:?}: stderr lacks {f:?}: {err}");
-    }
-    assert!(!err.contains("XDG_RUNTIME_DIR"), "{args:?}: {err}");
-}
-
-#[test]
-fn atom_counts_have_bounds() {
-    bad(&["sweep", "--atoms", "2^40"], &["2^40", "2^30"]);
-    bad(&["sweep", "--atoms", "0"], &["at least 1"]);
-    bad(&["sweep", "--atoms", "2^12..2^10"], &["lo <= hi"]);
-    bad(&["sweep", "--atoms", "12q"], &["12q"]);
-    bad(&["study", "lj-stability", "--atoms", "1"], &["1", "2.."]);
-}
-
-#[test]
-fn workgroups_have_bounds() {
-    for cmd in ["run", "sweep"] {
-        bad(&[cmd, "--workgroup", "0"], &["0", "1..=1024"]);
-        bad(&[cmd, "--workgroup", "4096"], &["4096", "1..=1024"]);
-    }
-    bad(&["sweep", "--workgroup", "64,0"], &["0", "1..=1024"]);
-}
-
-#[test]
-fn fractions_and_durations_have_bounds() {
-    for t in ["nan", "-1", "0", "inf", "11"] {
-        bad(
-            &["compare", &format!("--threshold={t}"), "a.json", "b.json"],
-            &[t, "--threshold"],
-        );
-    }
-    bad(
-        &["compare", "--alpha", "1", "a.json", "b.json"],
-        &["(0, 1)"],
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
     );
-    bad(&["sweep", "--budget-s", "0"], &["--budget-s", "> 0"]);
-    bad(
-        &["sweep", "--target-noise", "nan"],
-        &["--target-noise", "nan"],
-    );
-    bad(&["sweep", "--max-call-s", "-2"], &["-2"]);
-    bad(
-        &["sweep", "--min-samples", "0"],
-        &["--min-samples", "at least 1"],
-    );
-    bad(
-        &["sweep", "--min-samples", "20", "--max-samples", "10"],
-        &["--max-samples 10", "--min-samples 20"],
-    );
-    bad(&["run", "--verlet-skin", "-0.1"], &["-0.1", ">= 0"]);
-    bad(&["run", "--gravity", "nan"], &["--gravity", "finite"]);
-    bad(
-        &["render", "--out", "x.png", "--width", "0"],
-        &["--width", "0"],
-    );
-}
-
-#[test]
-fn names_are_checked_against_what_exists() {
-    bad(&["run", "--kernels", "grid"], &["grid", "collision-grid"]);
-    bad(
-        &["run", "--kernels", "collision-v1,v2"],
-        &["one detection kernel"],
-    );
-    bad(&["run", "--lj-kernel", "lj-v3"], &["lj-v3", "lj-verlet"]);
-    bad(
-        &["study", "lj-foo"],
-        &["lj-foo", "lj-stability", "lj-attraction"],
-    );
-    bad(
-        &["study", "nope"],
-        &["nope", "singularity", "lj-attraction"],
-    );
-    bad(&["sweep", "--kernels", "collision-v9"], &["collision-v9"]);
-}
-
-#[test]
-fn outputs_are_checked_before_work_starts() {
-    let d = std::env::temp_dir().join(format!("atoms-bench-inputs-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    let dir = d.to_str().unwrap();
-    bad(&["sweep", "--out", dir], &["--out", "is a directory"]);
-    bad(
-        &["run", "--steps", "1", "--json", dir],
-        &["--json", "is a directory"],
-    );
-    bad(&["render", "--out", dir], &["--out", "is a directory"]);
-    bad(
-        &["compare", "missing-a.json", "missing-b.json"],
-        &["missing-a.json"],
-    );
+    assert!(png.exists());
 }
 
 /// The help of each flag says what it takes.

@@ -30,6 +30,7 @@ mod frames;
 mod grid;
 mod lj;
 mod model;
+mod reliability;
 mod report;
 mod stats;
 mod study;
@@ -46,7 +47,7 @@ use anyhow::{bail, Result};
 
 pub use report::generate;
 
-const USAGE: &str = "usage: cargo xtask report [--check] [--data DIR] [--out DIR]";
+const USAGE: &str = "usage: cargo xtask report [--check] [--data DIR] [--out DIR]\n       cargo xtask reliability [--bin PATH] [--data DIR]";
 
 /// The workspace's `report/` directory.
 pub fn default_report_dir() -> PathBuf {
@@ -63,6 +64,24 @@ fn run() -> Result<ExitCode> {
     };
     if cmd == "-h" || cmd == "--help" || cmd == "help" {
         println!("{USAGE}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    if cmd == "reliability" {
+        let root = default_report_dir()
+            .parent()
+            .map(PathBuf::from)
+            .unwrap_or_default();
+        let mut bin = root.join("target/release/atoms-bench");
+        let mut data = default_report_dir().join("data");
+        while let Some(a) = args.next() {
+            match (a.as_str(), args.next()) {
+                ("--bin", Some(v)) => bin = v.into(),
+                ("--data", Some(v)) => data = v.into(),
+                _ => bail!("unknown or incomplete argument `{a}`\n{USAGE}"),
+            }
+        }
+        let path = reliability::measure(&bin, &root, &data)?;
+        println!("reliability: wrote {}", path.display());
         return Ok(ExitCode::SUCCESS);
     }
     if cmd != "report" {

@@ -156,6 +156,9 @@ pub fn generate(data_dir: &Path, out_dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>
     }
     let readme = text::readme(&report, &index, &frames);
     out.push((out_dir.join("README.md"), readme.into_bytes()));
+    if let Some(page) = crate::reliability::page(data_dir)? {
+        out.push((out_dir.join(crate::reliability::PAGE), page.into_bytes()));
+    }
     out.sort_by(|a, b| a.0.cmp(&b.0));
     Ok(out)
 }

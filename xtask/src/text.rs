@@ -44,6 +44,16 @@ pub fn readme(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Fram
          (format: [docs/results-schema.md](../docs/results-schema.md)). \
          Every number below is computed from those files.\n\n",
     );
+    if report
+        .files
+        .iter()
+        .any(|f| matches!(f, DataFile::Other { kind, .. } if kind == "reliability"))
+    {
+        s.push_str(
+            "**Reliability** (faults survived, bad inputs refused, fuzzing, soak runs): \
+             [reliability.md](reliability.md).\n\n",
+        );
+    }
     data_sets(&mut s, report);
     if !report.devices.is_empty() {
         conventions(&mut s);
@@ -180,6 +190,7 @@ fn data_sets(s: &mut String, report: &Report) {
         .files
         .iter()
         .filter_map(|f| match f {
+            DataFile::Other { kind, .. } if kind == "reliability" => None,
             DataFile::Other { file, kind } => Some((file.as_str(), kind.as_str())),
             DataFile::Sweep { .. } | DataFile::Study { .. } | DataFile::Run { .. } => None,
         })
