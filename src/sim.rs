@@ -557,6 +557,42 @@ pub fn first_unstable_step(
     Ok(None)
 }
 
+/// Thermodynamic output as LAMMPS's `thermo` prints it, per atom and in reduced units.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Thermo {
+    pub step: u32,
+    /// 2 KE / (3N - 3): the centre of mass's three degrees of freedom removed, as LAMMPS does.
+    pub temp: f64,
+    /// Potential energy per atom (the GPU's per-workgroup sums added in f64).
+    pub e_pair: f64,
+    /// (KE + PE) / N.
+    pub tot_eng: f64,
+    /// (N T + W / 3) / V, the virial W computed in f64 from the GPU's positions.
+    pub press: f64,
+}
+
+/// The thermo line of an LJ scene's state (None for a scene without LJ forces).
+pub fn thermo(scene: &Scene, soa: &SoaState, ke: f64, pe: f64, step: u32) -> Option<Thermo> {
+    let cfg = lj_config(scene)?;
+    let n = soa.n_atoms as f64;
+    let dof = (3.0 * n - 3.0).max(1.0);
+    let temp = 2.0 * ke / dof;
+    let volume: f64 = (0..3)
+        .map(|c| match cfg.periodic {
+            Some(l) => l[c],
+            None => scene.max_ext[c] - scene.min_ext[c],
+        })
+        .product();
+    let w = cpu::lj::virial(&soa.pos_aos(), &cfg);
+    Some(Thermo {
+        step,
+        temp,
+        e_pair: pe / n,
+        tot_eng: (ke + pe) / n,
+        press: (n * temp + w / 3.0) / volume,
+    })
+}
+
 /// Rounds a constant the way the GPU sees it. The twin takes the same inputs as the kernels,
 /// and the uniform parameters are f32: with f64 constants a wall test such as
 /// `max_ext - y < radius` can flip on a different step than on the GPU.

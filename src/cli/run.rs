@@ -51,7 +51,8 @@ pub struct RunArgs {
     pub workgroup: u32,
     #[arg(long, default_value = "checked")]
     pub shader_checks: ShaderChecks,
-    /// Record the total energy every K steps (0: only at the start and the end).
+    /// Record the total energy every K steps (0: only at the start and the end); for an LJ
+    /// scene also a thermo line (per-atom temperature, potential and total energy, pressure).
     #[arg(long, default_value_t = 0)]
     pub energy_every: u32,
     /// LJ force kernel: lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas, lj-cell or lj-verlet
@@ -138,6 +139,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
     let kernels = simulation.kernels.clone();
     let (ke0, pe0) = simulation.energy()?;
     let mut energy_series = vec![(0u32, ke0, pe0)];
+    // LAMMPS-style thermo lines at every energy sample of an LJ scene.
+    let mut thermo = Vec::new();
+    if args.energy_every > 0 {
+        thermo.extend(sim::thermo(
+            &scene,
+            &simulation.state.read_soa(&ctx)?,
+            ke0,
+            pe0,
+            0,
+        ));
+    }
     // The list's builds so far (Simulation::new and the energy call build it before any step).
     let builds_before = simulation.verlet_stats()?.map_or(0, |v| v.builds);
     let t0 = std::time::Instant::now();
@@ -158,6 +170,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
                 done += k;
                 let (ke, pe) = simulation.energy()?;
                 energy_series.push((done, ke, pe));
+                if scene.physics.lj.is_some() {
+                    let soa = simulation.state.read_soa(&ctx)?;
+                    thermo.extend(sim::thermo(&scene, &soa, ke, pe, done));
+                }
             }
         } else if args.frames.is_some() || args.preview.is_some() {
             super::render::run_with_frames(
@@ -288,6 +304,19 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE),
         energy_series.len()
     );
+    if !thermo.is_empty() {
+        println!("thermo     per atom, reduced units (T from 3N-3 degrees of freedom; pressure from the virial, in f64 from the GPU's positions):");
+        println!(
+            "{:>10} {:>12} {:>12} {:>12} {:>12}",
+            "Step", "Temp", "E_pair", "TotEng", "Press"
+        );
+        for t in &thermo {
+            println!(
+                "{:>10} {:>12.7} {:>12.7} {:>12.7} {:>12.7}",
+                t.step, t.temp, t.e_pair, t.tot_eng, t.press
+            );
+        }
+    }
     let mut failed = None;
     if let Some(c) = &twin_check {
         println!(
@@ -341,6 +370,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             "summary": summary,
             "energy": { "series": energy_series.iter().map(|e| serde_json::json!({ "step": e.0, "kinetic": e.1, "potential": e.2, "total": e.1 + e.2 })).collect::<Vec<_>>(), "relative_drift": (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE), "max_relative_deviation": max_dev },
             "check": check_json,
+            "thermo": thermo,
         });
         crate::io::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;

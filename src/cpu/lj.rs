@@ -132,6 +132,33 @@ pub fn forces_edge(pos: &[[f64; 3]], cfg: &LjConfig, scale: f64, edge: Edge) -> 
     EdgeForces { force: f, on_edge }
 }
 
+/// The pair virial W = sum over pairs i < j of r_ij . F_ij, in f64, with the same cutoff test
+/// as the kernels: the configurational part of the pressure, P = (N T + W / 3) / V.
+pub fn virial(pos: &[[f64; 3]], cfg: &LjConfig) -> f64 {
+    let reach = cfg.cutoff.unwrap_or(f64::INFINITY);
+    let mut w = 0.0;
+    let visit = |_: usize, _: usize, d: [f64; 3]| {
+        let (f, _) = pair(d, cfg);
+        w += 0.5 * (d[0] * f[0] + d[1] * f[1] + d[2] * f[2]);
+    };
+    if reach.is_finite() {
+        for_each_candidate(pos, reach * (1.0 + 1e-9), cfg.periodic, visit);
+    } else {
+        // No cutoff: all pairs (the cell search needs a finite reach).
+        let mut visit = visit;
+        for i in 0..pos.len() {
+            for j in (0..pos.len()).filter(|&j| j != i) {
+                visit(
+                    i,
+                    j,
+                    minimum_image([0, 1, 2].map(|c| pos[i][c] - pos[j][c]), cfg.periodic),
+                );
+            }
+        }
+    }
+    w
+}
+
 /// Calls `visit(i, j, d)` with d = r_i - r_j (minimum image) for every ordered pair i != j that
 /// may lie within `reach`: through a grid of cells at least `reach` wide, or all pairs when
 /// the periodic box holds fewer than three cells a side.
