@@ -41,6 +41,7 @@ fn cpu_twins(c: &mut Criterion) {
             epsilon: 1.0,
             cutoff: None,
             attraction_only: false,
+            shift: false,
             periodic: None,
         };
         g.bench_with_input(BenchmarkId::new("lj-forces", n), &pos, |b, pos| {

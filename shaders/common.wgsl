@@ -38,7 +38,8 @@ struct Params {
     // Integrator: drift factor (pos += speed * dt) and kick factor (speed += force * kick).
     dt: f32,
     kick: f32,
-    pad3: u32,
+    // E(rc) / (4 eps) of a shifted LJ potential (0: plain truncation).
+    lj_eshift: f32,
     pad4: u32,
 }
 

@@ -40,7 +40,7 @@ fn lj_pair(r2: f32) -> vec2<f32> {
     if (USE_CUTOFF) {
         let inside = r2 < params.lj_rc2;
         f = select(0.0, f, inside);
-        e = select(0.0, e, inside);
+        e = select(0.0, e - params.lj_eshift, inside);
     }
     return vec2<f32>(f, e);
 }

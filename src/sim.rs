@@ -299,6 +299,15 @@ pub fn apply_lj_params(p: &mut crate::gpu::GpuParams, scene: &Scene) -> u32 {
         if let Some(rc) = lj.cutoff {
             p.lj_rc2 = (rc * rc) as f32;
             bits |= options::CUTOFF;
+            if lj.shift {
+                // E(rc) / (4 eps), in the kernels' units, from the f32 constants they use.
+                let s6 = (p.lj_sigma2 as f64 / p.lj_rc2 as f64).powi(3);
+                p.lj_eshift = if lj.attraction_only {
+                    -s6
+                } else {
+                    s6 * (s6 - 1.0)
+                } as f32;
+            }
         }
         if lj.attraction_only {
             bits |= options::ATTRACTION_ONLY;
@@ -327,6 +336,7 @@ pub fn lj_config(scene: &Scene) -> Option<cpu::lj::LjConfig> {
         epsilon: lj.epsilon,
         cutoff: lj.cutoff,
         attraction_only: lj.attraction_only,
+        shift: lj.shift,
         periodic,
     })
 }

@@ -199,6 +199,7 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
             epsilon: 1e-6,
             cutoff: None,
             attraction_only: true,
+            shift: false,
             mass: 1.0,
         });
         p.response = response;

@@ -436,6 +436,7 @@ fn run_point_inner(
                 epsilon: 1.0,
                 cutoff: None,
                 attraction_only: false,
+                shift: false,
                 mass: 1.0,
             });
             sc.set_physics(p);

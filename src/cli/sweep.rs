@@ -224,8 +224,20 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     for spec in &specs {
         ctx.check_workgroup(&spec.kernel_name(), spec.workgroup, 0)?;
         if let Some(n) = spec.n_atoms {
-            crate::gpu::check_atoms_fit(&ctx, n, false)
-                .with_context(|| format!("sweep point {}", spec.id()))?;
+            crate::gpu::check_atoms_fit(&ctx, n, false).map_err(|e| match e {
+                crate::gpu::GpuError::Limit {
+                    what,
+                    limit,
+                    needed,
+                    available,
+                } => crate::gpu::GpuError::Limit {
+                    what: format!("sweep point {}: {what}", spec.id()),
+                    limit,
+                    needed,
+                    available,
+                },
+                other => other,
+            })?;
         }
     }
     let mut doc = if args.resume && args.out.exists() {

@@ -10,6 +10,8 @@ pub struct LjConfig {
     pub epsilon: f64,
     pub cutoff: Option<f64>,
     pub attraction_only: bool,
+    /// Energy shifted by -E(rc) inside the cutoff (LAMMPS `pair_modify shift yes`).
+    pub shift: bool,
     /// Periodic box lengths for the minimum image, or None for open space.
     pub periodic: Option<[f64; 3]>,
 }
@@ -31,15 +33,27 @@ pub fn pair(d: [f64; 3], cfg: &LjConfig) -> ([f64; 3], f64) {
             return ([0.0; 3], 0.0);
         }
     }
+    let (f, e) = pair_terms(r2, cfg);
+    let e_cut = match cfg.cutoff {
+        Some(rc) if cfg.shift => pair_terms(rc * rc, cfg).1,
+        _ => 0.0,
+    };
+    let f = 24.0 * cfg.epsilon * f;
+    (
+        [f * d[0], f * d[1], f * d[2]],
+        4.0 * cfg.epsilon * (e - e_cut),
+    )
+}
+
+/// The force factor f (force = 24 eps f d) and the energy / (4 eps) at squared distance r2.
+fn pair_terms(r2: f64, cfg: &LjConfig) -> (f64, f64) {
     let s2 = cfg.sigma * cfg.sigma / r2;
     let s6 = s2 * s2 * s2;
-    let (f, e) = if cfg.attraction_only {
+    if cfg.attraction_only {
         (-s6 / r2, -s6)
     } else {
         (s6 * (2.0 * s6 - 1.0) / r2, s6 * (s6 - 1.0))
-    };
-    let f = 24.0 * cfg.epsilon * f;
-    ([f * d[0], f * d[1], f * d[2]], 4.0 * cfg.epsilon * e)
+    }
 }
 
 /// Forces and per-atom potential energies (half of each pair's) of atoms `0..rows` from all
@@ -268,6 +282,7 @@ mod tests {
             epsilon: 1.0,
             cutoff: Some(2.5),
             attraction_only: false,
+            shift: false,
             periodic: Some([l; 3]),
         };
         // A jittered 7^3 lattice (no close overlaps), with atoms 0 and 1 moved onto the
@@ -329,6 +344,7 @@ mod tests {
             epsilon: 2.0,
             cutoff: None,
             attraction_only: false,
+            shift: false,
             periodic: None,
         };
         let rmin = 2f64.powf(1.0 / 6.0);
@@ -346,6 +362,7 @@ mod tests {
             epsilon: 1.0,
             cutoff: Some(2.5),
             attraction_only: false,
+            shift: false,
             periodic: Some([5.0; 3]),
         };
         let pos = vec![[0.2, 0.1, 0.3], [4.4, 0.2, 0.1], [1.3, 1.1, 4.9]];

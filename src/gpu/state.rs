@@ -47,7 +47,9 @@ pub struct GpuParams {
     pub box_len: [f32; 4],
     pub dt: f32,
     pub kick: f32,
-    pub pad3: u32,
+    /// E(rc) / (4 eps) of a truncated and shifted LJ potential, subtracted from each pair's
+    /// energy inside the cutoff; 0 for the plain truncated one.
+    pub lj_eshift: f32,
     pub pad4: u32,
 }
 
@@ -234,7 +236,7 @@ impl GpuState {
             ],
             dt: 1.0,
             kick: 1.0,
-            pad3: 0,
+            lj_eshift: 0.0,
             pad4: 0,
         };
         let params_buf = ctx

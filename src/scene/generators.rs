@@ -72,11 +72,12 @@ const GENERATORS: &[Generator] = &[
     },
     Generator {
         name: "lj-liquid",
-        usage: "lj-liquid[:n=N|cells=C][,density=0.8442][,temp=1.44][,dt=0.005][,seed=S] — \
+        usage: "lj-liquid[:n=N|cells=C][,density=0.8442][,temp=1.44][,dt=0.005][,shift=on|off][,seed=S] — \
                 LAMMPS in.lj benchmark: FCC at reduced density, Gaussian \
                 velocities at temperature T, periodic box, LJ cutoff 2.5, \
-                velocity Verlet with time step dt (default N = 32000)",
-        keys: &["n", "cells", "density", "temp", "dt", "seed"],
+                velocity Verlet with time step dt; shift=on truncates and shifts the \
+                potential at the cutoff (LAMMPS pair_modify shift yes) (default N = 32000)",
+        keys: &["n", "cells", "density", "temp", "dt", "shift", "seed"],
         build: lj_liquid,
     },
 ];
@@ -509,6 +510,11 @@ fn lj_liquid(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
     let density = params.positive("density", LJ_DENSITY, false)?;
     let temp = params.positive("temp", LJ_TEMPERATURE, false)?;
     let dt = params.positive("dt", 0.005, false)?;
+    let shift = match params.raw("shift") {
+        None | Some("off") => false,
+        Some("on") => true,
+        Some(v) => return Err(params.bad("shift", v, "on or off")),
+    };
     let a = (4.0 / density).cbrt();
 
     let mut pos = Vec::with_capacity(4 * cells * cells * cells);
@@ -556,6 +562,7 @@ fn lj_liquid(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
             epsilon: 1.0,
             cutoff: Some(2.5),
             attraction_only: false,
+            shift,
             mass,
         }),
         integrator: Integrator::VelocityVerlet,

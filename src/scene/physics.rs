@@ -21,6 +21,7 @@
 //! epsilon = 1.0
 //! cutoff = 2.5                  # optional, in units of length (not of sigma)
 //! attraction_only = false
+//! shift = false                 # true: E(d) - E(rc) inside the cutoff (LAMMPS pair_modify shift yes)
 //! mass = 1.0
 //! ```
 
@@ -94,6 +95,10 @@ pub struct LjParams {
     /// once collisions keep atoms apart.
     #[serde(default)]
     pub attraction_only: bool,
+    /// Truncate and shift: the pair energy is E(d) - E(rc) inside the cutoff, so that it has
+    /// no jump at rc (LAMMPS `pair_modify shift yes`). Forces are unchanged. Needs a cutoff.
+    #[serde(default)]
+    pub shift: bool,
     /// The mass of every atom, in mass units; the force is divided by it.
     #[serde(default = "one")]
     pub mass: f64,
@@ -221,6 +226,13 @@ impl Physics {
                     return Err(bad("lj.cutoff", "a finite number > 0", c));
                 }
             }
+            if lj.shift && lj.cutoff.is_none() {
+                return Err(PhysicsProblem {
+                    key: "lj.shift",
+                    expected: "false without a cutoff (there is no E(rc) to shift by)",
+                    found: "true".into(),
+                });
+            }
         }
         Ok(())
     }
@@ -246,6 +258,7 @@ impl Physics {
                 s.push_str(&format!("cutoff = {c:?}\n"));
             }
             s.push_str(&format!("attraction_only = {}\n", lj.attraction_only));
+            s.push_str(&format!("shift = {}\n", lj.shift));
             s.push_str(&format!("mass = {:?}\n", lj.mass));
         }
         s

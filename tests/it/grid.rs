@@ -600,6 +600,7 @@ fn walled_lj(spec: &str, seed: u64) -> Scene {
         epsilon: 1.0,
         cutoff: Some(1.05),
         attraction_only: false,
+        shift: false,
         mass: 1.0,
     });
     s.set_physics(p);

@@ -87,6 +87,7 @@ fn all_pairs_forces_match_the_twin_in_open_space() {
             epsilon: 1.0,
             cutoff: None,
             attraction_only: false,
+            shift: false,
             mass: 1.0,
         },
     );
@@ -102,6 +103,7 @@ fn forces_with_a_cutoff_and_attraction_only_match_the_twin() {
             epsilon: 1.0,
             cutoff: Some(1.5),
             attraction_only: false,
+            shift: false,
             mass: 1.0,
         },
     );
@@ -113,6 +115,7 @@ fn forces_with_a_cutoff_and_attraction_only_match_the_twin() {
             epsilon: 1.0,
             cutoff: None,
             attraction_only: true,
+            shift: false,
             mass: 1.0,
         },
     );
@@ -138,21 +141,28 @@ fn periodic_liquid_forces_match_the_twin() {
 fn gpu_energy_reduction_matches_the_host_sums() {
     let Some(ctx) = gpu() else { return };
     let _g = gpu_lock();
-    let s = scene::load("lj-liquid:n=500", 1).unwrap();
-    let mut simulation = Simulation::new(ctx, &s, SimOptions::default()).unwrap();
-    let (ke, pe) = simulation.energy().unwrap();
-    let soa = simulation.state.read_soa(ctx).unwrap();
-    let ke_host = sim::summarize(&soa, 0).kinetic_energy;
-    let (_, epot) = forces(&soa.pos_aos(), &sim::lj_config(&s).unwrap(), usize::MAX);
-    let pe_host: f64 = epot.iter().sum();
-    assert!(
-        ((ke - ke_host) / ke_host).abs() < 1e-6,
-        "kinetic {ke} vs {ke_host}"
-    );
-    assert!(
-        ((pe - pe_host) / pe_host).abs() < 1e-5,
-        "potential {pe} vs {pe_host}"
-    );
+    let mut shifted_by = Vec::new();
+    // The plain truncation and the truncated-and-shifted potential (pair_modify shift yes).
+    for spec in ["lj-liquid:n=500", "lj-liquid:n=500,shift=on"] {
+        let s = scene::load(spec, 1).unwrap();
+        let mut simulation = Simulation::new(ctx, &s, SimOptions::default()).unwrap();
+        let (ke, pe) = simulation.energy().unwrap();
+        let soa = simulation.state.read_soa(ctx).unwrap();
+        let ke_host = sim::summarize(&soa, 0).kinetic_energy;
+        let (_, epot) = forces(&soa.pos_aos(), &sim::lj_config(&s).unwrap(), usize::MAX);
+        let pe_host: f64 = epot.iter().sum();
+        assert!(
+            ((ke - ke_host) / ke_host).abs() < 1e-6,
+            "{spec}: kinetic {ke} vs {ke_host}"
+        );
+        assert!(
+            ((pe - pe_host) / pe_host).abs() < 1e-5,
+            "{spec}: potential {pe} vs {pe_host}"
+        );
+        shifted_by.push(pe);
+    }
+    // Shifting raises every pair inside the cutoff by -E(rc) > 0 and changes nothing else.
+    assert!(shifted_by[1] > shifted_by[0] + 1.0, "{shifted_by:?}");
 }
 
 #[test]

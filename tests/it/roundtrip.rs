@@ -116,15 +116,19 @@ fn physics() -> impl Strategy<Value = Physics> {
         non_negative(),
         prop::option::of(positive()),
         any::<bool>(),
+        any::<bool>(),
         positive(),
     )
-        .prop_map(|(sigma, epsilon, cutoff, attraction_only, mass)| LjParams {
-            sigma,
-            epsilon,
-            cutoff,
-            attraction_only,
-            mass,
-        });
+        .prop_map(
+            |(sigma, epsilon, cutoff, attraction_only, shift, mass)| LjParams {
+                sigma,
+                epsilon,
+                cutoff,
+                attraction_only,
+                shift: shift && cutoff.is_some(),
+                mass,
+            },
+        );
     (
         prop::sample::select(vec![Boundary::Walls, Boundary::Periodic]),
         finite(),

@@ -722,6 +722,7 @@ fn lj_liquid_is_the_lammps_benchmark() {
             epsilon: 1.0,
             cutoff: Some(2.5),
             attraction_only: false,
+            shift: false,
             mass: 1.0
         })
     );
@@ -824,6 +825,7 @@ fn full_physics() -> Physics {
             epsilon: 0.1 + 0.2,
             cutoff: Some(1.0 / 3.0),
             attraction_only: true,
+            shift: false,
             mass: 2.5,
         }),
         integrator: Integrator::VelocityVerlet,

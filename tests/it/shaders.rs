@@ -90,7 +90,7 @@ fn params_struct_layout_matches_wgsl() {
         ("box_len", std::mem::offset_of!(GpuParams, box_len)),
         ("dt", std::mem::offset_of!(GpuParams, dt)),
         ("kick", std::mem::offset_of!(GpuParams, kick)),
-        ("pad3", std::mem::offset_of!(GpuParams, pad3)),
+        ("lj_eshift", std::mem::offset_of!(GpuParams, lj_eshift)),
         ("pad4", std::mem::offset_of!(GpuParams, pad4)),
     ];
     assert_eq!(members.len(), host.len(), "member count");
