@@ -52,8 +52,10 @@ pub fn liquid(
     seed: u64,
     integrator: Integrator,
     dt: f64,
+    shift: bool,
 ) -> Result<Scene, scene::SceneError> {
-    let mut s = scene::load(&format!("lj-liquid:n={n}"), seed)?;
+    let shift = if shift { ",shift=on" } else { "" };
+    let mut s = scene::load(&format!("lj-liquid:n={n}{shift}"), seed)?;
     let mut p = s.physics;
     p.integrator = integrator;
     match integrator {
@@ -103,8 +105,9 @@ pub fn span_run(
     Ok((worst, wall, true))
 }
 
-pub const STABILITY_DTS: [f64; 10] = [
-    0.001, 0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.04,
+/// From well inside the stable range to past the blow-up of both integrators.
+pub const STABILITY_DTS: [f64; 12] = [
+    0.001, 0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.04, 0.05, 0.07,
 ];
 
 pub fn lj_stability(
@@ -116,10 +119,18 @@ pub fn lj_stability(
 ) -> Result<Value, SimError> {
     let mut out = Vec::new();
     let mut notes = Vec::new();
-    for (integrator, label) in [
-        (Integrator::VelocityVerlet, "velocity Verlet"),
-        (Integrator::Assignment, "assignment (symplectic Euler)"),
-    ] {
+    // Both forms of the potential: the plain truncation's energy jumps when a pair crosses rc,
+    // a floor under the integrators' own error; the shifted form has no jump, so the
+    // integrators can be ranked.
+    for (shift, (integrator, label)) in [false, true].into_iter().flat_map(|sh| {
+        [
+            (Integrator::VelocityVerlet, "velocity Verlet"),
+            (Integrator::Assignment, "assignment (symplectic Euler)"),
+        ]
+        .map(|il| (sh, il))
+    }) {
+        let form = if shift { "shifted" } else { "truncated" };
+        let label = &format!("{label}, {form}");
         let mut drift = series(
             &format!("energy error, {label}"),
             "time step dt [tau]",
@@ -127,25 +138,35 @@ pub fn lj_stability(
             true,
             true,
         );
+        // The blow-ups, drawn on the same axes at the threshold.
+        let mut blown = series(
+            &format!("blow-up (|dE/E| > {BLOW_UP}), {label}"),
+            "time step dt [tau]",
+            "largest |dE/E| over the span",
+            true,
+            true,
+        );
         let mut work = series(
             &format!("work-precision, {label}"),
-            "GPU wall time of the span [s]",
-            "largest |dE/E| over the span",
+            "GPU wall time per unit of simulated time [s/tau]",
+            "largest |dE/E| per unit of simulated time [1/tau]",
             true,
             true,
         );
         let mut blow_up = None;
         for &dt in dts {
-            let scene = liquid(n, seed, integrator, dt).map_err(|e| SimError::Unsupported {
-                scene: "lj-liquid".into(),
-                message: e.to_string(),
-            })?;
+            let scene =
+                liquid(n, seed, integrator, dt, shift).map_err(|e| SimError::Unsupported {
+                    scene: "lj-liquid".into(),
+                    message: e.to_string(),
+                })?;
             let (err, wall, stable) = span_run(ctx, &scene, dt, span)?;
             if stable {
                 push(&mut drift, dt, err);
-                push(&mut work, wall, err);
-            } else if blow_up.is_none() {
-                blow_up = Some(dt);
+                push(&mut work, wall / span, err / span);
+            } else {
+                push(&mut blown, dt, BLOW_UP);
+                blow_up.get_or_insert(dt);
             }
         }
         notes.push(match blow_up {
@@ -153,9 +174,10 @@ pub fn lj_stability(
             None => format!("{label}: stable at every dt measured (up to {})", dts.last().copied().unwrap_or(0.0)),
         });
         out.push(drift);
+        out.push(blown);
         out.push(work);
     }
-    notes.push("The potential is truncated at rc = 2.5 sigma without a shift, as in LAMMPS in.lj; part of the energy error at small dt comes from pairs crossing the cutoff.".into());
+    notes.push("Truncated: the potential is cut at rc = 2.5 sigma without a shift, as in LAMMPS in.lj, and pairs crossing the cutoff make the energy jump. Shifted: E(r) - E(rc) inside the cutoff (pair_modify shift yes), no jump, the same forces.".into());
     Ok(document(
         ctx,
         "lj-stability",

@@ -24,19 +24,35 @@ fn energy_error_grows_with_dt_and_large_steps_blow_up() {
     let Some(ctx) = gpu() else { return };
     let _g = gpu_lock();
     let doc = study_lj::lj_stability(ctx, 256, 0.2, &[0.002, 0.01, 0.05], 1).unwrap();
-    let vv = points(&doc, "energy error, velocity Verlet");
-    assert!(vv.len() >= 2, "{vv:?}");
+    println!("{}", doc["notes"]);
+    for form in ["truncated", "shifted"] {
+        let vv = points(&doc, &format!("energy error, velocity Verlet, {form}"));
+        let blown = points(
+            &doc,
+            &format!(
+                "blow-up (|dE/E| > {}), velocity Verlet, {form}",
+                study_lj::BLOW_UP
+            ),
+        );
+        assert!(vv.len() >= 2, "{form}: {vv:?}");
+        assert!(
+            vv[0][1] < vv[1][1],
+            "{form}: error at dt 0.002 ({}) below error at 0.01 ({})",
+            vv[0][1],
+            vv[1][1]
+        );
+        assert_eq!(
+            vv.len() + blown.len(),
+            3,
+            "{form}: every dt is a point or a blow-up"
+        );
+    }
+    // Without the cutoff's jump, velocity Verlet's error at a small step is smaller.
+    let plain = points(&doc, "energy error, velocity Verlet, truncated")[0][1];
+    let shifted = points(&doc, "energy error, velocity Verlet, shifted")[0][1];
     assert!(
-        vv[0][1] < vv[1][1],
-        "error at dt 0.002 ({}) below error at 0.01 ({})",
-        vv[0][1],
-        vv[1][1]
-    );
-    let notes = doc["notes"].to_string();
-    println!("{notes}");
-    assert!(
-        notes.contains("unstable") || vv.len() == 3,
-        "dt = 0.05 is either recorded or reported unstable"
+        shifted < plain,
+        "shifted {shifted} vs truncated {plain} at dt = 0.002"
     );
 }
 
