@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use crate::model::{unit_per_s, Report};
-use crate::stats::{cell, fmt_pct, fmt_sci, fmt_time_ns};
+use crate::stats::{cell, fmt_sci, fmt_time_ns};
 
 /// The family name the sweep gives the calibration kernels.
 pub const FAMILY: &str = "calibration";
@@ -18,8 +18,8 @@ pub fn write_section(s: &mut String, report: &Report) {
     s.push_str(
         "Every sweep file measures the device's ceilings with the calibration kernels before its \
          points (`device_ceilings` in the file; the throughput figures draw them as dashed \
-         lines). One row per calibration point; *±* as in the tables below.\n\n\
-         | file | device | kernel | settings | threads | median time | ± | n | rate | status | ceilings in the file |\n\
+         lines). One row per calibration point; the 95% CI of the median as in the tables below.\n\n\
+         | file | device | kernel | settings | threads | median time | 95% CI of the median | n | rate | status | ceilings in the file |\n\
          | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for df in &fam.per_device {
@@ -37,10 +37,14 @@ pub fn write_section(s: &mut String, report: &Report) {
             ceilings.join(", ")
         };
         for r in &df.rows {
-            let spread = match (r.spread_ns, r.median_ns) {
-                (Some(sp), Some(m)) => format!("±{}", fmt_pct(sp / m)),
-                _ => "—".into(),
-            };
+            let spread = crate::stats::fmt_ci(
+                r.point
+                    .timing
+                    .as_ref()
+                    .map(|t| t.samples_ns.as_slice())
+                    .unwrap_or(&[]),
+                r.median_ns,
+            );
             let rate = match (r.per_s, &r.unit) {
                 (Some(v), Some(u)) => format!("{} {}", fmt_sci(v), unit_per_s(u)),
                 _ => "—".into(),

@@ -27,6 +27,41 @@ pub fn mad(values: &[f64]) -> Option<f64> {
     median(&dev)
 }
 
+/// The fewest samples for which two order statistics cover the median with 95%: with n = 6
+/// the smallest and the largest do so with probability 1 - 2 / 2^6 = 0.969.
+pub const MIN_CI_SAMPLES: usize = 6;
+
+/// A distribution-free 95% confidence interval of the median from order statistics: the
+/// ranks n/2 -/+ 1.96 sqrt(n) / 2 of the sorted samples (the normal approximation to the
+/// binomial, clamped to the extremes). `None` with fewer than [`MIN_CI_SAMPLES`] samples.
+pub fn median_ci95(values: &[f64]) -> Option<(f64, f64)> {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.len() < MIN_CI_SAMPLES {
+        return None;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len() as f64;
+    let half = 1.96 * n.sqrt() / 2.0;
+    // 1-based ranks j and k, as in the textbook interval [X(j), X(k)].
+    let j = ((n / 2.0 - half).floor() as usize).max(1);
+    let k = ((n / 2.0 + half).ceil() as usize + 1).min(v.len());
+    Some((v[j - 1], v[k - 1]))
+}
+
+/// The interval of [`median_ci95`] relative to the median, as `-a% / +b% (n = N)`, or why
+/// there is none.
+pub fn fmt_ci(samples: &[f64], median: Option<f64>) -> String {
+    match (median_ci95(samples), median) {
+        (Some((lo, hi)), Some(m)) if m > 0.0 => format!(
+            "-{} / +{} (n = {})",
+            fmt_pct((m - lo).max(0.0) / m),
+            fmt_pct((hi - m).max(0.0) / m),
+            samples.len()
+        ),
+        _ => format!("n = {} < {MIN_CI_SAMPLES}: no interval", samples.len()),
+    }
+}
+
 /// A finite, strictly positive value, or `None`.
 pub fn positive(v: Option<f64>) -> Option<f64> {
     v.filter(|x| x.is_finite() && *x > 0.0)
@@ -188,6 +223,19 @@ pub fn shorten(s: &str, max: usize) -> String {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn median_interval_needs_six_samples_and_covers_the_median() {
+        assert_eq!(median_ci95(&[1.0, 2.0, 3.0, 4.0, 5.0]), None);
+        assert_eq!(
+            median_ci95(&[6.0, 1.0, 5.0, 2.0, 4.0, 3.0]),
+            Some((1.0, 6.0))
+        );
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(median_ci95(&v), Some((40.0, 61.0)));
+        assert_eq!(fmt_ci(&[1.0], Some(1.0)), "n = 1 < 6: no interval");
+    }
+
     use super::*;
 
     #[test]

@@ -228,7 +228,9 @@ fn data_sets(s: &mut String, report: &Report) {
 
 fn conventions(s: &mut String) {
     s.push_str(
-        "How to read the numbers: *time* is the median time per call of the kernel; *±* is \
+        "How to read the numbers: *time* is the median time per call of the kernel; its *95% CI* \
+         is a distribution-free confidence interval of the median from order statistics \
+         (ranks n/2 ∓ 1.96·√n/2), given only from 6 samples on; elsewhere *±* is \
          1.4826·MAD of the samples (a robust standard deviation) relative to the median; *n* \
          is the number of samples; *throughput* is the useful work of one call divided by the \
          median time. Only points with status `ok` are drawn and ranked. A *variant* is a kernel \
@@ -646,7 +648,7 @@ fn points_table(s: &mut String, fam: &Family, df: &DeviceFamily) {
         df.rows.len()
     );
     s.push_str(
-        "| kernel | variant | N | median time | ± | n | throughput | status | correctness |\n\
+        "| kernel | variant | N | median time | 95% CI of the median | n | throughput | status | correctness |\n\
          | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for r in &df.rows {
@@ -656,10 +658,14 @@ fn points_table(s: &mut String, fam: &Family, df: &DeviceFamily) {
             variant.push_str(&format!(" [{}]", r.variant.scene_kind));
         }
         let median = r.median_ns.map(fmt_time_ns).unwrap_or_else(|| "—".into());
-        let spread = match (r.spread_ns, r.median_ns) {
-            (Some(sp), Some(m)) => format!("±{}", fmt_pct(sp / m)),
-            _ => "—".into(),
-        };
+        let spread = crate::stats::fmt_ci(
+            r.point
+                .timing
+                .as_ref()
+                .map(|t| t.samples_ns.as_slice())
+                .unwrap_or(&[]),
+            r.median_ns,
+        );
         let n = r
             .n_samples
             .map(|n| n.to_string())
