@@ -559,7 +559,7 @@ pub fn first_unstable_step(
         if let Some(e0) = e0 {
             let (k, p) = sim.energy()?;
             let rel = (k + p - e0).abs() / e0.abs().max(f64::MIN_POSITIVE);
-            if !(rel <= crate::bench::study_lj::BLOW_UP) {
+            if !(rel.is_finite() && rel <= crate::bench::study_lj::BLOW_UP) {
                 return Ok(Some(step));
             }
         }

@@ -543,7 +543,7 @@ fn run_point_inner(
         }
         Ok(())
     })?;
-    if let (Some(f), Some(sc)) = (frames.as_deref_mut(), &frame_scene) {
+    if let (Some(f), Some(sc)) = (frames, &frame_scene) {
         let what = format!(
             "after {} calls of {}",
             cfg.timing.warmup as usize + measured.samples.len(),

@@ -213,7 +213,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         .fold(0.0, f64::max);
     // A run that blew up is never a timing: its steps are replayed to name the first bad one.
     let blew_up = summary.non_finite > 0
-        || (sim::conserves_energy(&scene) && !(max_dev <= crate::bench::study_lj::BLOW_UP));
+        || (sim::conserves_energy(&scene)
+            && !(max_dev.is_finite() && max_dev <= crate::bench::study_lj::BLOW_UP));
     let unstable_at = if blew_up {
         step_wall = None;
         sim::first_unstable_step(&ctx, &scene, simulation.opts.clone(), args.steps)?

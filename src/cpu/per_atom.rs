@@ -78,7 +78,7 @@ pub fn eating(s: &mut CpuState, amplitude: f64, period: u32) {
         1.0
     };
     for (k, vert) in s.vbo.iter_mut().enumerate() {
-        if (k / vpa) % 2 != 0 {
+        if !(k / vpa).is_multiple_of(2) {
             continue;
         }
         vert[1] += crate::mesh::hemisphere(k % vpa) * direction * amplitude;

@@ -1,6 +1,7 @@
 //! Compiled pipelines, cached by (kernel, workgroup size, shader checks), and the encoding of
 //! one dispatch into a compute pass.
 
+use std::collections::hash_map::Entry;
 use std::collections::HashMap;
 
 use super::shader::ShaderChecks;
@@ -99,9 +100,8 @@ impl Pipelines {
                     .into(),
             });
         }
-        if !self.pipelines.contains_key(&key) {
-            let pipeline = compile(ctx, key)?;
-            self.pipelines.insert(key, pipeline);
+        if let Entry::Vacant(e) = self.pipelines.entry(key) {
+            e.insert(compile(ctx, key)?);
         }
         Ok(&self.pipelines[&key])
     }
@@ -133,23 +133,23 @@ impl Pipelines {
     ) -> Result<(&mut crate::grid::GridPipelines, &crate::grid::GridState), GpuError> {
         let (range, min_ext, max_ext, periodic) = extent_of(state, key)?;
         let gk = GridKey::new(state, range, min_ext, max_ext, periodic);
-        if !self.grids.contains_key(&gk) {
-            let g = crate::grid::GridState::new(
+        if let Entry::Vacant(e) = self.grids.entry(gk) {
+            e.insert(crate::grid::GridState::new(
                 ctx,
                 state,
                 range as f64,
                 min_ext.map(|x| x as f64),
                 max_ext.map(|x| x as f64),
                 periodic,
-            )?;
-            self.grids.insert(gk, g);
+            )?);
         }
         let pk = (key.workgroup, key.checks);
-        if !self.grid_pipelines.contains_key(&pk) {
-            self.grid_pipelines.insert(
-                pk,
-                crate::grid::GridPipelines::new(ctx, key.workgroup, key.checks)?,
-            );
+        if let Entry::Vacant(e) = self.grid_pipelines.entry(pk) {
+            e.insert(crate::grid::GridPipelines::new(
+                ctx,
+                key.workgroup,
+                key.checks,
+            )?);
         }
         Ok((
             self.grid_pipelines.get_mut(&pk).expect("inserted"),
@@ -177,8 +177,8 @@ impl Pipelines {
             GridKey::new(state, rc, min_ext, max_ext, periodic),
             skin.to_bits(),
         );
-        if !self.verlets.contains_key(&gk) {
-            let list = crate::grid::verlet::VerletList::new(
+        if let Entry::Vacant(e) = self.verlets.entry(gk) {
+            e.insert(crate::grid::verlet::VerletList::new(
                 ctx,
                 state,
                 rc as f64,
@@ -186,8 +186,7 @@ impl Pipelines {
                 min_ext.map(|x| x as f64),
                 max_ext.map(|x| x as f64),
                 periodic,
-            )?;
-            self.verlets.insert(gk, list);
+            )?);
         }
         let pk = (key.workgroup, key.checks);
         self.verlet_pipelines.entry(pk).or_insert_with(|| {

@@ -90,7 +90,7 @@ fn text(o: &Output) -> String {
 /// bimodal lavapipe seen in CI), raises no alarm: pairs are compared within their round.
 #[test]
 fn paired_rounds_pass_an_unchanged_tree_on_a_bimodal_machine() {
-    let mode = |i: usize| if i % 3 == 0 { 2.0 } else { 1.0 };
+    let mode = |i: usize| if i.is_multiple_of(3) { 2.0 } else { 1.0 };
     let jitter = |i: usize| 1.0 + 0.04 * ((i * 7 % 5) as f64 - 2.0);
     let (a, b) = rounds("same", 6, mode, |i| mode(i) * jitter(i), |_, _| {});
     let o = compare(&a, &b);

@@ -31,8 +31,10 @@ fn with_lj(spec: &str, lj: LjParams) -> Scene {
     s
 }
 
-/// Forces of one kernel call and of the twin on the same f32 positions.
-fn gpu_and_twin(s: &Scene, kernel: KernelId, wg: u32) -> Option<(Vec<[f64; 3]>, Vec<[f64; 3]>)> {
+/// Forces of one kernel call (first) and of the twin (second) on the same f32 positions.
+type ForcePair = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+
+fn gpu_and_twin(s: &Scene, kernel: KernelId, wg: u32) -> Option<ForcePair> {
     let ctx = gpu()?;
     let _g = gpu_lock();
     if kernel == KernelId::LjV2Native && !ctx.caps.f32_atomics {

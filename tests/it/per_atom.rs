@@ -140,7 +140,7 @@ fn eating_moves_even_atoms_hemispheres_apart_and_flips_after_the_period() {
         for v in 0..3 * vpa {
             let atom = v / vpa;
             let h = atoms_bench::mesh::hemisphere(v % vpa) as f32;
-            let dy = if atom % 2 == 0 {
+            let dy = if atom.is_multiple_of(2) {
                 h * direction * 0.0625
             } else {
                 0.0

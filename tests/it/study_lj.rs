@@ -5,7 +5,7 @@ use atoms_bench::bench::study_lj;
 
 use crate::{gpu, gpu_lock};
 
-fn points<'a>(doc: &'a serde_json::Value, name: &str) -> Vec<[f64; 2]> {
+fn points(doc: &serde_json::Value, name: &str) -> Vec<[f64; 2]> {
     doc["series"]
         .as_array()
         .unwrap()

@@ -344,8 +344,7 @@ pub fn measure(bin: &Path, root: &Path, data_dir: &Path) -> Result<PathBuf> {
     // The scratch folder's path is this machine's, not the result's.
     let text = serde_json::to_string_pretty(&doc)?.replace(&scratch.display().to_string(), "$TMP");
     let path = data_dir.join(DOC);
-    std::fs::write(&path, text + "\n")
-        .with_context(|| format!("writing {}", path.display()))?;
+    std::fs::write(&path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
     Ok(path)
 }
 
