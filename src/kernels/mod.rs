@@ -82,343 +82,361 @@ pub enum Threads {
     VertexFloats,
     /// One per vertex: vertices_per_atom * N.
     Vertices,
-    /// ceil(N / 2): collision-v2's balanced row pairs.
+    /// ceil(N / 2), two atoms a thread: collision-v2's balanced row pairs, lj-v1-x2's
+    /// register blocking.
     HalfRows,
     /// One workgroup per pair of tiles (ti <= tj): T(T+1)/2 workgroups of WG threads.
     TilePairs,
 }
 
+/// What a kernel is for, beyond its family: the roles the step plan and the drivers ask about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    Plain,
+    /// Finds colliding pairs (feeds the collision responses).
+    Detection,
+    /// Computes Lennard-Jones forces.
+    LjForce,
+}
+
+/// How a kernel is dispatched: one pipeline, the cell lists' passes (`src/grid/`), or the
+/// Verlet list's (`src/grid/verlet.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Passes {
+    One,
+    Grid,
+    Verlet,
+}
+
+/// Everything the host knows about one kernel: one row of [`KERNELS`].
+pub struct KernelFacts {
+    pub id: KernelId,
+    pub name: &'static str,
+    pub family: &'static str,
+    pub description: &'static str,
+    /// Its WGSL: the shared modules, then its own file (for multi-pass kernels, the last pass).
+    pub shader: ShaderSpec,
+    /// The binding slots its entry point uses (the automatic layout has exactly these).
+    pub bindings: &'static [u32],
+    pub threads: Threads,
+    /// Bytes of workgroup memory per thread of a workgroup.
+    pub workgroup_bytes_per_thread: u32,
+    /// Whether `unchecked` (trusted) modules may be used: only kernels whose indexing the
+    /// contract tests cover at odd sizes and tile edges.
+    pub allows_unchecked: bool,
+    /// Pipeline overrides beyond WG, as (WGSL name, bit of `PipelineKey::options`).
+    pub overrides: &'static [(&'static str, u32)],
+    pub role: Role,
+    pub passes: Passes,
+    /// Accumulates into the force buffer with atomics (it must be cleared first).
+    pub accumulates_forces: bool,
+    /// Reads `speed_prev`, refreshed from `speed` before its pass.
+    pub needs_speed_snapshot: bool,
+}
+
+use slot::*;
+
+const LJ_OVERRIDES: &[(&str, u32)] = &[
+    ("USE_CUTOFF", options::CUTOFF),
+    ("PERIODIC", options::PERIODIC),
+    ("WITH_ENERGY", options::ENERGY),
+    ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+];
+const CELL_LJ_OVERRIDES: &[(&str, u32)] = &[
+    ("PERIODIC", options::PERIODIC),
+    ("WITH_ENERGY", options::ENERGY),
+    ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+];
+const DETECTION_BINDINGS: &[u32] = &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS];
+const LJ_BINDINGS: &[u32] = &[PARAMS, POS, FORCE, EPOT];
+
+/// A row with the common defaults: one pass, one thread per atom, checked modules only.
+const fn row(
+    id: KernelId,
+    name: &'static str,
+    family: &'static str,
+    description: &'static str,
+    shader: ShaderSpec,
+    bindings: &'static [u32],
+) -> KernelFacts {
+    KernelFacts {
+        id,
+        name,
+        family,
+        description,
+        shader,
+        bindings,
+        threads: Threads::Atoms,
+        workgroup_bytes_per_thread: 0,
+        allows_unchecked: false,
+        overrides: &[],
+        role: Role::Plain,
+        passes: Passes::One,
+        accumulates_forces: false,
+        needs_speed_snapshot: false,
+    }
+}
+
+/// One row per kernel, in [`KernelId`] order (a test checks the order).
+pub const KERNELS: [KernelFacts; 25] = [
+    KernelFacts {
+        threads: Threads::SoaFloats,
+        ..row(KernelId::UpdatePosition, "update-position", "per-atom",
+            "pos += speed; one thread per SoA float",
+            shader!("update_position", ["common"]), &[PARAMS, POS, SPEED])
+    },
+    row(KernelId::UpdatePositionAtom, "update-position-atom", "per-atom",
+        "pos += speed; one thread per atom (the other thread shape, for comparison)",
+        shader!("update_position_atom", ["common"]), &[PARAMS, POS, SPEED]),
+    row(KernelId::Border, "border", "per-atom",
+        "bounce off the walls when near AND approaching; one thread per atom",
+        shader!("border", ["common"]), &[PARAMS, POS, SPEED]),
+    row(KernelId::Gravity, "gravity", "per-atom", "vy -= g; one thread per atom",
+        shader!("gravity", ["common"]), &[PARAMS, SPEED]),
+    KernelFacts {
+        threads: Threads::VertexFloats,
+        ..row(KernelId::MoveVertices, "move-vertices", "per-atom",
+            "add each atom's displacement to its sphere's vertices; one thread per float",
+            shader!("move_vertices", ["common"]), &[PARAMS, SPEED, VBO])
+    },
+    KernelFacts {
+        threads: Threads::Vertices,
+        ..row(KernelId::Eating, "eating", "per-atom",
+            "the assignment's demo: even atoms' hemispheres move +-y, flipping every 9 steps",
+            shader!("eating", ["common"]), &[PARAMS, VBO])
+    },
+    row(KernelId::Freeze, "freeze", "response",
+        "collision response: flagged atoms stop (speed := 0)",
+        shader!("freeze", ["common"]), &[PARAMS, SPEED, FLAGS]),
+    KernelFacts {
+        allows_unchecked: true,
+        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
+        role: Role::Detection,
+        ..row(KernelId::CollisionV1, "collision-v1", "collision",
+            "detection, N threads, thread i tests j > i",
+            shader!("collision_v1", ["common", "pair_test"]), DETECTION_BINDINGS)
+    },
+    KernelFacts {
+        threads: Threads::HalfRows,
+        allows_unchecked: true,
+        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
+        role: Role::Detection,
+        ..row(KernelId::CollisionV2, "collision-v2", "collision",
+            "detection, ceil(N/2) threads, rows i and N-1-i",
+            shader!("collision_v2", ["common", "pair_test"]), DETECTION_BINDINGS)
+    },
+    KernelFacts {
+        threads: Threads::TilePairs,
+        workgroup_bytes_per_thread: 16,
+        allows_unchecked: true,
+        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
+        role: Role::Detection,
+        ..row(KernelId::CollisionV3, "collision-v3", "collision",
+            "detection, workgroup tiles in shared memory, one workgroup per tile pair",
+            shader!("collision_v3", ["common", "pair_test", "tiles"]), DETECTION_BINDINGS)
+    },
+    KernelFacts {
+        allows_unchecked: true,
+        role: Role::Detection,
+        passes: Passes::Grid,
+        ..row(KernelId::CollisionGrid, "collision-grid", "grid",
+            "detection through a uniform grid of cells >= 2r (counting sort on an own prefix scan, 27-cell search)",
+            shader!("grid_collision", ["common", "pair_test", "grid_common"]), DETECTION_BINDINGS)
+    },
+    KernelFacts {
+        needs_speed_snapshot: true,
+        ..row(KernelId::ContactSelect, "contact-select", "response",
+            "response: one matching round of the sequential contact scheme (pick the smallest approaching pair)",
+            shader!("contact_select", ["common", "contacts"]),
+            &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
+    },
+    KernelFacts {
+        needs_speed_snapshot: true,
+        ..row(KernelId::ElasticRotation, "elastic-rotation", "response",
+            "response: elastic exchange by the assignment's rotation matrix, per-atom contact lists",
+            shader!("elastic_rotation", ["common", "contacts", "elastic_common"]),
+            &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
+    },
+    KernelFacts {
+        needs_speed_snapshot: true,
+        ..row(KernelId::ElasticProjection, "elastic-projection", "response",
+            "response: elastic exchange by projection on the line of centres, per-atom contact lists",
+            shader!("elastic_projection", ["common", "contacts", "elastic_common"]),
+            &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
+    },
+    KernelFacts {
+        workgroup_bytes_per_thread: 16,
+        allows_unchecked: true,
+        overrides: LJ_OVERRIDES,
+        role: Role::LjForce,
+        ..row(KernelId::LjV1, "lj-v1", "lj",
+            "Lennard-Jones, all N(N-1) interactions, one thread per atom, tiles in workgroup memory",
+            shader!("lj_v1", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
+    },
+    KernelFacts {
+        threads: Threads::HalfRows,
+        workgroup_bytes_per_thread: 16,
+        allows_unchecked: true,
+        overrides: LJ_OVERRIDES,
+        role: Role::LjForce,
+        ..row(KernelId::LjV1x2, "lj-v1-x2", "lj",
+            "Lennard-Jones, all N(N-1) interactions, two atoms per thread (register blocking), tiles in workgroup memory",
+            shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
+    },
+    KernelFacts {
+        threads: Threads::TilePairs,
+        workgroup_bytes_per_thread: 32,
+        allows_unchecked: true,
+        overrides: LJ_OVERRIDES,
+        role: Role::LjForce,
+        accumulates_forces: true,
+        ..row(KernelId::LjV2Native, "lj-v2-native", "lj",
+            "Lennard-Jones, symmetric N(N-1)/2, tile pairs, native f32 atomicAdd",
+            shader!("lj_v2_native", ["common", "lj_common", "tiles", "lj_v2_common"]),
+            &[PARAMS, POS, FORCE, EPOT_ATOMIC])
+    },
+    KernelFacts {
+        threads: Threads::TilePairs,
+        workgroup_bytes_per_thread: 32,
+        allows_unchecked: true,
+        overrides: LJ_OVERRIDES,
+        role: Role::LjForce,
+        accumulates_forces: true,
+        ..row(KernelId::LjV2Cas, "lj-v2-cas", "lj",
+            "Lennard-Jones, symmetric N(N-1)/2, tile pairs, compare-exchange loop on u32 bits",
+            shader!("lj_v2_cas", ["common", "lj_common", "tiles", "lj_v2_common"]),
+            &[PARAMS, POS, FORCE, EPOT_ATOMIC])
+    },
+    KernelFacts {
+        allows_unchecked: true,
+        overrides: CELL_LJ_OVERRIDES,
+        role: Role::LjForce,
+        passes: Passes::Grid,
+        ..row(KernelId::LjCell, "lj-cell", "grid",
+            "Lennard-Jones within the cutoff through a uniform grid of cells >= rc (cell lists)",
+            shader!("grid_lj", ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common"]),
+            LJ_BINDINGS)
+    },
+    KernelFacts {
+        allows_unchecked: true,
+        overrides: CELL_LJ_OVERRIDES,
+        role: Role::LjForce,
+        passes: Passes::Verlet,
+        ..row(KernelId::LjVerlet, "lj-verlet", "grid",
+            "Lennard-Jones within the cutoff over a Verlet neighbour list (rc + skin), rebuilt on the GPU when an atom has moved skin/2",
+            shader!("lj_verlet", ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common", "verlet_common"]),
+            LJ_BINDINGS)
+    },
+    KernelFacts {
+        threads: Threads::SoaFloats,
+        ..row(KernelId::LjKick, "lj-kick", "integrator",
+            "integrator: speed += force * kick (Verlet half kick, or the assignment's k)",
+            shader!("lj_kick", ["common", "lj_force_plain"]), &[PARAMS, SPEED, FORCE])
+    },
+    KernelFacts {
+        overrides: &[("PERIODIC", options::PERIODIC)],
+        ..row(KernelId::Drift, "drift", "integrator",
+            "integrator: pos += speed * dt, periodic wrap when the box is periodic",
+            shader!("drift", ["common"]), &[PARAMS, POS, SPEED])
+    },
+    KernelFacts {
+        workgroup_bytes_per_thread: 16,
+        ..row(KernelId::EnergyReduce, "energy-reduce", "integrator",
+            "per-workgroup sums of kinetic and potential energy (host adds them in f64)",
+            shader!("energy_reduce", ["common"]), &[PARAMS, SPEED, EPOT, PARTIALS])
+    },
+    row(KernelId::CalibFma, "calib-fma", "calibration",
+        "calibration: f32 FMA issue rate (the compute ceiling, and the reference of compare)",
+        shader!("calib_fma", ["common"]), &[PARAMS, SCRATCH_A]),
+    row(KernelId::CalibCopy, "calib-copy", "calibration",
+        "calibration: copy bandwidth (the memory ceiling)",
+        shader!("calib_copy", ["common"]), &[PARAMS, SCRATCH_A, SCRATCH_B]),
+];
+
 impl KernelId {
-    pub const ALL: [KernelId; 25] = [
-        KernelId::UpdatePosition,
-        KernelId::UpdatePositionAtom,
-        KernelId::Border,
-        KernelId::Gravity,
-        KernelId::MoveVertices,
-        KernelId::Eating,
-        KernelId::Freeze,
-        KernelId::CollisionV1,
-        KernelId::CollisionV2,
-        KernelId::CollisionV3,
-        KernelId::CollisionGrid,
-        KernelId::ContactSelect,
-        KernelId::ElasticRotation,
-        KernelId::ElasticProjection,
-        KernelId::LjV1,
-        KernelId::LjV1x2,
-        KernelId::LjV2Native,
-        KernelId::LjV2Cas,
-        KernelId::LjCell,
-        KernelId::LjVerlet,
-        KernelId::LjKick,
-        KernelId::Drift,
-        KernelId::EnergyReduce,
-        KernelId::CalibFma,
-        KernelId::CalibCopy,
-    ];
+    pub const ALL: [KernelId; 25] = {
+        let mut all = [KernelId::UpdatePosition; 25];
+        let mut i = 0;
+        while i < 25 {
+            all[i] = KERNELS[i].id;
+            i += 1;
+        }
+        all
+    };
+
+    /// This kernel's row of [`KERNELS`].
+    pub fn facts(self) -> &'static KernelFacts {
+        &KERNELS[self as usize]
+    }
 
     pub fn name(self) -> &'static str {
-        match self {
-            KernelId::UpdatePosition => "update-position",
-            KernelId::UpdatePositionAtom => "update-position-atom",
-            KernelId::Border => "border",
-            KernelId::Gravity => "gravity",
-            KernelId::MoveVertices => "move-vertices",
-            KernelId::Eating => "eating",
-            KernelId::Freeze => "freeze",
-            KernelId::CollisionV1 => "collision-v1",
-            KernelId::CollisionV2 => "collision-v2",
-            KernelId::CollisionV3 => "collision-v3",
-            KernelId::CollisionGrid => "collision-grid",
-            KernelId::ContactSelect => "contact-select",
-            KernelId::ElasticRotation => "elastic-rotation",
-            KernelId::ElasticProjection => "elastic-projection",
-            KernelId::LjV1 => "lj-v1",
-            KernelId::LjV1x2 => "lj-v1-x2",
-            KernelId::LjV2Native => "lj-v2-native",
-            KernelId::LjV2Cas => "lj-v2-cas",
-            KernelId::LjCell => "lj-cell",
-            KernelId::LjVerlet => "lj-verlet",
-            KernelId::LjKick => "lj-kick",
-            KernelId::Drift => "drift",
-            KernelId::EnergyReduce => "energy-reduce",
-            KernelId::CalibFma => "calib-fma",
-            KernelId::CalibCopy => "calib-copy",
-        }
+        self.facts().name
     }
 
     pub fn from_name(name: &str) -> Option<KernelId> {
-        KernelId::ALL.into_iter().find(|k| k.name() == name)
+        KERNELS.iter().find(|k| k.name == name).map(|k| k.id)
     }
 
     pub fn family(self) -> &'static str {
-        match self {
-            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => "collision",
-            KernelId::CollisionGrid | KernelId::LjCell | KernelId::LjVerlet => "grid",
-            KernelId::Freeze
-            | KernelId::ContactSelect
-            | KernelId::ElasticRotation
-            | KernelId::ElasticProjection => "response",
-            KernelId::CalibFma | KernelId::CalibCopy => "calibration",
-
-            KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas => "lj",
-            KernelId::LjKick | KernelId::Drift | KernelId::EnergyReduce => "integrator",
-            _ => "per-atom",
-        }
+        self.facts().family
     }
 
     pub fn description(self) -> &'static str {
-        match self {
-            KernelId::UpdatePosition => "pos += speed; one thread per SoA float",
-            KernelId::UpdatePositionAtom => "pos += speed; one thread per atom (the other thread shape, for comparison)",
-            KernelId::Border => "bounce off the walls when near AND approaching; one thread per atom",
-            KernelId::Gravity => "vy -= g; one thread per atom",
-            KernelId::MoveVertices => "add each atom's displacement to its sphere's vertices; one thread per float",
-            KernelId::Eating => "the assignment's demo: even atoms' hemispheres move +-y, flipping every 9 steps",
-            KernelId::Freeze => "collision response: flagged atoms stop (speed := 0)",
-            KernelId::CollisionV1 => "detection, N threads, thread i tests j > i",
-            KernelId::CollisionV2 => "detection, ceil(N/2) threads, rows i and N-1-i",
-            KernelId::CollisionV3 => "detection, workgroup tiles in shared memory, one workgroup per tile pair",
-            KernelId::CollisionGrid => "detection through a uniform grid of cells >= 2r (counting sort on an own prefix scan, 27-cell search)",
-            KernelId::LjCell => "Lennard-Jones within the cutoff through a uniform grid of cells >= rc (cell lists)",
-            KernelId::LjVerlet => "Lennard-Jones within the cutoff over a Verlet neighbour list (rc + skin), rebuilt on the GPU when an atom has moved skin/2",
-            KernelId::ContactSelect => "response: one matching round of the sequential contact scheme (pick the smallest approaching pair)",
-            KernelId::ElasticRotation => "response: elastic exchange by the assignment's rotation matrix, per-atom contact lists",
-            KernelId::ElasticProjection => "response: elastic exchange by projection on the line of centres, per-atom contact lists",
-            KernelId::LjV1 => "Lennard-Jones, all N(N-1) interactions, one thread per atom, tiles in workgroup memory",
-            KernelId::LjV1x2 => "Lennard-Jones, all N(N-1) interactions, two atoms per thread (register blocking), tiles in workgroup memory",
-            KernelId::LjV2Native => "Lennard-Jones, symmetric N(N-1)/2, tile pairs, native f32 atomicAdd",
-            KernelId::LjV2Cas => "Lennard-Jones, symmetric N(N-1)/2, tile pairs, compare-exchange loop on u32 bits",
-            KernelId::LjKick => "integrator: speed += force * kick (Verlet half kick, or the assignment's k)",
-            KernelId::Drift => "integrator: pos += speed * dt, periodic wrap when the box is periodic",
-            KernelId::EnergyReduce => "per-workgroup sums of kinetic and potential energy (host adds them in f64)",
-            KernelId::CalibFma => "calibration: f32 FMA issue rate (the compute ceiling, and the reference of compare)",
-            KernelId::CalibCopy => "calibration: copy bandwidth (the memory ceiling)",
-        }
+        self.facts().description
     }
 
     pub fn shader(self) -> ShaderSpec {
-        match self {
-            KernelId::UpdatePosition => shader!("update_position", ["common"]),
-            KernelId::UpdatePositionAtom => shader!("update_position_atom", ["common"]),
-            KernelId::Border => shader!("border", ["common"]),
-            KernelId::Gravity => shader!("gravity", ["common"]),
-            KernelId::MoveVertices => shader!("move_vertices", ["common"]),
-            KernelId::Eating => shader!("eating", ["common"]),
-            KernelId::Freeze => shader!("freeze", ["common"]),
-            KernelId::CollisionV1 => shader!("collision_v1", ["common", "pair_test"]),
-            KernelId::CollisionV2 => shader!("collision_v2", ["common", "pair_test"]),
-            KernelId::CollisionV3 => shader!("collision_v3", ["common", "pair_test", "tiles"]),
-            // The grid kernels are several passes (src/grid/); this is their search kernel.
-            KernelId::CollisionGrid => {
-                shader!("grid_collision", ["common", "pair_test", "grid_common"])
-            }
-            KernelId::LjCell => shader!(
-                "grid_lj",
-                [
-                    "common",
-                    "lj_common",
-                    "lj_force_plain",
-                    "lj_store",
-                    "grid_common"
-                ]
-            ),
-            // Several dispatches (src/grid/verlet.rs); this is the force kernel.
-            KernelId::LjVerlet => shader!(
-                "lj_verlet",
-                [
-                    "common",
-                    "lj_common",
-                    "lj_force_plain",
-                    "lj_store",
-                    "grid_common",
-                    "verlet_common"
-                ]
-            ),
-            KernelId::ContactSelect => shader!("contact_select", ["common", "contacts"]),
-            KernelId::ElasticRotation => {
-                shader!("elastic_rotation", ["common", "contacts", "elastic_common"])
-            }
-            KernelId::ElasticProjection => shader!(
-                "elastic_projection",
-                ["common", "contacts", "elastic_common"]
-            ),
-            KernelId::LjV1 => shader!(
-                "lj_v1",
-                ["common", "lj_common", "lj_force_plain", "lj_store"]
-            ),
-            KernelId::LjV1x2 => shader!(
-                "lj_v1_x2",
-                ["common", "lj_common", "lj_force_plain", "lj_store"]
-            ),
-            KernelId::LjV2Native => {
-                shader!(
-                    "lj_v2_native",
-                    ["common", "lj_common", "tiles", "lj_v2_common"]
-                )
-            }
-            KernelId::LjV2Cas => shader!(
-                "lj_v2_cas",
-                ["common", "lj_common", "tiles", "lj_v2_common"]
-            ),
-            KernelId::LjKick => shader!("lj_kick", ["common", "lj_force_plain"]),
-            KernelId::Drift => shader!("drift", ["common"]),
-            KernelId::EnergyReduce => shader!("energy_reduce", ["common"]),
-            KernelId::CalibFma => shader!("calib_fma", ["common"]),
-            KernelId::CalibCopy => shader!("calib_copy", ["common"]),
-        }
+        self.facts().shader
     }
 
-    /// The binding slots the kernel's entry point uses (the automatic layout has exactly these).
     pub fn bindings(self) -> &'static [u32] {
-        use slot::*;
-        match self {
-            KernelId::UpdatePosition | KernelId::UpdatePositionAtom => &[PARAMS, POS, SPEED],
-            KernelId::Border => &[PARAMS, POS, SPEED],
-            KernelId::Gravity => &[PARAMS, SPEED],
-            KernelId::MoveVertices => &[PARAMS, SPEED, VBO],
-            KernelId::Eating => &[PARAMS, VBO],
-            KernelId::Freeze => &[PARAMS, SPEED, FLAGS],
-            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
-                &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS]
-            }
-            KernelId::CollisionGrid => &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS],
-            KernelId::LjCell => &[PARAMS, POS, FORCE, EPOT],
-            KernelId::LjVerlet => &[PARAMS, POS, FORCE, EPOT],
-            KernelId::ContactSelect => &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE],
-            KernelId::ElasticRotation | KernelId::ElasticProjection => {
-                &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE]
-            }
-            KernelId::LjV1 | KernelId::LjV1x2 => &[PARAMS, POS, FORCE, EPOT],
-            KernelId::LjV2Native | KernelId::LjV2Cas => &[PARAMS, POS, FORCE, EPOT_ATOMIC],
-            KernelId::LjKick => &[PARAMS, SPEED, FORCE],
-            KernelId::Drift => &[PARAMS, POS, SPEED],
-            KernelId::EnergyReduce => &[PARAMS, SPEED, EPOT, PARTIALS],
-            KernelId::CalibFma => &[PARAMS, SCRATCH_A],
-            KernelId::CalibCopy => &[PARAMS, SCRATCH_A, SCRATCH_B],
-        }
+        self.facts().bindings
     }
 
-    pub fn threads(self) -> Threads {
-        match self {
-            KernelId::UpdatePosition => Threads::SoaFloats,
-            KernelId::MoveVertices => Threads::VertexFloats,
-            KernelId::Eating => Threads::Vertices,
-            KernelId::CollisionV2 => Threads::HalfRows,
-            KernelId::CollisionV3 | KernelId::LjV2Native | KernelId::LjV2Cas => Threads::TilePairs,
-            KernelId::LjKick => Threads::SoaFloats,
-            _ => Threads::Atoms,
-        }
-    }
-
-    /// Whether the kernel reads `speed_prev`, which is refreshed from `speed` before its pass.
     pub fn needs_speed_snapshot(self) -> bool {
-        matches!(
-            self,
-            KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection
-        )
+        self.facts().needs_speed_snapshot
     }
 
     /// Bytes of workgroup memory one workgroup of `wg` threads uses.
     pub fn workgroup_bytes(self, wg: u32) -> u32 {
-        match self {
-            KernelId::CollisionV3 | KernelId::LjV1 | KernelId::LjV1x2 | KernelId::EnergyReduce => {
-                16 * wg
-            }
-            KernelId::LjV2Native | KernelId::LjV2Cas => 32 * wg,
-            _ => 0,
-        }
+        self.facts().workgroup_bytes_per_thread * wg
     }
 
-    /// Whether `unchecked` (trusted) shader modules may be used: only kernels whose indexing
-    /// the contract tests cover at odd sizes and tile edges.
     pub fn allows_unchecked(self) -> bool {
-        matches!(
-            self,
-            KernelId::CollisionV1
-                | KernelId::CollisionV2
-                | KernelId::CollisionV3
-                | KernelId::CollisionGrid
-                | KernelId::LjV1
-                | KernelId::LjV1x2
-                | KernelId::LjV2Native
-                | KernelId::LjV2Cas
-                | KernelId::LjCell
-                | KernelId::LjVerlet
-        )
+        self.facts().allows_unchecked
     }
 
-    /// Pipeline-override options (beyond WG) the kernel's WGSL declares, as (name, bit in
-    /// `PipelineKey::options`).
     pub fn overrides(self) -> &'static [(&'static str, u32)] {
-        match self {
-            KernelId::LjV1 | KernelId::LjV1x2 | KernelId::LjV2Native | KernelId::LjV2Cas => &[
-                ("USE_CUTOFF", options::CUTOFF),
-                ("PERIODIC", options::PERIODIC),
-                ("WITH_ENERGY", options::ENERGY),
-                ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
-            ],
-            KernelId::Drift => &[("PERIODIC", options::PERIODIC)],
-            KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
-                &[("RECORD_CONTACTS", options::CONTACTS)]
-            }
-            KernelId::LjCell | KernelId::LjVerlet => &[
-                ("PERIODIC", options::PERIODIC),
-                ("WITH_ENERGY", options::ENERGY),
-                ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
-            ],
-            _ => &[],
-        }
+        self.facts().overrides
     }
 
     /// Whether the kernel runs through the cell lists of `src/grid/` (several passes).
     pub fn is_grid(self) -> bool {
-        matches!(self, KernelId::CollisionGrid | KernelId::LjCell)
+        self.facts().passes == Passes::Grid
     }
 
     /// Whether the kernel runs over the Verlet neighbour list of `src/grid/verlet.rs`.
     pub fn is_verlet(self) -> bool {
-        self == KernelId::LjVerlet
+        self.facts().passes == Passes::Verlet
     }
 
-    /// Whether the kernel finds colliding pairs (feeds the collision responses).
     pub fn is_detection(self) -> bool {
-        matches!(
-            self,
-            KernelId::CollisionV1
-                | KernelId::CollisionV2
-                | KernelId::CollisionV3
-                | KernelId::CollisionGrid
-        )
+        self.facts().role == Role::Detection
     }
 
-    /// Whether the kernel computes Lennard-Jones forces.
     pub fn is_lj_force(self) -> bool {
-        matches!(
-            self,
-            KernelId::LjV1
-                | KernelId::LjV1x2
-                | KernelId::LjV2Native
-                | KernelId::LjV2Cas
-                | KernelId::LjCell
-                | KernelId::LjVerlet
-        )
+        self.facts().role == Role::LjForce
     }
 
-    /// Whether the kernel accumulates into the force buffer with atomics (it must be cleared first).
     pub fn accumulates_forces(self) -> bool {
-        matches!(self, KernelId::LjV2Native | KernelId::LjV2Cas)
+        self.facts().accumulates_forces
     }
 
     /// Number of workgroups for a state of `n_atoms` atoms (`round_n` padded) at size `wg`.
     pub fn workgroups(self, n_atoms: u32, round_n: u32, vpa: u32, wg: u32) -> u64 {
         let wg = wg as u64;
         let n = n_atoms as u64;
-        let threads = match self.threads() {
-            Threads::Atoms if matches!(self, KernelId::LjV1 | KernelId::EnergyReduce) => {
-                return n.div_ceil(wg).max(1)
-            }
-            Threads::Atoms if self == KernelId::LjV1x2 => return n.div_ceil(2 * wg).max(1),
+        let threads = match self.facts().threads {
             Threads::Atoms => n,
             Threads::SoaFloats => 3 * round_n as u64,
             Threads::VertexFloats => 3 * vpa as u64 * n,
@@ -429,7 +447,20 @@ impl KernelId {
                 return t * (t + 1) / 2;
             }
         };
-        threads.div_ceil(wg)
+        threads.div_ceil(wg).max(1)
+    }
+}
+
+#[cfg(test)]
+mod facts_tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_in_kernel_id_order_with_unique_names() {
+        for (i, k) in KERNELS.iter().enumerate() {
+            assert_eq!(k.id as usize, i, "row {i} is {:?}", k.id);
+            assert_eq!(KernelId::from_name(k.name), Some(k.id));
+        }
     }
 }
 
