@@ -1000,7 +1000,13 @@ pub struct TwinCheck {
 /// One-step tolerance: the f32 rounding of one update of coordinates of size `scale`, with
 /// room for the few operations a step chains (8 ulps of the largest coordinate).
 pub fn lockstep_tolerance(scene: &Scene) -> f64 {
-    8.0 * f32::EPSILON as f64 * coordinate_scale(scene)
+    step_tolerance(coordinate_scale(scene))
+}
+
+/// The one-step tolerance for coordinates of magnitude up to `scale` (see
+/// [`lockstep_tolerance`]); the sweep's per-atom checks use it too.
+pub fn step_tolerance(scale: f64) -> f64 {
+    8.0 * f32::EPSILON as f64 * scale
 }
 
 fn max_dev(d: &Deviation) -> f64 {

@@ -826,15 +826,16 @@ fn check_point(
     };
     let f = |x: f64| x as f32 as f64;
     let p = &state.params;
+    // The largest coordinate magnitude, as the GPU's f32 extents give it.
+    let scale = p.min_ext[..3]
+        .iter()
+        .chain(&p.max_ext[..3])
+        .fold(1.0f64, |m, &x| m.max((x as f64).abs()));
     match kernel {
         KernelId::UpdatePosition | KernelId::UpdatePositionAtom => {
             cpu::per_atom::update_position(&mut twin)
         }
         KernelId::Border => {
-            let scale = p.min_ext[..3]
-                .iter()
-                .chain(&p.max_ext[..3])
-                .fold(1.0f64, |m, &x| m.max((x as f64).abs()));
             // One evaluation: the per-atom check compares with a tolerance, and an atom on the
             // band's edge within f32 rounding is as rare as a wall at an exact coordinate.
             cpu::per_atom::border(
@@ -903,13 +904,7 @@ fn check_point(
     if gpu.pos.iter().chain(&gpu.speed).any(|x| !x.is_finite()) {
         max_err = f64::INFINITY;
     }
-    let scale = state
-        .params
-        .max_ext
-        .iter()
-        .chain(&state.params.min_ext)
-        .fold(1.0f64, |m, &x| m.max((x as f64).abs()));
-    let tol = 8.0 * f32::EPSILON as f64 * scale;
+    let tol = crate::sim::step_tolerance(scale);
     Ok(Correctness {
         metric: "max-abs-err".into(),
         ok: max_err <= tol,
