@@ -37,14 +37,7 @@ pub fn write_section(s: &mut String, report: &Report) {
             ceilings.join(", ")
         };
         for r in &df.rows {
-            let spread = crate::stats::fmt_ci(
-                r.point
-                    .timing
-                    .as_ref()
-                    .map(|t| t.samples_ns.as_slice())
-                    .unwrap_or(&[]),
-                r.median_ns,
-            );
+            let spread = r.ci_cell();
             let rate = match (r.per_s, &r.unit) {
                 (Some(v), Some(u)) => format!("{} {}", fmt_sci(v), unit_per_s(u)),
                 _ => "—".into(),

@@ -159,6 +159,12 @@ pub struct Row<'a> {
 }
 
 impl<'a> Row<'a> {
+    /// The 95% confidence interval of the median, for a table cell (`stats::fmt_ci`).
+    pub fn ci_cell(&self) -> String {
+        let samples = self.point.timing.as_ref().map(|t| t.samples_ns.as_slice());
+        crate::stats::fmt_ci(samples.unwrap_or(&[]), self.median_ns)
+    }
+
     fn new(point: &'a Point, device: usize) -> Self {
         let t = point.timing.as_ref();
         let samples: &[f64] = t.map(|t| t.samples_ns.as_slice()).unwrap_or(&[]);

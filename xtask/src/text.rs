@@ -658,14 +658,7 @@ fn points_table(s: &mut String, fam: &Family, df: &DeviceFamily) {
             variant.push_str(&format!(" [{}]", r.variant.scene_kind));
         }
         let median = r.median_ns.map(fmt_time_ns).unwrap_or_else(|| "—".into());
-        let spread = crate::stats::fmt_ci(
-            r.point
-                .timing
-                .as_ref()
-                .map(|t| t.samples_ns.as_slice())
-                .unwrap_or(&[]),
-            r.median_ns,
-        );
+        let spread = r.ci_cell();
         let n = r
             .n_samples
             .map(|n| n.to_string())
