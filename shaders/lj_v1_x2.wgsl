@@ -22,7 +22,7 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     }
     var acc0 = vec4<f32>(0.0);
     var acc1 = vec4<f32>(0.0);
-    let n_tiles = (n + WG - 1u) / WG;
+    let n_tiles = params.n_tiles;
     let own0 = 2u * g;
     let own1 = own0 + 1u;
     for (var t = 0u; t < n_tiles; t++) {
