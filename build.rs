@@ -14,8 +14,17 @@ fn git(args: &[&str]) -> Option<String> {
 }
 
 fn main() {
-    for path in [".git/HEAD", ".git/index", "src", "shaders", "Cargo.toml"] {
+    for path in ["src", "shaders", "Cargo.toml"] {
         println!("cargo:rerun-if-changed={path}");
+    }
+    // The files a commit, a checkout or a staged change touches: HEAD, the branch it names,
+    // packed refs and the index (paths from git itself, so a worktree works too).
+    let mut git_paths = vec!["HEAD".to_string(), "index".into(), "packed-refs".into()];
+    git_paths.extend(git(&["symbolic-ref", "-q", "HEAD"]));
+    for p in git_paths {
+        if let Some(path) = git(&["rev-parse", "--git-path", &p]) {
+            println!("cargo:rerun-if-changed={path}");
+        }
     }
     println!("cargo:rerun-if-env-changed=ATOMS_BENCH_GIT_COMMIT");
     println!("cargo:rerun-if-env-changed=ATOMS_BENCH_GIT_DIRTY");
@@ -35,7 +44,12 @@ fn main() {
     }
     if let Some(commit) = git(&["rev-parse", "HEAD"]) {
         println!("cargo:rustc-env=ATOMS_BENCH_GIT_COMMIT={commit}");
-        if let Some(status) = git(&["status", "--porcelain", "--untracked-files=no"]) {
+        if let Some(status) = git(&[
+            "--no-optional-locks",
+            "status",
+            "--porcelain",
+            "--untracked-files=no",
+        ]) {
             let dirty = if status.is_empty() { 0 } else { 1 };
             println!("cargo:rustc-env=ATOMS_BENCH_GIT_DIRTY={dirty}");
         }

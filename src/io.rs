@@ -44,12 +44,14 @@ pub fn prepare_output(flag: &str, path: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// An exclusive claim on an output file while one process writes it: `F.lock` beside it holds
-/// the owner's process id. A second writer is refused; a lock whose process is gone (a sweep
-/// killed with `kill -9`) is taken over. The lock file is removed when the claim is dropped.
+/// An exclusive claim on an output file while one process writes it: an advisory lock
+/// (`flock`) on `F.lock` beside it, which also holds the owner's process id for messages. A
+/// second writer is refused; the kernel releases the lock when its process ends, however it
+/// ends (`kill -9` included), so a stale lock file never blocks. The file is left in place:
+/// removing it would let a third process lock a new file while a second still holds the old.
 #[derive(Debug)]
 pub struct OutputLock {
-    path: std::path::PathBuf,
+    _file: std::fs::File,
 }
 
 impl OutputLock {
@@ -57,58 +59,32 @@ impl OutputLock {
         let mut name = target.as_os_str().to_owned();
         name.push(".lock");
         let path = std::path::PathBuf::from(name);
-        for _ in 0..2 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    f.write_all(std::process::id().to_string().as_bytes())
-                        .map_err(|e| format!("writing {}: {e}", path.display()))?;
-                    return Ok(Self { path });
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let owner = std::fs::read_to_string(&path).unwrap_or_default();
-                    let pid: Option<u32> = owner.trim().parse().ok();
-                    if pid.is_some_and(process_alive) {
-                        return Err(format!(
-                            "{} is being written by another process (pid {}, lock {}); wait for it or choose another --out",
-                            target.display(),
-                            owner.trim(),
-                            path.display()
-                        ));
-                    }
-                    eprintln!(
-                        "note: taking over {} left by process {} that no longer runs",
-                        path.display(),
-                        if owner.trim().is_empty() {
-                            "?"
-                        } else {
-                            owner.trim()
-                        }
-                    );
-                    let _ = std::fs::remove_file(&path);
-                }
-                Err(e) => return Err(format!("creating {}: {e}", path.display())),
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| format!("creating {}: {e}", path.display()))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let owner = std::fs::read_to_string(&path).unwrap_or_default();
+                let owner = owner.trim();
+                return Err(format!(
+                    "{} is being written by another process (pid {}, lock {}); wait for it or choose another --out",
+                    target.display(),
+                    if owner.is_empty() { "?" } else { owner },
+                    path.display()
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(format!("locking {}: {e}", path.display()))
             }
         }
-        Err(format!("could not claim {}", path.display()))
+        file.set_len(0)
+            .and_then(|_| file.write_all(std::process::id().to_string().as_bytes()))
+            .map_err(|e| format!("writing {}: {e}", path.display()))?;
+        Ok(Self { _file: file })
     }
-}
-
-impl Drop for OutputLock {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
-    }
-}
-
-/// Whether a process with this id runs. Where /proc is absent, a lock is assumed live: the
-/// message names the file to remove by hand.
-fn process_alive(pid: u32) -> bool {
-    if pid == std::process::id() {
-        return true;
-    }
-    let proc = Path::new("/proc");
-    !proc.is_dir() || proc.join(pid.to_string()).exists()
 }

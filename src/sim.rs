@@ -545,9 +545,10 @@ pub fn first_unstable_step(
     steps: u32,
 ) -> Result<Option<u32>, SimError> {
     let mut sim = Simulation::new(ctx, scene, opts)?;
+    // Relative to |KE| + |PE| at the start: a total energy near zero is no reason to blow up.
     let e0 = if conserves_energy(scene) {
         let (k, p) = sim.energy()?;
-        Some(k + p)
+        Some((k + p, k.abs() + p.abs()))
     } else {
         None
     };
@@ -556,9 +557,9 @@ pub fn first_unstable_step(
         if summarize(&sim.state.read_soa(ctx)?, step).non_finite > 0 {
             return Ok(Some(step));
         }
-        if let Some(e0) = e0 {
+        if let Some((e0, scale)) = e0 {
             let (k, p) = sim.energy()?;
-            let rel = (k + p - e0).abs() / e0.abs().max(f64::MIN_POSITIVE);
+            let rel = (k + p - e0).abs() / scale.max(f64::MIN_POSITIVE);
             if !(rel.is_finite() && rel <= crate::bench::study_lj::BLOW_UP) {
                 return Ok(Some(step));
             }
@@ -577,7 +578,8 @@ pub struct Thermo {
     pub e_pair: f64,
     /// (KE + PE) / N.
     pub tot_eng: f64,
-    /// (N T + W / 3) / V, the virial W computed in f64 from the GPU's positions.
+    /// (2 KE + W) / (3 V), as LAMMPS computes it (its dof T is 2 KE), with the virial W
+    /// computed in f64 from the GPU's positions.
     pub press: f64,
 }
 
@@ -599,7 +601,7 @@ pub fn thermo(scene: &Scene, soa: &SoaState, ke: f64, pe: f64, step: u32) -> Opt
         temp,
         e_pair: pe / n,
         tot_eng: (ke + pe) / n,
-        press: (n * temp + w / 3.0) / volume,
+        press: (2.0 * ke + w) / (3.0 * volume),
     })
 }
 
@@ -834,7 +836,9 @@ pub struct Deviation {
 /// the minimum image there, since an atom wrapped on one side and not on the other is still in
 /// the same place.
 pub fn periodic_box(scene: &Scene) -> Option<[f64; 3]> {
-    lj_config(scene).and_then(|c| c.periodic)
+    let gp = crate::gpu::GpuParams::default();
+    (scene.physics.boundary == Boundary::Periodic)
+        .then(|| [0, 1, 2].map(|c| gp.box_len_for(scene, c)))
 }
 
 fn finite_or_inf(x: f64) -> f64 {
@@ -942,11 +946,13 @@ fn mixed_ties(
         }
         let (dp, _) = atom_deviation(gpu, outside, i, periodic);
         let v = gpu.speed_of(i);
-        let best = (1u32..(1 << forces.len().min(12)))
+        // At most 12 pairs are combined (4096 subsets); more on one atom is not a tie.
+        let k = forces.len().min(12);
+        let best = (1u32..(1 << k))
             .map(|subset| {
                 (0..3)
                     .map(|c| {
-                        let added: f64 = (0..forces.len())
+                        let added: f64 = (0..k)
                             .filter(|b| subset & (1 << b) != 0)
                             .map(|b| forces[b][c])
                             .sum();

@@ -277,7 +277,9 @@ pub fn compare_rounds(
         let spread = 1.4826 * super::stats::median(&dev);
         let slower = ratios.iter().filter(|&&r| r > 1.0).count();
         let faster = ratios.iter().filter(|&&r| r < 1.0).count();
-        let (p_slow, p_fast) = (sign_test_p(slower, rounds), sign_test_p(faster, rounds));
+        // Rounds with no difference at all carry no sign (the standard sign test drops them).
+        let signed = slower + faster;
+        let (p_slow, p_fast) = (sign_test_p(slower, signed), sign_test_p(faster, signed));
         let ratio = med.exp();
         let bound = (1.0 + threshold).ln();
         let verdict = if med > bound && p_slow < alpha {

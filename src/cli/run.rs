@@ -212,9 +212,15 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         .map(|e| ((e.1 + e.2 - e0) / e0.abs().max(f64::MIN_POSITIVE)).abs())
         .fold(0.0, f64::max);
     // A run that blew up is never a timing: its steps are replayed to name the first bad one.
+    // The energy error relative to |KE| + |PE| at the start, as `first_unstable_step` takes it.
+    let energy_scale = (ke0.abs() + pe0.abs()).max(f64::MIN_POSITIVE);
+    let worst_error = energy_series
+        .iter()
+        .map(|e| (e.1 + e.2 - e0).abs() / energy_scale)
+        .fold(0.0, f64::max);
     let blew_up = summary.non_finite > 0
         || (sim::conserves_energy(&scene)
-            && !(max_dev.is_finite() && max_dev <= crate::bench::study_lj::BLOW_UP));
+            && !(worst_error.is_finite() && worst_error <= crate::bench::study_lj::BLOW_UP));
     let unstable_at = if blew_up {
         step_wall = None;
         sim::first_unstable_step(&ctx, &scene, simulation.opts.clone(), args.steps)?

@@ -306,6 +306,14 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     for spec in &specs {
         let id = spec.id();
         bar.set_message(id.clone());
+        if doc
+            .points
+            .iter()
+            .any(|p| p.id == id && p.status != Status::Failed)
+        {
+            bar.inc(1);
+            continue;
+        }
         if let Some(why) = ctx.lost_reason() {
             // Nothing more can run on this device: the point is recorded as failed, and the
             // document stays a valid record of what was measured.
@@ -317,14 +325,6 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
             ));
             doc.save(&args.out)
                 .with_context(|| format!("saving {}", args.out.display()))?;
-            bar.inc(1);
-            continue;
-        }
-        if doc
-            .points
-            .iter()
-            .any(|p| p.id == id && p.status != Status::Failed)
-        {
             bar.inc(1);
             continue;
         }
@@ -360,6 +360,13 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
             frames.as_mut(),
             predicted,
         );
+        // A point during which the device was lost measured nothing trustworthy.
+        let point = match ctx.lost_reason() {
+            Some(why) => {
+                sweep::failed_point(&cfg, spec, format!("device lost during this point: {why}"))
+            }
+            None => point,
+        };
         if point.status != Status::Ok {
             bar.println(format!(
                 "{id}: {:?}: {}",

@@ -89,7 +89,7 @@ pub fn forces(pos: &[[f64; 3]], cfg: &LjConfig, rows: usize) -> (Vec<[f64; 3]>, 
 /// the cutoff. In a lockstep step the twin drifts in f64 what the GPU drifts and rounds to
 /// f32, so each coordinate differs by up to half an ulp of the largest coordinate (`scale`):
 /// d^2 then differs by up to 2 sqrt(3) rc eps scale, and the GPU's own squares and sums add a
-/// few ulps of rc^2. The band is twice that bound.
+/// few ulps of rc^2. The band is four times the first term and 12 ulps of rc^2.
 pub fn cutoff_band(rc: f64, scale: f64) -> f64 {
     let eps = f32::EPSILON as f64;
     4.0 * eps * (2.0 * 3f64.sqrt() * rc * scale.max(rc) + 3.0 * rc * rc)
@@ -212,7 +212,11 @@ fn for_each_candidate(
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    let mut nb = [k[0] + dx, k[1] + dy, k[2] + dz];
+                    let mut nb = [
+                        k[0].saturating_add(dx),
+                        k[1].saturating_add(dy),
+                        k[2].saturating_add(dz),
+                    ];
                     if periodic.is_some() {
                         for c in 0..3 {
                             nb[c] = nb[c].rem_euclid(cells[c]);

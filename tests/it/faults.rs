@@ -105,10 +105,10 @@ fn kill_9_mid_sweep_loses_no_point_and_resume_completes_it() {
         .stderr(Stdio::piped())
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    assert!(
-        text(&o).contains("taking over") || !out.with_extension("json.lock").exists(),
-        "the stale lock of the killed sweep is taken over: {}",
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "the killed sweep's lock does not block: {}",
         text(&o)
     );
     let after = points(&out);
@@ -117,10 +117,6 @@ fn kill_9_mid_sweep_loses_no_point_and_resume_completes_it() {
         let q = after.iter().find(|q| q["id"] == p["id"]).unwrap();
         assert_eq!(p, q, "a point finished before the kill is kept as it was");
     }
-    assert!(
-        !Path::new(&format!("{}.lock", out.display())).exists(),
-        "the lock is removed at the end"
-    );
 }
 
 #[test]
@@ -131,7 +127,10 @@ fn a_second_sweep_on_the_same_out_is_refused() {
     let out = dir("lock").join("sweep.json");
     let lock = PathBuf::from(format!("{}.lock", out.display()));
     let first = long_sweep(&out).spawn().unwrap();
-    wait_for("the first sweep's lock", || lock.exists());
+    // The owner writes its pid once it holds the lock.
+    wait_for("the first sweep's lock", || {
+        std::fs::read_to_string(&lock).is_ok_and(|t| !t.trim().is_empty())
+    });
     let second = long_sweep(&out).stderr(Stdio::piped()).output().unwrap();
     kill(first);
     assert_eq!(second.status.code(), Some(2), "{}", text(&second));

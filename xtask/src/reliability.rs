@@ -145,7 +145,7 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
     let out = scratch.join("lock.json");
     let lock = PathBuf::from(format!("{}.lock", out.display()));
     let first = long_sweep(bin, &out).spawn()?;
-    let locked = wait_for(|| lock.exists());
+    let locked = wait_for(|| std::fs::read_to_string(&lock).is_ok_and(|t| !t.trim().is_empty()));
     let second = long_sweep(bin, &out).stderr(Stdio::piped()).output()?;
     kill(first);
     rows.push(row(
