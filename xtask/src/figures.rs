@@ -287,6 +287,20 @@ pub fn throughput_plot(fam: &Family, dev: &Device, df: &DeviceFamily, unit: &str
         }),
         None => notes.push("no device ceiling in the data".into()),
     }
+    // A log axis once the rates span two decades, so that slow variants are not squashed
+    // against zero under the fast ones.
+    let ys = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.y))
+        .filter(|y| y.is_finite() && *y > 0.0);
+    let (lo, hi) = ys.fold((f64::INFINITY, 0.0f64), |(lo, hi), y| {
+        (lo.min(y), hi.max(y))
+    });
+    let y_scale = if hi >= 100.0 * lo {
+        Scale::Log10
+    } else {
+        Scale::Linear
+    };
     Some(Plot {
         title: format!("{}: throughput — {}", fam.name, shorten(&dev.label, 60)),
         x: Axis {
@@ -295,7 +309,7 @@ pub fn throughput_plot(fam: &Family, dev: &Device, df: &DeviceFamily, unit: &str
         },
         y: Axis {
             label: unit_per_s(unit),
-            scale: Scale::Linear,
+            scale: y_scale,
         },
         series,
         hlines,
