@@ -840,18 +840,8 @@ fn check_point(
             // band's edge within f32 rounding is as rare as a wall at an exact coordinate.
             cpu::per_atom::border(
                 &mut twin,
-                p.min_ext[..3]
-                    .iter()
-                    .map(|&x| x as f64)
-                    .collect::<Vec<_>>()
-                    .try_into()
-                    .unwrap(),
-                p.max_ext[..3]
-                    .iter()
-                    .map(|&x| x as f64)
-                    .collect::<Vec<_>>()
-                    .try_into()
-                    .unwrap(),
+                [0, 1, 2].map(|c| p.min_ext[c] as f64),
+                [0, 1, 2].map(|c| p.max_ext[c] as f64),
                 f(ATOM_RADIUS),
                 scale,
                 cpu::Edge::AsComputed,
