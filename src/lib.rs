@@ -15,6 +15,7 @@ pub mod mesh;
 pub mod render;
 pub mod scene;
 pub mod sim;
+pub mod vec3;
 
 /// The wgpu version this build links (recorded in every result file).
 pub const WGPU_VERSION: &str = "30.0.2";

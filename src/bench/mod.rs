@@ -4,6 +4,5 @@ pub mod compare;
 pub mod results;
 pub mod stats;
 pub mod study;
-pub mod study_lj;
 pub mod sweep;
 pub mod timing;

@@ -86,9 +86,9 @@ pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
     Ok(0)
 }
 
-/// The LJ studies of `bench::study_lj`, at a standard size unless --atoms is given.
+/// The LJ studies of `bench::study::lj`, at a standard size unless --atoms is given.
 fn lj_study(args: &StudyArgs) -> anyhow::Result<i32> {
-    use crate::bench::study_lj;
+    use crate::bench::study::lj;
     let out = args
         .out
         .clone()
@@ -98,14 +98,14 @@ fn lj_study(args: &StudyArgs) -> anyhow::Result<i32> {
     let atoms = args.atoms.map(|n| n as usize);
     let t0 = std::time::Instant::now();
     let doc = match args.name.as_str() {
-        "lj-stability" => study_lj::lj_stability(
+        "lj-stability" => lj::lj_stability(
             &ctx,
             atoms.unwrap_or(864),
             1.0,
-            &study_lj::STABILITY_DTS,
+            &lj::STABILITY_DTS,
             args.seed,
         )?,
-        "lj-attraction" => study_lj::lj_attraction(&ctx, atoms.unwrap_or(1000), 3000, args.seed)?,
+        "lj-attraction" => lj::lj_attraction(&ctx, atoms.unwrap_or(1000), 3000, args.seed)?,
         other => {
             return Err(InputError(format!("unknown study {other:?}: expected {NAMES}")).into())
         }

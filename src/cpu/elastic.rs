@@ -2,24 +2,9 @@
 //! contact-list scheme of `elastic_common.wgsl`, in f64.
 
 use super::CpuState;
+use crate::vec3::{add, dot, normalize, scale, sub};
 
-pub type Vec3 = [f64; 3];
-
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn add(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-fn scale(a: Vec3, s: f64) -> Vec3 {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-fn dot(a: Vec3, b: Vec3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn normalize(a: Vec3) -> Vec3 {
-    scale(a, 1.0 / dot(a, a).sqrt())
-}
+pub use crate::vec3::V3 as Vec3;
 
 /// Which exchange a pair uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -11,6 +11,7 @@ mod grid;
 mod inputs;
 mod lj;
 mod per_atom;
+mod points;
 mod render;
 mod roundtrip;
 mod scene;

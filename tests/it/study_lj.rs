@@ -1,7 +1,7 @@
 //! Small versions of the LJ stability studies: the measured quantities behave as the
 //! integrators' theory says, so the full studies' curves mean what the report says.
 
-use atoms_bench::bench::study_lj;
+use atoms_bench::bench::study::lj;
 
 use crate::{gpu, gpu_lock};
 
@@ -23,7 +23,7 @@ fn points(doc: &serde_json::Value, name: &str) -> Vec<[f64; 2]> {
 fn energy_error_grows_with_dt_and_large_steps_blow_up() {
     let Some(ctx) = gpu() else { return };
     let _g = gpu_lock();
-    let doc = study_lj::lj_stability(ctx, 256, 0.2, &[0.002, 0.01, 0.05], 1).unwrap();
+    let doc = lj::lj_stability(ctx, 256, 0.2, &[0.002, 0.01, 0.05], 1).unwrap();
     println!("{}", doc["notes"]);
     for form in ["truncated", "shifted"] {
         let vv = points(&doc, &format!("energy error, velocity Verlet, {form}"));
@@ -31,7 +31,7 @@ fn energy_error_grows_with_dt_and_large_steps_blow_up() {
             &doc,
             &format!(
                 "blow-up (|dE/E| > {}), velocity Verlet, {form}",
-                study_lj::BLOW_UP
+                lj::BLOW_UP
             ),
         );
         assert!(vv.len() >= 2, "{form}: {vv:?}");
@@ -60,7 +60,7 @@ fn energy_error_grows_with_dt_and_large_steps_blow_up() {
 fn attraction_only_needs_the_collisions() {
     let Some(ctx) = gpu() else { return };
     let _g = gpu_lock();
-    let doc = study_lj::lj_attraction(ctx, 300, 2000, 1).unwrap();
+    let doc = lj::lj_attraction(ctx, 300, 2000, 1).unwrap();
     let with = points(&doc, "closest approach, with elastic collisions");
     let without = points(&doc, "closest approach, without collisions");
     println!("{}", doc["notes"]);

@@ -19,8 +19,8 @@ use std::time::Instant;
 
 use serde_json::{json, Value};
 
-use super::results;
-use super::study::Series;
+use super::Series;
+use crate::bench::results;
 use crate::gpu::GpuContext;
 use crate::scene::{self, Integrator, LjParams, Response, Scene};
 use crate::sim::{SimError, SimOptions, Simulation};

@@ -1,0 +1,349 @@
+//! One sweep point: calibration, timing, and the record it leaves.
+
+use std::time::Instant;
+
+use super::check::{check_lj, check_point, DEFAULT_SWEEP_SIGMA};
+use super::frames::{FrameSink, TwinCache};
+use super::{response_kernels, work_of, PointSpec, SweepConfig};
+use crate::bench::results::{Point, Status, Timing, Work};
+use crate::bench::timing::{self, TimingSettings};
+use crate::gpu::{GpuContext, GpuError, GpuState, StateDesc};
+use crate::kernels::pipelines::{PassTimestamps, PipelineKey, Pipelines};
+use crate::kernels::shader::ShaderChecks;
+use crate::kernels::KernelId;
+use crate::scene::{self, Response, ATOM_RADIUS};
+
+/// The record of a point that could not run, with why.
+pub fn failed_point(cfg: &SweepConfig, spec: &PointSpec, reason: String) -> Point {
+    Point {
+        id: spec.id(),
+        kernel: spec.kernel_name(),
+        family: spec.family().into(),
+        scene: spec.scene.clone(),
+        n_atoms: spec.n_atoms.unwrap_or(0),
+        workgroup: spec.workgroup,
+        shader_checks: spec.checks.to_string(),
+        seed: cfg.seed,
+        status: Status::Failed,
+        reason: Some(reason),
+        timing: None,
+        work: None,
+        correctness: None,
+        choice: None,
+        phases_ns: None,
+    }
+}
+
+/// Runs one point to a finished record; failures become records too, never panics.
+pub fn run_point(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    spec: &PointSpec,
+    pipelines: &mut Pipelines,
+    twins: &mut TwinCache,
+    frames: Option<&mut FrameSink>,
+    predicted_s: Option<f64>,
+) -> Point {
+    let t0 = Instant::now();
+    let mut point = failed_point(cfg, spec, String::new());
+    point.status = Status::Ok;
+    point.reason = None;
+    if let Some(p) = predicted_s {
+        if p > cfg.max_call_s {
+            point.status = Status::Skipped;
+            point.reason = Some(format!(
+                "predicted {p:.2} s per call from the previous size exceeds --max-call-s {}",
+                cfg.max_call_s
+            ));
+            return point;
+        }
+    }
+    match run_point_inner(ctx, cfg, spec, pipelines, twins, frames, &mut point) {
+        Ok(()) => {}
+        Err(PointError::Skip(reason)) => {
+            point.status = Status::Skipped;
+            point.reason = Some(reason);
+        }
+        Err(PointError::Fail(reason)) => {
+            point.status = Status::Failed;
+            point.reason = Some(reason);
+        }
+    }
+    if let Some(t) = &mut point.timing {
+        t.wall_s = t0.elapsed().as_secs_f64();
+    }
+    point
+}
+
+pub(super) enum PointError {
+    Skip(String),
+    Fail(String),
+}
+
+impl From<GpuError> for PointError {
+    fn from(e: GpuError) -> Self {
+        match e {
+            GpuError::Limit { .. } => PointError::Skip(e.to_string()),
+            other => PointError::Fail(other.to_string()),
+        }
+    }
+}
+
+fn run_point_inner(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    spec: &PointSpec,
+    pipelines: &mut Pipelines,
+    twins: &mut TwinCache,
+    mut frames: Option<&mut FrameSink>,
+    point: &mut Point,
+) -> Result<(), PointError> {
+    let mut frame_scene = None;
+    let resolved;
+    let spec = if spec.auto {
+        let sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
+        let (detection, force, why) = crate::sim::choose_auto(&sc, &ctx.record.device_type);
+        let kernel = if sc.physics.lj.is_some_and(|l| l.cutoff.is_some()) {
+            force
+        } else {
+            detection
+        };
+        point.kernel = kernel.name().into();
+        point.family = kernel.family().into();
+        point.choice = Some(why);
+        resolved = PointSpec {
+            kernel,
+            auto: false,
+            ..spec.clone()
+        };
+        &resolved
+    } else {
+        spec
+    };
+    let mut key = PipelineKey::new(spec.kernel, spec.workgroup, spec.checks);
+    let mut state = if spec.kernel.family() == "calibration" {
+        calibration_state(ctx, pipelines, key)?
+    } else {
+        let mut sc =
+            scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
+        point.n_atoms = sc.n_atoms() as u64;
+        if spec.kernel.is_lj_force() && sc.physics.lj.is_none() {
+            // A scene without LJ physics (the gas) gets the assignment's suggestion: sigma a
+            // little more than two radii, no cutoff (the all-pairs benchmark case).
+            let mut p = sc.physics;
+            p.lj = Some(scene::LjParams {
+                sigma: DEFAULT_SWEEP_SIGMA,
+                epsilon: 1.0,
+                cutoff: None,
+                attraction_only: false,
+                shift: false,
+                mass: 1.0,
+            });
+            sc.set_physics(p);
+        }
+        let (soa, twin) = crate::sim::initial_states(
+            &sc,
+            matches!(spec.kernel, KernelId::MoveVertices | KernelId::Eating),
+        );
+        let desc = StateDesc {
+            min_ext: sc.min_ext,
+            max_ext: sc.max_ext,
+            radius: ATOM_RADIUS,
+            gravity: if sc.physics.gravity != 0.0 {
+                sc.physics.gravity
+            } else {
+                0.005
+            },
+            with_mesh: !twin.vbo.is_empty(),
+            pair_capacity: (4 * sc.n_atoms()).max(1024) as u32,
+            eating_amplitude: crate::sim::EATING_AMPLITUDE,
+            eating_period: crate::sim::EATING_PERIOD,
+            scratch_bytes: 0,
+        };
+        let mut state = GpuState::new(ctx, &soa, &desc)?;
+        let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
+        let bits = if matches!(
+            spec.response,
+            Response::ElasticRotation | Response::ElasticProjection
+        ) {
+            bits | crate::kernels::options::CONTACTS
+        } else {
+            bits
+        };
+        key.options = bits & spec.kernel.overrides().iter().fold(0, |m, (_, b)| m | b);
+        pipelines.prepare(ctx, &state, key)?;
+        point.correctness = Some(if spec.kernel.is_lj_force() {
+            check_lj(ctx, cfg, key, pipelines, &mut state, &soa, &sc)?
+        } else {
+            check_point(
+                ctx,
+                cfg,
+                spec,
+                key,
+                pipelines,
+                twins,
+                &mut state,
+                &soa,
+                twin,
+                desc.gravity,
+            )?
+        });
+        state.write_soa(ctx, &soa);
+        if let Some(f) = frames.as_deref_mut() {
+            if f.seen.insert(spec.scene.clone()) {
+                if let Err(e) = f.write(
+                    ctx,
+                    &state,
+                    &sc,
+                    "input (first state)",
+                    &format!("{}_first", spec.scene),
+                ) {
+                    eprintln!("warning: sanity frame of {} not written: {e}", spec.scene);
+                }
+            }
+        }
+        frame_scene = Some(sc);
+        state
+    };
+    state.set_params(ctx, spec.workgroup, 0);
+    let is_detection = spec.kernel.is_detection();
+    let response: Vec<PipelineKey> = response_kernels(spec.response)
+        .into_iter()
+        .map(|k| PipelineKey::new(k, spec.workgroup, ShaderChecks::Checked))
+        .collect();
+    for k in &response {
+        pipelines.get(ctx, *k)?;
+    }
+    let measured = timing::measure(ctx, &cfg.timing, cfg.wall_clock, |enc, ts| {
+        if is_detection {
+            state.encode_clear_detection(enc);
+        }
+        if response.is_empty() {
+            return pipelines.encode(ctx, enc, &state, key, ts);
+        }
+        // Detection then the response passes: the start stamp on the first pass, the end
+        // stamp on the last.
+        let first = ts.map(|t| PassTimestamps {
+            begin: t.begin,
+            end: None,
+            ..t
+        });
+        pipelines.encode(ctx, enc, &state, key, first)?;
+        for (i, k) in response.iter().enumerate() {
+            let last = (i + 1 == response.len())
+                .then(|| {
+                    ts.map(|t| PassTimestamps {
+                        begin: None,
+                        end: t.end,
+                        ..t
+                    })
+                })
+                .flatten();
+            pipelines.encode(ctx, enc, &state, *k, last)?;
+        }
+        Ok(())
+    })?;
+    if let (Some(f), Some(sc)) = (frames, &frame_scene) {
+        let what = format!(
+            "after {} calls of {}",
+            cfg.timing.warmup as usize + measured.samples.len(),
+            spec.kernel_name()
+        );
+        if let Err(e) = f.write(ctx, &state, sc, &what, &format!("{}_last", spec.id())) {
+            eprintln!("warning: sanity frame of {} not written: {e}", spec.id());
+        }
+    }
+    if spec.kernel.is_grid() {
+        let search = if spec.kernel == KernelId::CollisionGrid {
+            crate::grid::GridSearch::Collision
+        } else {
+            crate::grid::GridSearch::Lj(key.options & !crate::kernels::options::CUTOFF)
+        };
+        let (gp, grid) = pipelines.grid_for(ctx, &state, key)?;
+        match crate::grid::measure_phases(ctx, gp, &state, grid, search, 5) {
+            Ok(t) => point.phases_ns = Some(t),
+            Err(e) => eprintln!("note: phases of {} not timed: {e}", spec.id()),
+        }
+    }
+    let Some(sum) = measured.samples.summary() else {
+        return Err(PointError::Fail(format!(
+            "no valid timing sample ({} invalid)",
+            measured.n_invalid
+        )));
+    };
+    let gpu_total_s = measured.samples.as_slice().iter().sum::<f64>() * 1e-9;
+    point.timing = Some(Timing {
+        method: measured.method,
+        warmup: cfg.timing.warmup,
+        samples_ns: measured.samples.as_slice().to_vec(),
+        n_invalid: measured.n_invalid,
+        median_ns: sum.median,
+        min_ns: sum.min,
+        mean_ns: sum.mean,
+        mad_ns: sum.mad,
+        stdev_ns: sum.stdev,
+        rel_noise: sum.rel_noise,
+        n_samples: sum.n,
+        wall_s: 0.0,
+        overhead_frac: measured.loop_wall_s / gpu_total_s.max(1e-12) - 1.0,
+    });
+    let threads = state.n_atoms as u64;
+    if spec.kernel.family() == "calibration" {
+        point.n_atoms = threads;
+    }
+    let (unit, per_call, bytes) = work_of(spec.kernel, point.n_atoms, threads);
+    let secs = sum.median * 1e-9;
+    point.work = Some(Work {
+        unit,
+        per_call,
+        per_s: per_call / secs,
+        bytes_per_call: bytes,
+        gb_per_s: bytes.map(|b| b / secs * 1e-9),
+    });
+    if let Some(c) = &point.correctness {
+        if !c.ok {
+            point.status = if c.value.is_some_and(|v| !v.is_finite()) {
+                Status::Unstable
+            } else {
+                Status::Failed
+            };
+            point.reason = Some(format!(
+                "correctness: {}",
+                c.detail.clone().unwrap_or_else(|| "check failed".into())
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Grows the calibration problem until one call takes at least 1 ms of GPU time (timed as
+/// the sweep times kernels), so that launch overhead and low occupancy do not lower the
+/// ceiling: a few thousand threads cannot fill a large GPU.
+fn calibration_state(
+    ctx: &GpuContext,
+    pipelines: &mut Pipelines,
+    key: PipelineKey,
+) -> Result<GpuState, PointError> {
+    let max_threads = (ctx.caps.max_storage_buffer_binding_size.min(64 << 20) / 16) as u32;
+    let probe = TimingSettings {
+        warmup: 1,
+        min_samples: 3,
+        max_samples: 3,
+        target_rel_noise: 1.0,
+        budget_s: 0.2,
+    };
+    let mut threads = 1u32 << 16;
+    loop {
+        let mut state = GpuState::calibration(ctx, threads)?;
+        state.set_params(ctx, key.workgroup, 0);
+        pipelines.get(ctx, key)?;
+        let m = timing::measure(ctx, &probe, false, |enc, ts| {
+            pipelines.encode(ctx, enc, &state, key, ts)
+        })?;
+        let median_s = m.samples.summary().map(|s| s.median * 1e-9).unwrap_or(0.0);
+        if median_s >= 1e-3 || threads >= max_threads {
+            return Ok(state);
+        }
+        threads = (threads * 2).min(max_threads);
+    }
+}
