@@ -8,9 +8,9 @@ use std::time::Duration;
 
 use atoms_bench::bench::timing::{self, TimingSettings};
 use atoms_bench::cpu;
+use atoms_bench::gpu::shader::ShaderChecks;
 use atoms_bench::gpu::{GpuContext, GpuState, SoaState, StateDesc};
 use atoms_bench::kernels::pipelines::{PipelineKey, Pipelines};
-use atoms_bench::kernels::shader::ShaderChecks;
 use atoms_bench::kernels::KernelId;
 use atoms_bench::scene;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};

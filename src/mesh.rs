@@ -2,6 +2,11 @@
 //! a north pole, RINGS rings of SEGMENTS vertices from north to south, and a south pole
 //! (2 + 15 * 14 = 212). `shaders/eating.wgsl` relies on this order to tell the hemispheres.
 
+/// The largest scene whose sphere meshes are drawn and moved by default: sphere mode is the
+/// automatic choice up to this many atoms, point mode above. At 20 000 atoms the mesh is 4.2 M
+/// vertices, which a CPU rasteriser still draws in about a second.
+pub const AUTO_SPHERES_MAX_ATOMS: u32 = 20_000;
+
 pub const SEGMENTS: usize = 14;
 pub const RINGS: usize = 15;
 pub const VERTICES_PER_ATOM: usize = 2 + RINGS * SEGMENTS;

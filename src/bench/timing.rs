@@ -5,8 +5,8 @@
 use std::time::{Duration, Instant};
 
 use super::stats::Samples;
+use crate::gpu::shader::PassTimestamps;
 use crate::gpu::{map_and_read, GpuContext, GpuError};
-use crate::kernels::pipelines::PassTimestamps;
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct TimingSettings {
@@ -69,7 +69,7 @@ where
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         encode_call(&mut enc, None)?;
         ctx.queue.submit([enc.finish()]);
-        wait(ctx)?;
+        ctx.wait()?;
     }
     let budget = Duration::from_secs_f64(settings.budget_s.max(0.0));
     let start = Instant::now();
@@ -95,7 +95,7 @@ where
             encode_call(&mut enc, None)?;
             let t = Instant::now();
             ctx.queue.submit([enc.finish()]);
-            wait(ctx)?;
+            ctx.wait()?;
             if !samples.push(t.elapsed().as_nanos() as f64) {
                 n_invalid += 1;
             }
@@ -168,14 +168,4 @@ where
         n_invalid,
         loop_wall_s: start.elapsed().as_secs_f64(),
     })
-}
-
-pub fn wait(ctx: &GpuContext) -> Result<(), GpuError> {
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map(|_| ())
-        .map_err(|e| GpuError::Readback {
-            what: "queue".into(),
-            message: e.to_string(),
-        })
 }

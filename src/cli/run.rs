@@ -2,8 +2,8 @@ use anyhow::Context;
 use clap::Args;
 
 use super::{CheckFailed, InputError};
+use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
-use crate::kernels::shader::ShaderChecks;
 use crate::kernels::{parse_kernel_list, KernelId};
 use crate::scene::{self, Response};
 use crate::sim::{self, SimOptions, Simulation};
@@ -220,7 +220,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         .fold(0.0, f64::max);
     let blew_up = summary.non_finite > 0
         || (sim::conserves_energy(&scene)
-            && !(worst_error.is_finite() && worst_error <= crate::bench::study::lj::BLOW_UP));
+            && !(worst_error.is_finite() && worst_error <= crate::sim::thermo::BLOW_UP));
     let unstable_at = if blew_up {
         step_wall = None;
         sim::first_unstable_step(&ctx, &scene, simulation.opts.clone(), args.steps)?
@@ -303,7 +303,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         println!(
             "UNSTABLE   from step {step}: {} atoms not finite at the end, largest |dE/E| {max_dev:.3e} (limit {}); not timed",
             summary.non_finite,
-            crate::bench::study::lj::BLOW_UP
+            crate::sim::thermo::BLOW_UP
         );
     }
     println!(

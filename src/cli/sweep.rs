@@ -7,10 +7,10 @@ use super::{args, InputError};
 use crate::bench::results::{Document, Status};
 use crate::bench::sweep::{self, SweepConfig};
 use crate::bench::timing::TimingSettings;
+use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
 use crate::kernels::parse_kernel_list;
 use crate::kernels::pipelines::Pipelines;
-use crate::kernels::shader::ShaderChecks;
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {

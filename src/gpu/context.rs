@@ -153,6 +153,17 @@ pub fn list_adapters() -> Vec<AdapterRecord> {
 }
 
 impl GpuContext {
+    /// Blocks until the queue has finished everything submitted so far.
+    pub fn wait(&self) -> Result<(), GpuError> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| GpuError::Readback {
+                what: "queue".into(),
+                message: e.to_string(),
+            })
+    }
+
     /// Opens a device on the adapter named by `selector` (an index from `list`, or a
     /// case-insensitive substring of its name or backend), or on the first one.
     pub fn new(selector: Option<&str>) -> Result<Self, GpuError> {

@@ -1,6 +1,7 @@
 //! wgpu plumbing: the device context and the state buffers.
 
 mod context;
+pub mod shader;
 mod state;
 
 pub use context::*;

@@ -4,7 +4,7 @@ use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
 use super::{GpuContext, GpuError};
-use crate::kernels::slot;
+use crate::gpu::shader::slot;
 
 /// ROUND(N) of the assignment: the SoA block length, N rounded up to a multiple of 16.
 pub fn round_n(n: usize) -> usize {

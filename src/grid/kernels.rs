@@ -1,14 +1,14 @@
 //! The grid kernels' WGSL, bindings and compilation. A grid kernel's source is `common.wgsl`,
-//! the shared modules it imports (from `kernels::shader::MODULES`), `grid_common.wgsl`, then
+//! the shared modules it imports (from `gpu::shader::MODULES`), `grid_common.wgsl`, then
 //! its own file: the same import idea as `ShaderSpec`, with no text substitution; per-pipeline
 //! values are WGSL overrides (`WG`, the Lennard-Jones options).
 
+use crate::gpu::shader::options;
+use crate::gpu::shader::slot::*;
+use crate::gpu::shader::{ShaderChecks, MODULES};
 use crate::gpu::{GpuContext, GpuError};
-use crate::kernels::options;
-use crate::kernels::shader::{ShaderChecks, MODULES};
-use crate::kernels::slot::*;
 
-/// The shared grid module, loaded here rather than listed in `kernels::shader::MODULES`.
+/// The shared grid module, loaded here rather than listed in `gpu::shader::MODULES`.
 pub const GRID_COMMON: &str = include_str!("../../shaders/grid_common.wgsl");
 
 /// Binding slots declared by `shaders/grid_common.wgsl` (and `grid_bin.wgsl`), after the
@@ -127,7 +127,7 @@ impl GridKernel {
         }
     }
 
-    /// The shared modules of `kernels::shader::MODULES` imported between `common` and
+    /// The shared modules of `gpu::shader::MODULES` imported between `common` and
     /// `grid_common`.
     pub fn imports(self) -> &'static [&'static str] {
         match self {
@@ -174,7 +174,7 @@ impl GridKernel {
             let (_, text) = MODULES
                 .iter()
                 .find(|(name, _)| *name == "verlet_common")
-                .expect("verlet_common is in kernels::shader::MODULES");
+                .expect("verlet_common is in gpu::shader::MODULES");
             out.push_str("// ---- module verlet_common ----\n");
             out.push_str(text);
             out.push('\n');
@@ -300,7 +300,7 @@ pub fn compile(
     for &(name, bit) in kernel.overrides() {
         constants.push((name, if options & bit != 0 { 1.0 } else { 0.0 }));
     }
-    crate::kernels::pipelines::build_pipeline(ctx, label, source, checks, &constants)
+    crate::gpu::shader::build_pipeline(ctx, label, source, checks, &constants)
 }
 
 /// Records one dispatch of `groups` workgroups (folded into 2-D past the per-dimension limit)

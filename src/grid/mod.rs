@@ -33,10 +33,10 @@ use std::collections::HashMap;
 
 use wgpu::util::DeviceExt;
 
+use crate::gpu::shader::options;
+use crate::gpu::shader::PassTimestamps;
+use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{read_buffer, GpuContext, GpuError, GpuState};
-use crate::kernels::options;
-use crate::kernels::pipelines::PassTimestamps;
-use crate::kernels::shader::ShaderChecks;
 use kernels::{compile, dispatch, grid_slot, GridKernel};
 use scan::{ScanPlan, Scanner, SCAN_WG};
 

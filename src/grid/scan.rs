@@ -11,8 +11,8 @@
 use wgpu::util::DeviceExt;
 
 use super::kernels::{compile, dispatch, grid_slot, GridKernel};
+use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{read_buffer, GpuContext, GpuError};
-use crate::kernels::shader::ShaderChecks;
 
 /// Elements per scan thread; must equal `SCAN_ITEMS` in `shaders/grid_common.wgsl` (a naga
 /// test checks it).

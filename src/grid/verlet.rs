@@ -23,10 +23,10 @@ use wgpu::util::DeviceExt;
 
 use super::kernels::{compile, dispatch, grid_slot, GridKernel};
 use super::{cell_geometry, grid_error, grid_params, GridState};
+use crate::gpu::shader::options;
+use crate::gpu::shader::PassTimestamps;
+use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{read_buffer, GpuContext, GpuError, GpuState};
-use crate::kernels::options;
-use crate::kernels::pipelines::PassTimestamps;
-use crate::kernels::shader::ShaderChecks;
 
 /// Neighbours kept per atom; must equal `NBR_CAPACITY` in `shaders/verlet_common.wgsl` (a naga
 /// test checks it). The LJ liquid (ρ = 0.8442) has about 78 neighbours within rc + skin = 2.8.

@@ -3,30 +3,8 @@
 //! `src/cpu/` holds its f64 twin under the same name.
 
 pub mod pipelines;
-pub mod shader;
 
-use shader::{shader, ShaderSpec};
-
-/// Binding slots declared in `shaders/common.wgsl`.
-pub mod slot {
-    pub const PARAMS: u32 = 0;
-    pub const POS: u32 = 1;
-    pub const SPEED: u32 = 2;
-    pub const VBO: u32 = 3;
-    pub const FLAGS: u32 = 4;
-    pub const PAIRS: u32 = 5;
-    pub const COUNTERS: u32 = 6;
-    pub const SCRATCH_A: u32 = 7;
-    pub const SCRATCH_B: u32 = 8;
-    pub const SPEED_PREV: u32 = 9;
-    pub const CONTACTS: u32 = 10;
-    pub const CHOICE: u32 = 11;
-    pub const FORCE: u32 = 12;
-    pub const EPOT: u32 = 13;
-    pub const PARTIALS: u32 = 14;
-    /// The same buffer as EPOT, declared atomic by lj-v2.
-    pub const EPOT_ATOMIC: u32 = 15;
-}
+use crate::gpu::shader::{shader, ShaderSpec};
 
 /// Every kernel atoms-bench can dispatch.
 #[derive(
@@ -59,16 +37,6 @@ pub enum KernelId {
     EnergyReduce,
     CalibFma,
     CalibCopy,
-}
-
-/// Bits of `PipelineKey::options`, mapped to the WGSL overrides of `KernelId::overrides`.
-pub mod options {
-    pub const CUTOFF: u32 = 1;
-    pub const PERIODIC: u32 = 2;
-    pub const ENERGY: u32 = 4;
-    pub const ATTRACTION_ONLY: u32 = 8;
-    /// Detection fills the per-atom contact lists (needed by the elastic responses only).
-    pub const CONTACTS: u32 = 16;
 }
 
 /// How many threads a kernel launches, in terms of the state it runs on.
@@ -134,7 +102,8 @@ pub struct KernelFacts {
     pub needs_speed_snapshot: bool,
 }
 
-use slot::*;
+use crate::gpu::shader::options;
+use crate::gpu::shader::slot::*;
 
 const LJ_OVERRIDES: &[(&str, u32)] = &[
     ("USE_CUTOFF", options::CUTOFF),

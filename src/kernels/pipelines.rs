@@ -4,8 +4,8 @@
 use std::collections::hash_map::Entry;
 use std::collections::HashMap;
 
-use super::shader::ShaderChecks;
 use super::KernelId;
+use crate::gpu::shader::{build_pipeline, PassTimestamps, ShaderChecks};
 use crate::gpu::{GpuContext, GpuError, GpuState};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -52,14 +52,6 @@ struct GridKey {
     min_ext: [u32; 3],
     max_ext: [u32; 3],
     periodic: bool,
-}
-
-/// Timestamp queries to write at the start and end of a pass.
-#[derive(Clone, Copy)]
-pub struct PassTimestamps<'a> {
-    pub query_set: &'a wgpu::QuerySet,
-    pub begin: Option<u32>,
-    pub end: Option<u32>,
 }
 
 impl Default for Pipelines {
@@ -218,13 +210,15 @@ impl Pipelines {
         if key.kernel.is_grid() {
             let search = match key.kernel {
                 KernelId::CollisionGrid => crate::grid::GridSearch::Collision,
-                _ => crate::grid::GridSearch::Lj(key.options & !crate::kernels::options::CUTOFF),
+                _ => {
+                    crate::grid::GridSearch::Lj(key.options & !crate::gpu::shader::options::CUTOFF)
+                }
             };
             let (pipelines, grid) = self.grid_for(ctx, state, key)?;
             return pipelines.encode_spanned(ctx, encoder, state, grid, search, timestamps);
         }
         if key.kernel.is_verlet() {
-            let options = key.options & !crate::kernels::options::CUTOFF;
+            let options = key.options & !crate::gpu::shader::options::CUTOFF;
             let (pipelines, list) = self.verlet_for(ctx, state, key)?;
             return pipelines.encode(ctx, encoder, state, list, options, timestamps);
         }
@@ -300,7 +294,7 @@ fn extent_of(
     state: &GpuState,
     key: PipelineKey,
 ) -> Result<(f32, [f32; 3], [f32; 3], bool), GpuError> {
-    use crate::kernels::options;
+    use crate::gpu::shader::options;
     let p = &state.params;
     let periodic = key.options & options::PERIODIC != 0;
     let range = match key.kernel {
@@ -379,56 +373,6 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
         constants.push((name, if key.options & bit != 0 { 1.0 } else { 0.0 }));
     }
     build_pipeline(ctx, label, source, key.checks, &constants)
-}
-
-/// Creates a compute pipeline (entry point `main`, automatic layout) from WGSL source, with
-/// the given override constants, inside a validation error scope so that a WGSL or validation
-/// error comes back as an error naming `label`. The one place shader modules are created.
-///
-/// `Unchecked` creates a trusted module without naga's runtime checks: callers pass it only
-/// for kernels whose indexing is bounded by construction and covered by tests at odd sizes
-/// (`KernelId::allows_unchecked`, and the grid kernels, see `src/grid/kernels.rs`).
-pub fn build_pipeline(
-    ctx: &GpuContext,
-    label: String,
-    source: String,
-    checks: ShaderChecks,
-    constants: &[(&str, f64)],
-) -> Result<wgpu::ComputePipeline, GpuError> {
-    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let desc = wgpu::ShaderModuleDescriptor {
-        label: Some(&label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    };
-    let module = match checks {
-        ShaderChecks::Checked => ctx.device.create_shader_module(desc),
-        // SAFETY: see the function's documentation: only kernels whose indexing is bounded by
-        // construction and covered by the tests reach here unchecked.
-        ShaderChecks::Unchecked => unsafe {
-            ctx.device
-                .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
-        },
-    };
-    let pipeline = ctx
-        .device
-        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(&label),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants,
-                zero_initialize_workgroup_memory: false,
-            },
-            cache: None,
-        });
-    if let Some(err) = pollster::block_on(scope.pop()) {
-        return Err(GpuError::Validation {
-            context: label,
-            message: err.to_string(),
-        });
-    }
-    Ok(pipeline)
 }
 
 /// Runs one kernel once on `state` and waits for it: the building block of contract tests.

@@ -39,9 +39,7 @@ use crate::gpu::{read_buffer, GpuContext, GpuError, GpuState};
 use crate::mesh;
 use pipelines::RenderPipelines;
 
-/// Sphere mode is the automatic choice up to this many atoms; above it, point mode. At 20 000
-/// atoms the mesh is 4.2 M vertices, which a CPU rasteriser still draws in about a second.
-pub const AUTO_SPHERES_MAX_ATOMS: u32 = 20_000;
+pub use crate::mesh::AUTO_SPHERES_MAX_ATOMS;
 
 /// Atoms whose triangles the sphere-mode index buffer holds; one draw covers one chunk.
 pub const ATOMS_PER_CHUNK: u32 = 256;

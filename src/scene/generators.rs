@@ -201,13 +201,13 @@ impl<'a> Params<'a> {
     }
 
     /// Reads `mesh=on|off`: whether the scene moves its sphere mesh every step (move-vertices).
-    /// By default it does up to [`crate::render::AUTO_SPHERES_MAX_ATOMS`] atoms, the largest
+    /// By default it does up to [`crate::mesh::AUTO_SPHERES_MAX_ATOMS`] atoms, the largest
     /// scene whose frames draw spheres; above that frames draw points from the positions, and
     /// a mesh of 212 vertices per atom would only cost memory and time (at 4M atoms it needs
     /// 10 GiB, more than one storage binding may hold).
     fn mesh(&self, n: usize) -> Result<bool, SceneError> {
         match self.raw("mesh") {
-            None => Ok(n <= crate::render::AUTO_SPHERES_MAX_ATOMS as usize),
+            None => Ok(n <= crate::mesh::AUTO_SPHERES_MAX_ATOMS as usize),
             Some("on") => Ok(true),
             Some("off") => Ok(false),
             Some(v) => Err(self.bad("mesh", v, "on or off")),

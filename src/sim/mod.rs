@@ -2,14 +2,14 @@
 //! on the CPU twin. A scene runs no kernel it does not need.
 
 use crate::cpu::{self, CpuState, Edge};
+use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, GpuState, SoaState, StateDesc};
 use crate::kernels::pipelines::{PipelineKey, Pipelines};
-use crate::kernels::shader::ShaderChecks;
 use crate::kernels::KernelId;
 use crate::scene::{Boundary, Integrator, Physics, Response, Scene, ATOM_RADIUS};
 
 mod check;
-mod thermo;
+pub mod thermo;
 pub use check::*;
 pub use thermo::*;
 
@@ -292,7 +292,7 @@ pub struct Simulation<'a> {
 /// Sets the LJ and integrator parameters of a scene on the GPU parameters and returns the
 /// compile-time option bits its kernels need.
 pub fn apply_lj_params(p: &mut crate::gpu::GpuParams, scene: &Scene) -> u32 {
-    use crate::kernels::options;
+    use crate::gpu::shader::options;
     let mut bits = 0;
     if scene.physics.boundary == Boundary::Periodic {
         bits |= options::PERIODIC;
@@ -381,7 +381,7 @@ impl<'a> Simulation<'a> {
             .iter()
             .any(|k| matches!(k, KernelId::ElasticRotation | KernelId::ElasticProjection))
         {
-            lj_options |= crate::kernels::options::CONTACTS;
+            lj_options |= crate::gpu::shader::options::CONTACTS;
         }
         let mut sim = Self {
             ctx,
@@ -445,7 +445,7 @@ impl<'a> Simulation<'a> {
         let mut kernels = Vec::new();
         let saved = self.lj_options;
         if self.physics.lj.is_some() {
-            self.lj_options |= crate::kernels::options::ENERGY;
+            self.lj_options |= crate::gpu::shader::options::ENERGY;
             kernels.push(self.opts.lj_kernel);
         }
         kernels.push(KernelId::EnergyReduce);
@@ -487,7 +487,7 @@ impl<'a> Simulation<'a> {
                 .encode(self.ctx, &mut encoder, &self.state, key, None)?;
         }
         self.ctx.queue.submit([encoder.finish()]);
-        crate::bench::timing::wait(self.ctx)?;
+        self.ctx.wait()?;
         Ok(())
     }
 

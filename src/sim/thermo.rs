@@ -1,6 +1,9 @@
 //! What MD users read of an LJ run: LAMMPS-style thermo lines, and the step at which a run
 //! blew up.
 
+/// Relative energy error above which a run counts as blown up.
+pub const BLOW_UP: f64 = 0.5;
+
 use super::{lj_config, summarize, SimError, SimOptions, Simulation};
 use crate::cpu;
 use crate::gpu::{GpuContext, SoaState};
@@ -19,7 +22,7 @@ pub fn conserves_energy(scene: &Scene) -> bool {
 
 /// Replays a run from its initial state one step at a time and returns the first step after
 /// which an atom is not finite or, where the energy is conserved, the total energy is off its
-/// start by more than `study::lj::BLOW_UP` of it. Only called once a run has blown up: the
+/// start by more than `BLOW_UP` of it. Only called once a run has blown up: the
 /// readback of every step is the price of naming the step.
 pub fn first_unstable_step(
     ctx: &GpuContext,
@@ -43,7 +46,7 @@ pub fn first_unstable_step(
         if let Some((e0, scale)) = e0 {
             let (k, p) = sim.energy()?;
             let rel = (k + p - e0).abs() / scale.max(f64::MIN_POSITIVE);
-            if !(rel.is_finite() && rel <= crate::bench::study::lj::BLOW_UP) {
+            if !(rel.is_finite() && rel <= BLOW_UP) {
                 return Ok(Some(step));
             }
         }

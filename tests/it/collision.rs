@@ -2,9 +2,9 @@
 //! f64 twin on random gases at sizes that hit odd N, tile edges and partial tiles.
 
 use atoms_bench::cpu::collision::{check_pairs, colliding_pairs};
+use atoms_bench::gpu::shader::ShaderChecks;
 use atoms_bench::gpu::{GpuState, SoaState, StateDesc};
 use atoms_bench::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
-use atoms_bench::kernels::shader::ShaderChecks;
 use atoms_bench::kernels::KernelId;
 
 use crate::{gpu, gpu_lock};

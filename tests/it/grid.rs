@@ -5,15 +5,17 @@
 use atoms_bench::bench::timing::{measure, TimingSettings};
 use atoms_bench::cpu::collision::{check_pairs, colliding_pairs_grid};
 use atoms_bench::cpu::lj::{force_errors, forces};
+use atoms_bench::gpu::shader::options;
+use atoms_bench::gpu::shader::PassTimestamps;
+use atoms_bench::gpu::shader::ShaderChecks;
 use atoms_bench::gpu::{GpuContext, GpuError, GpuParams, GpuState, SoaState, StateDesc};
 use atoms_bench::grid::kernels::GridKernel;
 use atoms_bench::grid::scan::{scan_exclusive, Scanner, SCAN_ITEMS};
 use atoms_bench::grid::{
     self, GridParams, GridPipelines, GridSearch, GridState, Phase, PhaseTimestamps,
 };
-use atoms_bench::kernels::pipelines::{dispatch_once, PassTimestamps, PipelineKey, Pipelines};
-use atoms_bench::kernels::shader::ShaderChecks;
-use atoms_bench::kernels::{options, KernelId};
+use atoms_bench::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
+use atoms_bench::kernels::KernelId;
 use atoms_bench::scene::{self, Boundary, LjParams, Scene, SplitMix64, ATOM_RADIUS};
 use atoms_bench::sim;
 use wgpu::naga;
@@ -850,7 +852,7 @@ fn phase_timestamps_cover_the_call() {
     gp.encode_collision(ctx, &mut enc, &state, &grid, Some(&ts))
         .unwrap();
     ctx.queue.submit([enc.finish()]);
-    atoms_bench::bench::timing::wait(ctx).unwrap();
+    ctx.wait().unwrap();
 }
 
 fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {

@@ -3,10 +3,11 @@
 //! of velocity Verlet on the benchmark liquid.
 
 use atoms_bench::cpu::lj::{force_errors, forces};
+use atoms_bench::gpu::shader::options;
+use atoms_bench::gpu::shader::ShaderChecks;
 use atoms_bench::gpu::{GpuState, StateDesc};
 use atoms_bench::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
-use atoms_bench::kernels::shader::ShaderChecks;
-use atoms_bench::kernels::{options, KernelId};
+use atoms_bench::kernels::KernelId;
 use atoms_bench::scene::{self, LjParams, Scene};
 use atoms_bench::sim::{self, SimOptions, Simulation};
 

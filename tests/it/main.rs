@@ -9,6 +9,7 @@ mod elastic;
 mod faults;
 mod grid;
 mod inputs;
+mod layers;
 mod lj;
 mod per_atom;
 mod points;

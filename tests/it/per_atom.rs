@@ -1,9 +1,9 @@
 //! Contract tests: the real per-atom shaders on tiny hand-made inputs with exact answers.
 //! Inputs are dyadic fractions, so every f32 result below is exact.
 
+use atoms_bench::gpu::shader::ShaderChecks;
 use atoms_bench::gpu::{GpuState, SoaState, StateDesc};
 use atoms_bench::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
-use atoms_bench::kernels::shader::ShaderChecks;
 use atoms_bench::kernels::KernelId;
 
 use crate::{gpu, gpu_lock};

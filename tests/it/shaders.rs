@@ -1,7 +1,7 @@
 //! Shader compile tests and the host/GPU struct layout, checked with naga (no GPU needed).
 
+use atoms_bench::gpu::shader::MODULES;
 use atoms_bench::gpu::GpuParams;
-use atoms_bench::kernels::shader::MODULES;
 use atoms_bench::kernels::KernelId;
 use wgpu::naga;
 

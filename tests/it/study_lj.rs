@@ -31,7 +31,7 @@ fn energy_error_grows_with_dt_and_large_steps_blow_up() {
             &doc,
             &format!(
                 "blow-up (|dE/E| > {}), velocity Verlet, {form}",
-                lj::BLOW_UP
+                atoms_bench::sim::thermo::BLOW_UP
             ),
         );
         assert!(vv.len() >= 2, "{form}: {vv:?}");

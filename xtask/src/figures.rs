@@ -3,6 +3,7 @@
 //! log10 of the data with explicit ticks, so that every figure uses one coordinate type.
 
 use std::collections::BTreeMap;
+use std::fmt::Write as _;
 use std::sync::Once;
 
 use anyhow::{anyhow, Result};
@@ -20,6 +21,33 @@ pub const HEIGHT: u32 = 600;
 const FONT: &str = "sans-serif";
 
 static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// The figure stems (file names under `figures/` without extension) that were drawn.
+#[derive(Default)]
+pub struct FigureIndex {
+    /// (family, device index) → time figure.
+    pub time: BTreeMap<(String, usize), String>,
+    /// (family, device index, unit) → throughput figure.
+    pub throughput: BTreeMap<(String, usize, String), String>,
+    /// (family, unit) → across-devices figure.
+    pub devices: BTreeMap<(String, String), String>,
+    /// Study file → its figures, as (stem, the `y_label` the figure draws).
+    pub studies: BTreeMap<String, Vec<(String, String)>>,
+    /// (machine index, scene key) → LJ speed-against-accuracy figure.
+    pub lj_accuracy: BTreeMap<(usize, String), String>,
+    /// Machine index → grid atom-steps/s figure.
+    pub grid_steps: BTreeMap<usize, String>,
+    /// (machine index, scene key, grid kernel) → phases figure.
+    pub grid_phases: BTreeMap<(usize, String, String), String>,
+}
+
+/// A figure as Markdown: the SVG, its caption, and a link to the PNG.
+pub fn figure_link(s: &mut String, stem: &str, alt: &str, caption: &str) {
+    let _ = writeln!(
+        s,
+        "![{alt}](figures/{stem}.svg)\n\n*{caption}* ([PNG](figures/{stem}.png))\n"
+    );
+}
 
 /// Registers the embedded DejaVu Sans as plotters' `sans-serif`, so that text is laid out
 /// (SVG) and rasterised (PNG) without fontconfig or system fonts.

@@ -8,9 +8,9 @@ use std::fmt::Write as _;
 
 use crate::collision::{compare, n_list, Verdict};
 use crate::data::{DataFile, RunDoc};
+use crate::figures::FigureIndex;
 use crate::figures::{device_color, Axis, HLine, Plot, Scale, Series, SeriesStyle, XY};
 use crate::model::{best_per_n, scene_key, Report, Row, AUTO_FAMILY};
-use crate::report::FigureIndex;
 use crate::stats::{
     cell, fmt_n, fmt_n_long, fmt_pct, fmt_ratio, fmt_sci, fmt_sig, fmt_time_ns, round_sig2,
     shorten, slugify,
@@ -651,7 +651,7 @@ pub fn write_section(s: &mut String, report: &Report, figs: &FigureIndex) {
             crate::model::files_of(&report.devices, used)
         );
         if let Some(stem) = figs.grid_steps.get(&mi) {
-            crate::text::figure_link(
+            crate::figures::figure_link(
                 s,
                 stem,
                 "atom-steps per second against N",
@@ -965,7 +965,7 @@ fn phases_section(s: &mut String, g: &SceneGroup, kernel: &str, figs: &FigureInd
         .grid_phases
         .get(&(g.machine, g.scene.clone(), kernel.to_string()))
     {
-        crate::text::figure_link(
+        crate::figures::figure_link(
             s,
             stem,
             "grid phases against N",

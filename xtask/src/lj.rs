@@ -10,9 +10,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use crate::collision::{compare, n_list, Verdict};
+use crate::figures::FigureIndex;
 use crate::figures::{variant_styles, Axis, Plot, Scale, Series, XY};
 use crate::model::{scene_key, standings, Report, Row, Variant};
-use crate::report::FigureIndex;
 use crate::stats::{cell, fmt_n, fmt_n_long, fmt_pct, fmt_ratio, fmt_sci, fmt_time_ns};
 
 /// The family name of the all-pairs LJ kernels.
@@ -353,7 +353,7 @@ fn group_section(s: &mut String, report: &Report, g: &Group, figs: &FigureIndex)
         );
     }
     if let Some(stem) = figs.lj_accuracy.get(&(g.machine, g.scene.clone())) {
-        crate::text::figure_link(
+        crate::figures::figure_link(
             s,
             stem,
             "LJ speed against accuracy",

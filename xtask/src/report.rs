@@ -1,36 +1,17 @@
 //! The report as a whole: which figures to draw, generating every output file in memory, and
 //! writing or checking them against `report/`.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
 use crate::data;
-use crate::figures::{self, Plot};
+use crate::figures::{self, FigureIndex, Plot};
 use crate::model::Report;
 use crate::stats::slugify;
 use crate::study;
 use crate::text;
-
-/// The figure stems (file names under `figures/` without extension) that were drawn.
-#[derive(Default)]
-pub struct FigureIndex {
-    /// (family, device index) → time figure.
-    pub time: BTreeMap<(String, usize), String>,
-    /// (family, device index, unit) → throughput figure.
-    pub throughput: BTreeMap<(String, usize, String), String>,
-    /// (family, unit) → across-devices figure.
-    pub devices: BTreeMap<(String, String), String>,
-    /// Study file → its figures, as (stem, the `y_label` the figure draws).
-    pub studies: BTreeMap<String, Vec<(String, String)>>,
-    /// (machine index, scene key) → LJ speed-against-accuracy figure.
-    pub lj_accuracy: BTreeMap<(usize, String), String>,
-    /// Machine index → grid atom-steps/s figure.
-    pub grid_steps: BTreeMap<usize, String>,
-    /// (machine index, scene key, grid kernel) → phases figure.
-    pub grid_phases: BTreeMap<(usize, String, String), String>,
-}
 
 /// `root`, or `root-2`, `root-3`, ... — the first stem not used yet (then marked used).
 fn unique(used: &mut BTreeSet<String>, root: &str) -> String {

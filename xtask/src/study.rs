@@ -10,8 +10,8 @@
 use std::fmt::Write as _;
 
 use crate::data::{DataFile, StudyDoc, StudySeries};
+use crate::figures::FigureIndex;
 use crate::figures::{device_color, Axis, Plot, Scale, Series, SeriesStyle, XY};
-use crate::report::FigureIndex;
 use crate::stats::{cell, fmt_sci, fmt_sig, median, shorten};
 
 /// One study file of `report/data/`.

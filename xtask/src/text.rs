@@ -3,11 +3,11 @@
 use std::fmt::Write as _;
 
 use crate::data::{DataFile, Point};
+use crate::figures::{figure_link, FigureIndex};
 use crate::model::{
     crossovers, standings, unit_per_s, win_ranges, Device, DeviceFamily, Family, Report, Row,
     Standing,
 };
-use crate::report::FigureIndex;
 use crate::stats::{
     cell, fmt_n, fmt_n_long, fmt_pct, fmt_sci, fmt_sig, fmt_time_ns, round_sig2, shorten,
 };
@@ -239,17 +239,6 @@ fn conventions(s: &mut String) {
     );
 }
 
-fn figure(s: &mut String, stem: &str, alt: &str, caption: &str) {
-    let _ = writeln!(
-        s,
-        "![{alt}](figures/{stem}.svg)\n\n*{caption}* ([PNG](figures/{stem}.png))\n"
-    );
-}
-
-pub fn figure_link(s: &mut String, stem: &str, alt: &str, caption: &str) {
-    figure(s, stem, alt, caption);
-}
-
 fn family_section(s: &mut String, report: &Report, fam: &Family, figs: &FigureIndex) {
     let _ = writeln!(s, "## Family `{}`\n", fam.name);
     for df in &fam.per_device {
@@ -276,7 +265,7 @@ fn family_section(s: &mut String, report: &Report, fam: &Family, figs: &FigureIn
             }
             cap.pop();
             cap.push_str(". Dashed lines: device ceilings, where the data gives one.");
-            figure(s, stem, &format!("{} across devices", fam.name), &cap);
+            figure_link(s, stem, &format!("{} across devices", fam.name), &cap);
         }
     }
     if let Some(analysis) = analysis_for(&fam.name) {
@@ -302,7 +291,7 @@ fn device_section(
         );
     }
     if let Some(stem) = figs.time.get(&(fam.name.clone(), df.device)) {
-        figure(
+        figure_link(
             s,
             stem,
             "time per call",
@@ -330,7 +319,7 @@ fn device_section(
                     crate::model::ceiling_key(&unit)
                 ),
             };
-            figure(
+            figure_link(
                 s,
                 stem,
                 "throughput",

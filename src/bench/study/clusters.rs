@@ -10,9 +10,10 @@ use super::{
 use crate::bench::stats::Summary;
 use crate::bench::timing::{self, TimingMethod, TimingSettings};
 use crate::cpu::elastic::{self, Method};
+use crate::gpu::shader::PassTimestamps;
+use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError};
-use crate::kernels::pipelines::{PassTimestamps, PipelineKey, Pipelines};
-use crate::kernels::shader::ShaderChecks;
+use crate::kernels::pipelines::{PipelineKey, Pipelines};
 use crate::kernels::KernelId;
 use crate::scene::{self, Response, ATOM_RADIUS};
 use crate::sim::{self, ContactScheme, SimOptions, Simulation, CONTACT_ROUNDS};

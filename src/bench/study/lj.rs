@@ -25,8 +25,7 @@ use crate::gpu::GpuContext;
 use crate::scene::{self, Integrator, LjParams, Response, Scene};
 use crate::sim::{SimError, SimOptions, Simulation};
 
-/// Relative energy error above which a run counts as blown up.
-pub const BLOW_UP: f64 = 0.5;
+use crate::sim::thermo::BLOW_UP;
 
 fn series(name: &str, x_label: &str, y_label: &str, x_log: bool, y_log: bool) -> Series {
     Series {
@@ -92,7 +91,7 @@ pub fn span_run(
         let k = chunk.min(steps - done);
         let t = Instant::now();
         sim.run(k)?;
-        crate::bench::timing::wait(ctx)?;
+        ctx.wait()?;
         wall += t.elapsed().as_secs_f64();
         done += k;
         let (ke, pe) = sim.energy()?;

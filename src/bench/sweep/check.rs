@@ -219,7 +219,7 @@ pub(super) fn check_point(
         KernelId::Freeze => {}
         KernelId::LjKick => cpu::lj::kick(&mut twin, p.kick as f64),
         KernelId::Drift => {
-            let periodic = (key.options & crate::kernels::options::PERIODIC != 0).then(|| {
+            let periodic = (key.options & crate::gpu::shader::options::PERIODIC != 0).then(|| {
                 (
                     [0, 1, 2].map(|c| p.min_ext[c] as f64),
                     [0, 1, 2].map(|c| p.box_len[c] as f64),

@@ -16,8 +16,8 @@ use std::path::PathBuf;
 
 use super::results::{self, Document, Point, Settings, Status};
 use super::timing::TimingSettings;
+use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
-use crate::kernels::shader::ShaderChecks;
 use crate::kernels::KernelId;
 use crate::scene::{self, Response};
 

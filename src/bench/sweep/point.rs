@@ -7,9 +7,10 @@ use super::frames::{FrameSink, TwinCache};
 use super::{response_kernels, work_of, PointSpec, SweepConfig};
 use crate::bench::results::{Point, Status, Timing, Work};
 use crate::bench::timing::{self, TimingSettings};
+use crate::gpu::shader::PassTimestamps;
+use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, GpuState, StateDesc};
-use crate::kernels::pipelines::{PassTimestamps, PipelineKey, Pipelines};
-use crate::kernels::shader::ShaderChecks;
+use crate::kernels::pipelines::{PipelineKey, Pipelines};
 use crate::kernels::KernelId;
 use crate::scene::{self, Response, ATOM_RADIUS};
 
@@ -166,7 +167,7 @@ fn run_point_inner(
             spec.response,
             Response::ElasticRotation | Response::ElasticProjection
         ) {
-            bits | crate::kernels::options::CONTACTS
+            bits | crate::gpu::shader::options::CONTACTS
         } else {
             bits
         };
@@ -257,7 +258,7 @@ fn run_point_inner(
         let search = if spec.kernel == KernelId::CollisionGrid {
             crate::grid::GridSearch::Collision
         } else {
-            crate::grid::GridSearch::Lj(key.options & !crate::kernels::options::CUTOFF)
+            crate::grid::GridSearch::Lj(key.options & !crate::gpu::shader::options::CUTOFF)
         };
         let (gp, grid) = pipelines.grid_for(ctx, &state, key)?;
         match crate::grid::measure_phases(ctx, gp, &state, grid, search, 5) {

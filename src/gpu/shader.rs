@@ -1,6 +1,9 @@
 //! WGSL sources and the one import mechanism: a kernel names the shared modules it needs,
 //! and its source is those modules followed by the kernel's own file, in that order. No
 //! text is substituted; per-pipeline values (the workgroup size) are WGSL `override`s.
+//! Also the one compile function, the binding slots and the override bits every kernel shares.
+
+use super::{GpuContext, GpuError};
 
 /// Shared WGSL modules, by import name.
 pub const MODULES: &[(&str, &str)] = &[
@@ -100,4 +103,93 @@ impl std::str::FromStr for ShaderChecks {
             )),
         }
     }
+}
+
+/// Binding slots declared in `shaders/common.wgsl`.
+pub mod slot {
+    pub const PARAMS: u32 = 0;
+    pub const POS: u32 = 1;
+    pub const SPEED: u32 = 2;
+    pub const VBO: u32 = 3;
+    pub const FLAGS: u32 = 4;
+    pub const PAIRS: u32 = 5;
+    pub const COUNTERS: u32 = 6;
+    pub const SCRATCH_A: u32 = 7;
+    pub const SCRATCH_B: u32 = 8;
+    pub const SPEED_PREV: u32 = 9;
+    pub const CONTACTS: u32 = 10;
+    pub const CHOICE: u32 = 11;
+    pub const FORCE: u32 = 12;
+    pub const EPOT: u32 = 13;
+    pub const PARTIALS: u32 = 14;
+    /// The same buffer as EPOT, declared atomic by lj-v2.
+    pub const EPOT_ATOMIC: u32 = 15;
+}
+
+/// Bits of `PipelineKey::options`, mapped to the WGSL overrides of `KernelId::overrides`.
+pub mod options {
+    pub const CUTOFF: u32 = 1;
+    pub const PERIODIC: u32 = 2;
+    pub const ENERGY: u32 = 4;
+    pub const ATTRACTION_ONLY: u32 = 8;
+    /// Detection fills the per-atom contact lists (needed by the elastic responses only).
+    pub const CONTACTS: u32 = 16;
+}
+
+/// Timestamp queries to write at the start and end of a pass.
+#[derive(Clone, Copy)]
+pub struct PassTimestamps<'a> {
+    pub query_set: &'a wgpu::QuerySet,
+    pub begin: Option<u32>,
+    pub end: Option<u32>,
+}
+
+/// Creates a compute pipeline (entry point `main`, automatic layout) from WGSL source, with
+/// the given override constants, inside a validation error scope so that a WGSL or validation
+/// error comes back as an error naming `label`. The one place shader modules are created.
+///
+/// `Unchecked` creates a trusted module without naga's runtime checks: callers pass it only
+/// for kernels whose indexing is bounded by construction and covered by tests at odd sizes
+/// (`KernelId::allows_unchecked`, and the grid kernels, see `src/grid/kernels.rs`).
+pub fn build_pipeline(
+    ctx: &GpuContext,
+    label: String,
+    source: String,
+    checks: ShaderChecks,
+    constants: &[(&str, f64)],
+) -> Result<wgpu::ComputePipeline, GpuError> {
+    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let desc = wgpu::ShaderModuleDescriptor {
+        label: Some(&label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    };
+    let module = match checks {
+        ShaderChecks::Checked => ctx.device.create_shader_module(desc),
+        // SAFETY: see the function's documentation: only kernels whose indexing is bounded by
+        // construction and covered by the tests reach here unchecked.
+        ShaderChecks::Unchecked => unsafe {
+            ctx.device
+                .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
+        },
+    };
+    let pipeline = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(&label),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                zero_initialize_workgroup_memory: false,
+            },
+            cache: None,
+        });
+    if let Some(err) = pollster::block_on(scope.pop()) {
+        return Err(GpuError::Validation {
+            context: label,
+            message: err.to_string(),
+        });
+    }
+    Ok(pipeline)
 }
