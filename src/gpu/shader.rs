@@ -193,3 +193,35 @@ pub fn build_pipeline(
     }
     Ok(pipeline)
 }
+
+/// The one compile path: checks the workgroup size and its workgroup memory against the
+/// adapter's limits (and against 1024, the most any kernel's tiles are written for), then
+/// assembles and builds the pipeline. The label names kernel, workgroup, checks and, where the
+/// kernel has option overrides, their bits: `atoms:pipeline:grid-lj:wg128:checked:opt6`.
+#[allow(clippy::too_many_arguments)]
+pub fn compile(
+    ctx: &GpuContext,
+    name: &str,
+    spec: &ShaderSpec,
+    wg: u32,
+    workgroup_bytes: u32,
+    checks: ShaderChecks,
+    options: Option<u32>,
+    constants: &[(&str, f64)],
+) -> Result<wgpu::ComputePipeline, GpuError> {
+    let most = ctx.caps.max_invocations_per_workgroup.min(1024);
+    if wg == 0 || wg > most {
+        return Err(GpuError::Limit {
+            what: format!("kernel {name} with workgroup size {wg}"),
+            limit: "max_compute_invocations_per_workgroup (at most 1024)",
+            needed: wg as u64,
+            available: most as u64,
+        });
+    }
+    ctx.check_workgroup(name, wg, workgroup_bytes)?;
+    let mut label = format!("atoms:pipeline:{name}:wg{wg}:{checks}");
+    if let Some(bits) = options {
+        label.push_str(&format!(":opt{bits}"));
+    }
+    build_pipeline(ctx, label, spec.source(), checks, constants)
+}

@@ -1,15 +1,10 @@
-//! The grid kernels' WGSL, bindings and compilation. A grid kernel's source is `common.wgsl`,
-//! the shared modules it imports (from `gpu::shader::MODULES`), `grid_common.wgsl`, then
-//! its own file: the same import idea as `ShaderSpec`, with no text substitution; per-pipeline
-//! values are WGSL overrides (`WG`, the Lennard-Jones options).
+//! The grid kernels' WGSL, bindings and overrides. Their sources are `ShaderSpec`s and they
+//! compile through `gpu::shader::compile`, as every other kernel does.
 
 use crate::gpu::shader::options;
 use crate::gpu::shader::slot::*;
-use crate::gpu::shader::{ShaderChecks, MODULES};
+use crate::gpu::shader::{shader, ShaderChecks, ShaderSpec};
 use crate::gpu::{GpuContext, GpuError};
-
-/// The shared grid module, loaded here rather than listed in `gpu::shader::MODULES`.
-pub const GRID_COMMON: &str = include_str!("../../shaders/grid_common.wgsl");
 
 /// Binding slots declared by `shaders/grid_common.wgsl` (and `grid_bin.wgsl`), after the
 /// 0-15 of `common.wgsl`.
@@ -90,51 +85,41 @@ impl GridKernel {
         }
     }
 
-    fn body(self) -> &'static str {
+    /// The kernel's WGSL: `common`, its shared modules, `grid_common` (and `verlet_common` for
+    /// the Verlet passes), then its own file.
+    pub fn shader(self) -> ShaderSpec {
         match self {
-            GridKernel::Clear => include_str!("../../shaders/grid_clear.wgsl"),
-            GridKernel::Bin => include_str!("../../shaders/grid_bin.wgsl"),
-            GridKernel::Scan => include_str!("../../shaders/grid_scan.wgsl"),
-            GridKernel::ScanAdd => include_str!("../../shaders/grid_scan_add.wgsl"),
-            GridKernel::Scatter => include_str!("../../shaders/grid_scatter.wgsl"),
-            GridKernel::Order => include_str!("../../shaders/grid_order.wgsl"),
-            GridKernel::Collision => include_str!("../../shaders/grid_collision.wgsl"),
-            GridKernel::Lj => include_str!("../../shaders/grid_lj.wgsl"),
-            GridKernel::VerletCheck => include_str!("../../shaders/verlet_check.wgsl"),
-            GridKernel::VerletClear => include_str!("../../shaders/verlet_clear.wgsl"),
-            GridKernel::VerletBin => include_str!("../../shaders/verlet_bin.wgsl"),
-            GridKernel::VerletBuild => include_str!("../../shaders/verlet_build.wgsl"),
-            GridKernel::VerletLj => include_str!("../../shaders/lj_verlet.wgsl"),
-        }
-    }
-
-    /// The file stem under `shaders/`.
-    pub fn file(self) -> &'static str {
-        match self {
-            GridKernel::Clear => "grid_clear",
-            GridKernel::Bin => "grid_bin",
-            GridKernel::Scan => "grid_scan",
-            GridKernel::ScanAdd => "grid_scan_add",
-            GridKernel::Scatter => "grid_scatter",
-            GridKernel::Order => "grid_order",
-            GridKernel::Collision => "grid_collision",
-            GridKernel::Lj => "grid_lj",
-            GridKernel::VerletCheck => "verlet_check",
-            GridKernel::VerletClear => "verlet_clear",
-            GridKernel::VerletBin => "verlet_bin",
-            GridKernel::VerletBuild => "verlet_build",
-            GridKernel::VerletLj => "lj_verlet",
-        }
-    }
-
-    /// The shared modules of `gpu::shader::MODULES` imported between `common` and
-    /// `grid_common`.
-    pub fn imports(self) -> &'static [&'static str] {
-        match self {
-            GridKernel::Collision => &["pair_test"],
-            GridKernel::Lj | GridKernel::VerletLj => &["lj_common", "lj_force_plain", "lj_store"],
-            GridKernel::VerletCheck | GridKernel::VerletBuild => &["lj_common"],
-            _ => &[],
+            GridKernel::Clear => shader!("grid_clear", ["common", "grid_common"]),
+            GridKernel::Bin => shader!("grid_bin", ["common", "grid_common"]),
+            GridKernel::Scan => shader!("grid_scan", ["common", "grid_common"]),
+            GridKernel::ScanAdd => shader!("grid_scan_add", ["common", "grid_common"]),
+            GridKernel::Scatter => shader!("grid_scatter", ["common", "grid_common"]),
+            GridKernel::Order => shader!("grid_order", ["common", "grid_common"]),
+            GridKernel::Collision => {
+                shader!("grid_collision", ["common", "pair_test", "grid_common"])
+            }
+            GridKernel::Lj => shader!(
+                "grid_lj",
+                ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common"]
+            ),
+            GridKernel::VerletCheck => shader!(
+                "verlet_check",
+                ["common", "lj_common", "grid_common", "verlet_common"]
+            ),
+            GridKernel::VerletClear => {
+                shader!("verlet_clear", ["common", "grid_common", "verlet_common"])
+            }
+            GridKernel::VerletBin => {
+                shader!("verlet_bin", ["common", "grid_common", "verlet_common"])
+            }
+            GridKernel::VerletBuild => shader!(
+                "verlet_build",
+                ["common", "lj_common", "grid_common", "verlet_common"]
+            ),
+            GridKernel::VerletLj => shader!(
+                "lj_verlet",
+                ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common", "verlet_common"]
+            ),
         }
     }
 
@@ -148,40 +133,6 @@ impl GridKernel {
                 | GridKernel::VerletBuild
                 | GridKernel::VerletLj
         )
-    }
-
-    /// The full WGSL handed to wgpu/naga: common, the imports, grid_common, the kernel.
-    pub fn source(self) -> String {
-        let mut out = String::new();
-        for import in std::iter::once(&"common").chain(self.imports()) {
-            let (_, text) = MODULES
-                .iter()
-                .find(|(name, _)| name == import)
-                .unwrap_or_else(|| {
-                    panic!(
-                        "grid kernel {} imports unknown module {import}",
-                        self.name()
-                    )
-                });
-            out.push_str(&format!("// ---- module {import} ----\n"));
-            out.push_str(text);
-            out.push('\n');
-        }
-        out.push_str("// ---- module grid_common ----\n");
-        out.push_str(GRID_COMMON);
-        out.push('\n');
-        if self.is_verlet() {
-            let (_, text) = MODULES
-                .iter()
-                .find(|(name, _)| *name == "verlet_common")
-                .expect("verlet_common is in gpu::shader::MODULES");
-            out.push_str("// ---- module verlet_common ----\n");
-            out.push_str(text);
-            out.push('\n');
-        }
-        out.push_str(&format!("// ---- kernel {} ----\n", self.file()));
-        out.push_str(self.body());
-        out
     }
 
     /// The binding slots the entry point uses (the automatic layout has exactly these).
@@ -273,21 +224,6 @@ pub fn compile(
     checks: ShaderChecks,
     options: u32,
 ) -> Result<wgpu::ComputePipeline, GpuError> {
-    let name = kernel.name();
-    if wg == 0 || wg > ctx.caps.max_invocations_per_workgroup.min(1024) {
-        return Err(GpuError::Limit {
-            what: format!("kernel {name} with workgroup size {wg}"),
-            limit: "max_compute_invocations_per_workgroup",
-            needed: wg as u64,
-            available: ctx.caps.max_invocations_per_workgroup.min(1024) as u64,
-        });
-    }
-    ctx.check_workgroup(name, wg, kernel.workgroup_bytes(wg))?;
-    let source = kernel.source();
-    let mut label = format!("atoms:pipeline:{name}:wg{wg}:{checks}");
-    if !kernel.overrides().is_empty() {
-        label.push_str(&format!(":opt{options}"));
-    }
     // The grid kernels index only within bounds established by construction: cell
     // coordinates are clamped or wrapped into the grid, the counting sort gives every atom one
     // slot below N (cell_start is the exclusive scan of the counts it was binned with, in the
@@ -300,7 +236,17 @@ pub fn compile(
     for &(name, bit) in kernel.overrides() {
         constants.push((name, if options & bit != 0 { 1.0 } else { 0.0 }));
     }
-    crate::gpu::shader::build_pipeline(ctx, label, source, checks, &constants)
+    let opts = (!kernel.overrides().is_empty()).then_some(options);
+    crate::gpu::shader::compile(
+        ctx,
+        kernel.name(),
+        &kernel.shader(),
+        wg,
+        kernel.workgroup_bytes(wg),
+        checks,
+        opts,
+        &constants,
+    )
 }
 
 /// Records one dispatch of `groups` workgroups (folded into 2-D past the per-dimension limit)

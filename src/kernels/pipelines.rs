@@ -5,7 +5,7 @@ use std::collections::hash_map::Entry;
 use std::collections::HashMap;
 
 use super::KernelId;
-use crate::gpu::shader::{build_pipeline, PassTimestamps, ShaderChecks};
+use crate::gpu::shader::{compile as compile_shader, PassTimestamps, ShaderChecks};
 use crate::gpu::{GpuContext, GpuError, GpuState};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -321,36 +321,12 @@ fn extent_of(
 
 fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, GpuError> {
     let kernel = key.kernel;
-    if key.workgroup == 0 || key.workgroup > ctx.caps.max_invocations_per_workgroup.min(1024) {
-        return Err(GpuError::Limit {
-            what: format!(
-                "kernel {} with workgroup size {}",
-                kernel.name(),
-                key.workgroup
-            ),
-            limit: "max_compute_invocations_per_workgroup",
-            needed: key.workgroup as u64,
-            available: ctx.caps.max_invocations_per_workgroup as u64,
-        });
-    }
-    ctx.check_workgroup(
-        kernel.name(),
-        key.workgroup,
-        kernel.workgroup_bytes(key.workgroup),
-    )?;
     if key.checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {
         return Err(GpuError::Kernel {
             kernel: kernel.name().into(),
             message: "unchecked (trusted) shader modules are only allowed for kernels whose indexing the contract tests cover".into(),
         });
     }
-    let source = kernel.shader().source();
-    let label = format!(
-        "atoms:pipeline:{}:wg{}:{}",
-        kernel.name(),
-        key.workgroup,
-        key.checks
-    );
     if kernel == KernelId::LjV2Native && !ctx.caps.f32_atomics {
         return Err(GpuError::Limit {
             what: format!("kernel {}", kernel.name()),
@@ -372,7 +348,16 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
     for &(name, bit) in kernel.overrides() {
         constants.push((name, if key.options & bit != 0 { 1.0 } else { 0.0 }));
     }
-    build_pipeline(ctx, label, source, key.checks, &constants)
+    compile_shader(
+        ctx,
+        kernel.name(),
+        &kernel.shader(),
+        key.workgroup,
+        kernel.workgroup_bytes(key.workgroup),
+        key.checks,
+        None,
+        &constants,
+    )
 }
 
 /// Runs one kernel once on `state` and waits for it: the building block of contract tests.

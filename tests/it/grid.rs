@@ -27,13 +27,13 @@ const WG: u32 = 64;
 // ---- shaders (naga, no GPU) ----
 
 fn parse(kernel: GridKernel) -> naga::Module {
-    crate::parse_wgsl(kernel.name(), &kernel.source())
+    crate::parse_wgsl(kernel.name(), &kernel.shader().source())
 }
 
 #[test]
 fn grid_shaders_parse_and_validate() {
     for kernel in GridKernel::ALL {
-        let module = crate::validate_wgsl(kernel.name(), &kernel.source());
+        let module = crate::validate_wgsl(kernel.name(), &kernel.shader().source());
         assert!(
             module.entry_points.iter().any(|e| e.name == "main"),
             "{} has no main",
