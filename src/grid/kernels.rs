@@ -100,7 +100,13 @@ impl GridKernel {
             }
             GridKernel::Lj => shader!(
                 "grid_lj",
-                ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common"]
+                [
+                    "common",
+                    "lj_common",
+                    "lj_force_plain",
+                    "lj_store",
+                    "grid_common"
+                ]
             ),
             GridKernel::VerletCheck => shader!(
                 "verlet_check",
@@ -118,7 +124,14 @@ impl GridKernel {
             ),
             GridKernel::VerletLj => shader!(
                 "lj_verlet",
-                ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common", "verlet_common"]
+                [
+                    "common",
+                    "lj_common",
+                    "lj_force_plain",
+                    "lj_store",
+                    "grid_common",
+                    "verlet_common"
+                ]
             ),
         }
     }

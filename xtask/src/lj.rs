@@ -924,7 +924,7 @@ fn group_section(s: &mut String, report: &Report, g: &Group, figs: &FigureIndex)
                 );
             }
         }
-        s.push_str(" All targets: [Performance targets](#performance-targets).\n\n");
+        s.push_str(" All targets: [Performance targets](README.md#performance-targets).\n\n");
     }
 }
 

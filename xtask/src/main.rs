@@ -4,7 +4,7 @@
 //!   the frames in `report/frames/`, and writes `report/README.md` and
 //!   `report/figures/*.{svg,png}`.
 //! - `report --check`: regenerates in memory and exits 1, listing the files under `report/`
-//!   that differ from what the data would produce, are missing, or are stale figures.
+//!   that differ from what the data would produce, are missing, or are stale figures or pages.
 //!
 //! `--data DIR` and `--out DIR` override the default directories (for experiments).
 //!
@@ -133,7 +133,7 @@ fn run() -> Result<ExitCode> {
     } else {
         let (written, removed) = report::write(&data_dir, &out)?;
         println!(
-            "report: {} file(s) written, {} stale figure(s) removed, in {}",
+            "report: {} file(s) written, {} stale file(s) removed, in {}",
             written,
             removed,
             out.display()

@@ -135,8 +135,9 @@ pub fn generate(data_dir: &Path, out_dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>
         out.push((out_dir.join(format!("figures/{stem}.svg")), fig.svg));
         out.push((out_dir.join(format!("figures/{stem}.png")), fig.png));
     }
-    let readme = text::readme(&report, &index, &frames);
-    out.push((out_dir.join("README.md"), readme.into_bytes()));
+    for page in text::pages(&report, &index, &frames) {
+        out.push((out_dir.join(&page.file), page.text.into_bytes()));
+    }
     if let Some(page) = crate::reliability::page(data_dir)? {
         out.push((out_dir.join(crate::reliability::PAGE), page.into_bytes()));
     }
@@ -144,20 +145,29 @@ pub fn generate(data_dir: &Path, out_dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>
     Ok(out)
 }
 
-/// Figure files in `out_dir/figures` that the report would not produce.
-fn stale_figures(out_dir: &Path, produced: &BTreeSet<PathBuf>) -> Result<Vec<PathBuf>> {
-    let dir = out_dir.join("figures");
-    if !dir.is_dir() {
-        return Ok(Vec::new());
-    }
+/// Files the report owns but would not produce now: figures under `out_dir/figures` and
+/// Markdown pages directly in `out_dir` (a page of a family that is gone, say).
+fn stale_files(out_dir: &Path, produced: &BTreeSet<PathBuf>) -> Result<Vec<PathBuf>> {
     let mut stale = Vec::new();
-    for entry in std::fs::read_dir(&dir).with_context(|| format!("reading {}", dir.display()))? {
-        let path = entry
-            .with_context(|| format!("reading {}", dir.display()))?
-            .path();
-        let is_figure = path.extension().is_some_and(|e| e == "svg" || e == "png");
-        if path.is_file() && is_figure && !produced.contains(&path) {
-            stale.push(path);
+    for (dir, exts) in [
+        (out_dir.join("figures"), &["svg", "png"][..]),
+        (out_dir.to_path_buf(), &["md"][..]),
+    ] {
+        if !dir.is_dir() {
+            continue;
+        }
+        for entry in
+            std::fs::read_dir(&dir).with_context(|| format!("reading {}", dir.display()))?
+        {
+            let path = entry
+                .with_context(|| format!("reading {}", dir.display()))?
+                .path();
+            let owned = path
+                .extension()
+                .is_some_and(|e| exts.iter().any(|x| e == *x));
+            if path.is_file() && owned && !produced.contains(&path) {
+                stale.push(path);
+            }
         }
     }
     stale.sort();
@@ -187,7 +197,7 @@ pub fn check(data_dir: &Path, out_dir: &Path) -> Result<Vec<String>> {
             Err(_) => problems.push(format!("missing: {}", show(path, out_dir))),
         }
     }
-    for path in stale_figures(out_dir, &produced)? {
+    for path in stale_files(out_dir, &produced)? {
         problems.push(format!(
             "not produced by the data (stale): {}",
             show(&path, out_dir)
@@ -196,8 +206,8 @@ pub fn check(data_dir: &Path, out_dir: &Path) -> Result<Vec<String>> {
     Ok(problems)
 }
 
-/// Writes the report into `out_dir`, leaving unchanged files untouched and removing figure
-/// files that the data no longer produces. Returns the number of files written and removed.
+/// Writes the report into `out_dir`, leaving unchanged files untouched and removing figures and
+/// pages that the data no longer produces. Returns the number of files written and removed.
 pub fn write(data_dir: &Path, out_dir: &Path) -> Result<(usize, usize)> {
     let files = generate(data_dir, out_dir)?;
     let produced: BTreeSet<PathBuf> = files.iter().map(|(p, _)| p.clone()).collect();
@@ -213,7 +223,7 @@ pub fn write(data_dir: &Path, out_dir: &Path) -> Result<(usize, usize)> {
         std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
         written += 1;
     }
-    let stale = stale_figures(out_dir, &produced)?;
+    let stale = stale_files(out_dir, &produced)?;
     for path in &stale {
         std::fs::remove_file(path).with_context(|| format!("removing {}", path.display()))?;
     }

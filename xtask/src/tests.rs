@@ -444,12 +444,55 @@ fn studies() -> Vec<(&'static str, Value)> {
     ]
 }
 
+/// The report's text: `README.md` followed by every detail page it links, in its order.
 fn readme_of(files: &[(PathBuf, Vec<u8>)]) -> String {
-    let (_, bytes) = files
+    let page = |name: &str| {
+        files
+            .iter()
+            .find(|(p, _)| p.ends_with(name))
+            .map(|(_, b)| String::from_utf8(b.clone()).unwrap())
+    };
+    let summary = page("README.md").expect("README.md generated");
+    let mut all = summary.clone();
+    for link in summary.split("](").skip(1) {
+        let target = &link[..link.find(')').unwrap()];
+        if target.ends_with(".md") && !target.contains('/') {
+            all.push_str(
+                &page(target).unwrap_or_else(|| panic!("README links {target}, not produced")),
+            );
+        }
+    }
+    all
+}
+
+#[test]
+fn the_summary_is_short_and_links_every_page() {
+    let tmp = TempDir::new("pages");
+    write_sample(&tmp.data());
+    let files = report::generate(&tmp.data(), &tmp.0).unwrap();
+    let summary = String::from_utf8(
+        files
+            .iter()
+            .find(|(p, _)| p.ends_with("README.md"))
+            .unwrap()
+            .1
+            .clone(),
+    )
+    .unwrap();
+    let lines = summary.lines().count();
+    assert!(lines <= 250, "README.md has {lines} lines");
+    let pages: Vec<String> = files
         .iter()
-        .find(|(p, _)| p.ends_with("README.md"))
-        .expect("README.md generated");
-    String::from_utf8(bytes.clone()).unwrap()
+        .filter(|(p, _)| p.extension().is_some_and(|e| e == "md") && !p.ends_with("README.md"))
+        .map(|(p, _)| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert!(pages.len() >= 3, "{pages:?}");
+    for p in &pages {
+        assert!(
+            summary.contains(&format!("]({p})")),
+            "README.md does not link {p}"
+        );
+    }
 }
 
 #[test]
@@ -705,7 +748,8 @@ fn write_then_check() {
 fn empty_data_dir() {
     let tmp = TempDir::new("empty");
     let files = report::generate(&tmp.data(), &tmp.0).unwrap();
-    assert_eq!(files.len(), 1);
+    let names: Vec<_> = files.iter().map(|(p, _)| p.file_name().unwrap()).collect();
+    assert_eq!(names, ["README.md", "frames.md"]);
     assert!(readme_of(&files).contains("There is no data yet"));
     report::write(&tmp.data(), &tmp.0).unwrap();
     assert!(report::check(&tmp.data(), &tmp.0).unwrap().is_empty());

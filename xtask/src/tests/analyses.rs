@@ -533,7 +533,7 @@ fn analyses_are_computed_from_the_data() {
     .unwrap();
     let problems = report::check(&tmp.data(), &tmp.0).unwrap();
     assert_eq!(problems.len(), 1, "{problems:?}");
-    assert!(problems[0].starts_with("differs:") && problems[0].ends_with("README.md"));
+    assert!(problems[0].starts_with("differs:") && problems[0].ends_with("frames.md"));
 }
 
 #[test]
