@@ -422,7 +422,7 @@ pub fn write_section(s: &mut String, report: &Report) {
         "The targets of the issues, measured in the sweeps. The throughput targets are set for \
          the H100: other devices show what they measured, without a verdict. Comparisons use \
          each kernel at its fastest settings and the noise test of the v2 question; the \
-         sections below give the details.\n\n\
+         pages listed above give the details.\n\n\
          | target | device | measured | verdict |\n| --- | --- | --- | --- |\n",
     );
     for (i, l) in lines.iter().enumerate() {
