@@ -1,4 +1,4 @@
-//! The performance targets of issues 3, 5 and 7, measured against the data: one table, with
+//! The performance targets of issues 3, 5, 7 and 14, measured against the data: one table, with
 //! the sweep's own overhead at the largest N per kernel (issue 3) below it. Throughput targets
 //! are set for the H100: other devices show their figure without a verdict, and a target with
 //! no H100 data says so.
@@ -12,7 +12,16 @@ use crate::lj;
 use crate::model::{standings, Machine, Report, Row, AUTO_FAMILY};
 use crate::stats::{cell, fmt_n, fmt_pct, fmt_ratio, fmt_sci};
 
-pub const V3_TARGET: f64 = 2.0e12;
+/// collision-v3 in a trusted (unchecked) module: about 70% of the FP32 issue ceiling of the
+/// H100 for a 9-instruction pair test (issue 14).
+pub const V3_TARGET: f64 = 3.0e12;
+/// The checked module against the unchecked one, at the same N (issue 14).
+pub const V3_CHECKED_RATIO_TARGET: f64 = 0.9;
+/// Whole velocity-Verlet steps of the in.lj-sized liquid, atom-steps/s (issue 14).
+pub const LIQUID_32K_TARGET: f64 = 3e8;
+pub const LIQUID_32K_N: u64 = 32_000;
+/// Per-atom kernels against the copy bandwidth measured in the same sweep (issue 14).
+pub const PER_ATOM_BANDWIDTH_TARGET: f64 = 0.8;
 pub const V3_TARGET_MIN_N: u64 = 1 << 18;
 pub const V3_VS_V1_MIN_N: u64 = 4096;
 pub const OVERHEAD_TARGET: f64 = 0.10;
@@ -69,9 +78,9 @@ fn at(r: &Row) -> String {
 pub fn write_section(s: &mut String, report: &Report) {
     let mut lines: Vec<Line> = Vec::new();
 
-    // Issue 3: collision-v3 at N ≥ 2^18.
+    // Issue 14: collision-v3, unchecked, at N ≥ 2^18.
     let t = format!(
-        "collision-v3 ≥ {} pair tests/s at N ≥ {} (issue 3)",
+        "collision-v3, unchecked, ≥ {} pair tests/s at N ≥ {} (issue 14)",
         fmt_sci(V3_TARGET),
         fmt_n(V3_TARGET_MIN_N)
     );
@@ -80,7 +89,7 @@ pub fn write_section(s: &mut String, report: &Report) {
         let rows: Vec<&Row> = report
             .machine_rows("collision", m)
             .into_iter()
-            .filter(|r| r.ok && r.point.kernel == "collision-v3")
+            .filter(|r| r.ok && r.point.kernel == "collision-v3" && r.variant.checks == "unchecked")
             .collect();
         if rows.is_empty() {
             continue;
@@ -110,7 +119,15 @@ pub fn write_section(s: &mut String, report: &Report) {
             verdict,
         });
     }
-    no_h100(&mut lines, report, &t, from, "collision-v3 at N ≥ 2^18");
+    no_h100(
+        &mut lines,
+        report,
+        &t,
+        from,
+        "collision-v3 unchecked at N ≥ 2^18",
+    );
+    checked_against_unchecked(&mut lines, report);
+    per_atom_bandwidth(&mut lines, report);
 
     // Issue 3: v3 faster than v1 at every N ≥ 4096.
     let t = format!("collision-v3 faster than v1 at every N ≥ {V3_VS_V1_MIN_N} (issue 3)");
@@ -355,6 +372,8 @@ pub fn write_section(s: &mut String, report: &Report) {
         // Only runs at the targets' sizes are lines here; the grid section lists every run.
         let target = if scene.starts_with("lj-liquid") && near_1m {
             grid::LJ_CELL_TARGET
+        } else if scene.starts_with("lj-liquid") && n == LIQUID_32K_N {
+            LIQUID_32K_TARGET
         } else if scene.starts_with("gas") && n >= grid::GAS_TARGET_MIN_N {
             grid::GAS_TARGET
         } else {
@@ -384,7 +403,7 @@ pub fn write_section(s: &mut String, report: &Report) {
             None => ("no wall time in the document".into(), "—".into()),
         };
         lines.push(Line {
-            target: format!("whole steps of `{file}` (issue 7)"),
+            target: format!("whole steps of `{file}` (issues 7, 14)"),
             device: label,
             measured,
             verdict,
@@ -520,4 +539,127 @@ fn overhead_table<'m>(report: &'m Report) -> Vec<(&'m Machine, Vec<Overhead>)> {
         }
     }
     out
+}
+
+/// Issue 14: the checked collision-v3 at no less than 0.9 of the unchecked one, compared at
+/// the largest N ≥ 2^18 that has both (each mode at its best workgroup).
+fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
+    let t = format!(
+        "collision-v3 checked ≥ {} × unchecked at N ≥ {} (issue 14)",
+        V3_CHECKED_RATIO_TARGET,
+        fmt_n(V3_TARGET_MIN_N)
+    );
+    let from = lines.len();
+    for m in &report.machines {
+        let rows: Vec<&Row> = report
+            .machine_rows("collision", m)
+            .into_iter()
+            .filter(|r| r.ok && r.point.kernel == "collision-v3" && r.n >= V3_TARGET_MIN_N)
+            .collect();
+        let best = |n: u64, checks: &str| {
+            best_rate(
+                rows.iter()
+                    .copied()
+                    .filter(|r| r.n == n && r.variant.checks == checks),
+            )
+        };
+        let both = rows
+            .iter()
+            .map(|r| r.n)
+            .filter(|&n| best(n, "checked").is_some() && best(n, "unchecked").is_some())
+            .max();
+        let Some(n) = both else { continue };
+        let (c, u) = (best(n, "checked").unwrap(), best(n, "unchecked").unwrap());
+        let ratio = c.per_s.unwrap_or(f64::NAN) / u.per_s.unwrap_or(f64::NAN);
+        let verdict = if !m.is_h100() {
+            "— (an H100 target)".into()
+        } else if ratio >= V3_CHECKED_RATIO_TARGET {
+            "met".into()
+        } else {
+            "**missed**".into()
+        };
+        lines.push(Line {
+            target: t.clone(),
+            device: m.label.clone(),
+            measured: format!(
+                "checked / unchecked = {} at N = {} ({} against {} pair tests/s)",
+                fmt_ratio(ratio),
+                fmt_n(n),
+                fmt_sci(c.per_s.unwrap_or(f64::NAN)),
+                fmt_sci(u.per_s.unwrap_or(f64::NAN))
+            ),
+            verdict,
+        });
+    }
+    no_h100(
+        lines,
+        report,
+        &t,
+        from,
+        "both shader modes of collision-v3 at N ≥ 2^18",
+    );
+}
+
+/// Issue 14: each per-atom kernel at its largest N, as a fraction of the copy bandwidth that
+/// calib-copy measured in the same sweep file.
+fn per_atom_bandwidth(lines: &mut Vec<Line>, report: &Report) {
+    let t = format!(
+        "per-atom kernels ≥ {} of the measured copy bandwidth (issue 14)",
+        fmt_pct(PER_ATOM_BANDWIDTH_TARGET)
+    );
+    let from = lines.len();
+    for m in &report.machines {
+        let rows = report.machine_rows("per-atom", m);
+        let mut worst: Option<(f64, &Row, f64)> = None;
+        let mut kernels: BTreeMap<&str, &Row> = BTreeMap::new();
+        for r in rows.iter().filter(|r| r.ok) {
+            let gb = r.point.work.as_ref().and_then(|w| w.gb_per_s);
+            if gb.is_none() {
+                continue;
+            }
+            let e = kernels.entry(r.point.kernel.as_str()).or_insert(r);
+            let better =
+                r.n > e.n || (r.n == e.n && gb > e.point.work.as_ref().and_then(|w| w.gb_per_s));
+            if better {
+                *e = r;
+            }
+        }
+        for r in kernels.values() {
+            let ceiling = report.devices[r.device].doc.device_ceilings.get("gb_per_s");
+            let Some(ceiling) = ceiling.filter(|c| c.value() > 0.0) else {
+                continue;
+            };
+            let gb = r
+                .point
+                .work
+                .as_ref()
+                .and_then(|w| w.gb_per_s)
+                .unwrap_or(f64::NAN);
+            let frac = gb / ceiling.value();
+            if worst.is_none_or(|(w, _, _)| frac < w) {
+                worst = Some((frac, r, gb));
+            }
+        }
+        let Some((frac, r, gb)) = worst else { continue };
+        let verdict = if !m.is_h100() {
+            "— (an H100 target)".into()
+        } else if frac >= PER_ATOM_BANDWIDTH_TARGET {
+            "met".into()
+        } else {
+            "**missed**".into()
+        };
+        lines.push(Line {
+            target: t.clone(),
+            device: m.label.clone(),
+            measured: format!(
+                "lowest of {} kernels at their largest N: {} ({} GB/s, {})",
+                kernels.len(),
+                fmt_pct(frac),
+                crate::stats::fmt_sig(gb, 3),
+                at(r)
+            ),
+            verdict,
+        });
+    }
+    no_h100(lines, report, &t, from, "per-atom kernels and calib-copy");
 }

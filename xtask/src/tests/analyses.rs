@@ -370,8 +370,11 @@ fn analyses_are_computed_from_the_data() {
     write_analyses_sample(&tmp.0);
     let files = report::generate(&tmp.data(), &tmp.0).unwrap();
     let readme = readme_of(&files);
-    // The 1e9 whole-step target is for N near 1M: a 32k liquid run is not a target line.
-    assert!(!readme.contains("| whole steps of `runs/h100-verlet-32k.json`"));
+    // The 1e9 whole-step target is for N near 1M; a 32k liquid run meets the in.lj-size one.
+    assert_has(
+        &readme,
+        &["| whole steps of `runs/h100-verlet-32k.json` (issues 7, 14) | NVIDIA H100 80GB HBM3 (Vulkan) | 8.00e6 atom-steps/s (100 steps of N = 32000, lj-verlet) | **missed** (2.7% of 3.00e8) |"],
+    );
     let names: Vec<String> = files
         .iter()
         .map(|(p, _)| {
@@ -467,9 +470,9 @@ fn analyses_are_computed_from_the_data() {
             "| lj-cell on lj-liquid at N ≈ 2^20 ≥ 1.00e9 atom-steps/s (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 1.19e9 (lj-cell wg=128 unchecked at N = 2^20) | met (118.6% of the target) |",
             "| collision-grid on gas at N ≥ 2^22 ≥ 2.00e9 atom-steps/s (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 2.96e9 (collision-grid wg=256 unchecked at N = 2^22) | met (147.9% of the target) |",
             "|  | llvmpipe (LLVM 15.0.7, 256 bits) (Vulkan) | 2.96e9 (collision-grid wg=256 unchecked at N = 2^22) | — (an H100 target) |",
-            "| whole steps of `runs/h100-run-gas-4m.json` (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | 1.68e9 atom-steps/s (200 steps of N = 2^22, collision-grid) | **missed** (83.9% of 2.00e9) |",
-            "| whole steps of `runs/h100-run-liquid-1m.json` (issue 7) | NVIDIA H100 80GB HBM3 (Vulkan) | no wall time in the document | — |",
-            "| collision-v3 ≥ 2.00e12 pair tests/s at N ≥ 2^18 (issue 3) | NVIDIA H100 80GB HBM3 (Vulkan) | 2.10e12",
+            "| whole steps of `runs/h100-run-gas-4m.json` (issues 7, 14) | NVIDIA H100 80GB HBM3 (Vulkan) | 1.68e9 atom-steps/s (200 steps of N = 2^22, collision-grid) | **missed** (83.9% of 2.00e9) |",
+            "| whole steps of `runs/h100-run-liquid-1m.json` (issues 7, 14) | NVIDIA H100 80GB HBM3 (Vulkan) | no wall time in the document | — |",
+            "| collision-v3, unchecked, ≥ 3.00e12 pair tests/s at N ≥ 2^18 (issue 14) | NVIDIA H100 80GB HBM3 (Vulkan) | 2.10e12",
             "| collision-v3 faster than v1 at every N ≥ 4096 (issue 3) | NVIDIA H100 80GB HBM3 (Vulkan) | faster beyond the noise at 3 of 3 N",
         ],
     );
@@ -548,7 +551,7 @@ fn targets_without_h100_data_say_not_measured() {
     assert_has(
         &readme,
         &[
-            "|  | H100 | not measured: no H100 data with collision-v3 at N ≥ 2^18 yet | — |",
+            "|  | H100 | not measured: no H100 data with collision-v3 unchecked at N ≥ 2^18 yet | — |",
             "| lj-v1 without cutoff ≥ 1.50e12 pair interactions/s at N ≥ 2^18 (issue 5) | H100 | not measured",
             "| collision-grid on gas at N ≥ 2^22 ≥ 2.00e9 atom-steps/s (issue 7) | H100 | not measured",
             "No frames yet",
