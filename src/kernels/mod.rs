@@ -100,6 +100,53 @@ pub struct KernelFacts {
     pub accumulates_forces: bool,
     /// Reads `speed_prev`, refreshed from `speed` before its pass.
     pub needs_speed_snapshot: bool,
+    /// The useful work of one call, in the unit its throughput is reported in.
+    pub work: Work,
+}
+
+/// The work model of a kernel: the unit of its throughput and how much of it one call does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Work {
+    /// N(N-1)/2 pair tests: each unordered pair once.
+    PairTests,
+    /// N(N-1) pair interactions: each pair once per atom of it.
+    PairInteractions,
+    /// N(N-1)/2 pair interactions: each pair once, both atoms updated.
+    SymmetricPairInteractions,
+    /// N atom-steps; the bytes one call moves per atom and per vertex of the sphere mesh,
+    /// where the access pattern fixes them.
+    AtomSteps { bytes: Option<(f64, f64)> },
+    /// Calibration: FMAs, 4 chains x 4 lanes x 256 iterations per thread.
+    Fma,
+    /// Calibration: bytes copied, 32 per thread (read and written).
+    Bytes,
+}
+
+impl Work {
+    const fn atoms() -> Work {
+        Work::AtomSteps { bytes: None }
+    }
+    const fn atoms_moving(per_atom: f64) -> Work {
+        Work::AtomSteps {
+            bytes: Some((per_atom, 0.0)),
+        }
+    }
+
+    /// (unit, work per call, bytes per call where known) for `n` atoms and `threads` threads.
+    pub fn per_call(self, n: u64, threads: u64) -> (&'static str, f64, Option<f64>) {
+        let nf = n as f64;
+        let vertices = crate::mesh::VERTICES_PER_ATOM as f64 * nf;
+        match self {
+            Work::PairTests => ("pair-tests", nf * (nf - 1.0) / 2.0, None),
+            Work::PairInteractions => ("pair-interactions", nf * (nf - 1.0), None),
+            Work::SymmetricPairInteractions => ("pair-interactions", nf * (nf - 1.0) / 2.0, None),
+            Work::AtomSteps { bytes } => {
+                ("atom-steps", nf, bytes.map(|(a, v)| a * nf + v * vertices))
+            }
+            Work::Fma => ("fma", threads as f64 * 4.0 * 4.0 * 256.0, None),
+            Work::Bytes => ("bytes", threads as f64 * 32.0, Some(threads as f64 * 32.0)),
+        }
+    }
 }
 
 use crate::gpu::shader::options;
@@ -143,41 +190,58 @@ const fn row(
         passes: Passes::One,
         accumulates_forces: false,
         needs_speed_snapshot: false,
+        work: Work::atoms(),
     }
 }
 
 /// One row per kernel, in [`KernelId`] order (a test checks the order).
 pub const KERNELS: [KernelFacts; 25] = [
     KernelFacts {
+        work: Work::atoms_moving(36.0),
         threads: Threads::SoaFloats,
         ..row(KernelId::UpdatePosition, "update-position", "per-atom",
             "pos += speed; one thread per SoA float",
             shader!("update_position", ["common"]), &[PARAMS, POS, SPEED])
     },
-    row(KernelId::UpdatePositionAtom, "update-position-atom", "per-atom",
-        "pos += speed; one thread per atom (the other thread shape, for comparison)",
-        shader!("update_position_atom", ["common"]), &[PARAMS, POS, SPEED]),
-    row(KernelId::Border, "border", "per-atom",
-        "bounce off the walls when near AND approaching; one thread per atom",
-        shader!("border", ["common"]), &[PARAMS, POS, SPEED]),
-    row(KernelId::Gravity, "gravity", "per-atom", "vy -= g; one thread per atom",
-        shader!("gravity", ["common"]), &[PARAMS, SPEED]),
     KernelFacts {
+        work: Work::atoms_moving(36.0),
+        ..row(KernelId::UpdatePositionAtom, "update-position-atom", "per-atom",
+        "pos += speed; one thread per atom (the other thread shape, for comparison)",
+        shader!("update_position_atom", ["common"]), &[PARAMS, POS, SPEED])
+    },
+    KernelFacts {
+        work: Work::atoms_moving(36.0),
+        ..row(KernelId::Border, "border", "per-atom",
+        "bounce off the walls when near AND approaching; one thread per atom",
+        shader!("border", ["common"]), &[PARAMS, POS, SPEED])
+    },
+    KernelFacts {
+        work: Work::atoms_moving(8.0),
+        ..row(KernelId::Gravity, "gravity", "per-atom", "vy -= g; one thread per atom",
+        shader!("gravity", ["common"]), &[PARAMS, SPEED])
+    },
+    KernelFacts {
+        work: Work::AtomSteps { bytes: Some((12.0, 24.0)) },
         threads: Threads::VertexFloats,
         ..row(KernelId::MoveVertices, "move-vertices", "per-atom",
             "add each atom's displacement to its sphere's vertices; one thread per float",
             shader!("move_vertices", ["common"]), &[PARAMS, SPEED, VBO])
     },
     KernelFacts {
+        work: Work::AtomSteps { bytes: Some((0.0, 12.0)) },
         threads: Threads::Vertices,
         ..row(KernelId::Eating, "eating", "per-atom",
             "the assignment's demo: even atoms' hemispheres move +-y, flipping every 9 steps",
             shader!("eating", ["common"]), &[PARAMS, VBO])
     },
-    row(KernelId::Freeze, "freeze", "response",
-        "collision response: flagged atoms stop (speed := 0)",
-        shader!("freeze", ["common"]), &[PARAMS, SPEED, FLAGS]),
     KernelFacts {
+        work: Work::atoms_moving(4.0),
+        ..row(KernelId::Freeze, "freeze", "response",
+        "collision response: flagged atoms stop (speed := 0)",
+        shader!("freeze", ["common"]), &[PARAMS, SPEED, FLAGS])
+    },
+    KernelFacts {
+        work: Work::PairTests,
         allows_unchecked: true,
         overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
         role: Role::Detection,
@@ -186,6 +250,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("collision_v1", ["common", "pair_test"]), DETECTION_BINDINGS)
     },
     KernelFacts {
+        work: Work::PairTests,
         threads: Threads::HalfRows,
         allows_unchecked: true,
         overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
@@ -195,6 +260,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("collision_v2", ["common", "pair_test"]), DETECTION_BINDINGS)
     },
     KernelFacts {
+        work: Work::PairTests,
         threads: Threads::TilePairs,
         workgroup_bytes_per_thread: 16,
         allows_unchecked: true,
@@ -234,6 +300,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
     },
     KernelFacts {
+        work: Work::PairInteractions,
         workgroup_bytes_per_thread: 16,
         allows_unchecked: true,
         overrides: LJ_OVERRIDES,
@@ -243,6 +310,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("lj_v1", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
     },
     KernelFacts {
+        work: Work::PairInteractions,
         threads: Threads::HalfRows,
         workgroup_bytes_per_thread: 16,
         allows_unchecked: true,
@@ -253,6 +321,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
     },
     KernelFacts {
+        work: Work::SymmetricPairInteractions,
         threads: Threads::TilePairs,
         workgroup_bytes_per_thread: 32,
         allows_unchecked: true,
@@ -265,6 +334,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             &[PARAMS, POS, FORCE, EPOT_ATOMIC])
     },
     KernelFacts {
+        work: Work::SymmetricPairInteractions,
         threads: Threads::TilePairs,
         workgroup_bytes_per_thread: 32,
         allows_unchecked: true,
@@ -297,29 +367,38 @@ pub const KERNELS: [KernelFacts; 25] = [
             LJ_BINDINGS)
     },
     KernelFacts {
+        work: Work::atoms_moving(36.0),
         threads: Threads::SoaFloats,
         ..row(KernelId::LjKick, "lj-kick", "integrator",
             "integrator: speed += force * kick (Verlet half kick, or the assignment's k)",
             shader!("lj_kick", ["common", "lj_force_plain"]), &[PARAMS, SPEED, FORCE])
     },
     KernelFacts {
+        work: Work::atoms_moving(36.0),
         overrides: &[("PERIODIC", options::PERIODIC)],
         ..row(KernelId::Drift, "drift", "integrator",
             "integrator: pos += speed * dt, periodic wrap when the box is periodic",
             shader!("drift", ["common"]), &[PARAMS, POS, SPEED])
     },
     KernelFacts {
+        work: Work::atoms_moving(16.0),
         workgroup_bytes_per_thread: 16,
         ..row(KernelId::EnergyReduce, "energy-reduce", "integrator",
             "per-workgroup sums of kinetic and potential energy (host adds them in f64)",
             shader!("energy_reduce", ["common"]), &[PARAMS, SPEED, EPOT, PARTIALS])
     },
-    row(KernelId::CalibFma, "calib-fma", "calibration",
+    KernelFacts {
+        work: Work::Fma,
+        ..row(KernelId::CalibFma, "calib-fma", "calibration",
         "calibration: f32 FMA issue rate (the compute ceiling, and the reference of compare)",
-        shader!("calib_fma", ["common"]), &[PARAMS, SCRATCH_A]),
-    row(KernelId::CalibCopy, "calib-copy", "calibration",
+        shader!("calib_fma", ["common"]), &[PARAMS, SCRATCH_A])
+    },
+    KernelFacts {
+        work: Work::Bytes,
+        ..row(KernelId::CalibCopy, "calib-copy", "calibration",
         "calibration: copy bandwidth (the memory ceiling)",
-        shader!("calib_copy", ["common"]), &[PARAMS, SCRATCH_A, SCRATCH_B]),
+        shader!("calib_copy", ["common"]), &[PARAMS, SCRATCH_A, SCRATCH_B])
+    },
 ];
 
 impl KernelId {

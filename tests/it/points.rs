@@ -1,6 +1,6 @@
 //! The sweep's points do not change under restructuring: the same sweeps as a document made
 //! at an earlier commit (`tests/data/sweep-points-*.json`) give the same point ids, kernels,
-//! families, statuses, work units, per-call work, `auto` choices and check verdicts. Timings
+//! families, statuses, work units, per-call work and bytes, `auto` choices and check verdicts. Timings
 //! and error values are left out, since they depend on the machine.
 
 use std::process::Command;
@@ -8,7 +8,7 @@ use std::process::Command;
 use serde_json::Value;
 
 /// The fields compared; `choice` only by the kernel it names after "->".
-const FIELDS: [&str; 13] = [
+const FIELDS: [&str; 14] = [
     "id",
     "kernel",
     "family",
@@ -22,6 +22,7 @@ const FIELDS: [&str; 13] = [
     "checked_atoms",
     "missing",
     "extra",
+    "bytes_per_call",
 ];
 
 fn reduce(p: &Value) -> serde_json::Map<String, Value> {
@@ -37,6 +38,7 @@ fn reduce(p: &Value) -> serde_json::Map<String, Value> {
         ("reason", &p["reason"]),
         ("unit", &w["unit"]),
         ("per_call", &w["per_call"]),
+        ("bytes_per_call", &w["bytes_per_call"]),
         ("metric", &c["metric"]),
         ("ok", &c["ok"]),
         ("checked_atoms", &c["checked_atoms"]),

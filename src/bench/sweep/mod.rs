@@ -205,46 +205,6 @@ pub fn new_document(ctx: &GpuContext, cfg: &SweepConfig) -> Document {
     }
 }
 
-/// Work done by one call, in the kernel's unit, and its minimum DRAM traffic where the kernel
-/// is memory bound.
-pub fn work_of(kernel: KernelId, n: u64, threads: u64) -> (String, f64, Option<f64>) {
-    let nf = n as f64;
-    let vpa = crate::mesh::VERTICES_PER_ATOM as f64;
-    match kernel {
-        KernelId::CollisionV1 | KernelId::CollisionV2 | KernelId::CollisionV3 => {
-            ("pair-tests".into(), nf * (nf - 1.0) / 2.0, None)
-        }
-        KernelId::UpdatePosition | KernelId::UpdatePositionAtom => {
-            ("atom-steps".into(), nf, Some(36.0 * nf))
-        }
-        KernelId::Border => ("atom-steps".into(), nf, Some(36.0 * nf)),
-        KernelId::Gravity => ("atom-steps".into(), nf, Some(8.0 * nf)),
-        KernelId::Freeze => ("atom-steps".into(), nf, Some(4.0 * nf)),
-        KernelId::ContactSelect | KernelId::ElasticRotation | KernelId::ElasticProjection => {
-            ("atom-steps".into(), nf, None)
-        }
-        KernelId::LjV1 | KernelId::LjV1x2 => ("pair-interactions".into(), nf * (nf - 1.0), None),
-        KernelId::LjV2Native | KernelId::LjV2Cas => {
-            ("pair-interactions".into(), nf * (nf - 1.0) / 2.0, None)
-        }
-        KernelId::LjKick => ("atom-steps".into(), nf, Some(36.0 * nf)),
-        KernelId::CollisionGrid | KernelId::LjCell | KernelId::LjVerlet => {
-            ("atom-steps".into(), nf, None)
-        }
-        KernelId::Drift => ("atom-steps".into(), nf, Some(36.0 * nf)),
-        KernelId::EnergyReduce => ("atom-steps".into(), nf, Some(16.0 * nf)),
-        KernelId::MoveVertices => ("atom-steps".into(), nf, Some((24.0 * vpa + 12.0) * nf)),
-        KernelId::Eating => ("atom-steps".into(), nf, Some(24.0 * vpa * nf / 2.0)),
-        // 8 FMA chains x 4 lanes x 2 per iteration x 256 iterations.
-        KernelId::CalibFma => ("fma".into(), threads as f64 * 4.0 * 4.0 * 256.0, None),
-        KernelId::CalibCopy => (
-            "bytes".into(),
-            threads as f64 * 32.0,
-            Some(threads as f64 * 32.0),
-        ),
-    }
-}
-
 /// Fills the document's ceilings from its calibration points.
 pub fn update_ceilings(doc: &mut Document) {
     let mut ceilings = serde_json::Map::new();

@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use super::check::{check_lj, check_point, DEFAULT_SWEEP_SIGMA};
 use super::frames::{FrameSink, TwinCache};
-use super::{response_kernels, work_of, PointSpec, SweepConfig};
+use super::{response_kernels, PointSpec, SweepConfig};
 use crate::bench::results::{Point, Status, Timing, Work};
 use crate::bench::timing::{self, TimingSettings};
 use crate::gpu::shader::PassTimestamps;
@@ -292,10 +292,10 @@ fn run_point_inner(
     if spec.kernel.family() == "calibration" {
         point.n_atoms = threads;
     }
-    let (unit, per_call, bytes) = work_of(spec.kernel, point.n_atoms, threads);
+    let (unit, per_call, bytes) = spec.kernel.facts().work.per_call(point.n_atoms, threads);
     let secs = sum.median * 1e-9;
     point.work = Some(Work {
-        unit,
+        unit: unit.to_string(),
         per_call,
         per_s: per_call / secs,
         bytes_per_call: bytes,
