@@ -53,8 +53,10 @@ pub enum Threads {
     /// ceil(N / 2), two atoms a thread: collision-v2's balanced row pairs, lj-v1-x2's
     /// register blocking.
     HalfRows,
-    /// One workgroup per pair of tiles (ti <= tj): T(T+1)/2 workgroups of WG threads.
-    TilePairs,
+    /// One workgroup per pair of tiles (ti <= tj): T(T+1)/2 workgroups of WG threads, each
+    /// thread holding `atoms_per_thread` atoms of its tile, so a tile has WG·atoms_per_thread
+    /// atoms and T = ceil(N / tile).
+    TilePairs { atoms_per_thread: u32 },
 }
 
 /// What a kernel is for, beyond its family: the roles the step plan and the drivers ask about.
@@ -102,6 +104,32 @@ pub struct KernelFacts {
     pub needs_speed_snapshot: bool,
     /// The useful work of one call, in the unit its throughput is reported in.
     pub work: Work,
+    /// What its f64 twin in `src/cpu/` computes, run by `sim::run_twin`.
+    pub twin: Twin,
+}
+
+/// The f64 twin of a kernel: which function of `src/cpu/` reproduces its effect on the state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Twin {
+    /// No row may keep this: `row` starts with it so that a forgotten twin fails the
+    /// registry test.
+    Missing,
+    /// Changes no simulated state (reductions, calibration).
+    NoStateChange,
+    UpdatePosition,
+    Border,
+    Gravity,
+    MoveVertices,
+    Eating,
+    Freeze,
+    /// The colliding pair set (all pairs, or the exhaustive grid above 4096 atoms) and the
+    /// per-atom contact lists it implies.
+    PairSet,
+    ContactSelect,
+    Elastic(crate::cpu::elastic::Method),
+    LjForces,
+    LjKick,
+    Drift,
 }
 
 /// The work model of a kernel: the unit of its throughput and how much of it one call does.
@@ -149,6 +177,7 @@ impl Work {
     }
 }
 
+use crate::cpu::elastic::Method;
 use crate::gpu::shader::options;
 use crate::gpu::shader::slot::*;
 
@@ -191,12 +220,14 @@ const fn row(
         accumulates_forces: false,
         needs_speed_snapshot: false,
         work: Work::atoms(),
+        twin: Twin::Missing,
     }
 }
 
 /// One row per kernel, in [`KernelId`] order (a test checks the order).
 pub const KERNELS: [KernelFacts; 25] = [
     KernelFacts {
+        twin: Twin::UpdatePosition,
         work: Work::atoms_moving(36.0),
         threads: Threads::SoaFloats,
         ..row(KernelId::UpdatePosition, "update-position", "per-atom",
@@ -204,23 +235,27 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("update_position", ["common"]), &[PARAMS, POS, SPEED])
     },
     KernelFacts {
+        twin: Twin::UpdatePosition,
         work: Work::atoms_moving(36.0),
         ..row(KernelId::UpdatePositionAtom, "update-position-atom", "per-atom",
         "pos += speed; one thread per atom (the other thread shape, for comparison)",
         shader!("update_position_atom", ["common"]), &[PARAMS, POS, SPEED])
     },
     KernelFacts {
+        twin: Twin::Border,
         work: Work::atoms_moving(36.0),
         ..row(KernelId::Border, "border", "per-atom",
         "bounce off the walls when near AND approaching; one thread per atom",
         shader!("border", ["common"]), &[PARAMS, POS, SPEED])
     },
     KernelFacts {
+        twin: Twin::Gravity,
         work: Work::atoms_moving(8.0),
         ..row(KernelId::Gravity, "gravity", "per-atom", "vy -= g; one thread per atom",
         shader!("gravity", ["common"]), &[PARAMS, SPEED])
     },
     KernelFacts {
+        twin: Twin::MoveVertices,
         work: Work::AtomSteps { bytes: Some((12.0, 24.0)) },
         threads: Threads::VertexFloats,
         ..row(KernelId::MoveVertices, "move-vertices", "per-atom",
@@ -228,6 +263,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("move_vertices", ["common"]), &[PARAMS, SPEED, VBO])
     },
     KernelFacts {
+        twin: Twin::Eating,
         work: Work::AtomSteps { bytes: Some((0.0, 12.0)) },
         threads: Threads::Vertices,
         ..row(KernelId::Eating, "eating", "per-atom",
@@ -235,12 +271,14 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("eating", ["common"]), &[PARAMS, VBO])
     },
     KernelFacts {
+        twin: Twin::Freeze,
         work: Work::atoms_moving(4.0),
         ..row(KernelId::Freeze, "freeze", "response",
         "collision response: flagged atoms stop (speed := 0)",
         shader!("freeze", ["common"]), &[PARAMS, SPEED, FLAGS])
     },
     KernelFacts {
+        twin: Twin::PairSet,
         work: Work::PairTests,
         allows_unchecked: true,
         overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
@@ -250,6 +288,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("collision_v1", ["common", "pair_test"]), DETECTION_BINDINGS)
     },
     KernelFacts {
+        twin: Twin::PairSet,
         work: Work::PairTests,
         threads: Threads::HalfRows,
         allows_unchecked: true,
@@ -260,8 +299,9 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("collision_v2", ["common", "pair_test"]), DETECTION_BINDINGS)
     },
     KernelFacts {
+        twin: Twin::PairSet,
         work: Work::PairTests,
-        threads: Threads::TilePairs,
+        threads: Threads::TilePairs { atoms_per_thread: 1 },
         workgroup_bytes_per_thread: 16,
         allows_unchecked: true,
         overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
@@ -271,6 +311,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("collision_v3", ["common", "pair_test", "tiles"]), DETECTION_BINDINGS)
     },
     KernelFacts {
+        twin: Twin::PairSet,
         allows_unchecked: true,
         role: Role::Detection,
         passes: Passes::Grid,
@@ -279,6 +320,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("grid_collision", ["common", "pair_test", "grid_common"]), DETECTION_BINDINGS)
     },
     KernelFacts {
+        twin: Twin::ContactSelect,
         needs_speed_snapshot: true,
         ..row(KernelId::ContactSelect, "contact-select", "response",
             "response: one matching round of the sequential contact scheme (pick the smallest approaching pair)",
@@ -286,6 +328,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
     },
     KernelFacts {
+        twin: Twin::Elastic(Method::Rotation),
         needs_speed_snapshot: true,
         ..row(KernelId::ElasticRotation, "elastic-rotation", "response",
             "response: elastic exchange by the assignment's rotation matrix, per-atom contact lists",
@@ -293,6 +336,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
     },
     KernelFacts {
+        twin: Twin::Elastic(Method::Projection),
         needs_speed_snapshot: true,
         ..row(KernelId::ElasticProjection, "elastic-projection", "response",
             "response: elastic exchange by projection on the line of centres, per-atom contact lists",
@@ -300,6 +344,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
     },
     KernelFacts {
+        twin: Twin::LjForces,
         work: Work::PairInteractions,
         workgroup_bytes_per_thread: 16,
         allows_unchecked: true,
@@ -310,6 +355,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("lj_v1", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
     },
     KernelFacts {
+        twin: Twin::LjForces,
         work: Work::PairInteractions,
         threads: Threads::HalfRows,
         workgroup_bytes_per_thread: 16,
@@ -321,8 +367,9 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
     },
     KernelFacts {
+        twin: Twin::LjForces,
         work: Work::SymmetricPairInteractions,
-        threads: Threads::TilePairs,
+        threads: Threads::TilePairs { atoms_per_thread: 1 },
         workgroup_bytes_per_thread: 32,
         allows_unchecked: true,
         overrides: LJ_OVERRIDES,
@@ -334,8 +381,9 @@ pub const KERNELS: [KernelFacts; 25] = [
             &[PARAMS, POS, FORCE, EPOT_ATOMIC])
     },
     KernelFacts {
+        twin: Twin::LjForces,
         work: Work::SymmetricPairInteractions,
-        threads: Threads::TilePairs,
+        threads: Threads::TilePairs { atoms_per_thread: 1 },
         workgroup_bytes_per_thread: 32,
         allows_unchecked: true,
         overrides: LJ_OVERRIDES,
@@ -347,6 +395,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             &[PARAMS, POS, FORCE, EPOT_ATOMIC])
     },
     KernelFacts {
+        twin: Twin::LjForces,
         allows_unchecked: true,
         overrides: CELL_LJ_OVERRIDES,
         role: Role::LjForce,
@@ -357,6 +406,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             LJ_BINDINGS)
     },
     KernelFacts {
+        twin: Twin::LjForces,
         allows_unchecked: true,
         overrides: CELL_LJ_OVERRIDES,
         role: Role::LjForce,
@@ -367,6 +417,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             LJ_BINDINGS)
     },
     KernelFacts {
+        twin: Twin::LjKick,
         work: Work::atoms_moving(36.0),
         threads: Threads::SoaFloats,
         ..row(KernelId::LjKick, "lj-kick", "integrator",
@@ -374,6 +425,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("lj_kick", ["common", "lj_force_plain"]), &[PARAMS, SPEED, FORCE])
     },
     KernelFacts {
+        twin: Twin::Drift,
         work: Work::atoms_moving(36.0),
         overrides: &[("PERIODIC", options::PERIODIC)],
         ..row(KernelId::Drift, "drift", "integrator",
@@ -381,6 +433,7 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("drift", ["common"]), &[PARAMS, POS, SPEED])
     },
     KernelFacts {
+        twin: Twin::NoStateChange,
         work: Work::atoms_moving(16.0),
         workgroup_bytes_per_thread: 16,
         ..row(KernelId::EnergyReduce, "energy-reduce", "integrator",
@@ -388,12 +441,14 @@ pub const KERNELS: [KernelFacts; 25] = [
             shader!("energy_reduce", ["common"]), &[PARAMS, SPEED, EPOT, PARTIALS])
     },
     KernelFacts {
+        twin: Twin::NoStateChange,
         work: Work::Fma,
         ..row(KernelId::CalibFma, "calib-fma", "calibration",
         "calibration: f32 FMA issue rate (the compute ceiling, and the reference of compare)",
         shader!("calib_fma", ["common"]), &[PARAMS, SCRATCH_A])
     },
     KernelFacts {
+        twin: Twin::NoStateChange,
         work: Work::Bytes,
         ..row(KernelId::CalibCopy, "calib-copy", "calibration",
         "calibration: copy bandwidth (the memory ceiling)",
@@ -490,8 +545,8 @@ impl KernelId {
             Threads::VertexFloats => 3 * vpa as u64 * n,
             Threads::Vertices => vpa as u64 * n,
             Threads::HalfRows => n.div_ceil(2),
-            Threads::TilePairs => {
-                let t = n.div_ceil(wg);
+            Threads::TilePairs { atoms_per_thread } => {
+                let t = n.div_ceil(wg * atoms_per_thread as u64);
                 return t * (t + 1) / 2;
             }
         };
@@ -508,6 +563,27 @@ mod facts_tests {
         for (i, k) in KERNELS.iter().enumerate() {
             assert_eq!(k.id as usize, i, "row {i} is {:?}", k.id);
             assert_eq!(KernelId::from_name(k.name), Some(k.id));
+        }
+    }
+
+    /// Every row states its twin and a work model that counts something; its WGSL file is
+    /// included at compile time, and tests/it/shaders.rs validates it with naga.
+    #[test]
+    fn every_row_has_a_twin_and_a_work_model() {
+        for k in &KERNELS {
+            assert_ne!(k.twin, Twin::Missing, "{} has no twin", k.name);
+            let (unit, per_call, bytes) = k.work.per_call(1000, 4096);
+            assert!(
+                !unit.is_empty() && per_call > 0.0,
+                "{}: work {per_call} {unit}",
+                k.name
+            );
+            assert!(bytes.is_none_or(|b| b > 0.0), "{}: {bytes:?} bytes", k.name);
+            assert!(
+                !k.shader.body.is_empty() && !k.bindings.is_empty(),
+                "{}",
+                k.name
+            );
         }
     }
 }

@@ -6,6 +6,7 @@ use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, GpuState, SoaState, StateDesc};
 use crate::kernels::pipelines::{PipelineKey, Pipelines};
 use crate::kernels::KernelId;
+use crate::kernels::Twin;
 use crate::scene::{Boundary, Integrator, Physics, Response, Scene, ATOM_RADIUS};
 
 mod check;
@@ -581,12 +582,9 @@ pub fn run_twin(
     let radius = as_gpu(ATOM_RADIUS);
     for _ in 0..steps {
         for &k in kernels {
-            match k {
-                KernelId::Gravity => cpu::per_atom::gravity(twin, as_gpu(scene.physics.gravity)),
-                KernelId::CollisionV1
-                | KernelId::CollisionV2
-                | KernelId::CollisionV3
-                | KernelId::CollisionGrid => {
+            match k.facts().twin {
+                Twin::Gravity => cpu::per_atom::gravity(twin, as_gpu(scene.physics.gravity)),
+                Twin::PairSet => {
                     let sets = if twin.n_atoms() > 4096 {
                         cpu::collision::colliding_pairs_grid(&twin.pos, radius)
                     } else {
@@ -608,57 +606,43 @@ pub fn run_twin(
                     }
                     twin.contacts = contacts;
                 }
-                KernelId::Freeze => {
+                Twin::Freeze => {
                     let flagged: Vec<bool> = std::mem::take(&mut twin.contacts)
                         .iter()
                         .map(|c| !c.is_empty())
                         .collect();
                     cpu::per_atom::freeze(twin, &flagged);
                 }
-                KernelId::ContactSelect => {
+                Twin::ContactSelect => {
                     choice = cpu::elastic::select(twin, &twin.contacts, opts.approach_test)
                 }
-                KernelId::ElasticRotation | KernelId::ElasticProjection => {
-                    let method = if k == KernelId::ElasticRotation {
-                        cpu::elastic::Method::Rotation
-                    } else {
-                        cpu::elastic::Method::Projection
-                    };
-                    match opts.contact_scheme {
-                        ContactScheme::Jacobi => {
-                            let contacts = std::mem::take(&mut twin.contacts);
-                            cpu::elastic::resolve(
-                                twin,
-                                &contacts,
-                                method,
-                                opts.approach_test,
-                                capacity,
-                            );
-                        }
-                        ContactScheme::Sequential => {
-                            let mut contacts = std::mem::take(&mut twin.contacts);
-                            cpu::elastic::apply_matched(twin, &mut contacts, &choice, method);
-                            twin.contacts = contacts;
-                        }
+                Twin::Elastic(method) => match opts.contact_scheme {
+                    ContactScheme::Jacobi => {
+                        let contacts = std::mem::take(&mut twin.contacts);
+                        cpu::elastic::resolve(
+                            twin,
+                            &contacts,
+                            method,
+                            opts.approach_test,
+                            capacity,
+                        );
                     }
-                }
-                KernelId::Border => {
+                    ContactScheme::Sequential => {
+                        let mut contacts = std::mem::take(&mut twin.contacts);
+                        cpu::elastic::apply_matched(twin, &mut contacts, &choice, method);
+                        twin.contacts = contacts;
+                    }
+                },
+                Twin::Border => {
                     on_edge.count +=
                         cpu::per_atom::border(twin, min_ext, max_ext, radius, scale, edge)
                 }
-                KernelId::UpdatePosition | KernelId::UpdatePositionAtom => {
-                    cpu::per_atom::update_position(twin)
-                }
-                KernelId::MoveVertices => cpu::per_atom::move_vertices(twin),
-                KernelId::Eating => {
+                Twin::UpdatePosition => cpu::per_atom::update_position(twin),
+                Twin::MoveVertices => cpu::per_atom::move_vertices(twin),
+                Twin::Eating => {
                     cpu::per_atom::eating(twin, as_gpu(EATING_AMPLITUDE), EATING_PERIOD)
                 }
-                KernelId::LjV1
-                | KernelId::LjV1x2
-                | KernelId::LjV2Native
-                | KernelId::LjV2Cas
-                | KernelId::LjCell
-                | KernelId::LjVerlet => {
+                Twin::LjForces => {
                     if let Some(cfg) = &lj {
                         let f = cpu::lj::forces_edge(&twin.pos, cfg, scale, edge);
                         twin.force = f.force;
@@ -666,11 +650,12 @@ pub fn run_twin(
                         on_edge.lj = f.on_edge;
                     }
                 }
-                KernelId::LjKick => cpu::lj::kick(twin, kick),
-                KernelId::Drift => cpu::lj::drift(twin, dt, periodic),
-                KernelId::EnergyReduce => {}
-                // Calibration kernels never appear in a step plan.
-                KernelId::CalibFma | KernelId::CalibCopy => {}
+                Twin::LjKick => cpu::lj::kick(twin, kick),
+                Twin::Drift => cpu::lj::drift(twin, dt, periodic),
+                Twin::NoStateChange => {}
+                Twin::Missing => {
+                    unreachable!("{} has no twin (the registry test forbids it)", k.name())
+                }
             }
         }
         twin.step += 1;

@@ -9,11 +9,14 @@ use atoms_bench::kernels::KernelId;
 
 use crate::{gpu, gpu_lock};
 
-const DETECTORS: [KernelId; 3] = [
-    KernelId::CollisionV1,
-    KernelId::CollisionV2,
-    KernelId::CollisionV3,
-];
+/// Every all-pairs detection kernel of the registry (the grid has its own tests).
+fn detectors() -> Vec<KernelId> {
+    atoms_bench::kernels::KERNELS
+        .iter()
+        .filter(|k| k.id.is_detection() && k.family == "collision")
+        .map(|k| k.id)
+        .collect()
+}
 
 fn detect(
     pos: &[[f64; 3]],
@@ -70,7 +73,7 @@ fn hand_made_pairs_are_found_exactly_by_every_variant() {
     // Atoms 2,3 and 4,5 pairs; also (2,3) only since 0.375+0.5 > 0.4. N = 6.
     let pos = line(&[0.25, 1.0, 0.375, 0.5, 0.125]);
     let expected = vec![(0, 1), (2, 3), (4, 5)];
-    for k in DETECTORS {
+    for k in detectors() {
         for wg in [1, 2, 4, 64] {
             let Some(pairs) = detect(&pos, k, wg, ShaderChecks::Checked) else {
                 return;
@@ -87,7 +90,7 @@ fn odd_n_middle_row_is_tested_once_by_v2() {
     let all: Vec<(u32, u32)> = (0..5u32)
         .flat_map(|i| (i + 1..5).map(move |j| (i, j)))
         .collect();
-    for k in DETECTORS {
+    for k in detectors() {
         let Some(pairs) = detect(&pos, k, 2, ShaderChecks::Checked) else {
             return;
         };
@@ -107,7 +110,7 @@ fn pairs_across_tile_edges_are_found_by_v3() {
     let twin = colliding_pairs(&pos, 0.2, usize::MAX);
     assert!(twin.ambiguous.is_empty());
     assert_eq!(twin.certain, vec![(0, 129), (63, 64), (64, 65), (127, 128)]);
-    for k in DETECTORS {
+    for k in detectors() {
         for wg in [32, 64, 128] {
             for checks in [ShaderChecks::Checked, ShaderChecks::Unchecked] {
                 let Some(pairs) = detect(&pos, k, wg, checks) else {
@@ -137,7 +140,7 @@ fn random_gases_match_the_twin_for_every_variant_and_size() {
         let soa = SoaState::from_aos(&pos, &vec![[0.0; 3]; n]);
         let pos32 = soa.pos_aos();
         let twin = colliding_pairs(&pos32, 0.2f32 as f64, usize::MAX);
-        for k in DETECTORS {
+        for k in detectors() {
             for wg in [64, 256] {
                 let Some(pairs) = detect(&pos32, k, wg, ShaderChecks::Unchecked) else {
                     return;
