@@ -22,6 +22,7 @@ pub enum KernelId {
     CollisionV1,
     CollisionV2,
     CollisionV3,
+    CollisionV3x2,
     CollisionGrid,
     ContactSelect,
     ElasticRotation,
@@ -225,7 +226,7 @@ const fn row(
 }
 
 /// One row per kernel, in [`KernelId`] order (a test checks the order).
-pub const KERNELS: [KernelFacts; 25] = [
+pub const KERNELS: &[KernelFacts] = &[
     KernelFacts {
         twin: Twin::UpdatePosition,
         work: Work::atoms_moving(36.0),
@@ -309,6 +310,18 @@ pub const KERNELS: [KernelFacts; 25] = [
         ..row(KernelId::CollisionV3, "collision-v3", "collision",
             "detection, workgroup tiles in shared memory, one workgroup per tile pair",
             shader!("collision_v3", ["common", "pair_test", "tiles"]), DETECTION_BINDINGS)
+    },
+    KernelFacts {
+        twin: Twin::PairSet,
+        work: Work::PairTests,
+        threads: Threads::TilePairs { atoms_per_thread: 2 },
+        workgroup_bytes_per_thread: 32,
+        allows_unchecked: true,
+        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
+        role: Role::Detection,
+        ..row(KernelId::CollisionV3x2, "collision-v3-x2", "collision",
+            "detection, collision-v3's tile pairs with two atoms per thread (tiles of 2 WG atoms)",
+            shader!("collision_v3_x2", ["common", "pair_test", "tiles"]), DETECTION_BINDINGS)
     },
     KernelFacts {
         twin: Twin::PairSet,
@@ -457,10 +470,10 @@ pub const KERNELS: [KernelFacts; 25] = [
 ];
 
 impl KernelId {
-    pub const ALL: [KernelId; 25] = {
-        let mut all = [KernelId::UpdatePosition; 25];
+    pub const ALL: [KernelId; KERNELS.len()] = {
+        let mut all = [KernelId::UpdatePosition; KERNELS.len()];
         let mut i = 0;
-        while i < 25 {
+        while i < KERNELS.len() {
             all[i] = KERNELS[i].id;
             i += 1;
         }
@@ -570,7 +583,7 @@ mod facts_tests {
     /// included at compile time, and tests/it/shaders.rs validates it with naga.
     #[test]
     fn every_row_has_a_twin_and_a_work_model() {
-        for k in &KERNELS {
+        for k in KERNELS {
             assert_ne!(k.twin, Twin::Missing, "{} has no twin", k.name);
             let (unit, per_call, bytes) = k.work.per_call(1000, 4096);
             assert!(

@@ -1,0 +1,76 @@
+// collision-v3-x2: collision-v3 with two atoms per thread. Tiles hold 2·WG atoms; each
+// workgroup owns one tile pair (ti, tj), ti <= tj, and stages tile tj in workgroup memory as
+// two halves. Thread l holds atoms ti·2WG + l and ti·2WG + WG + l in registers and tests both
+// against every staged atom, so each read from workgroup memory serves two pair tests (v3:
+// one). The tile count is computed here from WG (params.n_tiles counts tiles of WG atoms).
+// Slots past N hold the sentinels of v3 (-1e30 in registers, +1e30 staged), whose squared
+// distance overflows to +inf and never collides.
+
+var<workgroup> tile_lo: array<vec4<f32>, WG>;
+var<workgroup> tile_hi: array<vec4<f32>, WG>;
+
+fn load_or(i: u32, n: u32, sentinel: f32) -> vec3<f32> {
+    if (i < n) {
+        return load_pos(i);
+    }
+    return vec3<f32>(sentinel);
+}
+
+@compute @workgroup_size(WG)
+fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
+        @builtin(local_invocation_index) local: u32) {
+    keep_contacts_binding();
+    let w = linear_group(wg_id, n_wg);
+    let n = params.n_atoms;
+    let span = 2u * WG;
+    let n_tiles = (n + span - 1u) / span;
+    // Whole workgroups past the triangle leave together, before any barrier.
+    if (w >= n_tiles * (n_tiles + 1u) / 2u) {
+        return;
+    }
+    let ab = triangle_coords(w);
+    let tj = ab.x;
+    let ti = ab.y;
+    let i0 = ti * span + local;
+    let i1 = i0 + WG;
+    let a0 = load_or(i0, n, -1.0e30);
+    let a1 = load_or(i1, n, -1.0e30);
+    let j0 = tj * span;
+    tile_lo[local] = vec4<f32>(load_or(j0 + local, n, 1.0e30), 0.0);
+    tile_hi[local] = vec4<f32>(load_or(j0 + WG + local, n, 1.0e30), 0.0);
+    workgroupBarrier();
+    let threshold2 = collision_threshold2();
+    if (ti == tj) {
+        // Diagonal tile: only j > i. Atom i0 is slot l of the tile, i1 slot WG + l.
+        for (var k = local + 1u; k < WG; k++) {
+            if (is_colliding(a0, tile_lo[k].xyz, threshold2)) {
+                record_hit(i0, j0 + k);
+            }
+            if (is_colliding(a1, tile_hi[k].xyz, threshold2)) {
+                record_hit(i1, j0 + WG + k);
+            }
+        }
+        for (var k = 0u; k < WG; k++) {
+            if (is_colliding(a0, tile_hi[k].xyz, threshold2)) {
+                record_hit(i0, j0 + WG + k);
+            }
+        }
+    } else {
+        for (var k = 0u; k < WG; k++) {
+            let b = tile_lo[k].xyz;
+            let c = tile_hi[k].xyz;
+            if (is_colliding(a0, b, threshold2)) {
+                record_hit(i0, j0 + k);
+            }
+            if (is_colliding(a1, b, threshold2)) {
+                record_hit(i1, j0 + k);
+            }
+            if (is_colliding(a0, c, threshold2)) {
+                record_hit(i0, j0 + WG + k);
+            }
+            if (is_colliding(a1, c, threshold2)) {
+                record_hit(i1, j0 + WG + k);
+            }
+        }
+    }
+}
