@@ -16,7 +16,7 @@ else
 fi
 FAST=(--budget-s 0.25 --max-call-s 1.5)
 
-step 200 "$BIN" sweep --kernels collision-v1,v2,v3 --atoms "$DET" --workgroup 64,256 \
+step 200 "$BIN" sweep --kernels collision-v1,v2,v3,v3-x2 --atoms "$DET" --workgroup 64,256 \
   --shader-checks checked,unchecked "${FAST[@]}" --out "$OUT/$DEV-collision-2.json"
 step 150 "$BIN" sweep --kernels collision-v3,collision-grid --response none,freeze,elastic-rotation,elastic-projection \
   --atoms "$RESP" --workgroup 256 --shader-checks unchecked "${FAST[@]}" --out "$OUT/$DEV-response.json"
