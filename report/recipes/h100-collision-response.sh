@@ -16,8 +16,11 @@ else
 fi
 FAST=(--budget-s 0.25 --max-call-s 1.5)
 
-step 200 "$BIN" sweep --kernels collision-v1,v2,v3,v3-x2 --atoms "$DET" --workgroup 64,256 \
-  --shader-checks checked,unchecked "${FAST[@]}" --out "$OUT/$DEV-collision-2.json"
+# The tiled kernels first (the targets), then v1 and v2, each under its own limit.
+step 120 "$BIN" sweep --kernels collision-v3,v3-x2 --atoms "$DET" --workgroup 64,256 \
+  --shader-checks checked,unchecked "${FAST[@]}" --out "$OUT/$DEV-collision-tiles.json"
+step 90 "$BIN" sweep --kernels collision-v1,v2 --atoms "$DET" --workgroup 64,256 \
+  --shader-checks checked,unchecked "${FAST[@]}" --out "$OUT/$DEV-collision-rows.json"
 step 150 "$BIN" sweep --kernels collision-v3,collision-grid --response none,freeze,elastic-rotation,elastic-projection \
   --atoms "$RESP" --workgroup 256 --shader-checks unchecked "${FAST[@]}" --out "$OUT/$DEV-response.json"
 step 150 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick \
