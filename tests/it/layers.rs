@@ -26,6 +26,7 @@ const REPORT: &[&str] = &[
     "lj",
     "study",
     "reliability",
+    "precision",
     "targets",
     "text",
     "report",

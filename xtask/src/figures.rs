@@ -35,6 +35,8 @@ pub struct FigureIndex {
     pub studies: BTreeMap<String, Vec<(String, String)>>,
     /// (machine index, scene key) → LJ speed-against-accuracy figure.
     pub lj_accuracy: BTreeMap<(usize, String), String>,
+    /// Work–precision diagram key → figure.
+    pub precision: BTreeMap<String, String>,
     /// Machine index → grid atom-steps/s figure.
     pub grid_steps: BTreeMap<usize, String>,
     /// (machine index, scene key, grid kernel) → phases figure.

@@ -30,6 +30,7 @@ mod frames;
 mod grid;
 mod lj;
 mod model;
+mod precision;
 mod reliability;
 mod report;
 mod stats;

@@ -82,6 +82,11 @@ fn plan(report: &Report) -> (FigureIndex, Vec<(String, Plot)>) {
         index.lj_accuracy.insert(key, stem.clone());
         plots.push((stem, p));
     }
+    for d in crate::precision::diagrams(report) {
+        let stem = unique(&mut used, &d.key);
+        index.precision.insert(d.key.clone(), stem.clone());
+        plots.push((stem, crate::precision::plot(&d)));
+    }
     let gp = crate::grid::plots(report);
     for (key, root, p) in gp.steps {
         let stem = unique(&mut used, &root);

@@ -565,9 +565,10 @@ fn synthetic_report() {
             Some("svg") => {
                 let t = std::str::from_utf8(bytes).unwrap();
                 assert!(t.starts_with("<svg"), "{}", p.display());
-                let is_study = p
-                    .file_name()
-                    .is_some_and(|n| n.to_string_lossy().starts_with("study-"));
+                let is_study = p.file_name().is_some_and(|n| {
+                    let n = n.to_string_lossy();
+                    n.starts_with("study-") || n.starts_with("precision-")
+                });
                 assert!(is_study || t.contains("atoms N"), "{}", p.display());
             }
             Some("png") => assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n"),

@@ -113,6 +113,9 @@ pub fn pages(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Frame
     }
     if !report.devices.is_empty() {
         crate::targets::write_section(&mut s, report);
+    }
+    crate::precision::write_section(&mut s, report, figs);
+    if !report.devices.is_empty() {
         conventions(&mut s);
     }
     data_sets(&mut s, report);
