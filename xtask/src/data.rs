@@ -302,6 +302,8 @@ fn lenient_points<'de, D: Deserializer<'de>>(de: D) -> Result<Vec<(f64, f64)>, D
 #[serde(default)]
 pub struct RunDoc {
     #[serde(deserialize_with = "null_default")]
+    pub tool: Tool,
+    #[serde(deserialize_with = "null_default")]
     pub command_line: Vec<String>,
     #[serde(deserialize_with = "null_default")]
     pub scene: RunScene,

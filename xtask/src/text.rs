@@ -278,6 +278,74 @@ fn data_sets(s: &mut String, report: &Report) {
     if report.devices.is_empty() {
         s.push_str("No sweep data to draw yet.\n\n");
     }
+    code_versions(s, report.files);
+}
+
+/// The commit (12 hex digits, "(dirty)" for a modified tree) that each sweep, study and run
+/// document was measured at.
+fn versions(files: &[DataFile]) -> Vec<(&str, String)> {
+    files
+        .iter()
+        .filter_map(|f| {
+            let (file, tool) = match f {
+                DataFile::Sweep { file, doc } => (file, &doc.tool),
+                DataFile::Study { file, doc } => (file, &doc.tool),
+                DataFile::Run { file, doc } => (file, &doc.tool),
+                DataFile::Other { .. } => return None,
+            };
+            let commit = match &tool.git_commit {
+                Some(c) => c.chars().take(12).collect::<String>(),
+                None => "unknown".into(),
+            };
+            let dirty = if tool.git_dirty == Some(true) {
+                " (dirty)"
+            } else {
+                ""
+            };
+            Some((file.as_str(), format!("{commit}{dirty}")))
+        })
+        .collect()
+}
+
+/// Flags documents measured at another code version than most of the data, or from a
+/// modified tree: their numbers may not be comparable with the rest.
+fn code_versions(s: &mut String, files: &[DataFile]) {
+    let v = versions(files);
+    let mut count: std::collections::BTreeMap<&str, usize> = Default::default();
+    for (_, c) in &v {
+        *count.entry(c.as_str()).or_default() += 1;
+    }
+    let Some((main, n)) = count
+        .iter()
+        .filter(|(c, _)| !c.ends_with("(dirty)") && **c != "unknown")
+        .max_by_key(|(c, n)| (**n, std::cmp::Reverse(**c)))
+        .map(|(c, n)| (c.to_string(), *n))
+    else {
+        if !v.is_empty() {
+            s.push_str("**Code versions:** no document records a clean commit.\n\n");
+        }
+        return;
+    };
+    let others: Vec<String> = v
+        .iter()
+        .filter(|(_, c)| *c != main)
+        .map(|(f, c)| format!("`{f}` ({c})"))
+        .collect();
+    if others.is_empty() {
+        let _ = writeln!(
+            s,
+            "**Code versions:** all {} documents come from commit `{main}`.\n",
+            v.len()
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "**Mixed code versions:** {n} of {} documents come from commit `{main}`; these come \
+             from another commit or a modified tree, so compare their numbers with care: {}.\n",
+            v.len(),
+            others.join(", ")
+        );
+    }
 }
 
 fn conventions(s: &mut String) {
