@@ -481,6 +481,10 @@ fn the_summary_is_short_and_links_every_page() {
     .unwrap();
     let lines = summary.lines().count();
     assert!(lines <= 250, "README.md has {lines} lines");
+    assert!(
+        summary.contains("**Mixed code versions:** 6 of 7 documents come from commit `0123456789ab`; these come from another commit or a modified tree, so compare their numbers with care: `study-rotation.json` (unknown)."),
+        "{summary}"
+    );
     let pages: Vec<String> = files
         .iter()
         .filter(|(p, _)| p.extension().is_some_and(|e| e == "md") && !p.ends_with("README.md"))
