@@ -363,11 +363,29 @@ pub fn devices_plot(fam: &Family, devices: &[Device], unit: &str) -> Option<Plot
     let mut series = Vec::new();
     let mut hlines = Vec::new();
     let mut missing_ceiling = false;
+    // One series per adapter, however many files measured it: the file whose best variant
+    // reaches the highest throughput.
+    let peak = |df: &DeviceFamily, v: &Variant| {
+        df.ok_rows()
+            .filter(|r| &r.variant == v && r.unit.as_deref() == Some(unit))
+            .filter_map(|r| r.per_s)
+            .fold(0.0f64, f64::max)
+    };
+    let mut per_adapter: Vec<(&str, &DeviceFamily, &Variant, f64)> = Vec::new();
     for df in &fam.per_device {
-        let dev = &devices[df.device];
         let Some(best) = best_variant(df, unit) else {
             continue;
         };
+        let p = peak(df, best);
+        let label = devices[df.device].label.as_str();
+        match per_adapter.iter_mut().find(|(l, ..)| *l == label) {
+            Some(e) if e.3 >= p => {}
+            Some(e) => *e = (label, df, best, p),
+            None => per_adapter.push((label, df, best, p)),
+        }
+    }
+    for (_, df, best, _) in per_adapter {
+        let dev = &devices[df.device];
         let color = device_color(df.device);
         let rows = one_per_n(df.ok_rows().filter(|r| {
             &r.variant == best && r.per_s.is_some() && r.unit.as_deref() == Some(unit)
@@ -412,6 +430,7 @@ pub fn devices_plot(fam: &Family, devices: &[Device], unit: &str) -> Option<Plot
     let mut notes = vec![
         "each device: the variant with the".into(),
         "highest throughput at any N".into(),
+        "(of all its files)".into(),
     ];
     if missing_ceiling {
         notes.push("dashed: ceilings given in the data".into());
