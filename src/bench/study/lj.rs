@@ -234,6 +234,16 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
             false,
             true,
         );
+        // Detection samples positions once per step, so a pair can close by up to its
+        // relative displacement of one step, at most twice the largest speed, before the
+        // response acts: 2r - 2 max|v| bounds the closest approach from below.
+        let mut bound = series(
+            &format!("bound 2r - 2 max|v|, {label}"),
+            "step",
+            "smallest centre distance",
+            false,
+            true,
+        );
         let every = (steps / 40).max(1);
         let mut step = 0;
         let mut blew = None;
@@ -245,6 +255,18 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
                 break;
             }
             push(&mut dist, step as f64, d);
+            let v_max = soa
+                .speed_aos()
+                .iter()
+                .map(|v| crate::vec3::norm(*v))
+                .fold(0.0, f64::max);
+            if response != Response::None {
+                push(
+                    &mut bound,
+                    step as f64,
+                    2.0 * scene::ATOM_RADIUS - 2.0 * v_max,
+                );
+            }
             sim.run(every)?;
             step += every;
         }
@@ -258,6 +280,9 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
             ),
         });
         out.push(dist);
+        if !bound.points.is_empty() {
+            out.push(bound);
+        }
     }
     Ok(document(
         ctx,
