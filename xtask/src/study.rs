@@ -694,7 +694,11 @@ fn attraction_conclusions(doc: &StudyDoc) -> Vec<String> {
     if pairs.is_empty() {
         return Vec::new();
     }
-    let Some(contact) = doc.parameters.get("contact_distance").and_then(|v| v.as_f64()) else {
+    let Some(contact) = doc
+        .parameters
+        .get("contact_distance")
+        .and_then(|v| v.as_f64())
+    else {
         return Vec::new();
     };
     let below: Vec<&(f64, f64, f64)> = pairs.iter().filter(|p| p.1 < contact).collect();
