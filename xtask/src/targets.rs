@@ -77,8 +77,73 @@ fn at(r: &Row) -> String {
 
 pub fn write_section(s: &mut String, report: &Report) {
     let mut lines: Vec<Line> = Vec::new();
+    v3_unchecked(&mut lines, report);
+    v3_faster_than_v1(&mut lines, report);
+    let overheads = overhead_table(report);
+    overhead(&mut lines, &overheads);
+    lj_v1(&mut lines, report);
+    lj_v2(&mut lines, report);
+    grid_rates(&mut lines, report);
+    whole_steps(&mut lines, report);
+    crossover(&mut lines, report);
+    if lines.is_empty() && overheads.is_empty() {
+        return;
+    }
+    s.push_str("## Performance targets\n\n");
+    s.push_str(
+        "The targets of the issues, measured in the sweeps. The throughput targets are set for \
+         the H100: other devices show what they measured, without a verdict. Comparisons use \
+         each kernel at its fastest settings and the noise test of the v2 question; the \
+         pages listed above give the details.\n\n\
+         | target | device | measured | verdict |\n| --- | --- | --- | --- |\n",
+    );
+    for (i, l) in lines.iter().enumerate() {
+        // A target's name once, on the first of its rows.
+        let repeat = i > 0 && lines[i - 1].target == l.target;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            if repeat {
+                String::new()
+            } else {
+                cell(&l.target)
+            },
+            cell(&l.device),
+            cell(&l.measured),
+            cell(&l.verdict)
+        );
+    }
+    s.push('\n');
+    if !overheads.is_empty() {
+        s.push_str(
+            "<details><summary>Sweep overhead at the largest N of each kernel</summary>\n\n\
+             `timing.overhead_frac`: the wall time of a point's sampling loop over the GPU time \
+             it measured, minus one (the harness's own cost between calls).\n\n\
+             | device | kernel | largest N | overhead | below 10%? |\n| --- | --- | --- | --- | --- |\n",
+        );
+        for (m, rows) in &overheads {
+            for (k, n, o) in rows {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} |",
+                    cell(&m.label),
+                    cell(k),
+                    fmt_n(*n),
+                    fmt_pct(*o),
+                    if *o < OVERHEAD_TARGET {
+                        "yes"
+                    } else {
+                        "**no**"
+                    }
+                );
+            }
+        }
+        s.push_str("\n</details>\n\n");
+    }
+}
 
-    // Issue 14: collision-v3, unchecked, at N ≥ 2^18.
+/// collision-v3 unchecked at N ≥ 2^18, and the targets that compare with it.
+fn v3_unchecked(lines: &mut Vec<Line>, report: &Report) {
     let t = format!(
         "collision-v3, unchecked, ≥ {} pair tests/s at N ≥ {} (issue 14)",
         fmt_sci(V3_TARGET),
@@ -120,16 +185,18 @@ pub fn write_section(s: &mut String, report: &Report) {
         });
     }
     no_h100(
-        &mut lines,
+        lines,
         report,
         &t,
         from,
         "collision-v3 unchecked at N ≥ 2^18",
     );
-    checked_against_unchecked(&mut lines, report);
-    per_atom_bandwidth(&mut lines, report);
+    checked_against_unchecked(lines, report);
+    per_atom_bandwidth(lines, report);
+}
 
-    // Issue 3: v3 faster than v1 at every N ≥ 4096.
+/// Issue 3: collision-v3 faster than v1 at every N ≥ 4096.
+fn v3_faster_than_v1(lines: &mut Vec<Line>, report: &Report) {
     let t = format!("collision-v3 faster than v1 at every N ≥ {V3_VS_V1_MIN_N} (issue 3)");
     let from = lines.len();
     for m in &report.machines {
@@ -186,21 +253,16 @@ pub fn write_section(s: &mut String, report: &Report) {
             },
         });
     }
-    no_h100(
-        &mut lines,
-        report,
-        &t,
-        from,
-        "collision-v1 and v3 at N ≥ 4096",
-    );
+    no_h100(lines, report, &t, from, "collision-v1 and v3 at N ≥ 4096");
+}
 
-    // Issue 3: sweep overhead at large N.
-    let overheads = overhead_table(report);
+/// Issue 3: the sweep overhead at large N (the table is drawn below the targets).
+fn overhead(lines: &mut Vec<Line>, overheads: &[(&Machine, Vec<Overhead>)]) {
     let t = format!(
         "sweep overhead < {} of the kernel time at large N (issue 3)",
         fmt_pct(OVERHEAD_TARGET)
     );
-    for (m, rows) in &overheads {
+    for (m, rows) in overheads {
         let worst = rows.iter().max_by(|a, b| a.2.total_cmp(&b.2));
         let over = rows.iter().filter(|x| x.2 >= OVERHEAD_TARGET).count();
         if let Some((k, n, o)) = worst {
@@ -221,8 +283,10 @@ pub fn write_section(s: &mut String, report: &Report) {
             });
         }
     }
+}
 
-    // Issue 5: lj-v1 without a cutoff at N ≥ 2^18.
+/// Issue 5: lj-v1 without a cutoff at N ≥ 2^18.
+fn lj_v1(lines: &mut Vec<Line>, report: &Report) {
     let t = format!(
         "lj-v1 without cutoff ≥ {} pair interactions/s at N ≥ {} (issue 5)",
         fmt_sci(lj::V1_TARGET_PER_S),
@@ -275,9 +339,11 @@ pub fn write_section(s: &mut String, report: &Report) {
             verdict,
         });
     }
-    no_h100(&mut lines, report, &t, from, "lj-v1 at N ≥ 2^18");
+    no_h100(lines, report, &t, from, "lj-v1 at N ≥ 2^18");
+}
 
-    // Issue 5: lj-v2 faster than lj-v1 at large N, or explained.
+/// Issue 5: lj-v2 faster than lj-v1 at large N, or explained.
+fn lj_v2(lines: &mut Vec<Line>, report: &Report) {
     let t = "lj-v2 faster than lj-v1 at large N, or explained (issue 5)".to_string();
     for g in lj::groups(report)
         .into_iter()
@@ -305,8 +371,10 @@ pub fn write_section(s: &mut String, report: &Report) {
             });
         }
     }
+}
 
-    // Issue 7: lj-cell on the liquid at N ≈ 1M, collision-grid on the gas at N ≥ 4M.
+/// Issue 7: lj-cell on the liquid at N ≈ 1M, collision-grid on the gas at N ≥ 4M.
+fn grid_rates(lines: &mut Vec<Line>, report: &Report) {
     for (kernel, scene, target, what, f) in [
         (
             "lj-cell",
@@ -355,15 +423,17 @@ pub fn write_section(s: &mut String, report: &Report) {
             });
         }
         no_h100(
-            &mut lines,
+            lines,
             report,
             &what,
             from,
             &format!("{kernel} on {scene} in range"),
         );
     }
+}
 
-    // Issue 7: whole steps from run documents.
+/// Issues 7 and 14: whole steps from run documents.
+fn whole_steps(lines: &mut Vec<Line>, report: &Report) {
     for (file, doc) in grid::runs(report.files) {
         let label = grid::run_label(doc);
         let n = doc.scene.n_atoms.unwrap_or(0);
@@ -409,8 +479,10 @@ pub fn write_section(s: &mut String, report: &Report) {
             verdict,
         });
     }
+}
 
-    // Issue 7: a crossover N.
+/// Issue 7: a crossover N.
+fn crossover(lines: &mut Vec<Line>, report: &Report) {
     let mut groups = grid::scene_groups(report);
     groups.retain(|g| !g.grid_kernels.is_empty());
     groups.sort_by(|a, b| a.scene.cmp(&b.scene).then(a.machine.cmp(&b.machine)));
@@ -431,61 +503,6 @@ pub fn write_section(s: &mut String, report: &Report) {
                 grid::Crossover::NoCommonN => "—".into(),
             },
         });
-    }
-
-    if lines.is_empty() && overheads.is_empty() {
-        return;
-    }
-    s.push_str("## Performance targets\n\n");
-    s.push_str(
-        "The targets of the issues, measured in the sweeps. The throughput targets are set for \
-         the H100: other devices show what they measured, without a verdict. Comparisons use \
-         each kernel at its fastest settings and the noise test of the v2 question; the \
-         pages listed above give the details.\n\n\
-         | target | device | measured | verdict |\n| --- | --- | --- | --- |\n",
-    );
-    for (i, l) in lines.iter().enumerate() {
-        // A target's name once, on the first of its rows.
-        let repeat = i > 0 && lines[i - 1].target == l.target;
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} |",
-            if repeat {
-                String::new()
-            } else {
-                cell(&l.target)
-            },
-            cell(&l.device),
-            cell(&l.measured),
-            cell(&l.verdict)
-        );
-    }
-    s.push('\n');
-    if !overheads.is_empty() {
-        s.push_str(
-            "<details><summary>Sweep overhead at the largest N of each kernel</summary>\n\n\
-             `timing.overhead_frac`: the wall time of a point's sampling loop over the GPU time \
-             it measured, minus one (the harness's own cost between calls).\n\n\
-             | device | kernel | largest N | overhead | below 10%? |\n| --- | --- | --- | --- | --- |\n",
-        );
-        for (m, rows) in &overheads {
-            for (k, n, o) in rows {
-                let _ = writeln!(
-                    s,
-                    "| {} | {} | {} | {} | {} |",
-                    cell(&m.label),
-                    cell(k),
-                    fmt_n(*n),
-                    fmt_pct(*o),
-                    if *o < OVERHEAD_TARGET {
-                        "yes"
-                    } else {
-                        "**no**"
-                    }
-                );
-            }
-        }
-        s.push_str("\n</details>\n\n");
     }
 }
 
