@@ -189,6 +189,29 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
         NOISE_FLOOR * 100.0
     );
 
+    let devs = device_comparisons(s, report, fam, &k1, &k2, &k3);
+    let measured: Vec<&DeviceCmp> = devs.iter().filter(|d| !d.v12.is_empty()).collect();
+    if measured.is_empty() {
+        s.push_str(
+            "No device has ok v1 and v2 points at the same N yet, so the question stays open.\n\n",
+        );
+        return;
+    }
+
+    answer(s, &measured);
+    why(s, &measured);
+    v3_against_v1(s, &devs, &k3);
+}
+
+/// The per-device tables: each N with the best v1, v2 (and v3) times and their ratios.
+fn device_comparisons<'r, 'a>(
+    s: &mut String,
+    report: &Report,
+    fam: &'r Family<'a>,
+    k1: &String,
+    k2: &String,
+    k3: &Option<String>,
+) -> Vec<DeviceCmp<'r, 'a>> {
     let mut devs: Vec<DeviceCmp> = Vec::new();
     for df in &fam.per_device {
         let dev = &report.devices[df.device];
@@ -216,8 +239,8 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
             s.push_str("\n| --- | --- | --- | --- | --- |\n");
         }
         for x in &st {
-            let r1 = x.get(&k1);
-            let r2 = x.get(&k2);
+            let r1 = x.get(k1);
+            let r2 = x.get(k2);
             let r3 = k3.as_ref().and_then(|k| x.get(k));
             if r1.is_none() || (r2.is_none() && r3.is_none()) {
                 continue;
@@ -260,15 +283,11 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
         devs.push(d);
     }
 
-    let measured: Vec<&DeviceCmp> = devs.iter().filter(|d| !d.v12.is_empty()).collect();
-    if measured.is_empty() {
-        s.push_str(
-            "No device has ok v1 and v2 points at the same N yet, so the question stays open.\n\n",
-        );
-        return;
-    }
+    devs
+}
 
-    // The answer.
+/// The answer to the v2 question over every device with both kernels.
+fn answer(s: &mut String, measured: &[&DeviceCmp]) {
     let faster: usize = measured
         .iter()
         .map(|d| d.ns_where(&d.v12, Verdict::Faster).len())
@@ -295,7 +314,7 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
         measured.len(),
         if measured.len() == 1 { "" } else { "s" }
     );
-    for d in &measured {
+    for d in measured {
         let mut line = format!("- {}: v1 / v2 {}", d.label, range_text(&d.v12));
         let all = &d.ns;
         for (v, what) in [
@@ -312,8 +331,10 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
         s.push_str(&line);
     }
     s.push('\n');
+}
 
-    // Why.
+/// Why v2 is or is not faster: where it is slower, and where it wins.
+fn why(s: &mut String, measured: &[&DeviceCmp]) {
     s.push_str("**Why.** ");
     s.push_str(
         "In v1, thread i tests the pairs (i, j) for j > i, so its row holds N − 1 − i tests: \
@@ -363,7 +384,7 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
     // Where v2 is slower: at small N (too few threads), or per test (at large N).
     let mut small_examples = Vec::new();
     let mut large_examples = Vec::new();
-    for d in &measured {
+    for d in measured {
         let mid =
             d.ns.first()
                 .zip(d.ns.last())
@@ -483,8 +504,10 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
             n_list(&ns, &d.ns),
         );
     }
+}
 
-    // v3.
+/// v3 against v1.
+fn v3_against_v1(s: &mut String, devs: &[DeviceCmp], k3: &Option<String>) {
     let with3: Vec<&DeviceCmp> = devs.iter().filter(|d| !d.v13.is_empty()).collect();
     if let Some(k3) = &k3 {
         if with3.is_empty() {
