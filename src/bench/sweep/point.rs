@@ -100,109 +100,22 @@ fn run_point_inner(
     point: &mut Point,
 ) -> Result<(), PointError> {
     let mut frame_scene = None;
-    let resolved;
-    let spec = if spec.auto {
-        let sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
-        let (detection, force, why) = crate::sim::choose_auto(&sc, &ctx.record.device_type);
-        let kernel = if sc.physics.lj.is_some_and(|l| l.cutoff.is_some()) {
-            force
-        } else {
-            detection
-        };
-        point.kernel = kernel.name().into();
-        point.family = kernel.family().into();
-        point.choice = Some(why);
-        resolved = PointSpec {
-            kernel,
-            auto: false,
-            ..spec.clone()
-        };
-        &resolved
-    } else {
-        spec
-    };
+    let resolved = resolve_auto(ctx, cfg, spec, point)?;
+    let spec = resolved.as_ref().unwrap_or(spec);
     let mut key = PipelineKey::new(spec.kernel, spec.workgroup, spec.checks);
     let mut state = if spec.kernel.family() == "calibration" {
         calibration_state(ctx, pipelines, key)?
     } else {
-        let mut sc =
-            scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
-        point.n_atoms = sc.n_atoms() as u64;
-        if spec.kernel.is_lj_force() && sc.physics.lj.is_none() {
-            // A scene without LJ physics (the gas) gets the assignment's suggestion: sigma a
-            // little more than two radii, no cutoff (the all-pairs benchmark case).
-            let mut p = sc.physics;
-            p.lj = Some(scene::LjParams {
-                sigma: DEFAULT_SWEEP_SIGMA,
-                epsilon: 1.0,
-                cutoff: None,
-                attraction_only: false,
-                shift: false,
-                mass: 1.0,
-            });
-            sc.set_physics(p);
-        }
-        let (soa, twin) = crate::sim::initial_states(
-            &sc,
-            matches!(spec.kernel, KernelId::MoveVertices | KernelId::Eating),
-        );
-        let desc = StateDesc {
-            min_ext: sc.min_ext,
-            max_ext: sc.max_ext,
-            radius: ATOM_RADIUS,
-            gravity: if sc.physics.gravity != 0.0 {
-                sc.physics.gravity
-            } else {
-                0.005
-            },
-            with_mesh: !twin.vbo.is_empty(),
-            pair_capacity: (4 * sc.n_atoms()).max(1024) as u32,
-            eating_amplitude: crate::sim::EATING_AMPLITUDE,
-            eating_period: crate::sim::EATING_PERIOD,
-            scratch_bytes: 0,
-        };
-        let mut state = GpuState::new(ctx, &soa, &desc)?;
-        let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
-        let bits = if matches!(
-            spec.response,
-            Response::ElasticRotation | Response::ElasticProjection
-        ) {
-            bits | crate::gpu::shader::options::CONTACTS
-        } else {
-            bits
-        };
-        key.options = bits & spec.kernel.overrides().iter().fold(0, |m, (_, b)| m | b);
-        pipelines.prepare(ctx, &state, key)?;
-        point.correctness = Some(if spec.kernel.is_lj_force() {
-            check_lj(ctx, cfg, key, pipelines, &mut state, &soa, &sc)?
-        } else {
-            check_point(
-                ctx,
-                cfg,
-                spec,
-                key,
-                pipelines,
-                twins,
-                &mut state,
-                &soa,
-                twin,
-                desc.gravity,
-            )?
-        });
-        state.write_soa(ctx, &soa);
-        if let Some(f) = frames.as_deref_mut() {
-            if f.seen.insert(spec.scene.clone()) {
-                if let Err(e) = f.write(
-                    ctx,
-                    &state,
-                    &sc,
-                    "input (first state)",
-                    &format!("{}_first", spec.scene),
-                ) {
-                    eprintln!("warning: sanity frame of {} not written: {e}", spec.scene);
-                }
-            }
-        }
+        let (state, sc) = scene_state(
+            ctx,
+            cfg,
+            spec,
+            pipelines,
+            twins,
+            frames.as_deref_mut(),
+            point,
+            &mut key,
+        )?;
         frame_scene = Some(sc);
         state
     };
@@ -266,6 +179,138 @@ fn run_point_inner(
             Err(e) => eprintln!("note: phases of {} not timed: {e}", spec.id()),
         }
     }
+    record(point, cfg, spec, state.n_atoms as u64, &measured)
+}
+
+/// `auto` resolved to the kernel it picks for the point's scene (recorded in the point), or
+/// None for a named kernel.
+fn resolve_auto(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    spec: &PointSpec,
+    point: &mut Point,
+) -> Result<Option<PointSpec>, PointError> {
+    if !spec.auto {
+        return Ok(None);
+    }
+    let sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
+    let (detection, force, why) = crate::sim::choose_auto(&sc, &ctx.record.device_type);
+    let kernel = if sc.physics.lj.is_some_and(|l| l.cutoff.is_some()) {
+        force
+    } else {
+        detection
+    };
+    point.kernel = kernel.name().into();
+    point.family = kernel.family().into();
+    point.choice = Some(why);
+    Ok(Some(PointSpec {
+        kernel,
+        auto: false,
+        ..spec.clone()
+    }))
+}
+
+/// The GPU state of a scene point, checked against its twin on the same input (the check is
+/// recorded in the point), with the input's sanity frame; `key` gets the scene's options.
+#[allow(clippy::too_many_arguments)]
+fn scene_state(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    spec: &PointSpec,
+    pipelines: &mut Pipelines,
+    twins: &mut TwinCache,
+    frames: Option<&mut FrameSink>,
+    point: &mut Point,
+    key: &mut PipelineKey,
+) -> Result<(GpuState, scene::Scene), PointError> {
+    let mut sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
+    point.n_atoms = sc.n_atoms() as u64;
+    if spec.kernel.is_lj_force() && sc.physics.lj.is_none() {
+        // A scene without LJ physics (the gas) gets the assignment's suggestion: sigma a
+        // little more than two radii, no cutoff (the all-pairs benchmark case).
+        let mut p = sc.physics;
+        p.lj = Some(scene::LjParams {
+            sigma: DEFAULT_SWEEP_SIGMA,
+            epsilon: 1.0,
+            cutoff: None,
+            attraction_only: false,
+            shift: false,
+            mass: 1.0,
+        });
+        sc.set_physics(p);
+    }
+    let (soa, twin) = crate::sim::initial_states(
+        &sc,
+        matches!(spec.kernel, KernelId::MoveVertices | KernelId::Eating),
+    );
+    let desc = StateDesc {
+        min_ext: sc.min_ext,
+        max_ext: sc.max_ext,
+        radius: ATOM_RADIUS,
+        gravity: if sc.physics.gravity != 0.0 {
+            sc.physics.gravity
+        } else {
+            0.005
+        },
+        with_mesh: !twin.vbo.is_empty(),
+        pair_capacity: (4 * sc.n_atoms()).max(1024) as u32,
+        eating_amplitude: crate::sim::EATING_AMPLITUDE,
+        eating_period: crate::sim::EATING_PERIOD,
+        scratch_bytes: 0,
+    };
+    let mut state = GpuState::new(ctx, &soa, &desc)?;
+    let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
+    let bits = if matches!(
+        spec.response,
+        Response::ElasticRotation | Response::ElasticProjection
+    ) {
+        bits | crate::gpu::shader::options::CONTACTS
+    } else {
+        bits
+    };
+    key.options = bits & spec.kernel.overrides().iter().fold(0, |m, (_, b)| m | b);
+    pipelines.prepare(ctx, &state, *key)?;
+    point.correctness = Some(if spec.kernel.is_lj_force() {
+        check_lj(ctx, cfg, *key, pipelines, &mut state, &soa, &sc)?
+    } else {
+        check_point(
+            ctx,
+            cfg,
+            spec,
+            *key,
+            pipelines,
+            twins,
+            &mut state,
+            &soa,
+            twin,
+            desc.gravity,
+        )?
+    });
+    state.write_soa(ctx, &soa);
+    if let Some(f) = frames {
+        if f.seen.insert(spec.scene.clone()) {
+            if let Err(e) = f.write(
+                ctx,
+                &state,
+                &sc,
+                "input (first state)",
+                &format!("{}_first", spec.scene),
+            ) {
+                eprintln!("warning: sanity frame of {} not written: {e}", spec.scene);
+            }
+        }
+    }
+    Ok((state, sc))
+}
+
+/// Fills the point's timing, work and status from the measurement.
+fn record(
+    point: &mut Point,
+    cfg: &SweepConfig,
+    spec: &PointSpec,
+    threads: u64,
+    measured: &timing::Measured,
+) -> Result<(), PointError> {
     let Some(sum) = measured.samples.summary() else {
         return Err(PointError::Fail(format!(
             "no valid timing sample ({} invalid)",
@@ -288,7 +333,6 @@ fn run_point_inner(
         wall_s: 0.0,
         overhead_frac: measured.loop_wall_s / gpu_total_s.max(1e-12) - 1.0,
     });
-    let threads = state.n_atoms as u64;
     if spec.kernel.family() == "calibration" {
         point.n_atoms = threads;
     }
