@@ -43,6 +43,15 @@ fn throughput_verdict(m: &Machine, value: f64, target: f64) -> String {
     }
 }
 
+/// The verdict of an H100 target that is met or not; other devices get none.
+fn h100_verdict(m: &Machine, met: bool) -> String {
+    match (m.is_h100(), met) {
+        (false, _) => "— (an H100 target)".into(),
+        (true, true) => "met".into(),
+        (true, false) => "**missed**".into(),
+    }
+}
+
 fn no_h100(lines: &mut Vec<Line>, report: &Report, target: &str, from: usize, what: &str) {
     let has_h100 = lines[from..].iter().any(|l| {
         report
@@ -588,13 +597,7 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
         let Some(n) = both else { continue };
         let (c, u) = (best(n, "checked").unwrap(), best(n, "unchecked").unwrap());
         let ratio = c.per_s.unwrap_or(f64::NAN) / u.per_s.unwrap_or(f64::NAN);
-        let verdict = if !m.is_h100() {
-            "— (an H100 target)".into()
-        } else if ratio >= V3_CHECKED_RATIO_TARGET {
-            "met".into()
-        } else {
-            "**missed**".into()
-        };
+        let verdict = h100_verdict(m, ratio >= V3_CHECKED_RATIO_TARGET);
         lines.push(Line {
             target: t.clone(),
             device: m.label.clone(),
@@ -658,13 +661,7 @@ fn per_atom_bandwidth(lines: &mut Vec<Line>, report: &Report) {
             }
         }
         let Some((frac, r, gb)) = worst else { continue };
-        let verdict = if !m.is_h100() {
-            "— (an H100 target)".into()
-        } else if frac >= PER_ATOM_BANDWIDTH_TARGET {
-            "met".into()
-        } else {
-            "**missed**".into()
-        };
+        let verdict = h100_verdict(m, frac >= PER_ATOM_BANDWIDTH_TARGET);
         lines.push(Line {
             target: t.clone(),
             device: m.label.clone(),
