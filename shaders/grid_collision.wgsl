@@ -2,7 +2,7 @@
 // collision-v1/v2/v3. One thread per sorted slot takes atom i (original index) and its position
 // (length units), and visits the distinct cells of the 3 x 3 x 3 block around its own cell
 // (walls: those inside the grid; periodic grids: wrapped, each once), as 9 contiguous ranges of
-// sorted atoms. Every atom j > i found there is tested with the shared pair test (centres
+// sorted atoms (block_range). Every atom j > i found there is tested with the shared pair test (centres
 // closer than 2 radii, the same f32 arithmetic as the all-pairs kernels, with the lower index
 // first), and a hit is recorded with record_hit (flags, contact lists, pair list, counters), so
 // each colliding pair is recorded exactly once and the responses run unchanged afterwards. The
@@ -19,28 +19,13 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let i = sorted_index[s];
     let a = sorted_pos[s].xyz;
     let threshold2 = collision_threshold2();
-    let dims = grid.dims.xyz;
-    let c = cell_coord(a);
-    let xs = x_runs(c.x, dims.x);
-    let ys = axis_cells(c.y, dims.y);
-    let zs = axis_cells(c.z, dims.z);
-    for (var kz = 0u; kz < zs.x; kz++) {
-        let z = zs[1u + kz];
-        for (var ky = 0u; ky < ys.x; ky++) {
-            let row = (z * dims.y + ys[1u + ky]) * dims.x;
-            for (var run = 0u; run < 2u; run++) {
-                let x0 = xs[2u * run];
-                let x1 = xs[2u * run + 1u];
-                if (x0 > x1) {
-                    continue;
-                }
-                let end = cell_start[row + x1 + 1u];
-                for (var t = cell_start[row + x0]; t < end; t++) {
-                    let j = sorted_index[t];
-                    if (j > i && is_colliding(a, sorted_pos[t].xyz, threshold2)) {
-                        record_hit(i, j);
-                    }
-                }
+    let b = block_of(a);
+    for (var k = 0u; k < BLOCK_RANGES; k++) {
+        let r = block_range(b, k);
+        for (var t = r.x; t < r.y; t++) {
+            let j = sorted_index[t];
+            if (j > i && is_colliding(a, sorted_pos[t].xyz, threshold2)) {
+                record_hit(i, j);
             }
         }
     }

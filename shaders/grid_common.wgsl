@@ -115,3 +115,35 @@ fn x_runs(c: u32, n: u32) -> vec4<u32> {
     }
     return vec4<u32>(select(c - 1u, 0u, c == 0u), min(c + 1u, n - 1u), 1u, 0u);
 }
+
+// The 3 x 3 x 3 block of cells around a position, as the cells of each axis (axis_cells for y
+// and z, x_runs for x). A search visits its candidates as 18 ranges of sorted slots: z rows,
+// then y rows, then the two x runs, the same order on every call.
+struct Block {
+    xs: vec4<u32>,
+    ys: vec4<u32>,
+    zs: vec4<u32>,
+}
+
+fn block_of(p: vec3<f32>) -> Block {
+    let dims = grid.dims.xyz;
+    let c = cell_coord(p);
+    return Block(x_runs(c.x, dims.x), axis_cells(c.y, dims.y), axis_cells(c.z, dims.z));
+}
+
+const BLOCK_RANGES: u32 = 18u;
+
+// Range k (0 <= k < BLOCK_RANGES) of the block, as [first slot, end slot); empty where the axis
+// has fewer distinct cells or the x run is empty.
+fn block_range(b: Block, k: u32) -> vec2<u32> {
+    let kz = k / 6u;
+    let ky = (k / 2u) % 3u;
+    let run = k % 2u;
+    let x0 = b.xs[2u * run];
+    let x1 = b.xs[2u * run + 1u];
+    if (kz >= b.zs.x || ky >= b.ys.x || x0 > x1) {
+        return vec2<u32>(0u, 0u);
+    }
+    let row = (b.zs[1u + kz] * grid.dims.y + b.ys[1u + ky]) * grid.dims.x;
+    return vec2<u32>(cell_start[row + x0], cell_start[row + x1 + 1u]);
+}

@@ -19,32 +19,17 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     }
     let i = sorted_index[s];
     let pi = sorted_pos[s].xyz;
-    let dims = grid.dims.xyz;
-    let c = cell_coord(pi);
-    let xs = x_runs(c.x, dims.x);
-    let ys = axis_cells(c.y, dims.y);
-    let zs = axis_cells(c.z, dims.z);
+    let b = block_of(pi);
     var acc = vec4<f32>(0.0);
-    for (var kz = 0u; kz < zs.x; kz++) {
-        let z = zs[1u + kz];
-        for (var ky = 0u; ky < ys.x; ky++) {
-            let row = (z * dims.y + ys[1u + ky]) * dims.x;
-            for (var run = 0u; run < 2u; run++) {
-                let x0 = xs[2u * run];
-                let x1 = xs[2u * run + 1u];
-                if (x0 > x1) {
-                    continue;
-                }
-                let end = cell_start[row + x1 + 1u];
-                for (var t = cell_start[row + x0]; t < end; t++) {
-                    if (t == s) {
-                        continue;
-                    }
-                    let d = minimum_image(pi - sorted_pos[t].xyz);
-                    let fe = lj_pair(dot(d, d));
-                    acc = acc + vec4<f32>(fe.x * d, fe.y);
-                }
+    for (var k = 0u; k < BLOCK_RANGES; k++) {
+        let r = block_range(b, k);
+        for (var t = r.x; t < r.y; t++) {
+            if (t == s) {
+                continue;
             }
+            let d = minimum_image(pi - sorted_pos[t].xyz);
+            let fe = lj_pair(dot(d, d));
+            acc = acc + vec4<f32>(fe.x * d, fe.y);
         }
     }
     store_force(i, acc);
