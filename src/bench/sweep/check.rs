@@ -7,7 +7,7 @@ use crate::bench::results::Correctness;
 use crate::cpu::{self, CpuState};
 use crate::gpu::{GpuContext, GpuState, SoaState};
 use crate::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
-use crate::kernels::KernelId;
+use crate::kernels::{KernelId, Twin};
 use crate::scene::{self, ATOM_RADIUS};
 
 /// Sigma of the LJ kernels on scenes without LJ physics: a little more than 2 radii.
@@ -193,11 +193,9 @@ pub(super) fn check_point(
         .iter()
         .chain(&p.max_ext[..3])
         .fold(1.0f64, |m, &x| m.max((x as f64).abs()));
-    match kernel {
-        KernelId::UpdatePosition | KernelId::UpdatePositionAtom => {
-            cpu::per_atom::update_position(&mut twin)
-        }
-        KernelId::Border => {
+    match kernel.facts().twin {
+        Twin::UpdatePosition => cpu::per_atom::update_position(&mut twin),
+        Twin::Border => {
             // One evaluation: the per-atom check compares with a tolerance, and an atom on the
             // band's edge within f32 rounding is as rare as a wall at an exact coordinate.
             cpu::per_atom::border(
@@ -209,16 +207,17 @@ pub(super) fn check_point(
                 cpu::Edge::AsComputed,
             );
         }
-        KernelId::Gravity => cpu::per_atom::gravity(&mut twin, f(gravity)),
-        KernelId::MoveVertices => cpu::per_atom::move_vertices(&mut twin),
-        KernelId::Eating => cpu::per_atom::eating(
+        Twin::Gravity => cpu::per_atom::gravity(&mut twin, f(gravity)),
+        Twin::MoveVertices => cpu::per_atom::move_vertices(&mut twin),
+        Twin::Eating => cpu::per_atom::eating(
             &mut twin,
             f(crate::sim::EATING_AMPLITUDE),
             crate::sim::EATING_PERIOD,
         ),
-        KernelId::Freeze => {}
-        KernelId::LjKick => cpu::lj::kick(&mut twin, p.kick as f64),
-        KernelId::Drift => {
+        // Without detection before it, no atom is flagged.
+        Twin::Freeze => {}
+        Twin::LjKick => cpu::lj::kick(&mut twin, p.kick as f64),
+        Twin::Drift => {
             let periodic = (key.options & crate::gpu::shader::options::PERIODIC != 0).then(|| {
                 (
                     [0, 1, 2].map(|c| p.min_ext[c] as f64),
