@@ -12,6 +12,7 @@ over repeated CUDA-event timings and the interactions per second, N(N-1) / time.
 """
 import json
 import math
+import socket
 import sys
 import time
 
@@ -79,6 +80,8 @@ def main():
     props = cp.cuda.runtime.getDeviceProperties(dev.id)
     results = {
         "peer": "cupy-lj-allpairs",
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "hostname": socket.gethostname(),
         "about": __doc__.strip().splitlines()[0],
         "device": props["name"].decode(),
         "cupy": cp.__version__,
