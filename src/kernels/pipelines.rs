@@ -43,6 +43,9 @@ pub struct Pipelines {
     verlets: HashMap<(GridKey, u64), crate::grid::verlet::VerletList>,
     /// The skin of the Verlet lists made from now on.
     verlet_skin: f64,
+    /// Bind groups of the state encoded last (`GpuState::id`), by pipeline: made once per
+    /// state and kernel rather than once per dispatch, and dropped when another state comes.
+    bind_groups: (u64, HashMap<PipelineKey, wgpu::BindGroup>),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -69,6 +72,7 @@ impl Pipelines {
             verlet_pipelines: HashMap::new(),
             verlets: HashMap::new(),
             verlet_skin: crate::grid::verlet::DEFAULT_SKIN,
+            bind_groups: (0, HashMap::new()),
         }
     }
 
@@ -229,21 +233,25 @@ impl Pipelines {
             key.workgroup,
         );
         let dims = ctx.fold_dispatch(key.kernel.name(), groups)?;
-        let pipeline = self.get(ctx, key)?;
-        let layout = pipeline.get_bind_group_layout(0);
-        let entries: Vec<wgpu::BindGroupEntry> = key
-            .kernel
-            .bindings()
-            .iter()
-            .map(|&b| wgpu::BindGroupEntry {
-                binding: b,
-                resource: state.buffer(b).as_entire_binding(),
+        let pipeline = self.get(ctx, key)?.clone();
+        if self.bind_groups.0 != state.id {
+            self.bind_groups = (state.id, HashMap::new());
+        }
+        let bind_group = self.bind_groups.1.entry(key).or_insert_with(|| {
+            let entries: Vec<wgpu::BindGroupEntry> = key
+                .kernel
+                .bindings()
+                .iter()
+                .map(|&b| wgpu::BindGroupEntry {
+                    binding: b,
+                    resource: state.buffer(b).as_entire_binding(),
+                })
+                .collect();
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&format!("atoms:bind:{}", key.kernel.name())),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &entries,
             })
-            .collect();
-        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(&format!("atoms:bind:{}", key.kernel.name())),
-            layout: &layout,
-            entries: &entries,
         });
         let timestamp_writes = timestamps.map(|t| wgpu::ComputePassTimestampWrites {
             query_set: t.query_set,
@@ -261,8 +269,8 @@ impl Pipelines {
             label: Some(&format!("atoms:pass:{}", key.kernel.name())),
             timestamp_writes,
         });
-        pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &*bind_group, &[]);
         if dims[0] > 0 {
             pass.dispatch_workgroups(dims[0], dims[1], dims[2]);
         }
