@@ -31,18 +31,6 @@ fn parse(kernel: GridKernel) -> naga::Module {
 }
 
 #[test]
-fn grid_shaders_parse_and_validate() {
-    for kernel in GridKernel::ALL {
-        let module = crate::validate_wgsl(kernel.name(), &kernel.shader().source());
-        assert!(
-            module.entry_points.iter().any(|e| e.name == "main"),
-            "{} has no main",
-            kernel.name()
-        );
-    }
-}
-
-#[test]
 fn grid_params_layout_and_scan_items_match_wgsl() {
     let module = parse(GridKernel::Clear);
     let (handle, ty) = module

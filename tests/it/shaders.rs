@@ -2,6 +2,7 @@
 
 use atoms_bench::gpu::shader::MODULES;
 use atoms_bench::gpu::GpuParams;
+use atoms_bench::grid::kernels::GridKernel;
 use atoms_bench::kernels::KernelId;
 use wgpu::naga;
 
@@ -9,14 +10,16 @@ fn parse(kernel: KernelId) -> naga::Module {
     crate::parse_wgsl(kernel.name(), &kernel.shader().source())
 }
 
+/// Every kernel of both registries, the grid and Verlet passes included.
 #[test]
 fn every_kernel_shader_parses_and_validates() {
-    for kernel in KernelId::ALL {
-        let module = crate::validate_wgsl(kernel.name(), &kernel.shader().source());
+    let kernels = KernelId::ALL.iter().map(|k| (k.name(), k.shader()));
+    let passes = GridKernel::ALL.iter().map(|k| (k.name(), k.shader()));
+    for (name, shader) in kernels.chain(passes) {
+        let module = crate::validate_wgsl(name, &shader.source());
         assert!(
             module.entry_points.iter().any(|e| e.name == "main"),
-            "{} has no main",
-            kernel.name()
+            "{name} has no main"
         );
     }
 }
