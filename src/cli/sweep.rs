@@ -9,8 +9,8 @@ use crate::bench::sweep::{self, SweepConfig};
 use crate::bench::timing::TimingSettings;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
-use crate::kernels::parse_kernel_list;
 use crate::kernels::pipelines::Pipelines;
+use crate::kernels::{parse_kernel_list, Twin};
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
@@ -177,6 +177,31 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
             k.name()
         ))
         .into());
+    }
+    // Kernels the sweep cannot check on their own: refused here, not failed point by point.
+    for k in &kernels {
+        let why = match k.facts().twin {
+            Twin::ContactSelect => Some(
+                "it is one round of the sequential contact scheme, which runs inside the elastic \
+                 responses: time them with `--kernels collision-v3 --response elastic-rotation`"
+                    .to_string(),
+            ),
+            Twin::Elastic(_) => Some(format!(
+                "it is a collision response, which needs a detection before it: time it with \
+                 `--kernels collision-v3 --response {}`",
+                k.name()
+            )),
+            Twin::NoStateChange if k.family() != "calibration" => Some(
+                "it changes no state that a twin could check; `atoms-bench run --energy-every K` \
+                 uses it"
+                    .to_string(),
+            ),
+            _ => None,
+        };
+        if let Some(why) = why {
+            let msg = format!("--kernels: sweep does not time {} alone: {why}", k.name());
+            return Err(InputError(msg).into());
+        }
     }
     let atoms = if args.atoms == "scene" {
         Vec::new()
