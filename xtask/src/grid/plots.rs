@@ -1,0 +1,239 @@
+//! The grid figures: atom-steps/s against N per machine, and the phases of each grid kernel.
+
+use super::*;
+
+/// The figures of the grid section: (machine → atom-steps/s figure) and
+/// ((machine, scene key, kernel) → phases figure), each with its stem.
+#[derive(Default)]
+pub struct GridPlots {
+    pub steps: Vec<(usize, String, Plot)>,
+    pub phases: Vec<((usize, String, String), String, Plot)>,
+}
+
+pub(super) fn phase_rows<'r, 'a>(g: &SceneGroup<'r, 'a>, kernel: &str) -> Vec<&'r Row<'a>> {
+    best_per_n(
+        g.grid
+            .iter()
+            .copied()
+            .filter(|r| r.point.kernel == kernel && r.point.phases_ns.is_some()),
+    )
+    .into_values()
+    .collect()
+}
+
+/// (name, ns) of each phase a point recorded, in pipeline order.
+pub fn phases_of(r: &Row) -> Vec<(&'static str, f64)> {
+    let Some(p) = r.point.phases_ns.as_ref() else {
+        return Vec::new();
+    };
+    [
+        ("binning", p.binning_ns),
+        ("sort", p.sort_ns),
+        ("search", p.search_ns),
+        ("force", p.force_ns),
+    ]
+    .into_iter()
+    .filter_map(|(k, v)| v.filter(|x| x.is_finite() && *x >= 0.0).map(|x| (k, x)))
+    .collect()
+}
+
+pub fn plots(report: &Report) -> GridPlots {
+    let mut out = GridPlots::default();
+    let groups = scene_groups(report);
+    for (mi, m) in report.machines.iter().enumerate() {
+        let mine: Vec<&SceneGroup> = groups.iter().filter(|g| g.machine == mi).collect();
+        let mut series = Vec::new();
+        let mut color = 0;
+        for g in &mine {
+            for k in &g.grid_kernels {
+                let rows: Vec<&Row> =
+                    best_per_n(g.grid.iter().copied().filter(|r| &r.point.kernel == k))
+                        .into_values()
+                        .collect();
+                if rows.is_empty() {
+                    continue;
+                }
+                series.push(Series {
+                    label: format!("{k}\n[{}]", shorten(&g.scene, 40)),
+                    style: SeriesStyle {
+                        color: device_color(color),
+                        dashed: false,
+                        hollow: false,
+                    },
+                    points: rows
+                        .iter()
+                        .map(|r| XY {
+                            x: r.n as f64,
+                            y: atom_steps_per_s(r),
+                            lo: None,
+                            hi: None,
+                        })
+                        .collect(),
+                });
+                color += 1;
+            }
+            let refs: Vec<&Row> = g.reference_best().into_values().collect();
+            if !refs.is_empty() && !g.grid_kernels.is_empty() {
+                series.push(Series {
+                    label: format!("all pairs, fastest\n[{}]", shorten(&g.scene, 40)),
+                    style: SeriesStyle {
+                        color: device_color(color),
+                        dashed: true,
+                        hollow: true,
+                    },
+                    points: refs
+                        .iter()
+                        .map(|r| XY {
+                            x: r.n as f64,
+                            y: atom_steps_per_s(r),
+                            lo: None,
+                            hi: None,
+                        })
+                        .collect(),
+                });
+                color += 1;
+            }
+        }
+        if series.is_empty() {
+            continue;
+        }
+        let mut hlines = Vec::new();
+        let kernels: BTreeSet<&str> = mine
+            .iter()
+            .flat_map(|g| g.grid_kernels.iter().map(String::as_str))
+            .collect();
+        if m.is_h100() {
+            if kernels.contains("lj-cell") {
+                hlines.push(HLine {
+                    label: format!(
+                        "target lj-cell, liquid\n≈ 1M atoms: {}",
+                        fmt_sci(LJ_CELL_TARGET)
+                    ),
+                    y: LJ_CELL_TARGET,
+                    color: plotters::style::RGBColor(90, 90, 90),
+                });
+            }
+            if kernels.contains("collision-grid") {
+                hlines.push(HLine {
+                    label: format!(
+                        "target collision-grid,\ngas ≥ 4M atoms: {}",
+                        fmt_sci(GAS_TARGET)
+                    ),
+                    y: GAS_TARGET,
+                    color: plotters::style::RGBColor(40, 40, 40),
+                });
+            }
+        }
+        out.steps.push((
+            mi,
+            format!("grid-atom-steps-{}", m.slug),
+            Plot {
+                title: format!(
+                    "grid vs all pairs: atom-steps / s — {}",
+                    shorten(&m.label, 44)
+                ),
+                x: Axis {
+                    label: "atoms N".into(),
+                    scale: Scale::Log2,
+                },
+                y: Axis {
+                    label: "atom steps / s (N per call / median time)".into(),
+                    scale: Scale::Log10,
+                },
+                series,
+                hlines,
+                notes: vec![
+                    "each N: the fastest settings".into(),
+                    "dashed, hollow: fastest all-pairs".into(),
+                    "kernel at that N".into(),
+                ],
+            },
+        ));
+        for g in &mine {
+            for k in &g.grid_kernels {
+                let rows = phase_rows(g, k);
+                if rows.is_empty() {
+                    continue;
+                }
+                let mut names: Vec<&str> = Vec::new();
+                for r in &rows {
+                    for (p, _) in phases_of(r) {
+                        if !names.contains(&p) {
+                            names.push(p);
+                        }
+                    }
+                }
+                let mut series: Vec<Series> = names
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| Series {
+                        label: (*p).to_string(),
+                        style: SeriesStyle {
+                            color: device_color(i),
+                            dashed: false,
+                            hollow: false,
+                        },
+                        points: rows
+                            .iter()
+                            .filter_map(|r| {
+                                phases_of(r).into_iter().find(|x| x.0 == *p).map(|x| XY {
+                                    x: r.n as f64,
+                                    y: x.1 * 1e-6,
+                                    lo: None,
+                                    hi: None,
+                                })
+                            })
+                            .filter(|xy| xy.y > 0.0)
+                            .collect(),
+                    })
+                    .collect();
+                series.push(Series {
+                    label: "median time per call".into(),
+                    style: SeriesStyle {
+                        color: plotters::style::RGBColor(60, 60, 60),
+                        dashed: true,
+                        hollow: true,
+                    },
+                    points: rows
+                        .iter()
+                        .map(|r| XY {
+                            x: r.n as f64,
+                            y: r.median() * 1e-6,
+                            lo: None,
+                            hi: None,
+                        })
+                        .collect(),
+                });
+                series.retain(|s| !s.points.is_empty());
+                out.phases.push((
+                    (mi, g.scene.clone(), k.clone()),
+                    format!(
+                        "grid-phases-{}-{}-{}",
+                        slugify(k),
+                        slugify(&g.scene),
+                        m.slug
+                    ),
+                    Plot {
+                        title: format!("{k}: phases — {}", shorten(&m.label, 44)),
+                        x: Axis {
+                            label: "atoms N".into(),
+                            scale: Scale::Log2,
+                        },
+                        y: Axis {
+                            label: "time per call [ms]".into(),
+                            scale: Scale::Log10,
+                        },
+                        series,
+                        hlines: Vec::new(),
+                        notes: vec![
+                            format!("scene {}", shorten(&g.scene, 30)),
+                            "phases timed apart".into(),
+                            "each N: the fastest settings".into(),
+                        ],
+                    },
+                ));
+            }
+        }
+    }
+    out
+}
