@@ -1,0 +1,224 @@
+//! The summary's data sets: every document with its device, commit and settings, and which come from another code version.
+
+use super::*;
+
+pub(super) fn data_sets(s: &mut String, report: &Report) {
+    s.push_str("## Data sets\n\n");
+    if report.files.is_empty() {
+        s.push_str(
+            "There is no data yet: `report/data/` holds no `*.json` file. Run a sweep, for \
+             example `atoms-bench sweep --kernels collision-v1,v2,v3 --out \
+             report/data/<device>.json`, then `cargo xtask report`.\n\n",
+        );
+        return;
+    }
+    if !report.devices.is_empty() {
+        s.push_str(
+            "Each sweep file is one device in the family sections; the analyses after them \
+             (targets, elastic against freeze, Lennard-Jones, grid) group the files of one adapter \
+             (name and backend).\n\n\
+             | file | device | type | driver | wgpu | git commit | started (UTC) | points ok / all | timing |\n\
+             | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        );
+        for d in &report.devices {
+            let doc = d.doc;
+            let driver = [
+                doc.adapter.driver.as_deref(),
+                doc.adapter.driver_info.as_deref(),
+            ]
+            .into_iter()
+            .flatten()
+            .filter(|x| !x.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ");
+            let commit = match (&doc.tool.git_commit, doc.tool.git_dirty) {
+                (Some(c), Some(true)) => format!(
+                    "`{}` (dirty)",
+                    cell(&c.chars().take(12).collect::<String>())
+                ),
+                (Some(c), _) => format!("`{}`", cell(&c.chars().take(12).collect::<String>())),
+                (None, _) => "—".into(),
+            };
+            let ok = doc.points.iter().filter(|p| p.status == "ok").count();
+            let mut methods: Vec<&str> = doc
+                .points
+                .iter()
+                .filter_map(|p| p.timing.as_ref()?.method.as_deref())
+                .collect();
+            methods.sort();
+            methods.dedup();
+            let _ = writeln!(
+                s,
+                "| `{}` | {} | {} | {} | {} | {} | {} | {} / {} | {} |",
+                cell(d.file),
+                cell(&d.label),
+                cell(doc.adapter.device_type.as_deref().unwrap_or("—")),
+                cell(if driver.is_empty() { "—" } else { &driver }),
+                cell(doc.wgpu_version.as_deref().unwrap_or("—")),
+                commit,
+                cell(doc.created_utc.as_deref().unwrap_or("—")),
+                ok,
+                doc.points.len(),
+                cell(&if methods.is_empty() {
+                    "—".to_string()
+                } else {
+                    methods.join(", ")
+                }),
+            );
+        }
+        s.push('\n');
+        for d in &report.devices {
+            let doc = d.doc;
+            let _ = write!(s, "- `{}`", d.file);
+            if !doc.command_line.is_empty() {
+                let _ = write!(s, ": `{}`", doc.command_line.join(" ").replace('`', "'"));
+            }
+            let st = &doc.settings;
+            let mut parts = Vec::new();
+            if let Some(w) = st.warmup {
+                parts.push(format!("warm-up {w} calls"));
+            }
+            match (st.min_samples, st.max_samples) {
+                (Some(a), Some(b)) => parts.push(format!("{a}–{b} samples")),
+                (Some(a), None) => parts.push(format!("at least {a} samples")),
+                (None, Some(b)) => parts.push(format!("at most {b} samples")),
+                _ => {}
+            }
+            if let Some(t) = st.target_rel_noise {
+                parts.push(format!("target noise of the median {}", fmt_pct(t)));
+            }
+            if let Some(b) = st.budget_s {
+                parts.push(format!("budget {} s per point", fmt_sig(b, 3)));
+            }
+            if let Some(c) = st.check_cap {
+                parts.push(format!("correctness check cap {c} atoms"));
+            }
+            if !parts.is_empty() {
+                let _ = write!(s, "; settings: {}", parts.join(", "));
+            }
+            let h = &doc.host;
+            let host: Vec<String> = [h.hostname.clone(), h.os.clone(), h.arch.clone()]
+                .into_iter()
+                .flatten()
+                .filter(|x| !x.is_empty())
+                .collect();
+            if !host.is_empty() {
+                let _ = write!(s, "; host {}", host.join(" "));
+                if let Some(t) = h.cpu_threads {
+                    let _ = write!(s, " ({t} CPU threads)");
+                }
+            }
+            if let Some(u) = &doc.updated_utc {
+                let _ = write!(s, "; last updated {u}");
+            }
+            s.push_str(".\n");
+        }
+        s.push('\n');
+    }
+    let others: Vec<(&str, &str)> = report
+        .files
+        .iter()
+        .filter_map(|f| match f {
+            DataFile::Other { kind, .. } if kind == "reliability" => None,
+            DataFile::Other { file, kind } => Some((file.as_str(), kind.as_str())),
+            DataFile::Sweep { .. } | DataFile::Study { .. } | DataFile::Run { .. } => None,
+        })
+        .collect();
+    let runs: Vec<&str> = report
+        .files
+        .iter()
+        .filter_map(|f| match f {
+            DataFile::Run { file, .. } => Some(file.as_str()),
+            _ => None,
+        })
+        .collect();
+    if !runs.is_empty() {
+        let _ = writeln!(
+            s,
+            "Run documents (`atoms-bench run --json`, whole simulation steps; listed with the \
+             grid): {}.\n",
+            runs.iter()
+                .map(|f| format!("`{f}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    if !others.is_empty() {
+        s.push_str("Not yet drawn (data of a kind this report does not draw yet):\n\n");
+        for (f, k) in others {
+            let _ = writeln!(s, "- `{}` (kind `{}`)", f, k);
+        }
+        s.push('\n');
+    }
+    if report.devices.is_empty() {
+        s.push_str("No sweep data to draw yet.\n\n");
+    }
+    code_versions(s, report.files);
+}
+
+/// The commit (12 hex digits, "(dirty)" for a modified tree) that each sweep, study and run
+/// document was measured at.
+pub(super) fn versions(files: &[DataFile]) -> Vec<(&str, String)> {
+    files
+        .iter()
+        .filter_map(|f| {
+            let (file, tool) = match f {
+                DataFile::Sweep { file, doc } => (file, &doc.tool),
+                DataFile::Study { file, doc } => (file, &doc.tool),
+                DataFile::Run { file, doc } => (file, &doc.tool),
+                DataFile::Other { .. } => return None,
+            };
+            let commit = match &tool.git_commit {
+                Some(c) => c.chars().take(12).collect::<String>(),
+                None => "unknown".into(),
+            };
+            let dirty = if tool.git_dirty == Some(true) {
+                " (dirty)"
+            } else {
+                ""
+            };
+            Some((file.as_str(), format!("{commit}{dirty}")))
+        })
+        .collect()
+}
+
+/// Flags documents measured at another code version than most of the data, or from a
+/// modified tree: their numbers may not be comparable with the rest.
+pub(super) fn code_versions(s: &mut String, files: &[DataFile]) {
+    let v = versions(files);
+    let mut count: std::collections::BTreeMap<&str, usize> = Default::default();
+    for (_, c) in &v {
+        *count.entry(c.as_str()).or_default() += 1;
+    }
+    let Some((main, n)) = count
+        .iter()
+        .filter(|(c, _)| !c.ends_with("(dirty)") && **c != "unknown")
+        .max_by_key(|(c, n)| (**n, std::cmp::Reverse(**c)))
+        .map(|(c, n)| (c.to_string(), *n))
+    else {
+        if !v.is_empty() {
+            s.push_str("**Code versions:** no document records a clean commit.\n\n");
+        }
+        return;
+    };
+    let others: Vec<String> = v
+        .iter()
+        .filter(|(_, c)| *c != main)
+        .map(|(f, c)| format!("`{f}` ({c})"))
+        .collect();
+    if others.is_empty() {
+        let _ = writeln!(
+            s,
+            "**Code versions:** all {} documents come from commit `{main}`.\n",
+            v.len()
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "**Mixed code versions:** {n} of {} documents come from commit `{main}`; these come \
+             from another commit or a modified tree, so compare their numbers with care: {}.\n",
+            v.len(),
+            others.join(", ")
+        );
+    }
+}
