@@ -1,0 +1,163 @@
+//! When the grid pays: the crossover model against all pairs, and the timing of the grid's phases.
+
+use super::*;
+
+/// Whether the grid should beat all pairs for `n_atoms` atoms at number density `density`
+/// (atoms per unit volume) and interaction range `range` (2 radii, or the cutoff), by
+/// [`CrossoverModel::GPU`]. See [`CrossoverModel`] for the reasoning.
+pub fn recommended(n_atoms: usize, density: f64, range: f64) -> bool {
+    CrossoverModel::GPU.recommended(n_atoms, density, range)
+}
+
+/// A cost model of grid against all pairs, in units of one all-pairs pair test.
+///
+/// All pairs tests about N/2 partners per atom (collision-v3, lj-v2; lj-v1 tests N, which only
+/// moves the crossover down). The grid tests the candidates in the 27 cells around an atom,
+/// 27 · ρ · w³ of them for cells of width w = max(range, (ρ · MAX_CELLS_PER_ATOM)^(-1/3)) (the
+/// default width), each costing `candidate_cost` tests (an irregular load, where all pairs
+/// streams tiles through workgroup memory), plus `atom_cost` per atom for binning, sorting and
+/// walking the 9 cell ranges. And it has a fixed cost of 3 passes and about 10 dispatches, which
+/// only enough atoms amortise: `min_atoms`. So the grid wins when
+///
+///   N >= min_atoms  and  N / 2 > candidate_cost · 27 ρ w³ + atom_cost,
+///
+/// which for short ranges is "N above a few hundred times the atoms per cell" and otherwise the
+/// fixed-cost bound. Candidates: the assignment's gas (ρ = 0.8, 2r = 0.4) has w = 0.54 and 3.4
+/// per atom; the LJ liquid (ρ = 0.8442, rc = 2.5) 356.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CrossoverModel {
+    pub candidate_cost: f64,
+    pub atom_cost: f64,
+    pub min_atoms: usize,
+}
+
+impl CrossoverModel {
+    /// Measured on lavapipe (llvmpipe, 2 cores, `grid_phase_timings`): a grid candidate costs
+    /// about one all-pairs test (7.5 ns against 7 to 9 ns) and an atom about 100 tests; the grid
+    /// won from N = 256 on the gas (1.3x; 35x at 8192) and between 500 and 864 on the LJ liquid
+    /// against lj-v1 (0.8x at 500, 1.9x at 864, 9x at 4000).
+    ///
+    /// Recalibrated after detection stopped recording contact lists it does not need (which
+    /// made collision-v3 twice as fast on lavapipe): on the gas at N = 256 collision-v3 took
+    /// 0.125 ms against the grid's 0.40 ms, at 1024 2.8 ms against 1.2 ms; on the liquid at
+    /// 1024 lj-v1-x2 took 2.4 ms against lj-cell's 3.0 ms, at 4096 36 ms against 7.9 ms. The
+    /// grid's fixed cost (about ten dispatches) decides the small end: min_atoms = 512.
+    pub const LAVAPIPE: CrossoverModel = CrossoverModel {
+        candidate_cost: 1.0,
+        atom_cost: 100.0,
+        min_atoms: 512,
+    };
+
+    /// A first guess for discrete GPUs, to be calibrated by the sweep: candidates cost more than
+    /// a tiled test (global loads against workgroup-memory broadcasts), and the fixed cost of
+    /// about 10 dispatches (tens of microseconds) equals all pairs at a few thousand atoms.
+    pub const GPU: CrossoverModel = CrossoverModel {
+        candidate_cost: 3.0,
+        atom_cost: 100.0,
+        min_atoms: 4096,
+    };
+
+    /// Candidates per atom the grid tests at the default cell width.
+    pub fn candidates(density: f64, range: f64) -> f64 {
+        let w = range.max((density * MAX_CELLS_PER_ATOM).recip().cbrt());
+        27.0 * density * w.powi(3)
+    }
+
+    pub fn recommended(&self, n_atoms: usize, density: f64, range: f64) -> bool {
+        if !(density.is_finite() && density > 0.0 && range.is_finite() && range > 0.0) {
+            return false;
+        }
+        let n = n_atoms as f64;
+        n_atoms >= self.min_atoms
+            && n / 2.0 > self.candidate_cost * Self::candidates(density, range) + self.atom_cost
+    }
+}
+
+/// Median GPU times of the grid's phases, in nanoseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PhaseTimes {
+    pub binning_ns: f64,
+    pub sort_ns: f64,
+    pub search_ns: f64,
+    /// From the binning's begin to the search's end.
+    pub total_ns: f64,
+}
+
+/// Times `calls` calls (after one warm-up call) of `search` on `state` with timestamp queries,
+/// one phase per pass; collision calls clear the detection buffers first, outside the passes.
+/// Needs an adapter with timestamp queries.
+pub fn measure_phases(
+    ctx: &GpuContext,
+    pipelines: &mut GridPipelines,
+    state: &GpuState,
+    grid: &GridState,
+    search: GridSearch,
+    calls: u32,
+) -> Result<PhaseTimes, GpuError> {
+    if !ctx.caps.timestamps {
+        return Err(GpuError::Limit {
+            what: "timing the grid's phases".into(),
+            limit: "feature TIMESTAMP_QUERY",
+            needed: 1,
+            available: 0,
+        });
+    }
+    let calls = calls.max(1);
+    let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+        label: Some("atoms:grid:timestamps"),
+        ty: wgpu::QueryType::Timestamp,
+        count: 6,
+    });
+    let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("atoms:grid:timestamps:resolve"),
+        size: 48,
+        usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let ts = PhaseTimestamps {
+        query_set: &query_set,
+        phases: [(0, 1), (2, 3), (4, 5)],
+    };
+    let mut samples: [Vec<f64>; 4] = Default::default();
+    let period = ctx.caps.timestamp_period_ns as f64;
+    for call in 0..=calls {
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("atoms:grid:timed"),
+            });
+        if search == GridSearch::Collision {
+            state.encode_clear_detection(&mut enc);
+        }
+        pipelines.encode_call(
+            ctx,
+            &mut enc,
+            state,
+            grid,
+            search,
+            Some(&Writes::phases(&ts)),
+        )?;
+        enc.resolve_query_set(&query_set, 0..6, &resolve, 0);
+        ctx.queue.submit([enc.finish()]);
+        // A later submission copies the values out (reading them in the same one can give zeros).
+        let ticks = read_buffer::<u64>(ctx, &resolve, "grid timestamps")?;
+        if call == 0 {
+            continue;
+        }
+        let d = |b: usize, e: usize| ticks[e].saturating_sub(ticks[b]) as f64 * period;
+        samples[0].push(d(0, 1));
+        samples[1].push(d(2, 3));
+        samples[2].push(d(4, 5));
+        samples[3].push(d(0, 5));
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Ok(PhaseTimes {
+        binning_ns: median(&mut samples[0]),
+        sort_ns: median(&mut samples[1]),
+        search_ns: median(&mut samples[2]),
+        total_ns: median(&mut samples[3]),
+    })
+}

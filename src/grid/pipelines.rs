@@ -1,0 +1,387 @@
+//! The grid's compiled pipelines and the encoding of one call: binning, scan, counting sort, then the 27-cell search.
+
+use super::*;
+
+/// The grid's compiled pipelines, at one workgroup size and shader-checks mode (the scan runs at
+/// its own fixed workgroup size, [`SCAN_WG`]); Lennard-Jones variants are compiled once per
+/// option set, on first use.
+pub struct GridPipelines {
+    workgroup: u32,
+    checks: ShaderChecks,
+    scanner: Scanner,
+    clear: wgpu::ComputePipeline,
+    bin: wgpu::ComputePipeline,
+    scatter: wgpu::ComputePipeline,
+    order: wgpu::ComputePipeline,
+    collision: wgpu::ComputePipeline,
+    lj: HashMap<u32, wgpu::ComputePipeline>,
+}
+
+/// Option bits grid-lj understands (CUTOFF is implied and accepted).
+pub(super) const LJ_OPTIONS: u32 =
+    options::CUTOFF | options::PERIODIC | options::ENERGY | options::ATTRACTION_ONLY;
+
+impl GridPipelines {
+    pub fn new(ctx: &GpuContext, workgroup: u32, checks: ShaderChecks) -> Result<Self, GpuError> {
+        Ok(Self {
+            workgroup,
+            checks,
+            scanner: Scanner::new(ctx, scan_workgroup(ctx), checks)?,
+            clear: compile(ctx, GridKernel::Clear, workgroup, checks, 0)?,
+            bin: compile(ctx, GridKernel::Bin, workgroup, checks, 0)?,
+            scatter: compile(ctx, GridKernel::Scatter, workgroup, checks, 0)?,
+            order: compile(ctx, GridKernel::Order, workgroup, checks, 0)?,
+            collision: compile(ctx, GridKernel::Collision, workgroup, checks, 0)?,
+            lj: HashMap::new(),
+        })
+    }
+
+    pub fn workgroup(&self) -> u32 {
+        self.workgroup
+    }
+
+    pub fn checks(&self) -> ShaderChecks {
+        self.checks
+    }
+
+    /// Compiles (once) the grid-lj variant for `options` and checks the bits.
+    pub fn lj_pipeline(
+        &mut self,
+        ctx: &GpuContext,
+        options: u32,
+    ) -> Result<&wgpu::ComputePipeline, GpuError> {
+        if options & !LJ_OPTIONS != 0 {
+            return Err(GpuError::Kernel {
+                kernel: GridKernel::Lj.name().into(),
+                message: format!("unknown option bits {:#x} (grid-lj takes CUTOFF, PERIODIC, ENERGY, ATTRACTION_ONLY)", options & !LJ_OPTIONS),
+            });
+        }
+        let key = options & !options::CUTOFF;
+        if !self.lj.contains_key(&key) {
+            let p = compile(ctx, GridKernel::Lj, self.workgroup, self.checks, key)?;
+            self.lj.insert(key, p);
+        }
+        Ok(&self.lj[&key])
+    }
+
+    /// Collision detection through the grid, writing exactly what collision-v1/v2/v3 write:
+    /// `record_hit(i, j)` for every pair i < j closer than 2 radii (flags, contact lists, pair
+    /// list, counters), so the freeze and elastic responses run unchanged after it. The caller
+    /// clears counters and flags first (`GpuState::encode_clear_detection`) and has uploaded
+    /// `state.params`. The grid's range must be at least 2 · params.radius.
+    pub fn encode_collision(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        timestamps: Option<&PhaseTimestamps>,
+    ) -> Result<(), GpuError> {
+        let writes = timestamps.map(Writes::phases);
+        self.encode_call(
+            ctx,
+            encoder,
+            state,
+            grid,
+            GridSearch::Collision,
+            writes.as_ref(),
+        )
+    }
+
+    /// Lennard-Jones forces with the cutoff through the grid, writing `state.force` (SoA, lj-v1's
+    /// layout and units, 24 eps folded in) and, with ENERGY, `state.epot`, for every atom at its
+    /// original index. `options` are `kernels::options` bits (PERIODIC, ENERGY, ATTRACTION_ONLY;
+    /// CUTOFF is implied). Uses the uploaded `state.params` (lj_sigma2, lj_eps24, lj_eps4,
+    /// lj_rc2, box_len); the grid's range must be at least the cutoff, and PERIODIC needs a
+    /// periodic grid over the box of `params.box_len`. The sum order is fixed, so the forces are
+    /// bitwise reproducible.
+    pub fn encode_lj(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        options: u32,
+        timestamps: Option<&PhaseTimestamps>,
+    ) -> Result<(), GpuError> {
+        let writes = timestamps.map(Writes::phases);
+        self.encode_call(
+            ctx,
+            encoder,
+            state,
+            grid,
+            GridSearch::Lj(options),
+            writes.as_ref(),
+        )
+    }
+
+    /// The same call as `encode_collision` / `encode_lj`, with one timestamp pair around the
+    /// whole call (begin at the start of the binning, end at the end of the search), the form
+    /// `bench::timing::measure` hands out.
+    pub fn encode_spanned(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        search: GridSearch,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) -> Result<(), GpuError> {
+        let writes = timestamps.as_ref().map(Writes::span);
+        self.encode_call(ctx, encoder, state, grid, search, writes.as_ref())
+    }
+
+    /// Only the binning and the sort: the cell lists and sorted positions of the current
+    /// positions, for callers that run several searches on one sort (see `encode_search`).
+    pub fn encode_build(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        timestamps: Option<&PhaseTimestamps>,
+    ) -> Result<(), GpuError> {
+        check_state(state, grid)?;
+        let writes = timestamps.map(Writes::phases);
+        self.encode_binning_and_sort(ctx, encoder, state, grid, writes.as_ref())
+    }
+
+    /// Only the search, on the cell lists of the last build of `grid` (whose positions must not
+    /// have moved since).
+    pub fn encode_search(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        search: GridSearch,
+        timestamps: Option<&PhaseTimestamps>,
+    ) -> Result<(), GpuError> {
+        check_state(state, grid)?;
+        check_search(state, grid, search)?;
+        let writes = timestamps.map(Writes::phases);
+        self.encode_search_pass(ctx, encoder, state, grid, search, writes.as_ref())
+    }
+
+    pub(super) fn encode_call(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        search: GridSearch,
+        writes: Option<&Writes>,
+    ) -> Result<(), GpuError> {
+        check_state(state, grid)?;
+        check_search(state, grid, search)?;
+        if let GridSearch::Lj(options) = search {
+            // Compile (and check the options) before anything is recorded.
+            self.lj_pipeline(ctx, options)?;
+        }
+        self.encode_binning_and_sort(ctx, encoder, state, grid, writes)?;
+        self.encode_search_pass(ctx, encoder, state, grid, search, writes)
+    }
+
+    fn encode_binning_and_sort(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        writes: Option<&Writes>,
+    ) -> Result<(), GpuError> {
+        let wg = self.workgroup as u64;
+        let atoms = (grid.n_atoms as u64).div_ceil(wg);
+        let resolve = grid.resolve(state);
+        {
+            let mut pass = begin_pass(encoder, Phase::Binning, writes);
+            dispatch(
+                ctx,
+                &mut pass,
+                GridKernel::Clear,
+                &self.clear,
+                &resolve,
+                (grid.n_cells as u64 + 1).div_ceil(wg),
+            )?;
+            dispatch(ctx, &mut pass, GridKernel::Bin, &self.bin, &resolve, atoms)?;
+        }
+        {
+            let mut pass = begin_pass(encoder, Phase::Sort, writes);
+            self.scanner
+                .encode(ctx, &mut pass, &grid.scan, &grid.cell_start)?;
+            dispatch(
+                ctx,
+                &mut pass,
+                GridKernel::Scatter,
+                &self.scatter,
+                &resolve,
+                atoms,
+            )?;
+            dispatch(
+                ctx,
+                &mut pass,
+                GridKernel::Order,
+                &self.order,
+                &resolve,
+                atoms,
+            )?;
+        }
+        Ok(())
+    }
+
+    fn encode_search_pass(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &GpuState,
+        grid: &GridState,
+        search: GridSearch,
+        writes: Option<&Writes>,
+    ) -> Result<(), GpuError> {
+        let atoms = (grid.n_atoms as u64).div_ceil(self.workgroup as u64);
+        let (kernel, pipeline) = match search {
+            GridSearch::Collision => (GridKernel::Collision, &self.collision),
+            GridSearch::Lj(options) => {
+                self.lj_pipeline(ctx, options)?;
+                (GridKernel::Lj, &self.lj[&(options & !options::CUTOFF)])
+            }
+        };
+        let resolve = grid.resolve(state);
+        let mut pass = begin_pass(encoder, Phase::Search, writes);
+        dispatch(ctx, &mut pass, kernel, pipeline, &resolve, atoms)
+    }
+}
+
+/// The cells of a grid over [min_ext, max_ext] at least max(range, width) · (1 + WIDTH_MARGIN)
+/// wide: per axis, floor(extent / that) cells (at least 1) and their exact width.
+pub(crate) fn cell_geometry(
+    range: f64,
+    width: f64,
+    min_ext: [f64; 3],
+    max_ext: [f64; 3],
+) -> Result<([u32; 3], [f64; 3]), GpuError> {
+    if !(range.is_finite() && range > 0.0) {
+        return Err(grid_error(format!(
+            "the interaction range must be finite and positive, not {range}"
+        )));
+    }
+    let target = range.max(if width.is_finite() { width } else { 0.0 }) * (1.0 + WIDTH_MARGIN);
+    let mut dims = [1u32; 3];
+    let mut cell = [0.0f64; 3];
+    let mut total = 1.0f64;
+    for c in 0..3 {
+        let extent = max_ext[c] - min_ext[c];
+        if !(extent.is_finite() && extent > 0.0 && min_ext[c].is_finite()) {
+            return Err(grid_error(format!(
+                "the box must have a finite positive extent on every axis; axis {c} spans [{}, {}]",
+                min_ext[c], max_ext[c]
+            )));
+        }
+        let n = (extent / target).floor().max(1.0);
+        total *= n;
+        if total > (u32::MAX / 2) as f64 {
+            return Err(GpuError::Limit {
+                what: format!(
+                    "a grid of cells {target} wide over the box [{min_ext:?}, {max_ext:?}]"
+                ),
+                limit: "u32 cell indices (cells of the grid)",
+                needed: total as u64,
+                available: (u32::MAX / 2) as u64,
+            });
+        }
+        dims[c] = n as u32;
+        cell[c] = extent / n;
+    }
+    Ok((dims, cell))
+}
+
+/// The grid uniform of `dims` cells of width `cell` from `min_ext`.
+pub(crate) fn grid_params(
+    dims: [u32; 3],
+    cell: [f64; 3],
+    min_ext: [f64; 3],
+    periodic: bool,
+    n_atoms: u32,
+) -> GridParams {
+    GridParams {
+        dims: [dims[0], dims[1], dims[2], dims[0] * dims[1] * dims[2]],
+        origin: [min_ext[0] as f32, min_ext[1] as f32, min_ext[2] as f32, 0.0],
+        inv_width: [
+            (1.0 / cell[0]) as f32,
+            (1.0 / cell[1]) as f32,
+            (1.0 / cell[2]) as f32,
+            0.0,
+        ],
+        periodic: periodic as u32,
+        n_atoms,
+        pad0: 0,
+        pad1: 0,
+    }
+}
+
+pub(super) fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    phase: Phase,
+    writes: Option<&Writes>,
+) -> wgpu::ComputePass<'e> {
+    let timestamp_writes = writes.and_then(|w| {
+        let (b, e) = w.phases[phase.index()];
+        (b.is_some() || e.is_some()).then_some(wgpu::ComputePassTimestampWrites {
+            query_set: w.query_set,
+            beginning_of_pass_write_index: b,
+            end_of_pass_write_index: e,
+        })
+    });
+    encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(&format!("atoms:pass:grid-{}", phase.name())),
+        timestamp_writes,
+    })
+}
+
+pub(super) fn check_state(state: &GpuState, grid: &GridState) -> Result<(), GpuError> {
+    if state.n_atoms != grid.n_atoms || state.params.n_atoms != grid.n_atoms {
+        return Err(grid_error(format!(
+            "the grid was built for {} atoms, the state has {} (params.n_atoms {})",
+            grid.n_atoms, state.n_atoms, state.params.n_atoms
+        )));
+    }
+    Ok(())
+}
+
+pub(super) fn check_search(
+    state: &GpuState,
+    grid: &GridState,
+    search: GridSearch,
+) -> Result<(), GpuError> {
+    let p = &state.params;
+    let slack = 1.0 + 1e-6;
+    match search {
+        GridSearch::Collision => {
+            let reach = 2.0 * p.radius as f64;
+            if reach.is_nan() || reach > grid.range * slack {
+                return Err(grid_error(format!("collisions act within 2 radii = {reach}, beyond the grid's range {}: build the grid with range >= 2 * radius", grid.range)));
+            }
+        }
+        GridSearch::Lj(options) => {
+            let rc = (p.lj_rc2 as f64).sqrt();
+            if !(rc.is_finite() && rc <= grid.range * slack) {
+                return Err(grid_error(format!(
+                    "grid-lj needs a cutoff within the grid's range {}, and params.lj_rc2 = {} gives rc = {rc}: set the cutoff (apply_lj_params) and build the grid with range >= rc",
+                    grid.range, p.lj_rc2
+                )));
+            }
+            if options & options::PERIODIC != 0 {
+                if !grid.periodic {
+                    return Err(grid_error("PERIODIC forces need a periodic grid (atoms interact through the box faces)".into()));
+                }
+                for c in 0..3 {
+                    let len = grid.max_ext[c] - grid.min_ext[c];
+                    if (p.box_len[c] as f64 - len).abs() > 1e-6 * len {
+                        return Err(grid_error(format!("params.box_len[{c}] = {} differs from the periodic grid's box length {len}", p.box_len[c])));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
