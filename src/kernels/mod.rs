@@ -225,6 +225,43 @@ const fn row(
     }
 }
 
+/// A detection kernel: its pair set is checked against the twin's, it may record contacts.
+const fn detection(
+    id: KernelId,
+    name: &'static str,
+    family: &'static str,
+    description: &'static str,
+    shader: ShaderSpec,
+) -> KernelFacts {
+    KernelFacts {
+        twin: Twin::PairSet,
+        work: Work::PairTests,
+        allows_unchecked: true,
+        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
+        role: Role::Detection,
+        ..row(id, name, family, description, shader, DETECTION_BINDINGS)
+    }
+}
+
+/// A Lennard-Jones force kernel: its forces are checked against the f64 twin.
+const fn lj_force(
+    id: KernelId,
+    name: &'static str,
+    family: &'static str,
+    description: &'static str,
+    shader: ShaderSpec,
+    bindings: &'static [u32],
+) -> KernelFacts {
+    KernelFacts {
+        twin: Twin::LjForces,
+        work: Work::PairInteractions,
+        allows_unchecked: true,
+        overrides: LJ_OVERRIDES,
+        role: Role::LjForce,
+        ..row(id, name, family, description, shader, bindings)
+    }
+}
+
 /// One row per kernel, in [`KernelId`] order (a test checks the order).
 pub const KERNELS: &[KernelFacts] = &[
     KernelFacts {
@@ -278,59 +315,36 @@ pub const KERNELS: &[KernelFacts] = &[
         "collision response: flagged atoms stop (speed := 0)",
         shader!("freeze", ["common"]), &[PARAMS, SPEED, FLAGS])
     },
+    detection(KernelId::CollisionV1, "collision-v1", "collision",
+        "detection, N threads, thread i tests j > i",
+        shader!("collision_v1", ["common", "pair_test"])),
     KernelFacts {
-        twin: Twin::PairSet,
-        work: Work::PairTests,
-        allows_unchecked: true,
-        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
-        role: Role::Detection,
-        ..row(KernelId::CollisionV1, "collision-v1", "collision",
-            "detection, N threads, thread i tests j > i",
-            shader!("collision_v1", ["common", "pair_test"]), DETECTION_BINDINGS)
-    },
-    KernelFacts {
-        twin: Twin::PairSet,
-        work: Work::PairTests,
         threads: Threads::HalfRows,
-        allows_unchecked: true,
-        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
-        role: Role::Detection,
-        ..row(KernelId::CollisionV2, "collision-v2", "collision",
+        ..detection(KernelId::CollisionV2, "collision-v2", "collision",
             "detection, ceil(N/2) threads, rows i and N-1-i",
-            shader!("collision_v2", ["common", "pair_test"]), DETECTION_BINDINGS)
+            shader!("collision_v2", ["common", "pair_test"]))
     },
     KernelFacts {
-        twin: Twin::PairSet,
-        work: Work::PairTests,
         threads: Threads::TilePairs { atoms_per_thread: 1 },
         workgroup_bytes_per_thread: 16,
-        allows_unchecked: true,
-        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
-        role: Role::Detection,
-        ..row(KernelId::CollisionV3, "collision-v3", "collision",
+        ..detection(KernelId::CollisionV3, "collision-v3", "collision",
             "detection, workgroup tiles in shared memory, one workgroup per tile pair",
-            shader!("collision_v3", ["common", "pair_test", "tiles"]), DETECTION_BINDINGS)
+            shader!("collision_v3", ["common", "pair_test", "tiles"]))
     },
     KernelFacts {
-        twin: Twin::PairSet,
-        work: Work::PairTests,
         threads: Threads::TilePairs { atoms_per_thread: 2 },
         workgroup_bytes_per_thread: 32,
-        allows_unchecked: true,
-        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
-        role: Role::Detection,
-        ..row(KernelId::CollisionV3x2, "collision-v3-x2", "collision",
+        ..detection(KernelId::CollisionV3x2, "collision-v3-x2", "collision",
             "detection, collision-v3's tile pairs with two atoms per thread (tiles of 2 WG atoms)",
-            shader!("collision_v3_x2", ["common", "pair_test", "tiles"]), DETECTION_BINDINGS)
+            shader!("collision_v3_x2", ["common", "pair_test", "tiles"]))
     },
     KernelFacts {
-        twin: Twin::PairSet,
-        allows_unchecked: true,
-        role: Role::Detection,
+        work: Work::atoms(),
+        overrides: &[],
         passes: Passes::Grid,
-        ..row(KernelId::CollisionGrid, "collision-grid", "grid",
+        ..detection(KernelId::CollisionGrid, "collision-grid", "grid",
             "detection through a uniform grid of cells >= 2r (counting sort on an own prefix scan, 27-cell search)",
-            shader!("grid_collision", ["common", "pair_test", "grid_common"]), DETECTION_BINDINGS)
+            shader!("grid_collision", ["common", "pair_test", "grid_common"]))
     },
     KernelFacts {
         twin: Twin::ContactSelect,
@@ -357,74 +371,52 @@ pub const KERNELS: &[KernelFacts] = &[
             &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
     },
     KernelFacts {
-        twin: Twin::LjForces,
-        work: Work::PairInteractions,
         workgroup_bytes_per_thread: 16,
-        allows_unchecked: true,
-        overrides: LJ_OVERRIDES,
-        role: Role::LjForce,
-        ..row(KernelId::LjV1, "lj-v1", "lj",
+        ..lj_force(KernelId::LjV1, "lj-v1", "lj",
             "Lennard-Jones, all N(N-1) interactions, one thread per atom, tiles in workgroup memory",
             shader!("lj_v1", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
     },
     KernelFacts {
-        twin: Twin::LjForces,
-        work: Work::PairInteractions,
         threads: Threads::HalfRows,
         workgroup_bytes_per_thread: 16,
-        allows_unchecked: true,
-        overrides: LJ_OVERRIDES,
-        role: Role::LjForce,
-        ..row(KernelId::LjV1x2, "lj-v1-x2", "lj",
+        ..lj_force(KernelId::LjV1x2, "lj-v1-x2", "lj",
             "Lennard-Jones, all N(N-1) interactions, two atoms per thread (register blocking), tiles in workgroup memory",
             shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
     },
     KernelFacts {
-        twin: Twin::LjForces,
         work: Work::SymmetricPairInteractions,
         threads: Threads::TilePairs { atoms_per_thread: 1 },
         workgroup_bytes_per_thread: 32,
-        allows_unchecked: true,
-        overrides: LJ_OVERRIDES,
-        role: Role::LjForce,
         accumulates_forces: true,
-        ..row(KernelId::LjV2Native, "lj-v2-native", "lj",
+        ..lj_force(KernelId::LjV2Native, "lj-v2-native", "lj",
             "Lennard-Jones, symmetric N(N-1)/2, tile pairs, native f32 atomicAdd",
             shader!("lj_v2_native", ["common", "lj_common", "tiles", "lj_v2_common"]),
             &[PARAMS, POS, FORCE, EPOT_ATOMIC])
     },
     KernelFacts {
-        twin: Twin::LjForces,
         work: Work::SymmetricPairInteractions,
         threads: Threads::TilePairs { atoms_per_thread: 1 },
         workgroup_bytes_per_thread: 32,
-        allows_unchecked: true,
-        overrides: LJ_OVERRIDES,
-        role: Role::LjForce,
         accumulates_forces: true,
-        ..row(KernelId::LjV2Cas, "lj-v2-cas", "lj",
+        ..lj_force(KernelId::LjV2Cas, "lj-v2-cas", "lj",
             "Lennard-Jones, symmetric N(N-1)/2, tile pairs, compare-exchange loop on u32 bits",
             shader!("lj_v2_cas", ["common", "lj_common", "tiles", "lj_v2_common"]),
             &[PARAMS, POS, FORCE, EPOT_ATOMIC])
     },
     KernelFacts {
-        twin: Twin::LjForces,
-        allows_unchecked: true,
+        work: Work::atoms(),
         overrides: CELL_LJ_OVERRIDES,
-        role: Role::LjForce,
         passes: Passes::Grid,
-        ..row(KernelId::LjCell, "lj-cell", "grid",
+        ..lj_force(KernelId::LjCell, "lj-cell", "grid",
             "Lennard-Jones within the cutoff through a uniform grid of cells >= rc (cell lists)",
             shader!("grid_lj", ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common"]),
             LJ_BINDINGS)
     },
     KernelFacts {
-        twin: Twin::LjForces,
-        allows_unchecked: true,
+        work: Work::atoms(),
         overrides: CELL_LJ_OVERRIDES,
-        role: Role::LjForce,
         passes: Passes::Verlet,
-        ..row(KernelId::LjVerlet, "lj-verlet", "grid",
+        ..lj_force(KernelId::LjVerlet, "lj-verlet", "grid",
             "Lennard-Jones within the cutoff over a Verlet neighbour list (rc + skin), rebuilt on the GPU when an atom has moved skin/2",
             shader!("lj_verlet", ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common", "verlet_common"]),
             LJ_BINDINGS)

@@ -479,16 +479,26 @@ impl<'a> Simulation<'a> {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("atoms:kernels"),
             });
+        self.encode_kernels(&mut encoder, kernels)?;
+        self.ctx.queue.submit([encoder.finish()]);
+        self.ctx.wait()?;
+        Ok(())
+    }
+
+    /// Records `kernels` in order, each detection after clearing its flags and counters.
+    fn encode_kernels(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        kernels: &[KernelId],
+    ) -> Result<(), SimError> {
         for &k in kernels {
             if k.is_detection() {
-                self.state.encode_clear_detection(&mut encoder);
+                self.state.encode_clear_detection(encoder);
             }
             let key = self.key(k);
             self.pipelines
-                .encode(self.ctx, &mut encoder, &self.state, key, None)?;
+                .encode(self.ctx, encoder, &self.state, key, None)?;
         }
-        self.ctx.queue.submit([encoder.finish()]);
-        self.ctx.wait()?;
         Ok(())
     }
 
@@ -500,6 +510,7 @@ impl<'a> Simulation<'a> {
         } else {
             self.opts.steps_per_submit.max(1)
         };
+        let plan = self.kernels.clone();
         let mut done = 0;
         while done < steps {
             let this = batch.min(steps - done);
@@ -512,14 +523,7 @@ impl<'a> Simulation<'a> {
                         label: Some("atoms:steps"),
                     });
             for _ in 0..this {
-                for &k in &self.kernels.clone() {
-                    if k.is_detection() {
-                        self.state.encode_clear_detection(&mut encoder);
-                    }
-                    let key = self.key(k);
-                    self.pipelines
-                        .encode(self.ctx, &mut encoder, &self.state, key, None)?;
-                }
+                self.encode_kernels(&mut encoder, &plan)?;
             }
             self.ctx.queue.submit([encoder.finish()]);
             done += this;

@@ -27,17 +27,6 @@ use crate::sim::{SimError, SimOptions, Simulation};
 
 use crate::sim::thermo::BLOW_UP;
 
-fn series(name: &str, x_label: &str, y_label: &str, x_log: bool, y_log: bool) -> Series {
-    Series {
-        name: name.into(),
-        x_label: x_label.into(),
-        y_label: y_label.into(),
-        x_log,
-        y_log,
-        points: Vec::new(),
-    }
-}
-
 fn push(s: &mut Series, x: f64, y: f64) {
     if x.is_finite() && y.is_finite() {
         s.points.push([x, y]);
@@ -130,7 +119,7 @@ pub fn lj_stability(
     }) {
         let form = if shift { "shifted" } else { "truncated" };
         let label = &format!("{label}, {form}");
-        let mut drift = series(
+        let mut drift = Series::new(
             &format!("energy error, {label}"),
             "time step dt [tau]",
             "largest |dE/E| over the span",
@@ -138,14 +127,14 @@ pub fn lj_stability(
             true,
         );
         // The blow-ups, drawn on the same axes at the threshold.
-        let mut blown = series(
+        let mut blown = Series::new(
             &format!("blow-up (|dE/E| > {BLOW_UP}), {label}"),
             "time step dt [tau]",
             "largest |dE/E| over the span",
             true,
             true,
         );
-        let mut work = series(
+        let mut work = Series::new(
             &format!("work-precision, {label}"),
             "GPU wall time per unit of simulated time [s/tau]",
             "largest |dE/E| per unit of simulated time [1/tau]",
@@ -227,7 +216,7 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
         p.move_vertices = false;
         s.set_physics(p);
         let mut sim = Simulation::new(ctx, &s, SimOptions::default())?;
-        let mut dist = series(
+        let mut dist = Series::new(
             &format!("closest approach, {label}"),
             "step",
             "smallest centre distance",
@@ -237,7 +226,7 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
         // Detection samples positions once per step, so a pair can close by up to its
         // relative displacement of one step, at most twice the largest speed, before the
         // response acts: 2r - 2 max|v| bounds the closest approach from below.
-        let mut bound = series(
+        let mut bound = Series::new(
             &format!("bound 2r - 2 max|v|, {label}"),
             "step",
             "smallest centre distance",
