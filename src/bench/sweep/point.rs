@@ -100,16 +100,23 @@ fn run_point_inner(
     point: &mut Point,
 ) -> Result<(), PointError> {
     let mut frame_scene = None;
-    let resolved = resolve_auto(ctx, cfg, spec, point)?;
+    // The scene is loaded once, for `auto`'s choice and for the state.
+    let loaded = (spec.auto || spec.kernel.family() != "calibration")
+        .then(|| scene::load(&spec.scene, cfg.seed))
+        .transpose()
+        .map_err(|e| PointError::Fail(e.to_string()))?;
+    let resolved = match &loaded {
+        Some(sc) if spec.auto => Some(resolve_auto(ctx, spec, sc, point)),
+        _ => None,
+    };
     let spec = resolved.as_ref().unwrap_or(spec);
     let mut key = PipelineKey::new(spec.kernel, spec.workgroup, spec.checks);
-    let mut state = if spec.kernel.family() == "calibration" {
-        calibration_state(ctx, pipelines, key)?
-    } else {
+    let mut state = if let Some(sc) = loaded {
         let (state, sc) = scene_state(
             ctx,
             cfg,
             spec,
+            sc,
             pipelines,
             twins,
             frames.as_deref_mut(),
@@ -118,6 +125,8 @@ fn run_point_inner(
         )?;
         frame_scene = Some(sc);
         state
+    } else {
+        calibration_state(ctx, pipelines, key)?
     };
     state.set_params(ctx, spec.workgroup, 0);
     let is_detection = spec.kernel.is_detection();
@@ -182,19 +191,14 @@ fn run_point_inner(
     record(point, cfg, spec, state.n_atoms as u64, &measured)
 }
 
-/// `auto` resolved to the kernel it picks for the point's scene (recorded in the point), or
-/// None for a named kernel.
+/// `auto` resolved to the kernel it picks for the point's scene (recorded in the point).
 fn resolve_auto(
     ctx: &GpuContext,
-    cfg: &SweepConfig,
     spec: &PointSpec,
+    sc: &scene::Scene,
     point: &mut Point,
-) -> Result<Option<PointSpec>, PointError> {
-    if !spec.auto {
-        return Ok(None);
-    }
-    let sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
-    let (detection, force, why) = crate::sim::choose_auto(&sc, &ctx.record.device_type);
+) -> PointSpec {
+    let (detection, force, why) = crate::sim::choose_auto(sc, &ctx.record.device_type);
     let kernel = if sc.physics.lj.is_some_and(|l| l.cutoff.is_some()) {
         force
     } else {
@@ -203,11 +207,11 @@ fn resolve_auto(
     point.kernel = kernel.name().into();
     point.family = kernel.family().into();
     point.choice = Some(why);
-    Ok(Some(PointSpec {
+    PointSpec {
         kernel,
         auto: false,
         ..spec.clone()
-    }))
+    }
 }
 
 /// The GPU state of a scene point, checked against its twin on the same input (the check is
@@ -217,13 +221,13 @@ fn scene_state(
     ctx: &GpuContext,
     cfg: &SweepConfig,
     spec: &PointSpec,
+    mut sc: scene::Scene,
     pipelines: &mut Pipelines,
     twins: &mut TwinCache,
     frames: Option<&mut FrameSink>,
     point: &mut Point,
     key: &mut PipelineKey,
 ) -> Result<(GpuState, scene::Scene), PointError> {
-    let mut sc = scene::load(&spec.scene, cfg.seed).map_err(|e| PointError::Fail(e.to_string()))?;
     point.n_atoms = sc.n_atoms() as u64;
     if spec.kernel.is_lj_force() && sc.physics.lj.is_none() {
         // A scene without LJ physics (the gas) gets the assignment's suggestion: sigma a
