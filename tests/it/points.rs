@@ -7,24 +7,8 @@ use std::process::Command;
 
 use serde_json::Value;
 
-/// The fields compared; `choice` only by the kernel it names after "->".
-const FIELDS: [&str; 14] = [
-    "id",
-    "kernel",
-    "family",
-    "n_atoms",
-    "status",
-    "reason",
-    "unit",
-    "per_call",
-    "metric",
-    "ok",
-    "checked_atoms",
-    "missing",
-    "extra",
-    "bytes_per_call",
-];
-
+/// The fields compared: the point's identity, status, work and check verdict (`choice` only by
+/// the kernel it names after "->").
 fn reduce(p: &Value) -> serde_json::Map<String, Value> {
     let c = &p["correctness"];
     let w = &p["work"];
@@ -111,7 +95,9 @@ fn sweep_points_match_the_document_from_before_the_restructuring() {
         assert_eq!(now.len(), then.len(), "sweep {args:?}: point count");
         for (a, b) in now.iter().zip(then) {
             let id = &b["id"];
-            for k in FIELDS {
+            // Every field `reduce` keeps, on both sides (`choice` by the kernel it picks).
+            let b = b.as_object().unwrap();
+            for k in a.keys().chain(b.keys()).filter(|k| *k != "choice") {
                 assert_eq!(a.get(k), b.get(k), "sweep {args:?}, point {id}: field {k}");
             }
             assert_eq!(
