@@ -86,6 +86,12 @@ pub struct Point {
     pub phases_ns: Option<crate::grid::PhaseTimes>,
 }
 
+/// serde_json writes a NaN or an infinity as `null`; this reads it back as NaN, so the binary
+/// reads every document it writes (a one-sample point has no `rel_noise`).
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(de: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(de)?.unwrap_or(f64::NAN))
+}
+
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum Status {
@@ -105,13 +111,17 @@ pub struct Timing {
     pub min_ns: f64,
     pub mean_ns: f64,
     pub mad_ns: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub stdev_ns: f64,
+    /// NaN (written as `null`) for a point of one sample.
+    #[serde(deserialize_with = "nan_if_null")]
     pub rel_noise: f64,
     pub n_samples: usize,
     /// Wall time of the whole point: set-up, measurement and the twin check.
     pub wall_s: f64,
     /// Wall time of the sampling loop over the GPU time it measured, minus one: the harness's
     /// own overhead relative to the kernel time.
+    #[serde(deserialize_with = "nan_if_null")]
     pub overhead_frac: f64,
 }
 
@@ -119,6 +129,7 @@ pub struct Timing {
 pub struct Work {
     pub unit: String,
     pub per_call: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub per_s: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bytes_per_call: Option<f64>,

@@ -205,3 +205,31 @@ fn compare_refuses_a_document_with_a_negative_duration() {
         assert!(text(&o).contains(f), "lacks {f:?}: {}", text(&o));
     }
 }
+
+/// Every committed sweep is read by the binary that wrote it, including a one-sample point,
+/// whose `rel_noise` is NaN and therefore written as `null` (the H100 file has such points; the
+/// binary could not read them back, so neither compare nor a resumed sweep could use the file).
+#[test]
+fn the_binary_reads_every_committed_sweep() {
+    let data = concat!(env!("CARGO_MANIFEST_DIR"), "/report/data");
+    let mut read = 0;
+    for e in std::fs::read_dir(data).unwrap() {
+        let p = e.unwrap().path();
+        let v: Value = match p.extension().is_some_and(|x| x == "json") {
+            true => serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap(),
+            false => continue,
+        };
+        if !matches!(v.get("kind"), None | Some(Value::Null)) && v["kind"] != "sweep" {
+            continue;
+        }
+        let doc = atoms_bench::bench::results::Document::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        assert!(!doc.points.is_empty(), "{}", p.display());
+        read += 1;
+    }
+    assert!(read >= 7, "only {read} sweeps in {data}");
+    let o = compare(
+        &format!("{data}/h100-collision.json"),
+        &format!("{data}/h100-collision.json"),
+    );
+    assert!(!text(&o).contains("not a results document"), "{}", text(&o));
+}
