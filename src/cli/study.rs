@@ -36,9 +36,6 @@ const NAMES: &str =
     "singularity, tunnelling, clusters, sticking, all (those four), lj-stability or lj-attraction";
 
 pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
-    if matches!(args.name.as_str(), "lj-stability" | "lj-attraction") {
-        return lj_study(&args);
-    }
     let (names, targets): (Vec<StudyName>, Vec<PathBuf>) = if args.name == "all" {
         let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out"));
         if dir.extension().is_some_and(|e| e == "json") {
@@ -63,6 +60,13 @@ pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
             .unwrap_or_else(|| PathBuf::from(format!("out/study-{name}.json")));
         (vec![name], vec![out])
     };
+    if let Some(n) = args.atoms.filter(|_| !StudyName::LJ.contains(&names[0])) {
+        return Err(InputError(format!(
+            "--atoms {n}: only the LJ studies (lj-stability, lj-attraction) take a size; {} runs at its standard size",
+            args.name
+        ))
+        .into());
+    }
     for out in &targets {
         crate::io::prepare_output("--out", out).map_err(InputError)?;
     }
@@ -76,52 +80,12 @@ pub fn study(args: StudyArgs) -> anyhow::Result<i32> {
             out.display()
         );
         let t0 = std::time::Instant::now();
-        let outcome = study::run_standard(&ctx, name, args.seed)?;
+        let outcome = study::run_standard(&ctx, name, args.seed, args.atoms.map(|n| n as usize))?;
         let doc = StudyDocument::new(&ctx, outcome, command_line.clone());
         doc.save(&out)
             .with_context(|| format!("writing {}", out.display()))?;
         print!("{}", doc.text_summary());
         println!("  ({:.1} s)", t0.elapsed().as_secs_f64());
     }
-    Ok(0)
-}
-
-/// The LJ studies of `bench::study::lj`, at a standard size unless --atoms is given.
-fn lj_study(args: &StudyArgs) -> anyhow::Result<i32> {
-    use crate::bench::study::lj;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("out/study-{}.json", args.name)));
-    crate::io::prepare_output("--out", &out).map_err(InputError)?;
-    let ctx = GpuContext::new(args.adapter.as_deref())?;
-    let atoms = args.atoms.map(|n| n as usize);
-    let t0 = std::time::Instant::now();
-    let doc = match args.name.as_str() {
-        "lj-stability" => lj::lj_stability(
-            &ctx,
-            atoms.unwrap_or(864),
-            1.0,
-            &lj::STABILITY_DTS,
-            args.seed,
-        )?,
-        "lj-attraction" => lj::lj_attraction(&ctx, atoms.unwrap_or(1000), 3000, args.seed)?,
-        other => {
-            return Err(InputError(format!("unknown study {other:?}: expected {NAMES}")).into())
-        }
-    };
-    let text = serde_json::to_string_pretty(&doc)?;
-    crate::io::write_atomic(&out, text.as_bytes())
-        .with_context(|| format!("writing {}", out.display()))?;
-    for n in doc["notes"].as_array().into_iter().flatten() {
-        println!("  {}", n.as_str().unwrap_or_default());
-    }
-    println!(
-        "study {} on {}: {} ({:.1} s)",
-        args.name,
-        ctx.record.name,
-        out.display(),
-        t0.elapsed().as_secs_f64()
-    );
     Ok(0)
 }

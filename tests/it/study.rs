@@ -232,7 +232,30 @@ fn study_command_rejects_unknown_names() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    for name in StudyName::ALL {
+    for name in StudyName::ALL.iter().chain(&StudyName::LJ) {
         assert!(err.contains(name.name()), "{err}");
+    }
+}
+
+/// One study format: every committed study, the LJ ones included, reads back as the
+/// `StudyDocument` that `atoms-bench study` writes, and names its study.
+#[test]
+fn every_committed_study_is_a_study_document() {
+    let data = concat!(env!("CARGO_MANIFEST_DIR"), "/report/data");
+    let mut seen = Vec::new();
+    for e in std::fs::read_dir(data).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        if !(name.starts_with("study-") && name.ends_with(".json")) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        let doc: StudyDocument =
+            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(name.contains(doc.study.name()), "{name} holds {}", doc.study);
+        seen.push(doc.study);
+    }
+    for name in StudyName::ALL.iter().chain(&StudyName::LJ) {
+        assert!(seen.contains(name), "no committed study {name}");
     }
 }

@@ -1,22 +1,17 @@
 //! Small versions of the LJ stability studies: the measured quantities behave as the
 //! integrators' theory says, so the full studies' curves mean what the report says.
 
-use atoms_bench::bench::study::lj;
+use atoms_bench::bench::study::{lj, StudyOutcome};
 
 use crate::{gpu, gpu_lock};
 
-fn points(doc: &serde_json::Value, name: &str) -> Vec<[f64; 2]> {
-    doc["series"]
-        .as_array()
-        .unwrap()
+fn points(doc: &StudyOutcome, name: &str) -> Vec<[f64; 2]> {
+    doc.series
         .iter()
-        .find(|s| s["name"] == name)
-        .unwrap_or_else(|| panic!("series {name} missing"))["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
-        .collect()
+        .find(|s| s.name == name)
+        .unwrap_or_else(|| panic!("series {name} missing"))
+        .points
+        .clone()
 }
 
 #[test]
@@ -24,7 +19,7 @@ fn energy_error_grows_with_dt_and_large_steps_blow_up() {
     let Some(ctx) = gpu() else { return };
     let _g = gpu_lock();
     let doc = lj::lj_stability(ctx, 256, 0.2, &[0.002, 0.01, 0.05], 1).unwrap();
-    println!("{}", doc["notes"]);
+    println!("{:?}", doc.notes);
     for form in ["truncated", "shifted"] {
         let vv = points(&doc, &format!("energy error, velocity Verlet, {form}"));
         let blown = points(
@@ -63,7 +58,7 @@ fn attraction_only_needs_the_collisions() {
     let doc = lj::lj_attraction(ctx, 300, 2000, 1).unwrap();
     let with = points(&doc, "closest approach, with elastic collisions");
     let without = points(&doc, "closest approach, without collisions");
-    println!("{}", doc["notes"]);
+    println!("{:?}", doc.notes);
     let last_with = with.last().unwrap()[1];
     let min_without = without.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
     assert!(

@@ -19,8 +19,7 @@ use std::time::Instant;
 
 use serde_json::{json, Value};
 
-use super::Series;
-use crate::bench::results;
+use super::{Series, StudyName, StudyOutcome};
 use crate::gpu::GpuContext;
 use crate::scene::{self, Integrator, LjParams, Response, Scene};
 use crate::sim::{SimError, SimOptions, Simulation};
@@ -104,7 +103,7 @@ pub fn lj_stability(
     span: f64,
     dts: &[f64],
     seed: u64,
-) -> Result<Value, SimError> {
+) -> Result<StudyOutcome, SimError> {
     let mut out = Vec::new();
     let mut notes = Vec::new();
     // Both forms of the potential: the plain truncation's energy jumps when a pair crosses rc,
@@ -166,9 +165,8 @@ pub fn lj_stability(
         out.push(work);
     }
     notes.push("Truncated: the potential is cut at rc = 2.5 sigma without a shift, as in LAMMPS in.lj, and pairs crossing the cutoff make the energy jump. Shifted: E(r) - E(rc) inside the cutoff (pair_modify shift yes), no jump, the same forces.".into());
-    Ok(document(
-        ctx,
-        "lj-stability",
+    Ok(outcome(
+        StudyName::LjStability,
         &format!("The benchmark liquid (lj-liquid, N = {n}, rho* = 0.8442, T* = 1.44, rc = 2.5) simulated for {span} tau with each integrator at each time step; energy sampled every tenth of the span, reduced on the GPU and summed in f64."),
         json!({ "n_atoms": n, "span_tau": span, "seed": seed, "blow_up_threshold": BLOW_UP }),
         out,
@@ -188,7 +186,12 @@ fn min_distance(pos: &[[f64; 3]]) -> f64 {
     best.sqrt()
 }
 
-pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Result<Value, SimError> {
+pub fn lj_attraction(
+    ctx: &GpuContext,
+    n: usize,
+    steps: u32,
+    seed: u64,
+) -> Result<StudyOutcome, SimError> {
     let mut out = Vec::new();
     let mut notes = Vec::new();
     for (response, label) in [
@@ -273,9 +276,8 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
             out.push(bound);
         }
     }
-    Ok(document(
-        ctx,
-        "lj-attraction",
+    Ok(outcome(
+        StudyName::LjAttraction,
         &format!("A gas of {n} atoms (density 0.4) with the attraction-only LJ force (sigma 0.42, eps 1e-6, assignment units, k = 1), with the elastic-rotation response and with none; the closest approach of two centres every {} steps.", (steps / 40).max(1)),
         json!({ "n_atoms": n, "steps": steps, "seed": seed, "contact_distance": 0.4 }),
         out,
@@ -283,27 +285,21 @@ pub fn lj_attraction(ctx: &GpuContext, n: usize, steps: u32, seed: u64) -> Resul
     ))
 }
 
-fn document(
-    ctx: &GpuContext,
-    study: &str,
+fn outcome(
+    study: StudyName,
     description: &str,
     parameters: Value,
     series: Vec<Series>,
     notes: Vec<String>,
-) -> Value {
-    json!({
-        "schema_version": results::SCHEMA_VERSION,
-        "kind": "study",
-        "study": study,
-        "tool": results::tool(),
-        "created_utc": results::now_utc(),
-        "host": results::host(),
-        "command_line": std::env::args().collect::<Vec<_>>(),
-        "adapter": ctx.record,
-        "wgpu_version": crate::WGPU_VERSION,
-        "description": description,
-        "parameters": parameters,
-        "series": series,
-        "notes": notes,
-    })
+) -> StudyOutcome {
+    let Value::Object(parameters) = parameters else {
+        unreachable!("the parameters are written as an object literal")
+    };
+    StudyOutcome {
+        study,
+        description: description.into(),
+        parameters,
+        series,
+        notes,
+    }
 }

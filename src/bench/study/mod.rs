@@ -96,7 +96,8 @@ use crate::scene::{self, Response, Scene, SceneError, SplitMix64};
 use crate::sim::SimError;
 use crate::vec3::V3;
 
-/// The four studies.
+/// The studies: four of elastic collisions (`ALL`, what `study all` runs) and two of
+/// Lennard-Jones (`LJ`, in `lj`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StudyName {
@@ -104,6 +105,8 @@ pub enum StudyName {
     Tunnelling,
     Clusters,
     Sticking,
+    LjStability,
+    LjAttraction,
 }
 
 impl StudyName {
@@ -113,6 +116,7 @@ impl StudyName {
         StudyName::Clusters,
         StudyName::Sticking,
     ];
+    pub const LJ: [StudyName; 2] = [StudyName::LjStability, StudyName::LjAttraction];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -120,6 +124,8 @@ impl StudyName {
             StudyName::Tunnelling => "tunnelling",
             StudyName::Clusters => "clusters",
             StudyName::Sticking => "sticking",
+            StudyName::LjStability => "lj-stability",
+            StudyName::LjAttraction => "lj-attraction",
         }
     }
 }
@@ -133,15 +139,11 @@ impl std::fmt::Display for StudyName {
 impl std::str::FromStr for StudyName {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        StudyName::ALL
-            .into_iter()
-            .find(|n| n.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown study {s:?}: expected one of {}",
-                    StudyName::ALL.map(|n| n.name()).join(", ")
-                )
-            })
+        let every = || StudyName::ALL.into_iter().chain(StudyName::LJ);
+        every().find(|n| n.name() == s).ok_or_else(|| {
+            let names: Vec<&str> = every().map(|n| n.name()).collect();
+            format!("unknown study {s:?}: expected one of {}", names.join(", "))
+        })
     }
 }
 
@@ -417,13 +419,26 @@ fn kernel_of(response: Response) -> KernelId {
 
 // ---------------------------------------------------------------------------------------------
 
-/// Runs one study at its standard size.
+/// Runs one study at its standard size; an LJ study takes `atoms` instead of its own size.
 pub fn run_standard(
     ctx: &GpuContext,
     name: StudyName,
     seed: u64,
+    atoms: Option<usize>,
 ) -> Result<StudyOutcome, StudyError> {
+    let sim = |e: SimError| StudyError::Sim {
+        study: name.name(),
+        what: "the run".into(),
+        source: Box::new(e),
+    };
     Ok(match name {
+        StudyName::LjStability => {
+            lj::lj_stability(ctx, atoms.unwrap_or(864), 1.0, &lj::STABILITY_DTS, seed)
+                .map_err(sim)?
+        }
+        StudyName::LjAttraction => {
+            lj::lj_attraction(ctx, atoms.unwrap_or(1000), 3000, seed).map_err(sim)?
+        }
         StudyName::Singularity => singularity(ctx, &SingularityParams::standard(seed))?.outcome(),
         StudyName::Tunnelling => tunnelling(ctx, &TunnellingParams::standard(seed))?.outcome(),
         StudyName::Clusters => clusters(ctx, &ClustersParams::standard(seed))?.outcome(),
