@@ -22,9 +22,18 @@ pub struct Document {
     pub adapter: AdapterRecord,
     pub wgpu_version: String,
     pub settings: Settings,
+    /// The device's ceilings keyed `<unit with '-' as '_'>_per_s` (`pair_tests_per_s`) or
+    /// `gb_per_s`, from the sweep's calibration points.
     #[serde(default)]
-    pub device_ceilings: serde_json::Map<String, serde_json::Value>,
+    pub device_ceilings: std::collections::BTreeMap<String, Ceiling>,
     pub points: Vec<Point>,
+}
+
+/// A device ceiling and where it comes from.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Ceiling {
+    pub value: f64,
+    pub source: String,
 }
 
 fn default_kind() -> String {
@@ -101,6 +110,30 @@ pub enum Status {
     Failed,
 }
 
+impl Status {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Unstable => "unstable",
+            Status::Skipped => "skipped",
+            Status::Failed => "failed",
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl Point {
+    /// Whether `--kernels auto` chose this point's kernel (its id starts with `auto/`).
+    pub fn is_auto(&self) -> bool {
+        self.id.starts_with("auto/")
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Timing {
     pub method: TimingMethod,
@@ -158,6 +191,70 @@ pub struct Correctness {
     pub detail: Option<String>,
 }
 
+/// A whole-run document (`atoms-bench run --json`): no `schema_version` and no `kind`; the
+/// report reads it from `report/data/runs/`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunDocument {
+    pub tool: Tool,
+    pub host: Host,
+    pub command_line: Vec<String>,
+    pub scene: RunScene,
+    pub adapter: AdapterRecord,
+    pub wgpu_version: String,
+    pub kernels: Vec<String>,
+    /// Why `--kernels auto` chose its kernels.
+    pub auto_choice: Option<String>,
+    pub steps: u32,
+    pub status: Status,
+    pub unstable_at_step: Option<u32>,
+    /// Wall time of the steps (see `wall_s_means`); `None` when readbacks were added.
+    pub wall_s: Option<f64>,
+    pub wall_s_means: String,
+    pub wall_total_s: f64,
+    pub atom_steps_per_s: Option<f64>,
+    pub steps_per_submit: u32,
+    pub verlet: Option<RunVerlet>,
+    pub summary: crate::sim::Summary,
+    pub energy: RunEnergy,
+    pub check: Option<crate::sim::TwinCheck>,
+    pub thermo: Vec<crate::sim::thermo::Thermo>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunScene {
+    pub name: String,
+    pub origin: String,
+    pub n_atoms: usize,
+    pub seed: u64,
+    pub physics: crate::scene::Physics,
+}
+
+/// The Verlet list of an `lj-verlet` run.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunVerlet {
+    pub skin: f64,
+    /// Builds during the timed steps (`stats.builds` adds the first build).
+    pub rebuilds_during_steps: u32,
+    pub stats: crate::grid::verlet::VerletStats,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunEnergy {
+    pub series: Vec<EnergySample>,
+    /// (E_end - E_0) / |E_0|.
+    pub relative_drift: f64,
+    /// The largest |E - E_0| / |E_0| over the samples.
+    pub max_relative_deviation: f64,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct EnergySample {
+    pub step: u32,
+    pub kinetic: f64,
+    pub potential: f64,
+    pub total: f64,
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum ResultsError {
     #[error("reading {path}: {source}")]
@@ -189,7 +286,12 @@ impl Document {
             path: path.into(),
             source,
         })?;
-        let doc: Document = serde_json::from_str(&text).map_err(|e| ResultsError::Parse {
+        Self::parse(path, &text)
+    }
+
+    /// Reads a document from its text; `path` names it in the errors.
+    pub fn parse(path: &Path, text: &str) -> Result<Document, ResultsError> {
+        let doc: Document = serde_json::from_str(text).map_err(|e| ResultsError::Parse {
             path: path.into(),
             line: e.line(),
             column: e.column(),

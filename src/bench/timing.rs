@@ -39,6 +39,16 @@ pub enum TimingMethod {
     WallClock,
 }
 
+impl TimingMethod {
+    /// The name the documents write.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TimingMethod::GpuTimestamp => "gpu-timestamp",
+            TimingMethod::WallClock => "wall-clock",
+        }
+    }
+}
+
 /// What one measurement produced.
 pub struct Measured {
     pub method: TimingMethod,

@@ -354,31 +354,56 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             ));
         }
     }
-    let check_json = serde_json::to_value(&twin_check)?;
     if let Some(path) = &args.json {
-        let doc = serde_json::json!({
-            "tool": crate::bench::results::tool(),
-            "host": crate::bench::results::host(),
-            "command_line": std::env::args().collect::<Vec<_>>(),
-            "scene": { "name": scene.name, "origin": scene.origin, "n_atoms": scene.n_atoms(), "seed": scene.seed, "physics": scene.physics },
-            "adapter": ctx.record,
-            "wgpu_version": crate::WGPU_VERSION,
-            "kernels": kernels.iter().map(|k| k.name()).collect::<Vec<_>>(),
-            "auto_choice": auto_reason,
-            "steps": args.steps,
-            "status": if unstable_at.is_some() { "unstable" } else { "ok" },
-            "unstable_at_step": unstable_at,
-            "wall_s": step_wall,
-            "wall_s_means": "from encoding the first batch of steps until the GPU is idle after the last, without readback; null when --check, --energy-every or frames add readbacks",
-            "wall_total_s": wall,
-            "atom_steps_per_s": step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
-            "steps_per_submit": steps_per_submit,
-            "verlet": verlet.map(|v| serde_json::json!({ "skin": args.verlet_skin, "rebuilds_during_steps": rebuilds, "stats": v })),
-            "summary": summary,
-            "energy": { "series": energy_series.iter().map(|e| serde_json::json!({ "step": e.0, "kinetic": e.1, "potential": e.2, "total": e.1 + e.2 })).collect::<Vec<_>>(), "relative_drift": (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE), "max_relative_deviation": max_dev },
-            "check": check_json,
-            "thermo": thermo,
-        });
+        use crate::bench::results::{self, EnergySample, RunDocument, RunEnergy, RunScene};
+        let doc = RunDocument {
+            tool: results::tool(),
+            host: results::host(),
+            command_line: std::env::args().collect(),
+            scene: RunScene {
+                name: scene.name.clone(),
+                origin: scene.origin.clone(),
+                n_atoms: scene.n_atoms(),
+                seed: scene.seed,
+                physics: scene.physics,
+            },
+            adapter: ctx.record.clone(),
+            wgpu_version: crate::WGPU_VERSION.into(),
+            kernels: kernels.iter().map(|k| k.name().to_string()).collect(),
+            auto_choice: auto_reason.clone(),
+            steps: args.steps,
+            status: match unstable_at {
+                Some(_) => results::Status::Unstable,
+                None => results::Status::Ok,
+            },
+            unstable_at_step: unstable_at,
+            wall_s: step_wall,
+            wall_s_means: "from encoding the first batch of steps until the GPU is idle after the last, without readback; null when --check, --energy-every or frames add readbacks".into(),
+            wall_total_s: wall,
+            atom_steps_per_s: step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
+            steps_per_submit,
+            verlet: verlet.map(|stats| results::RunVerlet {
+                skin: args.verlet_skin,
+                rebuilds_during_steps: rebuilds.unwrap_or(0),
+                stats,
+            }),
+            summary: summary.clone(),
+            energy: RunEnergy {
+                series: energy_series
+                    .iter()
+                    .map(|&(step, kinetic, potential)| EnergySample {
+                        step,
+                        kinetic,
+                        potential,
+                        total: kinetic + potential,
+                    })
+                    .collect(),
+                relative_drift: (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE),
+                max_relative_deviation: max_dev,
+            },
+            check: twin_check.clone(),
+            thermo: thermo.clone(),
+        };
         crate::io::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
     }

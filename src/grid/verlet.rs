@@ -49,7 +49,7 @@ pub struct VerletParams {
 }
 
 /// What the GPU counted since the list was made.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct VerletStats {
     /// Builds of the list (the first call always builds).
     pub builds: u32,

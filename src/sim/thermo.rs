@@ -55,7 +55,7 @@ pub fn first_unstable_step(
 }
 
 /// Thermodynamic output as LAMMPS's `thermo` prints it, per atom and in reduced units.
-#[derive(Clone, Copy, Debug, serde::Serialize)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Thermo {
     pub step: u32,
     /// 2 KE / (3N - 3): the centre of mass's three degrees of freedom removed, as LAMMPS does.

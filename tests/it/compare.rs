@@ -233,3 +233,22 @@ fn the_binary_reads_every_committed_sweep() {
     );
     assert!(!text(&o).contains("not a results document"), "{}", text(&o));
 }
+
+/// The run documents of `report/data/runs/` are the `RunDocument` that `run --json` writes.
+#[test]
+fn every_committed_run_is_a_run_document() {
+    let runs = concat!(env!("CARGO_MANIFEST_DIR"), "/report/data/runs");
+    let mut read = 0;
+    for e in std::fs::read_dir(runs).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "json") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        let doc: atoms_bench::bench::results::RunDocument =
+            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert!(doc.steps > 0 && doc.scene.n_atoms > 0, "{}", p.display());
+        read += 1;
+    }
+    assert!(read >= 9, "only {read} runs in {runs}");
+}

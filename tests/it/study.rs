@@ -252,7 +252,11 @@ fn every_committed_study_is_a_study_document() {
         let text = std::fs::read_to_string(&p).unwrap();
         let doc: StudyDocument =
             serde_json::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert!(name.contains(doc.study.name()), "{name} holds {}", doc.study);
+        assert!(
+            name.contains(doc.study.name()),
+            "{name} holds {}",
+            doc.study
+        );
         seen.push(doc.study);
     }
     for name in StudyName::ALL.iter().chain(&StudyName::LJ) {

@@ -5,7 +5,7 @@ use atoms_bench::bench::study::{lj, StudyOutcome};
 
 use crate::{gpu, gpu_lock};
 
-fn points(doc: &StudyOutcome, name: &str) -> Vec<[f64; 2]> {
+fn points(doc: &StudyOutcome, name: &str) -> Vec<(f64, f64)> {
     doc.series
         .iter()
         .find(|s| s.name == name)
@@ -31,10 +31,10 @@ fn energy_error_grows_with_dt_and_large_steps_blow_up() {
         );
         assert!(vv.len() >= 2, "{form}: {vv:?}");
         assert!(
-            vv[0][1] < vv[1][1],
+            vv[0].1 < vv[1].1,
             "{form}: error at dt 0.002 ({}) below error at 0.01 ({})",
-            vv[0][1],
-            vv[1][1]
+            vv[0].1,
+            vv[1].1
         );
         assert_eq!(
             vv.len() + blown.len(),
@@ -43,8 +43,8 @@ fn energy_error_grows_with_dt_and_large_steps_blow_up() {
         );
     }
     // Without the cutoff's jump, velocity Verlet's error at a small step is smaller.
-    let plain = points(&doc, "energy error, velocity Verlet, truncated")[0][1];
-    let shifted = points(&doc, "energy error, velocity Verlet, shifted")[0][1];
+    let plain = points(&doc, "energy error, velocity Verlet, truncated")[0].1;
+    let shifted = points(&doc, "energy error, velocity Verlet, shifted")[0].1;
     assert!(
         shifted < plain,
         "shifted {shifted} vs truncated {plain} at dt = 0.002"
@@ -59,8 +59,8 @@ fn attraction_only_needs_the_collisions() {
     let with = points(&doc, "closest approach, with elastic collisions");
     let without = points(&doc, "closest approach, without collisions");
     println!("{:?}", doc.notes);
-    let last_with = with.last().unwrap()[1];
-    let min_without = without.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+    let last_with = with.last().unwrap().1;
+    let min_without = without.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
     assert!(
         last_with > 0.25,
         "with collisions atoms stay near contact: {last_with}"

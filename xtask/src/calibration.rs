@@ -61,8 +61,8 @@ pub fn write_section(s: &mut String, report: &Report) {
             .doc
             .device_ceilings
             .iter()
-            .filter(|(_, c)| c.value().is_finite())
-            .map(|(k, c)| format!("`{k}` {}", fmt_sci(c.value())))
+            .filter(|(_, c)| c.value.is_finite())
+            .map(|(k, c)| format!("`{k}` {}", fmt_sci(c.value)))
             .collect();
         let ceilings = if ceilings.is_empty() {
             "—".to_string()
@@ -77,8 +77,6 @@ pub fn write_section(s: &mut String, report: &Report) {
             };
             let status = if r.ok {
                 "ok".to_string()
-            } else if r.point.status.is_empty() {
-                "**without status**".to_string()
             } else {
                 format!("**{}**", r.point.status)
             };

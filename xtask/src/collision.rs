@@ -151,7 +151,7 @@ fn best_cell(r: Option<&Row>) -> String {
 struct DeviceCmp<'r, 'a> {
     label: String,
     is_cpu: bool,
-    cpu_threads: Option<u64>,
+    cpu_threads: usize,
     ns: Vec<u64>,
     v12: Vec<Ratio<'r, 'a>>,
     v13: Vec<Ratio<'r, 'a>>,
@@ -218,12 +218,7 @@ fn device_comparisons<'r, 'a>(
         let st = standings(df.rows.iter(), |r| r.point.kernel.clone());
         let mut d = DeviceCmp {
             label: dev.label.clone(),
-            is_cpu: dev
-                .doc
-                .adapter
-                .device_type
-                .as_deref()
-                .is_some_and(|t| t.eq_ignore_ascii_case("cpu")),
+            is_cpu: dev.doc.adapter.device_type.eq_ignore_ascii_case("cpu"),
             cpu_threads: dev.doc.host.cpu_threads,
             ns: Vec::new(),
             v12: Vec::new(),
@@ -477,10 +472,7 @@ fn why(s: &mut String, measured: &[&DeviceCmp]) {
             wg
         );
         let why = if d.is_cpu {
-            let threads = d
-                .cpu_threads
-                .map(|t| format!(" (the host has {t} CPU threads)"))
-                .unwrap_or_default();
+            let threads = format!(" (the host has {} CPU threads)", d.cpu_threads);
             format!(
                 "This device is a CPU implementation: a workgroup runs as a loop over its \
                  invocations on one of only a few CPU threads{threads}, and {grid}. With few, \

@@ -5,7 +5,7 @@
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
-use crate::data::{Ceiling, DataFile, Point, SweepDoc};
+use crate::data::{Ceiling, DataFile, Point, Status, SweepDoc};
 use crate::stats::{self, natural_cmp, positive, slugify, MAD_TO_SIGMA};
 
 /// One sweep file; the report treats each file as one device.
@@ -24,7 +24,7 @@ impl Device<'_> {
         self.doc
             .device_ceilings
             .get(&ceiling_key(unit))
-            .filter(|c| c.value().is_finite() && c.value() > 0.0)
+            .filter(|c| c.value.is_finite() && c.value > 0.0)
     }
 }
 
@@ -168,49 +168,47 @@ impl<'a> Row<'a> {
     fn new(point: &'a Point, device: usize) -> Self {
         let t = point.timing.as_ref();
         let samples: &[f64] = t.map(|t| t.samples_ns.as_slice()).unwrap_or(&[]);
-        let median_ns = positive(t.and_then(|t| t.median_ns)).or_else(|| stats::median(samples));
+        let median_ns = positive(t.map(|t| t.median_ns)).or_else(|| stats::median(samples));
         let mad = t
-            .and_then(|t| t.mad_ns)
+            .map(|t| t.mad_ns)
             .filter(|x| x.is_finite() && *x >= 0.0)
             .or_else(|| stats::mad(samples));
         let spread_ns = mad.map(|m| MAD_TO_SIGMA * m);
-        let min_ns = positive(t.and_then(|t| t.min_ns)).or_else(|| {
+        let min_ns = positive(t.map(|t| t.min_ns)).or_else(|| {
             samples
                 .iter()
                 .copied()
                 .filter(|x| *x > 0.0)
                 .min_by(|a, b| a.total_cmp(b))
         });
-        let n_samples = t
-            .and_then(|t| t.n_samples)
-            .or((!samples.is_empty()).then_some(samples.len() as u64));
+        let n_samples = t.map(|t| t.n_samples as u64);
         let rel_noise = t
-            .and_then(|t| t.rel_noise)
+            .map(|t| t.rel_noise)
             .filter(|x| x.is_finite() && *x >= 0.0)
             .or_else(|| match (spread_ns, median_ns, n_samples) {
                 (Some(s), Some(m), Some(n)) if n > 0 => Some(s / (m * (n as f64).sqrt())),
                 _ => None,
             });
         let work = point.work.as_ref();
-        let per_s = positive(work.and_then(|w| w.per_s)).or_else(|| {
-            match (positive(work.and_then(|w| w.per_call)), median_ns) {
+        let per_s = positive(work.map(|w| w.per_s)).or_else(|| {
+            match (positive(work.map(|w| w.per_call)), median_ns) {
                 (Some(c), Some(m)) => Some(c / (m * 1e-9)),
                 _ => None,
             }
         });
-        let unit = work.and_then(|w| w.unit.clone()).filter(|u| !u.is_empty());
+        let unit = work.map(|w| w.unit.clone()).filter(|u| !u.is_empty());
         let scene_kind = point.scene.split(':').next().unwrap_or("").to_string();
         Row {
             point,
             device,
             variant: Variant {
                 kernel: point.kernel.clone(),
-                workgroup: point.workgroup,
+                workgroup: u64::from(point.workgroup),
                 checks: point.shader_checks.clone(),
                 scene_kind,
             },
             n: point.n_atoms,
-            ok: point.status == "ok" && median_ns.is_some(),
+            ok: point.status == Status::Ok && median_ns.is_some(),
             median_ns,
             spread_ns,
             min_ns,
@@ -327,16 +325,7 @@ impl<'a> Report<'a> {
             let DataFile::Sweep { file, doc } = f else {
                 continue;
             };
-            let name = doc
-                .adapter
-                .name
-                .clone()
-                .filter(|s| !s.is_empty())
-                .unwrap_or_else(|| "unknown adapter".into());
-            let label = match doc.adapter.backend.as_deref().filter(|s| !s.is_empty()) {
-                Some(b) => format!("{name} ({b})"),
-                None => name,
-            };
+            let label = format!("{} ({})", doc.adapter.name, doc.adapter.backend);
             let mut slug = slugify(&label);
             if devices.iter().any(|d| d.slug == slug) {
                 let stem = file.strip_suffix(".json").unwrap_or(file);
@@ -372,7 +361,7 @@ impl<'a> Report<'a> {
                         .then(a.n.cmp(&b.n))
                         .then(a.point.seed.cmp(&b.point.seed))
                         .then_with(|| a.point.id.cmp(&b.point.id))
-                        .then_with(|| a.point.status.cmp(&b.point.status))
+                        .then_with(|| a.point.status.as_str().cmp(b.point.status.as_str()))
                 });
                 let fam = families.entry(name.clone()).or_insert_with(|| Family {
                     name,

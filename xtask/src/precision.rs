@@ -314,7 +314,7 @@ pub fn diagrams(report: &Report) -> Vec<Diagram> {
     let mut out = lj_forces(report);
     for f in report.files {
         if let DataFile::Study { file, doc } = f {
-            match doc.study.as_str() {
+            match doc.study.name() {
                 "clusters" => out.extend(responses(file, doc)),
                 "lj-stability" => out.extend(integrators(file, doc)),
                 _ => {}

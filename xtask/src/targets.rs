@@ -445,8 +445,8 @@ fn grid_rates(lines: &mut Vec<Line>, report: &Report) {
 fn whole_steps(lines: &mut Vec<Line>, report: &Report) {
     for (file, doc) in grid::runs(report.files) {
         let label = grid::run_label(doc);
-        let n = doc.scene.n_atoms.unwrap_or(0);
-        let scene = doc.scene.name.as_deref().unwrap_or("");
+        let n = doc.scene.n_atoms as u64;
+        let scene = doc.scene.name.as_str();
         let near_1m = grid::octaves_from_lj_target_n(n) <= 1.0;
         // Only runs at the targets' sizes are lines here; the grid section lists every run.
         let target = if scene.starts_with("lj-liquid") && near_1m {
@@ -463,7 +463,7 @@ fn whole_steps(lines: &mut Vec<Line>, report: &Report) {
                 format!(
                     "{} atom-steps/s ({} steps of N = {}, {})",
                     fmt_sci(r),
-                    doc.steps.unwrap_or(0),
+                    doc.steps,
                     fmt_n(n),
                     grid::force_kernel(doc).unwrap_or("no force kernel")
                 ),
@@ -534,8 +534,7 @@ fn overhead_table<'m>(report: &'m Report) -> Vec<(&'m Machine, Vec<Overhead>)> {
                     .point
                     .timing
                     .as_ref()
-                    .and_then(|t| t.overhead_frac)
-                    .is_some_and(|o| o.is_finite());
+                    .is_some_and(|t| t.overhead_frac.is_finite());
                 if !r.ok || !has {
                     continue;
                 }
@@ -554,8 +553,7 @@ fn overhead_table<'m>(report: &'m Report) -> Vec<(&'m Machine, Vec<Overhead>)> {
                     .point
                     .timing
                     .as_ref()
-                    .and_then(|t| t.overhead_frac)
-                    .unwrap_or(f64::NAN);
+                    .map_or(f64::NAN, |t| t.overhead_frac);
                 (k, r.n, o)
             })
             .collect();
@@ -646,7 +644,7 @@ fn per_atom_bandwidth(lines: &mut Vec<Line>, report: &Report) {
         }
         for r in kernels.values() {
             let ceiling = report.devices[r.device].doc.device_ceilings.get("gb_per_s");
-            let Some(ceiling) = ceiling.filter(|c| c.value() > 0.0) else {
+            let Some(ceiling) = ceiling.filter(|c| c.value > 0.0) else {
                 continue;
             };
             let gb = r
@@ -655,7 +653,7 @@ fn per_atom_bandwidth(lines: &mut Vec<Line>, report: &Report) {
                 .as_ref()
                 .and_then(|w| w.gb_per_s)
                 .unwrap_or(f64::NAN);
-            let frac = gb / ceiling.value();
+            let frac = gb / ceiling.value;
             if worst.is_none_or(|(w, _, _)| frac < w) {
                 worst = Some((frac, r, gb));
             }

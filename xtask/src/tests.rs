@@ -8,6 +8,13 @@ use serde_json::{json, Value};
 use crate::report;
 
 mod analyses;
+mod fixtures;
+
+/// Writes a fixture, completed as `atoms-bench` would write it.
+fn write_doc(path: &Path, doc: Value) {
+    let doc = fixtures::complete(path, doc);
+    std::fs::write(path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+}
 
 struct TempDir(PathBuf);
 
@@ -123,32 +130,20 @@ fn sweep(gpu: bool) -> Value {
 }
 
 fn write_sample(dir: &Path) {
-    std::fs::write(
-        dir.join("h100.json"),
-        serde_json::to_vec_pretty(&sweep(true)).unwrap(),
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("lavapipe.json"),
-        serde_json::to_vec_pretty(&sweep(false)).unwrap(),
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("study-rotation.json"),
-        br#"{"kind": "study", "name": "rotation"}"#,
-    )
-    .unwrap();
+    write_doc(&dir.join("h100.json"), sweep(true));
+    write_doc(&dir.join("lavapipe.json"), sweep(false));
+    // A study without series, from an unknown commit.
+    write_doc(
+        &dir.join("study-rotation.json"),
+        json!({"kind": "study", "study": "lj-attraction"}),
+    );
     std::fs::write(
         dir.join("trace.json"),
         br#"{"kind": "lj-trace", "steps": [1, 2]}"#,
     )
     .unwrap();
     for (name, doc) in studies() {
-        std::fs::write(
-            dir.join(format!("study-{name}-lavapipe.json")),
-            serde_json::to_vec_pretty(&doc).unwrap(),
-        )
-        .unwrap();
+        write_doc(&dir.join(format!("study-{name}-lavapipe.json")), doc);
     }
     std::fs::write(dir.join("notes.txt"), b"ignored").unwrap();
 }
@@ -688,11 +683,7 @@ fn studies_are_drawn_with_conclusions() {
     // Only studies: the report still draws them.
     let only = TempDir::new("only-studies");
     for (name, doc) in studies() {
-        std::fs::write(
-            only.data().join(format!("{name}.json")),
-            serde_json::to_vec(&doc).unwrap(),
-        )
-        .unwrap();
+        write_doc(&only.data().join(format!("{name}.json")), doc);
     }
     let files = report::generate(&only.data(), &only.0).unwrap();
     let readme = readme_of(&files);

@@ -467,7 +467,7 @@ impl ClustersResult {
             _ => notes.push("Not timed.".into()),
         }
         for s in &series {
-            let zeros = s.points.iter().filter(|pt| pt[1] == 0.0).count();
+            let zeros = s.points.iter().filter(|pt| pt.1 == 0.0).count();
             if zeros > 0 {
                 notes.push(format!(
                     "`{}` is exactly 0 at {zeros} of its {} points.",

@@ -26,12 +26,6 @@ use crate::sim::{SimError, SimOptions, Simulation};
 
 use crate::sim::thermo::BLOW_UP;
 
-fn push(s: &mut Series, x: f64, y: f64) {
-    if x.is_finite() && y.is_finite() {
-        s.points.push([x, y]);
-    }
-}
-
 /// The liquid with the given integrator and time step; the assignment's integrator works in
 /// speeds per step with k = dt^2 / m (it is then symplectic Euler: v += F dt / m, x += v dt).
 pub fn liquid(
@@ -149,10 +143,10 @@ pub fn lj_stability(
                 })?;
             let (err, wall, stable) = span_run(ctx, &scene, dt, span)?;
             if stable {
-                push(&mut drift, dt, err);
-                push(&mut work, wall / span, err / span);
+                drift.push(dt, err);
+                work.push(wall / span, err / span);
             } else {
-                push(&mut blown, dt, BLOW_UP);
+                blown.push(dt, BLOW_UP);
                 blow_up.get_or_insert(dt);
             }
         }
@@ -246,18 +240,14 @@ pub fn lj_attraction(
                 blew = Some(step);
                 break;
             }
-            push(&mut dist, step as f64, d);
+            dist.push(step as f64, d);
             let v_max = soa
                 .speed_aos()
                 .iter()
                 .map(|v| crate::vec3::norm(*v))
                 .fold(0.0, f64::max);
             if response != Response::None {
-                push(
-                    &mut bound,
-                    step as f64,
-                    2.0 * scene::ATOM_RADIUS - 2.0 * v_max,
-                );
+                bound.push(step as f64, 2.0 * scene::ATOM_RADIUS - 2.0 * v_max);
             }
             sim.run(every)?;
             step += every;
@@ -268,7 +258,7 @@ pub fn lj_attraction(
             ),
             None => format!(
                 "{label}: finite through step {steps}; closest approach at the end {:.3}",
-                dist.points.last().map(|p| p[1]).unwrap_or(f64::NAN)
+                dist.points.last().map(|p| p.1).unwrap_or(f64::NAN)
             ),
         });
         out.push(dist);

@@ -206,10 +206,15 @@ pub struct Series {
     pub y_label: String,
     pub x_log: bool,
     pub y_log: bool,
-    pub points: Vec<[f64; 2]>,
+    pub points: Vec<(f64, f64)>,
 }
 
 impl Series {
+    /// y at exactly this x, if the series has a point there.
+    pub fn y_at(&self, x: f64) -> Option<f64> {
+        self.points.iter().find(|p| p.0 == x).map(|p| p.1)
+    }
+
     fn new(name: &str, x_label: &str, y_label: &str, x_log: bool, y_log: bool) -> Self {
         Self {
             name: name.into(),
@@ -224,7 +229,7 @@ impl Series {
     /// Adds a point; non-finite values are not JSON numbers and are left out (returns false).
     fn push(&mut self, x: f64, y: f64) -> bool {
         if x.is_finite() && y.is_finite() {
-            self.points.push([x, y]);
+            self.points.push((x, y));
             true
         } else {
             false
@@ -261,6 +266,16 @@ pub struct StudyDocument {
 }
 
 impl StudyDocument {
+    /// The series called `name`, if the document has one.
+    pub fn series(&self, name: &str) -> Option<&Series> {
+        self.series.iter().find(|s| s.name == name)
+    }
+
+    /// A numeric parameter.
+    pub fn parameter(&self, key: &str) -> Option<f64> {
+        self.parameters.get(key).and_then(|v| v.as_f64())
+    }
+
     pub fn new(ctx: &GpuContext, outcome: StudyOutcome, command_line: Vec<String>) -> Self {
         Self {
             schema_version: SCHEMA_VERSION,
@@ -297,9 +312,9 @@ impl StudyDocument {
                 "  {} — {} against {}:",
                 series.name, series.y_label, series.x_label
             );
-            let shown: Vec<&[f64; 2]> = if series.points.len() > 24 {
+            let shown: Vec<&(f64, f64)> = if series.points.len() > 24 {
                 let stride = series.points.len().div_ceil(12);
-                let mut v: Vec<&[f64; 2]> = series.points.iter().step_by(stride).collect();
+                let mut v: Vec<&(f64, f64)> = series.points.iter().step_by(stride).collect();
                 if let Some(last) = series.points.last() {
                     if v.last() != Some(&last) {
                         v.push(last);
@@ -310,7 +325,7 @@ impl StudyDocument {
                 series.points.iter().collect()
             };
             for p in shown {
-                let _ = writeln!(s, "    {:>12.4e}  {:>12.4e}", p[0], p[1]);
+                let _ = writeln!(s, "    {:>12.4e}  {:>12.4e}", p.0, p.1);
             }
         }
         for n in &self.notes {

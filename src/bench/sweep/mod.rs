@@ -14,7 +14,7 @@ pub use point::{failed_point, run_point};
 
 use std::path::PathBuf;
 
-use super::results::{self, Document, Point, Settings, Status};
+use super::results::{self, Ceiling, Document, Point, Settings, Status};
 use super::timing::TimingSettings;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
@@ -207,20 +207,30 @@ pub fn new_document(ctx: &GpuContext, cfg: &SweepConfig) -> Document {
 
 /// Fills the document's ceilings from its calibration points.
 pub fn update_ceilings(doc: &mut Document) {
-    let mut ceilings = serde_json::Map::new();
+    let mut ceilings = std::collections::BTreeMap::new();
+    let ceiling = |value: f64, source: String| Ceiling { value, source };
     for p in doc.points.iter().filter(|p| p.status == Status::Ok) {
         let Some(w) = &p.work else { continue };
         match p.kernel.as_str() {
             "calib-fma" => {
-                ceilings.insert("fma_per_s".into(), serde_json::json!({ "value": w.per_s, "source": "measured by calib-fma in this sweep" }));
+                ceilings.insert(
+                    "fma_per_s".into(),
+                    ceiling(w.per_s, "measured by calib-fma in this sweep".into()),
+                );
                 ceilings.insert(
                     "pair_tests_per_s".into(),
-                    serde_json::json!({ "value": w.per_s / PAIR_TEST_INSTRUCTIONS, "source": format!("calib-fma rate / {PAIR_TEST_INSTRUCTIONS} FP32 instructions per pair test") }),
+                    ceiling(
+                        w.per_s / PAIR_TEST_INSTRUCTIONS,
+                        format!("calib-fma rate / {PAIR_TEST_INSTRUCTIONS} FP32 instructions per pair test"),
+                    ),
                 );
             }
             "calib-copy" => {
                 if let Some(gb) = w.gb_per_s {
-                    ceilings.insert("gb_per_s".into(), serde_json::json!({ "value": gb, "source": "measured by calib-copy in this sweep" }));
+                    ceilings.insert(
+                        "gb_per_s".into(),
+                        ceiling(gb, "measured by calib-copy in this sweep".into()),
+                    );
                 }
             }
             _ => {}

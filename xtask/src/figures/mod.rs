@@ -317,8 +317,8 @@ pub fn throughput_plot(fam: &Family, dev: &Device, df: &DeviceFamily, unit: &str
     }
     match dev.ceiling(unit) {
         Some(c) => hlines.push(HLine {
-            label: format!("ceiling {}", fmt_sci(c.value())),
-            y: c.value(),
+            label: format!("ceiling {}", fmt_sci(c.value)),
+            y: c.value,
             color: RGBColor(60, 60, 60),
         }),
         None => notes.push("no device ceiling in the data".into()),
@@ -419,12 +419,8 @@ pub fn devices_plot(fam: &Family, devices: &[Device], unit: &str) -> Option<Plot
         });
         match dev.ceiling(unit) {
             Some(c) => hlines.push(HLine {
-                label: format!(
-                    "ceiling {}\n{}",
-                    fmt_sci(c.value()),
-                    shorten(&dev.label, 44)
-                ),
-                y: c.value(),
+                label: format!("ceiling {}\n{}", fmt_sci(c.value), shorten(&dev.label, 44)),
+                y: c.value,
                 color,
             }),
             None => missing_ceiling = true,

@@ -309,16 +309,7 @@ pub fn runs(files: &[DataFile]) -> Vec<(&str, &RunDoc)> {
 
 /// `adapter.name (adapter.backend)` of a run document.
 pub fn run_label(doc: &RunDoc) -> String {
-    let name = doc
-        .adapter
-        .name
-        .clone()
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "unknown adapter".into());
-    match doc.adapter.backend.as_deref().filter(|s| !s.is_empty()) {
-        Some(b) => format!("{name} ({b})"),
-        None => name,
-    }
+    format!("{} ({})", doc.adapter.name, doc.adapter.backend)
 }
 
 /// The force or detection kernel of a run (lj-*, collision-*), if its plan has one.
@@ -362,10 +353,10 @@ pub fn verlet_duels<'a>(
     out
 }
 
-/// n_atoms · steps / wall time, when the document has all three.
+/// n_atoms · steps / wall time, when the document has a wall time.
 pub fn run_rate(doc: &RunDoc) -> Option<f64> {
-    let n = doc.scene.n_atoms? as f64;
-    let steps = doc.steps? as f64;
+    let n = doc.scene.n_atoms as f64;
+    let steps = doc.steps as f64;
     let w = doc.wall_s.filter(|w| w.is_finite() && *w > 0.0)?;
     Some(n * steps / w)
 }

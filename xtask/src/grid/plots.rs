@@ -30,10 +30,9 @@ pub fn phases_of(r: &Row) -> Vec<(&'static str, f64)> {
         ("binning", p.binning_ns),
         ("sort", p.sort_ns),
         ("search", p.search_ns),
-        ("force", p.force_ns),
     ]
     .into_iter()
-    .filter_map(|(k, v)| v.filter(|x| x.is_finite() && *x >= 0.0).map(|x| (k, x)))
+    .filter(|(_, x)| x.is_finite() && *x >= 0.0)
     .collect()
 }
 

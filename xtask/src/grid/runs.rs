@@ -55,7 +55,7 @@ pub(super) fn phases_section(s: &mut String, g: &SceneGroup, kernel: &str, figs:
                 None => s.push_str(" — |"),
             }
         }
-        let total = r.point.phases_ns.as_ref().and_then(|p| p.total_ns);
+        let total = r.point.phases_ns.as_ref().map(|p| p.total_ns);
         let _ = write!(
             s,
             " {} | {} | {} |",
@@ -104,17 +104,14 @@ pub(super) fn verlet_cell(doc: &RunDoc) -> String {
     let Some(v) = &doc.verlet else {
         return "—".into();
     };
-    let skin = v.skin.map(|x| fmt_sig(x, 3)).unwrap_or_else(|| "?".into());
-    match (v.rebuilds_during_steps.or(v.stats.builds), doc.steps) {
-        (Some(b), Some(steps)) if b > 0 => format!(
+    let skin = fmt_sig(v.skin, 3);
+    match v.rebuilds_during_steps {
+        0 => format!("skin {skin}"),
+        b => format!(
             "skin {skin}: {b} rebuilds (one per {} steps), ≤ {} neighbours",
-            fmt_sig(steps as f64 / b as f64, 3),
-            v.stats
-                .max_neighbours
-                .map(|m| m.to_string())
-                .unwrap_or_else(|| "?".into())
+            fmt_sig(doc.steps as f64 / b as f64, 3),
+            v.stats.max_neighbours
         ),
-        _ => format!("skin {skin}"),
     }
 }
 
@@ -144,9 +141,9 @@ pub(super) fn verlet_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | `{}`, `{}` |",
             cell(&run_label(v)),
-            cell(v.scene.name.as_deref().unwrap_or("—")),
-            v.scene.n_atoms.map(fmt_n).unwrap_or_else(|| "—".into()),
-            v.steps.map(|k| k.to_string()).unwrap_or_else(|| "—".into()),
+            cell(&v.scene.name),
+            fmt_n(v.scene.n_atoms as u64),
+            v.steps,
             rc.map(fmt_sci).unwrap_or_else(|| "—".into()),
             rv.map(fmt_sci).unwrap_or_else(|| "—".into()),
             match (rc, rv) {
@@ -196,17 +193,15 @@ pub(super) fn runs_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
          | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for (file, doc) in runs {
-        let scene = doc.scene.name.as_deref().unwrap_or("—");
+        let scene = doc.scene.name.as_str();
         let _ = writeln!(
             s,
             "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             cell(file),
             cell(&run_label(doc)),
             cell(scene),
-            doc.scene.n_atoms.map(fmt_n).unwrap_or_else(|| "—".into()),
-            doc.steps
-                .map(|k| k.to_string())
-                .unwrap_or_else(|| "—".into()),
+            fmt_n(doc.scene.n_atoms as u64),
+            doc.steps,
             cell(&if doc.kernels.is_empty() {
                 "—".to_string()
             } else {
@@ -224,10 +219,7 @@ pub(super) fn runs_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
                 .map(|w| format!("{} s", fmt_sig(w, 3)))
                 .unwrap_or_else(|| "not recorded".into()),
             run_rate(doc).map(fmt_sci).unwrap_or_else(|| "—".into()),
-            doc.energy
-                .relative_drift
-                .map(fmt_sci)
-                .unwrap_or_else(|| "—".into()),
+            fmt_sci(doc.energy.relative_drift),
         );
     }
     s.push('\n');

@@ -187,15 +187,7 @@ pub(super) fn scene_section(s: &mut String, g: &SceneGroup, figs: &FigureIndex) 
 /// `—`, or the status of a point that did not run at N.
 pub(super) fn not_measured(rows: &[&Row], n: u64) -> String {
     match rows.iter().find(|r| r.n == n && !r.ok) {
-        Some(r) => format!(
-            "{} ({})",
-            if r.point.status.is_empty() {
-                "not ok"
-            } else {
-                &r.point.status
-            },
-            r.point.kernel
-        ),
+        Some(r) => format!("{} ({})", r.point.status, r.point.kernel),
         None => "—".into(),
     }
 }
@@ -260,11 +252,7 @@ pub(super) fn auto_section(s: &mut String, g: &SceneGroup) {
             "| {} | {} | {} | {} | {} | {} | {} |",
             fmt_n(r.n),
             cell(&r.point.kernel),
-            cell(if r.point.status.is_empty() {
-                "—"
-            } else {
-                &r.point.status
-            }),
+            r.point.status,
             r.median_ns.map(fmt_time_ns).unwrap_or_else(|| "—".into()),
             faster,
             right,

@@ -67,7 +67,7 @@ pub fn groups<'r, 'a>(report: &'r Report<'a>) -> Vec<Group<'r, 'a>> {
 /// The relative L2 error of a point against the f64 twin, when it has one.
 pub fn rel_l2(r: &Row) -> Option<f64> {
     let c = r.point.correctness.as_ref()?;
-    if c.metric.as_deref() != Some("rel-l2") {
+    if c.metric != "rel-l2" {
         return None;
     }
     c.value.filter(|v| v.is_finite() && *v >= 0.0)

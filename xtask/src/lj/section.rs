@@ -572,8 +572,7 @@ fn error_against_n(s: &mut String, g: &Group, st: &Standings, kernels: &[String]
             .filter(|r| {
                 let c = r.point.correctness.as_ref();
                 let tol = c.and_then(|c| c.tolerance);
-                c.and_then(|c| c.ok) == Some(true)
-                    && matches!((rel_l2(r), tol), (Some(e), Some(t)) if e > t)
+                c.is_some_and(|c| c.ok) && matches!((rel_l2(r), tol), (Some(e), Some(t)) if e > t)
             })
             .collect();
         if !odd.is_empty() {

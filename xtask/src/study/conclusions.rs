@@ -91,7 +91,7 @@ pub(super) fn generic_conclusions(doc: &StudyDoc) -> Vec<String> {
 }
 
 pub fn conclusions(doc: &StudyDoc) -> Vec<String> {
-    let c = match doc.study.as_str() {
+    let c = match doc.study.name() {
         "singularity" => singularity_conclusions(doc),
         "tunnelling" => tunnelling_conclusions(doc),
         "clusters" => clusters_conclusions(doc),

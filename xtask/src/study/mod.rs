@@ -56,16 +56,7 @@ pub fn study_files(files: &[DataFile]) -> Vec<StudyFile<'_>> {
         .iter()
         .filter_map(|f| match f {
             DataFile::Study { file, doc } => {
-                let name = doc
-                    .adapter
-                    .name
-                    .clone()
-                    .filter(|s| !s.is_empty())
-                    .unwrap_or_else(|| "unknown adapter".into());
-                let label = match doc.adapter.backend.as_deref().filter(|s| !s.is_empty()) {
-                    Some(b) => format!("{name} ({b})"),
-                    None => name,
-                };
+                let label = format!("{} ({})", doc.adapter.name, doc.adapter.backend);
                 Some(StudyFile {
                     file: file.as_str(),
                     doc,
@@ -76,9 +67,9 @@ pub fn study_files(files: &[DataFile]) -> Vec<StudyFile<'_>> {
         })
         .collect();
     out.sort_by(|a, b| {
-        order(&a.doc.study)
-            .cmp(&order(&b.doc.study))
-            .then_with(|| a.doc.study.cmp(&b.doc.study))
+        order(a.doc.study.name())
+            .cmp(&order(b.doc.study.name()))
+            .then_with(|| a.doc.study.name().cmp(b.doc.study.name()))
             .then_with(|| a.file.cmp(b.file))
     });
     out
@@ -153,7 +144,11 @@ pub fn plot(sf: &StudyFile, y_label: &str, group: &[&StudySeries]) -> Option<Plo
     }
     let scale = |log: bool| if log { Scale::Log10 } else { Scale::Linear };
     Some(Plot {
-        title: format!("{} — {}", title(&sf.doc.study), shorten(&sf.label, 44)),
+        title: format!(
+            "{} — {}",
+            title(sf.doc.study.name()),
+            shorten(&sf.label, 44)
+        ),
         x: Axis {
             label: first.x_label.clone(),
             scale: scale(first.x_log),
@@ -359,16 +354,12 @@ pub fn write_sections(s: &mut String, files: &[DataFile], figs: &FigureIndex) {
             s,
             "| `{}` | {} | {} | {} | {} | {} | {} |",
             cell(sf.file),
-            cell(if doc.study.is_empty() {
-                "—"
-            } else {
-                &doc.study
-            }),
+            cell(doc.study.name()),
             cell(&sf.label),
-            cell(doc.adapter.device_type.as_deref().unwrap_or("—")),
-            cell(doc.wgpu_version.as_deref().unwrap_or("—")),
+            cell(&doc.adapter.device_type),
+            cell(&doc.wgpu_version),
             commit,
-            cell(doc.created_utc.as_deref().unwrap_or("—")),
+            cell(&doc.created_utc),
         );
     }
     s.push('\n');
@@ -377,7 +368,7 @@ pub fn write_sections(s: &mut String, files: &[DataFile], figs: &FigureIndex) {
         let _ = writeln!(
             s,
             "### {} — {} (`{}`)\n",
-            title(&doc.study),
+            title(doc.study.name()),
             sf.label,
             sf.file
         );
@@ -451,16 +442,14 @@ pub fn write_sections(s: &mut String, files: &[DataFile], figs: &FigureIndex) {
             prov.push(format!("parameters: {}", p.join(", ")));
         }
         let h = &doc.host;
-        let host: Vec<String> = [h.hostname.clone(), h.os.clone(), h.arch.clone()]
+        let host: Vec<&str> = [&h.hostname, &h.os, &h.arch]
             .into_iter()
-            .flatten()
+            .map(String::as_str)
             .filter(|x| !x.is_empty())
             .collect();
         if !host.is_empty() {
             let mut t = format!("host {}", host.join(" "));
-            if let Some(n) = h.cpu_threads {
-                let _ = write!(t, " ({n} CPU threads)");
-            }
+            let _ = write!(t, " ({} CPU threads)", h.cpu_threads);
             prov.push(t);
         }
         if !prov.is_empty() {

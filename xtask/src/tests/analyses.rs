@@ -276,7 +276,8 @@ fn png_header(w: u32, h: u32, frames: Option<u32>) -> Vec<u8> {
 }
 
 fn write_json(path: &Path, v: &Value) {
-    std::fs::write(path, serde_json::to_vec_pretty(v).unwrap()).unwrap();
+    let doc = super::fixtures::complete(path, v.clone());
+    std::fs::write(path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
 }
 
 /// A data directory with H100 and lavapipe files of every analysis, run documents and frames.
@@ -331,7 +332,7 @@ fn write_analyses_sample(root: &Path) {
             "runs/h100-verlet-32k.json",
             "lj-verlet",
             0.4,
-            json!({"skin": 0.3, "stats": {"builds": 10, "max_neighbours": 95}}),
+            json!({"skin": 0.3, "rebuilds_during_steps": 10, "stats": {"builds": 11, "max_neighbours": 95}}),
         ),
     ] {
         write_json(

@@ -23,11 +23,10 @@ pub(super) fn data_sets(s: &mut String, report: &Report) {
         for d in &report.devices {
             let doc = d.doc;
             let driver = [
-                doc.adapter.driver.as_deref(),
-                doc.adapter.driver_info.as_deref(),
+                doc.adapter.driver.as_str(),
+                doc.adapter.driver_info.as_str(),
             ]
             .into_iter()
-            .flatten()
             .filter(|x| !x.is_empty())
             .collect::<Vec<_>>()
             .join(" ");
@@ -39,11 +38,11 @@ pub(super) fn data_sets(s: &mut String, report: &Report) {
                 (Some(c), _) => format!("`{}`", cell(&c.chars().take(12).collect::<String>())),
                 (None, _) => "—".into(),
             };
-            let ok = doc.points.iter().filter(|p| p.status == "ok").count();
+            let ok = doc.points.iter().filter(|p| p.status == Status::Ok).count();
             let mut methods: Vec<&str> = doc
                 .points
                 .iter()
-                .filter_map(|p| p.timing.as_ref()?.method.as_deref())
+                .filter_map(|p| Some(p.timing.as_ref()?.method.as_str()))
                 .collect();
             methods.sort();
             methods.dedup();
@@ -52,11 +51,11 @@ pub(super) fn data_sets(s: &mut String, report: &Report) {
                 "| `{}` | {} | {} | {} | {} | {} | {} | {} / {} | {} |",
                 cell(d.file),
                 cell(&d.label),
-                cell(doc.adapter.device_type.as_deref().unwrap_or("—")),
+                cell(&doc.adapter.device_type),
                 cell(if driver.is_empty() { "—" } else { &driver }),
-                cell(doc.wgpu_version.as_deref().unwrap_or("—")),
+                cell(&doc.wgpu_version),
                 commit,
-                cell(doc.created_utc.as_deref().unwrap_or("—")),
+                cell(&doc.created_utc),
                 ok,
                 doc.points.len(),
                 cell(&if methods.is_empty() {
@@ -73,44 +72,33 @@ pub(super) fn data_sets(s: &mut String, report: &Report) {
             if !doc.command_line.is_empty() {
                 let _ = write!(s, ": `{}`", doc.command_line.join(" ").replace('`', "'"));
             }
-            let st = &doc.settings;
-            let mut parts = Vec::new();
-            if let Some(w) = st.warmup {
-                parts.push(format!("warm-up {w} calls"));
-            }
-            match (st.min_samples, st.max_samples) {
-                (Some(a), Some(b)) => parts.push(format!("{a}–{b} samples")),
-                (Some(a), None) => parts.push(format!("at least {a} samples")),
-                (None, Some(b)) => parts.push(format!("at most {b} samples")),
-                _ => {}
-            }
-            if let Some(t) = st.target_rel_noise {
-                parts.push(format!("target noise of the median {}", fmt_pct(t)));
-            }
-            if let Some(b) = st.budget_s {
-                parts.push(format!("budget {} s per point", fmt_sig(b, 3)));
-            }
-            if let Some(c) = st.check_cap {
-                parts.push(format!("correctness check cap {c} atoms"));
-            }
-            if !parts.is_empty() {
-                let _ = write!(s, "; settings: {}", parts.join(", "));
-            }
+            let st = &doc.settings.timing;
+            let parts = [
+                format!("warm-up {} calls", st.warmup),
+                format!("{}–{} samples", st.min_samples, st.max_samples),
+                format!(
+                    "target noise of the median {}",
+                    fmt_pct(st.target_rel_noise)
+                ),
+                format!("budget {} s per point", fmt_sig(st.budget_s, 3)),
+                format!("correctness check cap {} atoms", doc.settings.check_cap),
+            ];
+            let _ = write!(s, "; settings: {}", parts.join(", "));
             let h = &doc.host;
-            let host: Vec<String> = [h.hostname.clone(), h.os.clone(), h.arch.clone()]
+            let host: Vec<&str> = [&h.hostname, &h.os, &h.arch]
                 .into_iter()
-                .flatten()
+                .map(String::as_str)
                 .filter(|x| !x.is_empty())
                 .collect();
             if !host.is_empty() {
-                let _ = write!(s, "; host {}", host.join(" "));
-                if let Some(t) = h.cpu_threads {
-                    let _ = write!(s, " ({t} CPU threads)");
-                }
+                let _ = write!(
+                    s,
+                    "; host {} ({} CPU threads)",
+                    host.join(" "),
+                    h.cpu_threads
+                );
             }
-            if let Some(u) = &doc.updated_utc {
-                let _ = write!(s, "; last updated {u}");
-            }
+            let _ = write!(s, "; last updated {}", doc.updated_utc);
             s.push_str(".\n");
         }
         s.push('\n');

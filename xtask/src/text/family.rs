@@ -70,12 +70,10 @@ pub(super) fn device_section(
         {
             let ceiling = match dev.ceiling(&unit) {
                 Some(c) => format!(
-                    "Dashed: the device ceiling, {} {}{}.",
-                    fmt_sci(c.value()),
+                    "Dashed: the device ceiling, {} {} ({}).",
+                    fmt_sci(c.value),
                     unit_per_s(&unit),
-                    c.source()
-                        .map(|src| format!(" ({})", src.trim_end_matches('.')))
-                        .unwrap_or_default()
+                    c.source.trim_end_matches('.')
                 ),
                 None => format!(
                     "No ceiling line: the data gives no `device_ceilings.{}` for this device.",
@@ -102,7 +100,7 @@ pub(super) fn device_section(
     let wrong: Vec<String> = df
         .rows
         .iter()
-        .filter(|r| r.point.correctness.as_ref().and_then(|c| c.ok) == Some(false))
+        .filter(|r| r.point.correctness.as_ref().is_some_and(|c| !c.ok))
         .map(|r| format!("{} at N = {}", r.variant.label(fam.show_scene), fmt_n(r.n)))
         .collect();
     if !wrong.is_empty() {
@@ -277,7 +275,7 @@ pub(super) fn peaks(s: &mut String, fam: &Family, dev: &Device, df: &DeviceFamil
             );
             match ceiling {
                 Some(c) => {
-                    let _ = writeln!(s, " {} |", fmt_pct(per_s / c.value()));
+                    let _ = writeln!(s, " {} |", fmt_pct(per_s / c.value));
                 }
                 None => s.push('\n'),
             }
@@ -288,20 +286,18 @@ pub(super) fn peaks(s: &mut String, fam: &Family, dev: &Device, df: &DeviceFamil
                 let per_s = b.per_s.unwrap_or(f64::NAN);
                 let _ = writeln!(
                     s,
-                    "Best fraction of the device ceiling: **{}** of {} {}{}, by {} at N = {} \
+                    "Best fraction of the device ceiling: **{}** of {} {} ({}), by {} at N = {} \
                      ({} {}).\n",
-                    fmt_pct(per_s / c.value()),
-                    fmt_sci(c.value()),
+                    fmt_pct(per_s / c.value),
+                    fmt_sci(c.value),
                     unit_per_s(&unit),
-                    c.source()
-                        .map(|src| format!(" ({})", src.trim_end_matches('.')))
-                        .unwrap_or_default(),
+                    c.source.trim_end_matches('.'),
                     b.variant.label(fam.show_scene),
                     fmt_n_long(b.n),
                     fmt_sci(per_s),
                     unit_per_s(&unit)
                 );
-                if per_s > c.value() {
+                if per_s > c.value {
                     // A measured rate above the "ceiling" means the calibration did not reach
                     // the device's peak; say so rather than print an impossible fraction bare.
                     let _ = writeln!(
@@ -349,12 +345,9 @@ pub(super) fn not_ok(s: &mut String, df: &DeviceFamily) {
 }
 
 pub(super) fn status_word(p: &Point) -> String {
-    if p.status.is_empty() {
-        "without status".into()
-    } else if p.status == "ok" {
-        "ok without a time".into()
-    } else {
-        p.status.clone()
+    match p.status {
+        Status::Ok => "ok without a time".into(),
+        other => other.to_string(),
     }
 }
 
@@ -364,8 +357,8 @@ pub(super) fn correctness_cell(p: &Point) -> String {
     };
     let mut parts = Vec::new();
     match c.ok {
-        Some(true) => parts.push("ok".to_string()),
-        Some(false) => {
+        true => parts.push("ok".to_string()),
+        false => {
             let mut f = "**FAIL**".to_string();
             let mut d = Vec::new();
             if let Some(m) = c.missing.filter(|m| *m > 0) {
@@ -382,13 +375,12 @@ pub(super) fn correctness_cell(p: &Point) -> String {
             }
             parts.push(f);
         }
-        None => parts.push(c.metric.clone().unwrap_or_else(|| "?".into())),
     }
     if let Some(a) = c.ambiguous {
         parts.push(format!("{a} ambiguous"));
     }
-    if let Some(k) = c.checked_atoms.filter(|k| *k < p.n_atoms) {
-        parts.push(format!("{k} atoms checked"));
+    if c.checked_atoms < p.n_atoms {
+        parts.push(format!("{} atoms checked", c.checked_atoms));
     }
     parts.join(", ")
 }

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use crate::data::{DataFile, Point};
+use crate::data::{DataFile, Point, Status};
 use crate::figures::{figure_link, FigureIndex};
 use crate::model::{
     crossovers, standings, unit_per_s, win_ranges, Device, DeviceFamily, Family, Report, Row,
