@@ -72,7 +72,7 @@ pub struct Settings {
 pub struct Point {
     pub id: String,
     pub kernel: String,
-    pub family: String,
+    pub family: crate::kernels::Family,
     pub scene: String,
     pub n_atoms: u64,
     pub workgroup: u32,
@@ -131,6 +131,13 @@ impl Point {
     /// Whether `--kernels auto` chose this point's kernel (its id starts with `auto/`).
     pub fn is_auto(&self) -> bool {
         self.id.starts_with("auto/")
+    }
+
+    /// The kernel this point timed (the detection kernel of `collision-v3+elastic-rotation`);
+    /// `None` for a kernel this build does not have.
+    pub fn kernel_id(&self) -> Option<crate::kernels::KernelId> {
+        let name = self.kernel.split('+').next().unwrap_or_default();
+        crate::kernels::KernelId::from_name(name)
     }
 }
 

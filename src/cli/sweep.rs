@@ -10,7 +10,7 @@ use crate::bench::timing::TimingSettings;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
 use crate::kernels::pipelines::Pipelines;
-use crate::kernels::{parse_kernel_list, Twin};
+use crate::kernels::{parse_kernel_list, Family, Twin};
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
@@ -191,7 +191,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
                  `--kernels collision-v3 --response {}`",
                 k.name()
             )),
-            Twin::NoStateChange if k.family() != "calibration" => Some(
+            Twin::NoStateChange if k.family() != Family::Calibration => Some(
                 "it changes no state that a twin could check; `atoms-bench run --energy-every K` \
                  uses it"
                     .to_string(),

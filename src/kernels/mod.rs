@@ -60,6 +60,57 @@ pub enum Threads {
     TilePairs { atoms_per_thread: u32 },
 }
 
+/// The family a kernel belongs to: kernels of one family compute the same thing and are
+/// compared with each other. `CollisionResponse` is a result's family, not a kernel's: a
+/// detection kernel timed together with a response (`collision-v3+elastic-rotation`).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Family {
+    Calibration,
+    PerAtom,
+    Integrator,
+    Response,
+    Collision,
+    CollisionResponse,
+    Grid,
+    Lj,
+}
+
+impl Family {
+    pub const ALL: [Family; 8] = [
+        Family::Calibration,
+        Family::PerAtom,
+        Family::Integrator,
+        Family::Response,
+        Family::Collision,
+        Family::CollisionResponse,
+        Family::Grid,
+        Family::Lj,
+    ];
+
+    /// The name results and the report use.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Family::Calibration => "calibration",
+            Family::PerAtom => "per-atom",
+            Family::Integrator => "integrator",
+            Family::Response => "response",
+            Family::Collision => "collision",
+            Family::CollisionResponse => "collision-response",
+            Family::Grid => "grid",
+            Family::Lj => "lj",
+        }
+    }
+}
+
+impl std::fmt::Display for Family {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// What a kernel is for, beyond its family: the roles the step plan and the drivers ask about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
@@ -83,7 +134,7 @@ pub enum Passes {
 pub struct KernelFacts {
     pub id: KernelId,
     pub name: &'static str,
-    pub family: &'static str,
+    pub family: Family,
     pub description: &'static str,
     /// Its WGSL: the shared modules, then its own file (for multi-pass kernels, the last pass).
     pub shader: ShaderSpec,
@@ -200,7 +251,7 @@ const LJ_BINDINGS: &[u32] = &[PARAMS, POS, FORCE, EPOT];
 const fn row(
     id: KernelId,
     name: &'static str,
-    family: &'static str,
+    family: Family,
     description: &'static str,
     shader: ShaderSpec,
     bindings: &'static [u32],
@@ -229,7 +280,7 @@ const fn row(
 const fn detection(
     id: KernelId,
     name: &'static str,
-    family: &'static str,
+    family: Family,
     description: &'static str,
     shader: ShaderSpec,
 ) -> KernelFacts {
@@ -247,7 +298,7 @@ const fn detection(
 const fn lj_force(
     id: KernelId,
     name: &'static str,
-    family: &'static str,
+    family: Family,
     description: &'static str,
     shader: ShaderSpec,
     bindings: &'static [u32],
@@ -268,35 +319,35 @@ pub const KERNELS: &[KernelFacts] = &[
         twin: Twin::UpdatePosition,
         work: Work::atoms_moving(36.0),
         threads: Threads::SoaFloats,
-        ..row(KernelId::UpdatePosition, "update-position", "per-atom",
+        ..row(KernelId::UpdatePosition, "update-position", Family::PerAtom,
             "pos += speed; one thread per SoA float",
             shader!("update_position", ["common"]), &[PARAMS, POS, SPEED])
     },
     KernelFacts {
         twin: Twin::UpdatePosition,
         work: Work::atoms_moving(36.0),
-        ..row(KernelId::UpdatePositionAtom, "update-position-atom", "per-atom",
+        ..row(KernelId::UpdatePositionAtom, "update-position-atom", Family::PerAtom,
         "pos += speed; one thread per atom (the other thread shape, for comparison)",
         shader!("update_position_atom", ["common"]), &[PARAMS, POS, SPEED])
     },
     KernelFacts {
         twin: Twin::Border,
         work: Work::atoms_moving(36.0),
-        ..row(KernelId::Border, "border", "per-atom",
+        ..row(KernelId::Border, "border", Family::PerAtom,
         "bounce off the walls when near AND approaching; one thread per atom",
         shader!("border", ["common"]), &[PARAMS, POS, SPEED])
     },
     KernelFacts {
         twin: Twin::Gravity,
         work: Work::atoms_moving(8.0),
-        ..row(KernelId::Gravity, "gravity", "per-atom", "vy -= g; one thread per atom",
+        ..row(KernelId::Gravity, "gravity", Family::PerAtom, "vy -= g; one thread per atom",
         shader!("gravity", ["common"]), &[PARAMS, SPEED])
     },
     KernelFacts {
         twin: Twin::MoveVertices,
         work: Work::AtomSteps { bytes: Some((12.0, 24.0)) },
         threads: Threads::VertexFloats,
-        ..row(KernelId::MoveVertices, "move-vertices", "per-atom",
+        ..row(KernelId::MoveVertices, "move-vertices", Family::PerAtom,
             "add each atom's displacement to its sphere's vertices; one thread per float",
             shader!("move_vertices", ["common"]), &[PARAMS, SPEED, VBO])
     },
@@ -304,37 +355,37 @@ pub const KERNELS: &[KernelFacts] = &[
         twin: Twin::Eating,
         work: Work::AtomSteps { bytes: Some((0.0, 12.0)) },
         threads: Threads::Vertices,
-        ..row(KernelId::Eating, "eating", "per-atom",
+        ..row(KernelId::Eating, "eating", Family::PerAtom,
             "the assignment's demo: even atoms' hemispheres move +-y, flipping every 9 steps",
             shader!("eating", ["common"]), &[PARAMS, VBO])
     },
     KernelFacts {
         twin: Twin::Freeze,
         work: Work::atoms_moving(4.0),
-        ..row(KernelId::Freeze, "freeze", "response",
+        ..row(KernelId::Freeze, "freeze", Family::Response,
         "collision response: flagged atoms stop (speed := 0)",
         shader!("freeze", ["common"]), &[PARAMS, SPEED, FLAGS])
     },
-    detection(KernelId::CollisionV1, "collision-v1", "collision",
+    detection(KernelId::CollisionV1, "collision-v1", Family::Collision,
         "detection, N threads, thread i tests j > i",
         shader!("collision_v1", ["common", "pair_test"])),
     KernelFacts {
         threads: Threads::HalfRows,
-        ..detection(KernelId::CollisionV2, "collision-v2", "collision",
+        ..detection(KernelId::CollisionV2, "collision-v2", Family::Collision,
             "detection, ceil(N/2) threads, rows i and N-1-i",
             shader!("collision_v2", ["common", "pair_test"]))
     },
     KernelFacts {
         threads: Threads::TilePairs { atoms_per_thread: 1 },
         workgroup_bytes_per_thread: 16,
-        ..detection(KernelId::CollisionV3, "collision-v3", "collision",
+        ..detection(KernelId::CollisionV3, "collision-v3", Family::Collision,
             "detection, workgroup tiles in shared memory, one workgroup per tile pair",
             shader!("collision_v3", ["common", "pair_test", "tiles"]))
     },
     KernelFacts {
         threads: Threads::TilePairs { atoms_per_thread: 2 },
         workgroup_bytes_per_thread: 32,
-        ..detection(KernelId::CollisionV3x2, "collision-v3-x2", "collision",
+        ..detection(KernelId::CollisionV3x2, "collision-v3-x2", Family::Collision,
             "detection, collision-v3's tile pairs with two atoms per thread (tiles of 2 WG atoms)",
             shader!("collision_v3_x2", ["common", "pair_test", "tiles"]))
     },
@@ -342,14 +393,14 @@ pub const KERNELS: &[KernelFacts] = &[
         work: Work::atoms(),
         overrides: &[],
         passes: Passes::Grid,
-        ..detection(KernelId::CollisionGrid, "collision-grid", "grid",
+        ..detection(KernelId::CollisionGrid, "collision-grid", Family::Grid,
             "detection through a uniform grid of cells >= 2r (counting sort on an own prefix scan, 27-cell search)",
             shader!("grid_collision", ["common", "pair_test", "grid_common"]))
     },
     KernelFacts {
         twin: Twin::ContactSelect,
         needs_speed_snapshot: true,
-        ..row(KernelId::ContactSelect, "contact-select", "response",
+        ..row(KernelId::ContactSelect, "contact-select", Family::Response,
             "response: one matching round of the sequential contact scheme (pick the smallest approaching pair)",
             shader!("contact_select", ["common", "contacts"]),
             &[PARAMS, POS, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
@@ -357,7 +408,7 @@ pub const KERNELS: &[KernelFacts] = &[
     KernelFacts {
         twin: Twin::Elastic(Method::Rotation),
         needs_speed_snapshot: true,
-        ..row(KernelId::ElasticRotation, "elastic-rotation", "response",
+        ..row(KernelId::ElasticRotation, "elastic-rotation", Family::Response,
             "response: elastic exchange by the assignment's rotation matrix, per-atom contact lists",
             shader!("elastic_rotation", ["common", "contacts", "elastic_common"]),
             &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
@@ -365,21 +416,21 @@ pub const KERNELS: &[KernelFacts] = &[
     KernelFacts {
         twin: Twin::Elastic(Method::Projection),
         needs_speed_snapshot: true,
-        ..row(KernelId::ElasticProjection, "elastic-projection", "response",
+        ..row(KernelId::ElasticProjection, "elastic-projection", Family::Response,
             "response: elastic exchange by projection on the line of centres, per-atom contact lists",
             shader!("elastic_projection", ["common", "contacts", "elastic_common"]),
             &[PARAMS, POS, SPEED, FLAGS, SPEED_PREV, CONTACTS, CHOICE])
     },
     KernelFacts {
         workgroup_bytes_per_thread: 16,
-        ..lj_force(KernelId::LjV1, "lj-v1", "lj",
+        ..lj_force(KernelId::LjV1, "lj-v1", Family::Lj,
             "Lennard-Jones, all N(N-1) interactions, one thread per atom, tiles in workgroup memory",
             shader!("lj_v1", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
     },
     KernelFacts {
         threads: Threads::HalfRows,
         workgroup_bytes_per_thread: 16,
-        ..lj_force(KernelId::LjV1x2, "lj-v1-x2", "lj",
+        ..lj_force(KernelId::LjV1x2, "lj-v1-x2", Family::Lj,
             "Lennard-Jones, all N(N-1) interactions, two atoms per thread (register blocking), tiles in workgroup memory",
             shader!("lj_v1_x2", ["common", "lj_common", "lj_force_plain", "lj_store"]), LJ_BINDINGS)
     },
@@ -388,7 +439,7 @@ pub const KERNELS: &[KernelFacts] = &[
         threads: Threads::TilePairs { atoms_per_thread: 1 },
         workgroup_bytes_per_thread: 32,
         accumulates_forces: true,
-        ..lj_force(KernelId::LjV2Native, "lj-v2-native", "lj",
+        ..lj_force(KernelId::LjV2Native, "lj-v2-native", Family::Lj,
             "Lennard-Jones, symmetric N(N-1)/2, tile pairs, native f32 atomicAdd",
             shader!("lj_v2_native", ["common", "lj_common", "tiles", "lj_v2_common"]),
             &[PARAMS, POS, FORCE, EPOT_ATOMIC])
@@ -398,7 +449,7 @@ pub const KERNELS: &[KernelFacts] = &[
         threads: Threads::TilePairs { atoms_per_thread: 1 },
         workgroup_bytes_per_thread: 32,
         accumulates_forces: true,
-        ..lj_force(KernelId::LjV2Cas, "lj-v2-cas", "lj",
+        ..lj_force(KernelId::LjV2Cas, "lj-v2-cas", Family::Lj,
             "Lennard-Jones, symmetric N(N-1)/2, tile pairs, compare-exchange loop on u32 bits",
             shader!("lj_v2_cas", ["common", "lj_common", "tiles", "lj_v2_common"]),
             &[PARAMS, POS, FORCE, EPOT_ATOMIC])
@@ -407,7 +458,7 @@ pub const KERNELS: &[KernelFacts] = &[
         work: Work::atoms(),
         overrides: CELL_LJ_OVERRIDES,
         passes: Passes::Grid,
-        ..lj_force(KernelId::LjCell, "lj-cell", "grid",
+        ..lj_force(KernelId::LjCell, "lj-cell", Family::Grid,
             "Lennard-Jones within the cutoff through a uniform grid of cells >= rc (cell lists)",
             shader!("grid_lj", ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common"]),
             LJ_BINDINGS)
@@ -416,7 +467,7 @@ pub const KERNELS: &[KernelFacts] = &[
         work: Work::atoms(),
         overrides: CELL_LJ_OVERRIDES,
         passes: Passes::Verlet,
-        ..lj_force(KernelId::LjVerlet, "lj-verlet", "grid",
+        ..lj_force(KernelId::LjVerlet, "lj-verlet", Family::Grid,
             "Lennard-Jones within the cutoff over a Verlet neighbour list (rc + skin), rebuilt on the GPU when an atom has moved skin/2",
             shader!("lj_verlet", ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common", "verlet_common"]),
             LJ_BINDINGS)
@@ -425,7 +476,7 @@ pub const KERNELS: &[KernelFacts] = &[
         twin: Twin::LjKick,
         work: Work::atoms_moving(36.0),
         threads: Threads::SoaFloats,
-        ..row(KernelId::LjKick, "lj-kick", "integrator",
+        ..row(KernelId::LjKick, "lj-kick", Family::Integrator,
             "integrator: speed += force * kick (Verlet half kick, or the assignment's k)",
             shader!("lj_kick", ["common", "lj_force_plain"]), &[PARAMS, SPEED, FORCE])
     },
@@ -433,7 +484,7 @@ pub const KERNELS: &[KernelFacts] = &[
         twin: Twin::Drift,
         work: Work::atoms_moving(36.0),
         overrides: &[("PERIODIC", options::PERIODIC)],
-        ..row(KernelId::Drift, "drift", "integrator",
+        ..row(KernelId::Drift, "drift", Family::Integrator,
             "integrator: pos += speed * dt, periodic wrap when the box is periodic",
             shader!("drift", ["common"]), &[PARAMS, POS, SPEED])
     },
@@ -441,21 +492,21 @@ pub const KERNELS: &[KernelFacts] = &[
         twin: Twin::NoStateChange,
         work: Work::atoms_moving(16.0),
         workgroup_bytes_per_thread: 16,
-        ..row(KernelId::EnergyReduce, "energy-reduce", "integrator",
+        ..row(KernelId::EnergyReduce, "energy-reduce", Family::Integrator,
             "per-workgroup sums of kinetic and potential energy (host adds them in f64)",
             shader!("energy_reduce", ["common"]), &[PARAMS, SPEED, EPOT, PARTIALS])
     },
     KernelFacts {
         twin: Twin::NoStateChange,
         work: Work::Fma,
-        ..row(KernelId::CalibFma, "calib-fma", "calibration",
+        ..row(KernelId::CalibFma, "calib-fma", Family::Calibration,
         "calibration: f32 FMA issue rate (the compute ceiling, and the reference of compare)",
         shader!("calib_fma", ["common"]), &[PARAMS, SCRATCH_A])
     },
     KernelFacts {
         twin: Twin::NoStateChange,
         work: Work::Bytes,
-        ..row(KernelId::CalibCopy, "calib-copy", "calibration",
+        ..row(KernelId::CalibCopy, "calib-copy", Family::Calibration,
         "calibration: copy bandwidth (the memory ceiling)",
         shader!("calib_copy", ["common"]), &[PARAMS, SCRATCH_A, SCRATCH_B])
     },
@@ -473,11 +524,11 @@ impl KernelId {
     };
 
     /// This kernel's row of [`KERNELS`].
-    pub fn facts(self) -> &'static KernelFacts {
+    pub const fn facts(self) -> &'static KernelFacts {
         &KERNELS[self as usize]
     }
 
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         self.facts().name
     }
 
@@ -485,7 +536,7 @@ impl KernelId {
         KERNELS.iter().find(|k| k.name == name).map(|k| k.id)
     }
 
-    pub fn family(self) -> &'static str {
+    pub fn family(self) -> Family {
         self.facts().family
     }
 

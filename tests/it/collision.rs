@@ -13,7 +13,7 @@ use crate::{gpu, gpu_lock};
 fn detectors() -> Vec<KernelId> {
     atoms_bench::kernels::KERNELS
         .iter()
-        .filter(|k| k.id.is_detection() && k.family == "collision")
+        .filter(|k| k.id.is_detection() && k.family == atoms_bench::kernels::Family::Collision)
         .map(|k| k.id)
         .collect()
 }

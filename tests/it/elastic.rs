@@ -191,7 +191,7 @@ fn plan_chain_reaction_conserves_energy_and_momentum_changes_only_at_walls() {
             } else {
                 max_response_dp = max_response_dp.max(dp);
             }
-            if k.family() == "collision"
+            if k.family() == atoms_bench::kernels::Family::Collision
                 && simulation
                     .state
                     .read_flags(ctx)

@@ -8,7 +8,7 @@ use crate::model::{unit_per_s, Report};
 use crate::stats::{cell, fmt_sci, fmt_time_ns};
 
 /// The family name the sweep gives the calibration kernels.
-pub const FAMILY: &str = "calibration";
+pub const FAMILY: &str = crate::data::FamilyId::Calibration.name();
 
 /// A vendor's published peak for a card, matched by a substring of the adapter name.
 pub struct VendorPeak {

@@ -11,7 +11,10 @@ use anyhow::{bail, Context, Result};
 pub use atoms_bench::bench::results::{
     Ceiling, Document as SweepDoc, Point, RunDocument as RunDoc, Status,
 };
-pub use atoms_bench::bench::study::{Series as StudySeries, StudyDocument as StudyDoc};
+pub use atoms_bench::bench::study::{Series as StudySeries, StudyDocument as StudyDoc, StudyName};
+/// The registry's kernel ids and families (`FamilyId`: `model::Family` is the report's view of
+/// one family's points).
+pub use atoms_bench::kernels::{Family as FamilyId, KernelId};
 
 /// One file of `report/data/`.
 #[derive(Debug, Clone)]

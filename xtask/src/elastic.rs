@@ -8,11 +8,13 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use crate::collision::{compare, Verdict};
+use crate::data::{FamilyId, KernelId};
 use crate::model::{scene_key, Family, Report, Row};
 use crate::stats::{cell, fmt_n, fmt_ratio, fmt_time_ns, natural_cmp};
 
-pub const FAMILY: &str = "collision-response";
-const DETECTION_FAMILY: &str = "collision";
+pub const FAMILY: &str = FamilyId::CollisionResponse.name();
+const DETECTION_FAMILY: &str = FamilyId::Collision.name();
+const FREEZE: &str = KernelId::Freeze.name();
 
 /// `collision-v3+elastic-rotation` → (`collision-v3`, `elastic-rotation`).
 pub fn split_kernel(kernel: &str) -> Option<(&str, &str)> {
@@ -22,7 +24,11 @@ pub fn split_kernel(kernel: &str) -> Option<(&str, &str)> {
 }
 
 fn response_order(r: &str) -> (usize, String) {
-    let known = ["freeze", "elastic-rotation", "elastic-projection"];
+    let known = [
+        FREEZE,
+        KernelId::ElasticRotation.name(),
+        KernelId::ElasticProjection.name(),
+    ];
     (
         known.iter().position(|k| *k == r).unwrap_or(known.len()),
         r.to_string(),
@@ -150,8 +156,8 @@ pub fn write_section(s: &mut String, report: &Report, _fam: &Family) {
                 .then_with(|| a.checks.cmp(&b.checks))
                 .then(a.n.cmp(&b.n))
         });
-        let elastic: Vec<&(usize, String)> = responses.iter().filter(|r| r.1 != "freeze").collect();
-        let has_freeze = responses.iter().any(|r| r.1 == "freeze");
+        let elastic: Vec<&(usize, String)> = responses.iter().filter(|r| r.1 != FREEZE).collect();
+        let has_freeze = responses.iter().any(|r| r.1 == FREEZE);
 
         let _ = writeln!(
             s,
@@ -229,7 +235,7 @@ pub fn write_section(s: &mut String, report: &Report, _fam: &Family) {
                 }
             }
             if has_freeze {
-                let fr = slot.iter().find(|(k, _)| k.1 == "freeze").map(|(_, v)| v.1);
+                let fr = slot.iter().find(|(k, _)| k.1 == FREEZE).map(|(_, v)| v.1);
                 for r in &elastic {
                     match (slot.get(*r), fr) {
                         (Some((_, e)), Some(f)) => {

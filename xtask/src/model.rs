@@ -5,7 +5,7 @@
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
-use crate::data::{Ceiling, DataFile, Point, Status, SweepDoc};
+use crate::data::{Ceiling, DataFile, KernelId, Point, Status, SweepDoc};
 use crate::stats::{self, natural_cmp, positive, slugify, MAD_TO_SIGMA};
 
 /// One sweep file; the report treats each file as one device.
@@ -159,6 +159,11 @@ pub struct Row<'a> {
 }
 
 impl<'a> Row<'a> {
+    /// Whether this row timed `kernel` alone (not with a response, not chosen by `auto`).
+    pub fn is(&self, kernel: KernelId) -> bool {
+        self.point.kernel == kernel.name()
+    }
+
     /// The 95% confidence interval of the median, for a table cell (`stats::fmt_ci`).
     pub fn ci_cell(&self) -> String {
         let samples = self.point.timing.as_ref().map(|t| t.samples_ns.as_slice());
@@ -300,21 +305,12 @@ where
 /// grid, not drawn with the explicit points of their kernel.
 pub const AUTO_FAMILY: &str = "auto";
 
-/// The family of a point: `auto` for `auto/...` points, its `family` field, else the kernel
-/// name without a `-vN` suffix.
+/// The family of a point: `auto` for `auto/...` points, else its `family` field.
 fn family_of(p: &Point) -> String {
     if p.is_auto() {
-        return AUTO_FAMILY.into();
-    }
-    if !p.family.is_empty() {
-        return p.family.clone();
-    }
-    match p.kernel.rsplit_once("-v") {
-        Some((head, tail)) if !tail.is_empty() && tail.chars().all(|c| c.is_ascii_digit()) => {
-            head.to_string()
-        }
-        _ if !p.kernel.is_empty() => p.kernel.clone(),
-        _ => "unknown".into(),
+        AUTO_FAMILY.into()
+    } else {
+        p.family.name().into()
     }
 }
 

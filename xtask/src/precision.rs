@@ -11,7 +11,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use crate::data::{DataFile, StudyDoc};
+use crate::data::{DataFile, StudyDoc, StudyName};
 use crate::figures::{
     device_color, figure_link, Axis, FigureIndex, Plot, Scale, Series, SeriesStyle, XY,
 };
@@ -314,9 +314,9 @@ pub fn diagrams(report: &Report) -> Vec<Diagram> {
     let mut out = lj_forces(report);
     for f in report.files {
         if let DataFile::Study { file, doc } = f {
-            match doc.study.name() {
-                "clusters" => out.extend(responses(file, doc)),
-                "lj-stability" => out.extend(integrators(file, doc)),
+            match doc.study {
+                StudyName::Clusters => out.extend(responses(file, doc)),
+                StudyName::LjStability => out.extend(integrators(file, doc)),
                 _ => {}
             }
         }

@@ -122,7 +122,7 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
     let started = wait_for(|| {
         points(&out)
             .iter()
-            .filter(|p| p["kernel"] != "calib-fma")
+            .filter(|p| p["kernel"] != crate::data::KernelId::CalibFma.name())
             .count()
             >= 1
     });

@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use crate::collision::{compare, n_list, Verdict};
+use crate::data::{FamilyId, KernelId};
 use crate::grid;
 use crate::lj;
 use crate::model::{standings, Machine, Report, Row, AUTO_FAMILY};
@@ -14,6 +15,7 @@ use crate::stats::{cell, fmt_n, fmt_pct, fmt_ratio, fmt_sci};
 
 /// collision-v3 in a trusted (unchecked) module: about 70% of the FP32 issue ceiling of the
 /// H100 for a 9-instruction pair test (issue 14).
+const COLLISION: &str = FamilyId::Collision.name();
 pub const V3_TARGET: f64 = 3.0e12;
 /// The checked module against the unchecked one, at the same N (issue 14).
 pub const V3_CHECKED_RATIO_TARGET: f64 = 0.9;
@@ -161,9 +163,9 @@ fn v3_unchecked(lines: &mut Vec<Line>, report: &Report) {
     let from = lines.len();
     for m in &report.machines {
         let rows: Vec<&Row> = report
-            .machine_rows("collision", m)
+            .machine_rows(COLLISION, m)
             .into_iter()
-            .filter(|r| r.ok && r.point.kernel == "collision-v3" && r.variant.checks == "unchecked")
+            .filter(|r| r.ok && r.is(KernelId::CollisionV3) && r.variant.checks == "unchecked")
             .collect();
         if rows.is_empty() {
             continue;
@@ -209,9 +211,12 @@ fn v3_faster_than_v1(lines: &mut Vec<Line>, report: &Report) {
     let t = format!("collision-v3 faster than v1 at every N ≥ {V3_VS_V1_MIN_N} (issue 3)");
     let from = lines.len();
     for m in &report.machines {
-        let rows = report.machine_rows("collision", m);
+        let rows = report.machine_rows(COLLISION, m);
         let st = standings(rows.iter().copied(), |r| r.point.kernel.clone());
-        let (k1, k3) = ("collision-v1".to_string(), "collision-v3".to_string());
+        let (k1, k3) = (
+            KernelId::CollisionV1.name().to_string(),
+            KernelId::CollisionV3.name().to_string(),
+        );
         let cmp: Vec<(u64, f64, Verdict)> = st
             .iter()
             .filter(|x| x.n >= V3_VS_V1_MIN_N)
@@ -315,12 +320,12 @@ fn lj_v1(lines: &mut Vec<Line>, report: &Report) {
         let (measured, verdict) = match lj::v1_target_best(report, mi) {
             Some((p, r)) => {
                 let mut measured = format!("{} ({})", fmt_sci(p), at(r));
-                if r.point.kernel != "lj-v1" {
+                if !r.is(KernelId::LjV1) {
                     // The best is another v1 kernel (lj-v1-x2): give lj-v1's own figure too.
                     if let Some(b) = best_rate(
                         v1.iter()
                             .copied()
-                            .filter(|r| r.point.kernel == "lj-v1" && r.n >= lj::V1_TARGET_MIN_N),
+                            .filter(|r| r.is(KernelId::LjV1) && r.n >= lj::V1_TARGET_MIN_N),
                     ) {
                         let _ = write!(
                             measured,
@@ -386,7 +391,7 @@ fn lj_v2(lines: &mut Vec<Line>, report: &Report) {
 fn grid_rates(lines: &mut Vec<Line>, report: &Report) {
     for (kernel, scene, target, what, f) in [
         (
-            "lj-cell",
+            KernelId::LjCell.name(),
             "lj-liquid",
             grid::LJ_CELL_TARGET,
             format!(
@@ -398,7 +403,7 @@ fn grid_rates(lines: &mut Vec<Line>, report: &Report) {
                 as for<'r, 'a> fn(&'r Report<'a>, usize) -> Option<(f64, &'r Row<'a>)>,
         ),
         (
-            "collision-grid",
+            KernelId::CollisionGrid.name(),
             "gas",
             grid::GAS_TARGET,
             format!(
@@ -576,9 +581,9 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
     let from = lines.len();
     for m in &report.machines {
         let rows: Vec<&Row> = report
-            .machine_rows("collision", m)
+            .machine_rows(COLLISION, m)
             .into_iter()
-            .filter(|r| r.ok && r.point.kernel == "collision-v3" && r.n >= V3_TARGET_MIN_N)
+            .filter(|r| r.ok && r.is(KernelId::CollisionV3) && r.n >= V3_TARGET_MIN_N)
             .collect();
         let best = |n: u64, checks: &str| {
             best_rate(

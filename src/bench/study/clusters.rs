@@ -14,7 +14,7 @@ use crate::gpu::shader::PassTimestamps;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError};
 use crate::kernels::pipelines::{PipelineKey, Pipelines};
-use crate::kernels::KernelId;
+use crate::kernels::{Family, KernelId};
 use crate::scene::{self, Response, ATOM_RADIUS};
 use crate::sim::{self, ContactScheme, SimOptions, Simulation, CONTACT_ROUNDS};
 use crate::vec3::{norm, sub};
@@ -205,7 +205,7 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                 .kernels
                 .iter()
                 .copied()
-                .filter(|k| matches!(k.family(), "collision" | "response"))
+                .filter(|k| matches!(k.family(), Family::Collision | Family::Response))
                 .collect();
             let before = simulation
                 .state

@@ -18,7 +18,7 @@ use super::results::{self, Ceiling, Document, Point, Settings, Status};
 use super::timing::TimingSettings;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
-use crate::kernels::KernelId;
+use crate::kernels::{Family, KernelId};
 use crate::scene::{self, Response};
 
 /// FP32-pipe instructions one pair test costs at best: 3 subtractions, a multiply and two
@@ -76,10 +76,10 @@ impl PointSpec {
         }
     }
 
-    pub fn family(&self) -> &'static str {
+    pub fn family(&self) -> Family {
         match self.response {
             Response::None => self.kernel.family(),
-            _ => "collision-response",
+            _ => Family::CollisionResponse,
         }
     }
 
@@ -122,7 +122,7 @@ pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
         auto: false,
     };
     let mut out = vec![calib(KernelId::CalibFma)];
-    if cfg.kernels.iter().any(|k| k.family() == "per-atom") {
+    if cfg.kernels.iter().any(|k| k.family() == Family::PerAtom) {
         out.push(calib(KernelId::CalibCopy));
     }
     let sizes: Vec<Option<u64>> = if cfg.atoms.is_empty() {
@@ -130,7 +130,11 @@ pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
     } else {
         cfg.atoms.iter().map(|&n| Some(n)).collect()
     };
-    for &kernel in cfg.kernels.iter().filter(|k| k.family() != "calibration") {
+    for &kernel in cfg
+        .kernels
+        .iter()
+        .filter(|k| k.family() != Family::Calibration)
+    {
         for &wg in &cfg.workgroups {
             for &checks in &cfg.checks {
                 if checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {

@@ -11,7 +11,7 @@ use crate::gpu::shader::PassTimestamps;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, GpuState, StateDesc};
 use crate::kernels::pipelines::{PipelineKey, Pipelines};
-use crate::kernels::KernelId;
+use crate::kernels::{Family, KernelId};
 use crate::scene::{self, Response, ATOM_RADIUS};
 
 /// The record of a point that could not run, with why.
@@ -19,7 +19,7 @@ pub fn failed_point(cfg: &SweepConfig, spec: &PointSpec, reason: String) -> Poin
     Point {
         id: spec.id(),
         kernel: spec.kernel_name(),
-        family: spec.family().into(),
+        family: spec.family(),
         scene: spec.scene.clone(),
         n_atoms: spec.n_atoms.unwrap_or(0),
         workgroup: spec.workgroup,
@@ -101,7 +101,7 @@ fn run_point_inner(
 ) -> Result<(), PointError> {
     let mut frame_scene = None;
     // The scene is loaded once, for `auto`'s choice and for the state.
-    let loaded = (spec.auto || spec.kernel.family() != "calibration")
+    let loaded = (spec.auto || spec.kernel.family() != Family::Calibration)
         .then(|| scene::load(&spec.scene, cfg.seed))
         .transpose()
         .map_err(|e| PointError::Fail(e.to_string()))?;
@@ -205,7 +205,7 @@ fn resolve_auto(
         detection
     };
     point.kernel = kernel.name().into();
-    point.family = kernel.family().into();
+    point.family = kernel.family();
     point.choice = Some(why);
     PointSpec {
         kernel,
@@ -337,7 +337,7 @@ fn record(
         wall_s: 0.0,
         overhead_frac: measured.loop_wall_s / gpu_total_s.max(1e-12) - 1.0,
     });
-    if spec.kernel.family() == "calibration" {
+    if spec.kernel.family() == Family::Calibration {
         point.n_atoms = threads;
     }
     let (unit, per_call, bytes) = spec.kernel.facts().work.per_call(point.n_atoms, threads);

@@ -7,7 +7,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use crate::collision::{compare, n_list, Verdict};
-use crate::data::{DataFile, RunDoc};
+use atoms_bench::kernels::Role;
+
+use crate::data::{DataFile, FamilyId, KernelId, RunDoc};
 use crate::figures::FigureIndex;
 use crate::figures::{device_color, Axis, HLine, Plot, Scale, Series, SeriesStyle, XY};
 use crate::model::{best_per_n, scene_key, Report, Row, AUTO_FAMILY};
@@ -24,22 +26,20 @@ pub use plots::*;
 use runs::*;
 pub use section::*;
 
-pub const FAMILY: &str = "grid";
+pub const FAMILY: &str = FamilyId::Grid.name();
 /// Issue 7's targets on the H100.
 pub const LJ_CELL_TARGET: f64 = 1e9;
 pub const LJ_CELL_TARGET_N: u64 = 1 << 20;
 pub const GAS_TARGET: f64 = 2e9;
 pub const GAS_TARGET_MIN_N: u64 = 4 << 20;
 
-/// The all-pairs family a grid kernel stands in for: `collision-grid` → `collision`,
-/// `lj-cell` → `lj`.
+/// The all-pairs family a grid kernel stands in for, by its role: `collision-grid` →
+/// `collision`, `lj-cell` → `lj`.
 pub fn reference_family(grid_kernel: &str) -> Option<&'static str> {
-    if grid_kernel.starts_with("collision") {
-        Some("collision")
-    } else if grid_kernel.starts_with("lj") {
-        Some("lj")
-    } else {
-        None
+    match KernelId::from_name(grid_kernel)?.facts().role {
+        Role::Detection => Some(FamilyId::Collision.name()),
+        Role::LjForce => Some(FamilyId::Lj.name()),
+        Role::Plain => None,
     }
 }
 
@@ -100,8 +100,8 @@ pub fn scene_groups<'r, 'a>(report: &'r Report<'a>) -> Vec<SceneGroup<'r, 'a>> {
             if families.is_empty() {
                 families = auto
                     .iter()
-                    .filter(|r| r.point.family != FAMILY && !r.point.family.is_empty())
-                    .map(|r| r.point.family.clone())
+                    .filter(|r| r.point.family != FamilyId::Grid)
+                    .map(|r| r.point.family.name().to_string())
                     .collect();
             }
             let reference = families
@@ -267,7 +267,7 @@ pub fn lj_cell_target<'r, 'a>(
     machine: usize,
 ) -> Option<(f64, &'r Row<'a>)> {
     let dist = octaves_from_lj_target_n;
-    let rows = best_grid_row(report, machine, "lj-cell", "lj-liquid", |r| {
+    let rows = best_grid_row(report, machine, KernelId::LjCell.name(), "lj-liquid", |r| {
         dist(r.n) <= 1.0
     });
     let nearest = rows
@@ -282,7 +282,7 @@ pub fn gas_target<'r, 'a>(report: &'r Report<'a>, machine: usize) -> Option<(f64
     fastest_by_rate(best_grid_row(
         report,
         machine,
-        "collision-grid",
+        KernelId::CollisionGrid.name(),
         "gas",
         |r| r.n >= GAS_TARGET_MIN_N,
     ))
@@ -317,7 +317,7 @@ pub fn force_kernel(doc: &RunDoc) -> Option<&str> {
     doc.kernels
         .iter()
         .map(String::as_str)
-        .find(|k| (k.starts_with("lj-") && *k != "lj-kick") || k.starts_with("collision-"))
+        .find(|k| KernelId::from_name(k).is_some_and(|id| id.facts().role != Role::Plain))
 }
 
 /// Pairs of run documents that differ only in the force kernel, lj-cell against lj-verlet:
@@ -327,7 +327,7 @@ pub fn verlet_duels<'a>(
 ) -> Vec<(&'a str, &'a RunDoc, &'a str, &'a RunDoc)> {
     let mut out = Vec::new();
     for (vf, v) in runs {
-        if force_kernel(v) != Some("lj-verlet") {
+        if force_kernel(v) != Some(KernelId::LjVerlet.name()) {
             continue;
         }
         let same = |d: &RunDoc| {
@@ -338,10 +338,10 @@ pub fn verlet_duels<'a>(
         };
         // The run named like this one with lj-cell for lj-verlet (repetitions pair up), else
         // the first that matches.
-        let twin_name = vf.replace("lj-verlet", "lj-cell");
+        let twin_name = vf.replace(KernelId::LjVerlet.name(), KernelId::LjCell.name());
         let candidates = || {
             runs.iter()
-                .filter(|(_, d)| force_kernel(d) == Some("lj-cell") && same(d))
+                .filter(|(_, d)| force_kernel(d) == Some(KernelId::LjCell.name()) && same(d))
         };
         if let Some((cf, c)) = candidates()
             .find(|(f, _)| *f == twin_name)

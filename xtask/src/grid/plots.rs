@@ -102,20 +102,22 @@ pub fn plots(report: &Report) -> GridPlots {
             .flat_map(|g| g.grid_kernels.iter().map(String::as_str))
             .collect();
         if m.is_h100() {
-            if kernels.contains("lj-cell") {
+            if kernels.contains(KernelId::LjCell.name()) {
                 hlines.push(HLine {
                     label: format!(
-                        "target lj-cell, liquid\n≈ 1M atoms: {}",
+                        "target {}, liquid\n≈ 1M atoms: {}",
+                        KernelId::LjCell.name(),
                         fmt_sci(LJ_CELL_TARGET)
                     ),
                     y: LJ_CELL_TARGET,
                     color: plotters::style::RGBColor(90, 90, 90),
                 });
             }
-            if kernels.contains("collision-grid") {
+            if kernels.contains(KernelId::CollisionGrid.name()) {
                 hlines.push(HLine {
                     label: format!(
-                        "target collision-grid,\ngas ≥ 4M atoms: {}",
+                        "target {},\ngas ≥ 4M atoms: {}",
+                        KernelId::CollisionGrid.name(),
                         fmt_sci(GAS_TARGET)
                     ),
                     y: GAS_TARGET,

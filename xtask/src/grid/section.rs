@@ -202,7 +202,7 @@ pub(super) fn auto_section(s: &mut String, g: &SceneGroup) {
     let gb = g.grid_best();
     let rb = g.reference_best();
     let method_of = |r: &Row| {
-        if g.is_grid_kernel(&r.point.kernel) || r.point.family == FAMILY {
+        if g.is_grid_kernel(&r.point.kernel) || r.point.family == FamilyId::Grid {
             Method::Grid
         } else {
             Method::AllPairs

@@ -10,24 +10,33 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use crate::collision::Verdict;
+use crate::data::{FamilyId, KernelId};
 use crate::figures::FigureIndex;
 use crate::figures::{variant_styles, Axis, Plot, Scale, Series, XY};
 use crate::model::{scene_key, Report, Row, Variant};
 use crate::stats::{fmt_n, fmt_time_ns};
 
-/// The family name of the all-pairs LJ kernels.
 mod section;
 
-pub const FAMILY: &str = "lj";
+/// The family name of the all-pairs LJ kernels.
+pub const FAMILY: &str = FamilyId::Lj.name();
 /// Issue 5's target for lj-v1 without a cutoff at N ≥ 2^18 on the H100.
 pub const V1_TARGET_PER_S: f64 = 1.5e12;
 pub const V1_TARGET_MIN_N: u64 = 1 << 18;
 
+/// lj-v1 and its variants: one thread per atom over all pairs, no atomics.
 pub fn is_v1(kernel: &str) -> bool {
-    kernel.starts_with("lj-v1")
+    matches!(
+        KernelId::from_name(kernel),
+        Some(KernelId::LjV1 | KernelId::LjV1x2)
+    )
 }
+/// lj-v2 with either kind of atomics: each pair once, both forces added.
 pub fn is_v2(kernel: &str) -> bool {
-    kernel.starts_with("lj-v2")
+    matches!(
+        KernelId::from_name(kernel),
+        Some(KernelId::LjV2Native | KernelId::LjV2Cas)
+    )
 }
 /// Scenes whose LJ physics has a cutoff (the benchmark liquid, rc = 2.5σ); the sweep gives
 /// every other scene LJ without a cutoff.

@@ -10,6 +10,7 @@ use super::{
     V1_TARGET_PER_S,
 };
 use crate::collision::{compare, n_list, Verdict};
+use crate::data::KernelId;
 use crate::figures::FigureIndex;
 use crate::model::{standings, Report, Row, Standing, Variant};
 use crate::stats::{cell, fmt_n, fmt_n_long, fmt_pct, fmt_ratio, fmt_sci};
@@ -78,7 +79,7 @@ pub(super) fn group_section(s: &mut String, report: &Report, g: &Group, figs: &F
     let k = Kernels {
         plain_v1: kernels
             .iter()
-            .find(|k| k.as_str() == "lj-v1")
+            .find(|k| k.as_str() == KernelId::LjV1.name())
             .or(v1.first())
             .cloned(),
         v2: kernels.iter().filter(|k| is_v2(k)).cloned().collect(),

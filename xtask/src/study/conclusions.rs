@@ -91,13 +91,13 @@ pub(super) fn generic_conclusions(doc: &StudyDoc) -> Vec<String> {
 }
 
 pub fn conclusions(doc: &StudyDoc) -> Vec<String> {
-    let c = match doc.study.name() {
-        "singularity" => singularity_conclusions(doc),
-        "tunnelling" => tunnelling_conclusions(doc),
-        "clusters" => clusters_conclusions(doc),
-        "sticking" => sticking_conclusions(doc),
-        "lj-attraction" => attraction_conclusions(doc),
-        _ => Vec::new(),
+    let c = match doc.study {
+        StudyName::Singularity => singularity_conclusions(doc),
+        StudyName::Tunnelling => tunnelling_conclusions(doc),
+        StudyName::Clusters => clusters_conclusions(doc),
+        StudyName::Sticking => sticking_conclusions(doc),
+        StudyName::LjAttraction => attraction_conclusions(doc),
+        StudyName::LjStability => Vec::new(),
     };
     if c.is_empty() {
         generic_conclusions(doc)

@@ -9,7 +9,7 @@
 
 use std::fmt::Write as _;
 
-use crate::data::{DataFile, StudyDoc, StudySeries};
+use crate::data::{DataFile, StudyDoc, StudyName, StudySeries};
 use crate::figures::FigureIndex;
 use crate::figures::{device_color, Axis, Plot, Scale, Series, SeriesStyle, XY};
 use crate::stats::{cell, fmt_sci, fmt_sig, median, shorten};

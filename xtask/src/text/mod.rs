@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use crate::data::{DataFile, Point, Status};
+use crate::data::{DataFile, FamilyId, Point, Status};
 use crate::figures::{figure_link, FigureIndex};
 use crate::model::{
     crossovers, standings, unit_per_s, win_ranges, Device, DeviceFamily, Family, Report, Row,
@@ -23,10 +23,10 @@ type Analysis = fn(&mut String, &Report, &Family, &FigureIndex);
 
 /// Family-specific analyses.
 fn analysis_for(family: &str) -> Option<Analysis> {
-    match family {
-        "collision" => Some(|s, r, f, _| crate::collision::write_section(s, r, f)),
-        "collision-response" => Some(|s, r, f, _| crate::elastic::write_section(s, r, f)),
-        "lj" => Some(crate::lj::write_section),
+    match FamilyId::ALL.into_iter().find(|f| f.name() == family)? {
+        FamilyId::Collision => Some(|s, r, f, _| crate::collision::write_section(s, r, f)),
+        FamilyId::CollisionResponse => Some(|s, r, f, _| crate::elastic::write_section(s, r, f)),
+        FamilyId::Lj => Some(crate::lj::write_section),
         _ => None,
     }
 }
