@@ -2,11 +2,12 @@ use anyhow::Context;
 use clap::Args;
 
 use super::{CheckFailed, InputError};
+use crate::bench::results::{self, EnergySample, RunDocument, RunEnergy, RunScene};
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
 use crate::kernels::{parse_kernel_list, KernelId};
 use crate::scene::{self, Response};
-use crate::sim::{self, SimOptions, Simulation};
+use crate::sim::{self, SimOptions, Simulation, TwinCheck};
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -89,6 +90,44 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             crate::io::prepare_output(flag, p).map_err(InputError)?;
         }
     }
+    let (ctx, scene, opts, auto_reason) = configure(&args)?;
+    let mut simulation = Simulation::new(&ctx, &scene, opts)?;
+    let (soa, doc) = execute(&args, &ctx, &scene, &mut simulation, auto_reason)?;
+    print_run(&doc);
+    let failed = doc.check.as_ref().and_then(print_check);
+    if let Some(path) = &args.json {
+        crate::io::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &args.dump {
+        let mut out = scene.clone();
+        out.pos = soa.pos_aos();
+        out.speed = soa.speed_aos();
+        out.speeds_given = true;
+        crate::io::write_atomic(path, out.to_conf_string().as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        let sidecar = path.with_extension("toml");
+        crate::io::write_atomic(&sidecar, out.physics_toml().as_bytes())
+            .with_context(|| format!("writing {}", sidecar.display()))?;
+        println!("dumped     {} (+ {})", path.display(), sidecar.display());
+    }
+    if let Some(msg) = failed {
+        return Err(CheckFailed(msg).into());
+    }
+    if let Some(step) = doc.unstable_at_step {
+        return Err(CheckFailed(format!(
+            "the run blew up at step {step} (see the UNSTABLE line); a smaller dt or another scene is needed"
+        ))
+        .into());
+    }
+    Ok(0)
+}
+
+/// The scene with the flags' overrides, the device, and the step's options; every flag is
+/// validated before the device opens. The reason is `--kernels auto`'s choice.
+fn configure(
+    args: &RunArgs,
+) -> anyhow::Result<(GpuContext, scene::Scene, SimOptions, Option<String>)> {
     let mut scene = scene::load(&args.scene, args.seed)?;
     let mut physics = scene.physics;
     if let Some(r) = args.response {
@@ -134,8 +173,18 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         verlet_skin: args.verlet_skin,
         ..SimOptions::default()
     };
-    let steps_per_submit = opts.steps_per_submit;
-    let mut simulation = Simulation::new(&ctx, &scene, opts)?;
+    Ok((ctx, scene, opts, auto_reason))
+}
+
+/// Runs the steps (with the twin check, the energy samples or the frames the flags ask for) and
+/// records what they did: the final state and the run document.
+fn execute(
+    args: &RunArgs,
+    ctx: &GpuContext,
+    scene: &scene::Scene,
+    simulation: &mut Simulation,
+    auto_reason: Option<String>,
+) -> anyhow::Result<(crate::gpu::SoaState, RunDocument)> {
     let kernels = simulation.kernels.clone();
     let (ke0, pe0) = simulation.energy()?;
     let mut energy_series = vec![(0u32, ke0, pe0)];
@@ -143,8 +192,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
     let mut thermo = Vec::new();
     if args.energy_every > 0 {
         thermo.extend(sim::thermo(
-            &scene,
-            &simulation.state.read_soa(&ctx)?,
+            scene,
+            &simulation.state.read_soa(ctx)?,
             ke0,
             pe0,
             0,
@@ -153,12 +202,113 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
     // The list's builds so far (Simulation::new and the energy call build it before any step).
     let builds_before = simulation.verlet_stats()?.map_or(0, |v| v.builds);
     let t0 = std::time::Instant::now();
-    let mut twin_check = None;
+    let (soa, twin_check, mut step_wall) = take_steps(
+        args,
+        ctx,
+        scene,
+        simulation,
+        &mut energy_series,
+        &mut thermo,
+    )?;
+    let wall = t0.elapsed().as_secs_f64();
+    let summary = sim::summarize(&soa, simulation.step);
+    let (ke1, pe1) = simulation.energy()?;
+    let verlet = simulation.verlet_stats()?;
+    let rebuilds = verlet.map(|v| v.builds.saturating_sub(builds_before));
+    if energy_series.last().map(|e| e.0) != Some(args.steps) {
+        energy_series.push((args.steps, ke1, pe1));
+    }
+    let e0 = ke0 + pe0;
+    let energy = RunEnergy {
+        series: energy_series
+            .iter()
+            .map(|&(step, kinetic, potential)| EnergySample {
+                step,
+                kinetic,
+                potential,
+                total: kinetic + potential,
+            })
+            .collect(),
+        relative_drift: (ke1 + pe1 - e0) / e0.abs().max(f64::MIN_POSITIVE),
+        max_relative_deviation: energy_series
+            .iter()
+            .map(|e| ((e.1 + e.2 - e0) / e0.abs().max(f64::MIN_POSITIVE)).abs())
+            .fold(0.0, f64::max),
+    };
+    // A run that blew up is never a timing: its steps are replayed to name the first bad one.
+    // The energy error relative to |KE| + |PE| at the start, as `first_unstable_step` takes it.
+    let energy_scale = (ke0.abs() + pe0.abs()).max(f64::MIN_POSITIVE);
+    let worst_error = energy_series
+        .iter()
+        .map(|e| (e.1 + e.2 - e0).abs() / energy_scale)
+        .fold(0.0, f64::max);
+    let blew_up = summary.non_finite > 0
+        || (sim::conserves_energy(scene)
+            && !(worst_error.is_finite() && worst_error <= crate::sim::thermo::BLOW_UP));
+    let unstable_at = if blew_up {
+        step_wall = None;
+        sim::first_unstable_step(ctx, scene, simulation.opts.clone(), args.steps)?
+            .or(Some(args.steps))
+    } else {
+        None
+    };
+    let doc = RunDocument {
+        tool: results::tool(),
+        host: results::host(),
+        command_line: std::env::args().collect(),
+        scene: RunScene {
+            name: scene.name.clone(),
+            origin: scene.origin.clone(),
+            n_atoms: scene.n_atoms(),
+            seed: scene.seed,
+            physics: scene.physics,
+        },
+        adapter: ctx.record.clone(),
+        wgpu_version: crate::WGPU_VERSION.into(),
+        kernels: kernels.iter().map(|k| k.name().to_string()).collect(),
+        auto_choice: auto_reason,
+        steps: args.steps,
+        status: match unstable_at {
+            Some(_) => results::Status::Unstable,
+            None => results::Status::Ok,
+        },
+        unstable_at_step: unstable_at,
+        wall_s: step_wall,
+        wall_s_means: "from encoding the first batch of steps until the GPU is idle after the last, without readback; null when --check, --energy-every or frames add readbacks".into(),
+        wall_total_s: wall,
+        atom_steps_per_s: step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
+        steps_per_submit: simulation.opts.steps_per_submit,
+        verlet: verlet.map(|stats| results::RunVerlet {
+            skin: args.verlet_skin,
+            rebuilds_during_steps: rebuilds.unwrap_or(0),
+            stats,
+        }),
+        summary,
+        energy,
+        check: twin_check,
+        thermo,
+    };
+    Ok((soa, doc))
+}
+
+/// The steps themselves, with the readbacks the flags ask for: the final state, the twin check
+/// (with --check) and the wall time of the steps (on the path without readbacks only).
+#[allow(clippy::type_complexity)]
+fn take_steps(
+    args: &RunArgs,
+    ctx: &GpuContext,
+    scene: &scene::Scene,
+    simulation: &mut Simulation,
+    energy_series: &mut Vec<(u32, f64, f64)>,
+    thermo: &mut Vec<sim::Thermo>,
+) -> anyhow::Result<(crate::gpu::SoaState, Option<TwinCheck>, Option<f64>)> {
     // From encoding the first batch of steps until the GPU is idle after the last, on the plain
     // path only (the check, the energy samples and the frames add their own readbacks).
     let mut step_wall: Option<f64> = None;
+    let t0 = std::time::Instant::now();
+    let mut twin_check = None;
     let soa = if args.check {
-        let (soa, check) = sim::run_checked(&ctx, &mut simulation, &scene, args.steps)?;
+        let (soa, check) = sim::run_checked(ctx, simulation, scene, args.steps)?;
         twin_check = Some(check);
         soa
     } else {
@@ -171,15 +321,15 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
                 let (ke, pe) = simulation.energy()?;
                 energy_series.push((done, ke, pe));
                 if scene.physics.lj.is_some() {
-                    let soa = simulation.state.read_soa(&ctx)?;
-                    thermo.extend(sim::thermo(&scene, &soa, ke, pe, done));
+                    let soa = simulation.state.read_soa(ctx)?;
+                    thermo.extend(sim::thermo(scene, &soa, ke, pe, done));
                 }
             }
         } else if args.frames.is_some() || args.preview.is_some() {
             super::render::run_with_frames(
-                &ctx,
-                &mut simulation,
-                &scene,
+                ctx,
+                simulation,
+                scene,
                 args.steps,
                 args.every,
                 args.frames.as_deref(),
@@ -195,93 +345,58 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
                 })?;
             step_wall = Some(t0.elapsed().as_secs_f64());
         }
-        simulation.state.read_soa(&ctx)?
+        simulation.state.read_soa(ctx)?
     };
-    let wall = t0.elapsed().as_secs_f64();
-    let summary = sim::summarize(&soa, simulation.step);
-    let (ke1, pe1) = simulation.energy()?;
-    // A Verlet list that lost pairs gave wrong forces: an error, not a result.
-    let verlet = simulation.verlet_stats()?;
-    let rebuilds = verlet.map(|v| v.builds.saturating_sub(builds_before));
-    if energy_series.last().map(|e| e.0) != Some(args.steps) {
-        energy_series.push((args.steps, ke1, pe1));
-    }
-    let (e0, e1) = (ke0 + pe0, ke1 + pe1);
-    let max_dev = energy_series
-        .iter()
-        .map(|e| ((e.1 + e.2 - e0) / e0.abs().max(f64::MIN_POSITIVE)).abs())
-        .fold(0.0, f64::max);
-    // A run that blew up is never a timing: its steps are replayed to name the first bad one.
-    // The energy error relative to |KE| + |PE| at the start, as `first_unstable_step` takes it.
-    let energy_scale = (ke0.abs() + pe0.abs()).max(f64::MIN_POSITIVE);
-    let worst_error = energy_series
-        .iter()
-        .map(|e| (e.1 + e.2 - e0).abs() / energy_scale)
-        .fold(0.0, f64::max);
-    let blew_up = summary.non_finite > 0
-        || (sim::conserves_energy(&scene)
-            && !(worst_error.is_finite() && worst_error <= crate::sim::thermo::BLOW_UP));
-    let unstable_at = if blew_up {
-        step_wall = None;
-        sim::first_unstable_step(&ctx, &scene, simulation.opts.clone(), args.steps)?
-            .or(Some(args.steps))
-    } else {
-        None
-    };
+    Ok((soa, twin_check, step_wall))
+}
 
+/// The run's lines for the terminal, from its document.
+fn print_run(doc: &RunDocument) {
+    let (scene, summary) = (&doc.scene, &doc.summary);
     println!(
         "scene      {} ({}), N = {}, seed {}",
-        scene.name,
-        scene.origin,
-        scene.n_atoms(),
-        scene.seed
+        scene.name, scene.origin, scene.n_atoms, scene.seed
     );
     println!(
         "adapter    {} ({}, {})",
-        ctx.record.name, ctx.record.backend, ctx.record.driver_info
+        doc.adapter.name, doc.adapter.backend, doc.adapter.driver_info
     );
-    println!(
-        "kernels    {}",
-        kernels
-            .iter()
-            .map(|k| k.name())
-            .collect::<Vec<_>>()
-            .join(" -> ")
-    );
-    if let Some(why) = &auto_reason {
+    println!("kernels    {}", doc.kernels.join(" -> "));
+    if let Some(why) = &doc.auto_choice {
         println!("auto       {why}");
     }
     println!(
         "steps      {} in {:.3} s wall (including submission and readback{})",
-        args.steps,
-        wall,
-        if args.check {
+        doc.steps,
+        doc.wall_total_s,
+        if doc.check.is_some() {
             ", one step per submission for the check"
         } else {
             ""
         }
     );
-    if let (Some(v), Some(r)) = (&verlet, rebuilds) {
+    if let Some(v) = &doc.verlet {
+        let (r, st) = (v.rebuilds_during_steps, &v.stats);
         println!(
             "verlet     skin {}: {r} rebuilds in {} steps (one per {:.1} steps; {} builds in all), at most {} neighbours of {} slots, {} atoms in a cell of {} slots",
-            args.verlet_skin,
-            args.steps,
-            args.steps as f64 / r.max(1) as f64,
-            v.builds,
-            v.max_neighbours,
+            v.skin,
+            doc.steps,
+            doc.steps as f64 / r.max(1) as f64,
+            st.builds,
+            st.max_neighbours,
             crate::grid::verlet::NBR_CAPACITY,
-            v.max_cell_atoms,
-            v.cell_capacity
+            st.max_cell_atoms,
+            st.cell_capacity
         );
     }
-    if let Some(w) = step_wall {
+    if let Some(w) = doc.wall_s {
         println!(
             "throughput {:.3e} atom-steps/s ({} atoms x {} steps in {:.3} s, encoding to GPU idle, {} steps per submission)",
-            scene.n_atoms() as f64 * args.steps as f64 / w,
-            scene.n_atoms(),
-            args.steps,
+            scene.n_atoms as f64 * doc.steps as f64 / w,
+            scene.n_atoms,
+            doc.steps,
             w,
-            steps_per_submit
+            doc.steps_per_submit
         );
     }
     println!("checksum   {}", summary.checksum);
@@ -299,47 +414,55 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         summary.bbox_max[1],
         summary.bbox_max[2]
     );
-    if let Some(step) = unstable_at {
+    let max_dev = doc.energy.max_relative_deviation;
+    if let Some(step) = doc.unstable_at_step {
         println!(
             "UNSTABLE   from step {step}: {} atoms not finite at the end, largest |dE/E| {max_dev:.3e} (limit {}); not timed",
             summary.non_finite,
             crate::sim::thermo::BLOW_UP
         );
     }
-    println!(
-        "energy     kinetic {ke0:.9e} -> {ke1:.9e}, potential {pe0:.9e} -> {pe1:.9e}, total {e0:.9e} -> {e1:.9e} (relative drift {:+.3e}, largest |dE/E| over {} samples {max_dev:.3e}; GPU per-workgroup sums added in f64)",
-        (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE),
-        energy_series.len()
-    );
-    if !thermo.is_empty() {
+    let series = &doc.energy.series;
+    if let (Some(a), Some(b)) = (series.first(), series.last()) {
+        println!(
+            "energy     kinetic {:.9e} -> {:.9e}, potential {:.9e} -> {:.9e}, total {:.9e} -> {:.9e} (relative drift {:+.3e}, largest |dE/E| over {} samples {max_dev:.3e}; GPU per-workgroup sums added in f64)",
+            a.kinetic, b.kinetic, a.potential, b.potential, a.total, b.total,
+            doc.energy.relative_drift,
+            series.len()
+        );
+    }
+    if !doc.thermo.is_empty() {
         println!("thermo     per atom, reduced units (T from 3N-3 degrees of freedom; pressure from the virial, in f64 from the GPU's positions):");
         println!(
             "{:>10} {:>12} {:>12} {:>12} {:>12}",
             "Step", "Temp", "E_pair", "TotEng", "Press"
         );
-        for t in &thermo {
+        for t in &doc.thermo {
             println!(
                 "{:>10} {:>12.7} {:>12.7} {:>12.7} {:>12.7}",
                 t.step, t.temp, t.e_pair, t.tot_eng, t.press
             );
         }
     }
+}
+
+/// The twin check's lines; the failure, if the GPU's step deviates beyond the tolerance.
+fn print_check(c: &TwinCheck) -> Option<String> {
     let mut failed = None;
-    if let Some(c) = &twin_check {
-        println!(
+    println!(
             "check      lockstep (twin restarted from the GPU state every step): max one-step deviation {:.3e} at step {}, tolerance {:.2e} -> {}",
             c.lockstep_max,
             c.lockstep_worst_step,
             c.lockstep_tolerance,
             if c.lockstep_ok { "AGREES" } else { "DISAGREES" }
         );
-        if c.lockstep_edge_events > 0 {
-            println!(
+    if c.lockstep_edge_events > 0 {
+        println!(
                 "check      ties: the twin met {} events on a threshold within f32 rounding (a pair on the cutoff, a contact at 2r, a wall band's edge) and evaluated each step both ways; {} atom-steps matched the GPU only the other way, which is a tie, not a failure",
                 c.lockstep_edge_events, c.lockstep_ties
             );
-        }
-        println!(
+    }
+    println!(
             "check      free run (twin on its own from step 0): agrees within {:.2e}/step for {} of {} steps; final max |pos - twin| = {:.3e}{}",
             c.free_tolerance_per_step,
             c.free_agrees_until,
@@ -347,86 +470,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
             c.free_final.max_pos,
             if c.free_agrees_until < c.steps { " (a discrete event fell on another step in f32 than in f64; see ARCHITECTURE.md)" } else { "" }
         );
-        if !c.lockstep_ok {
-            failed = Some(format!(
-                "GPU step deviates from the CPU twin by {:.3e} (> {:.2e}) at step {}",
-                c.lockstep_max, c.lockstep_tolerance, c.lockstep_worst_step
-            ));
-        }
+    if !c.lockstep_ok {
+        failed = Some(format!(
+            "GPU step deviates from the CPU twin by {:.3e} (> {:.2e}) at step {}",
+            c.lockstep_max, c.lockstep_tolerance, c.lockstep_worst_step
+        ));
     }
-    if let Some(path) = &args.json {
-        use crate::bench::results::{self, EnergySample, RunDocument, RunEnergy, RunScene};
-        let doc = RunDocument {
-            tool: results::tool(),
-            host: results::host(),
-            command_line: std::env::args().collect(),
-            scene: RunScene {
-                name: scene.name.clone(),
-                origin: scene.origin.clone(),
-                n_atoms: scene.n_atoms(),
-                seed: scene.seed,
-                physics: scene.physics,
-            },
-            adapter: ctx.record.clone(),
-            wgpu_version: crate::WGPU_VERSION.into(),
-            kernels: kernels.iter().map(|k| k.name().to_string()).collect(),
-            auto_choice: auto_reason.clone(),
-            steps: args.steps,
-            status: match unstable_at {
-                Some(_) => results::Status::Unstable,
-                None => results::Status::Ok,
-            },
-            unstable_at_step: unstable_at,
-            wall_s: step_wall,
-            wall_s_means: "from encoding the first batch of steps until the GPU is idle after the last, without readback; null when --check, --energy-every or frames add readbacks".into(),
-            wall_total_s: wall,
-            atom_steps_per_s: step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
-            steps_per_submit,
-            verlet: verlet.map(|stats| results::RunVerlet {
-                skin: args.verlet_skin,
-                rebuilds_during_steps: rebuilds.unwrap_or(0),
-                stats,
-            }),
-            summary: summary.clone(),
-            energy: RunEnergy {
-                series: energy_series
-                    .iter()
-                    .map(|&(step, kinetic, potential)| EnergySample {
-                        step,
-                        kinetic,
-                        potential,
-                        total: kinetic + potential,
-                    })
-                    .collect(),
-                relative_drift: (e1 - e0) / e0.abs().max(f64::MIN_POSITIVE),
-                max_relative_deviation: max_dev,
-            },
-            check: twin_check.clone(),
-            thermo: thermo.clone(),
-        };
-        crate::io::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
-    if let Some(path) = &args.dump {
-        let mut out = scene.clone();
-        out.pos = soa.pos_aos();
-        out.speed = soa.speed_aos();
-        out.speeds_given = true;
-        crate::io::write_atomic(path, out.to_conf_string().as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
-        let sidecar = path.with_extension("toml");
-        crate::io::write_atomic(&sidecar, out.physics_toml().as_bytes())
-            .with_context(|| format!("writing {}", sidecar.display()))?;
-        println!("dumped     {} (+ {})", path.display(), sidecar.display());
-    }
-    if let Some(msg) = failed {
-        return Err(CheckFailed(msg).into());
-    }
-    if let Some(step) = unstable_at {
-        return Err(CheckFailed(format!(
-            "the run blew up at step {step} (see the UNSTABLE line); a smaller dt or another scene is needed"
-        ))
-        .into());
-    }
-    Ok(0)
+    failed
 }
