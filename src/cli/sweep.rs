@@ -5,12 +5,12 @@ use clap::Args;
 
 use super::{args, InputError};
 use crate::bench::results::{Document, Status};
-use crate::bench::sweep::{self, SweepConfig};
+use crate::bench::sweep::{self, PointSpec, SweepConfig};
 use crate::bench::timing::TimingSettings;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
 use crate::kernels::pipelines::Pipelines;
-use crate::kernels::{parse_kernel_list, Family, Twin};
+use crate::kernels::{parse_kernel_list, Family, KernelId, Twin};
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
@@ -156,141 +156,15 @@ fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(
 }
 
 pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
-    // `auto` adds a point per size whose kernel (all pairs or grid) the runner chooses.
-    let auto = args.kernels.split(',').any(|k| k.trim() == "auto");
-    let rest: Vec<&str> = args
-        .kernels
-        .split(',')
-        .filter(|k| k.trim() != "auto")
-        .collect();
-    let kernels = if rest.is_empty() {
-        Vec::new()
-    } else {
-        parse_kernel_list(&rest.join(",")).map_err(InputError)?
-    };
-    if let Some(k) = kernels.iter().find(|k| k.is_verlet()) {
-        return Err(InputError(format!(
-            "--kernels: sweep does not time {}: its cost depends on how often the list is rebuilt, \
-             which only a trajectory shows; time whole steps with \
-             `atoms-bench run lj-liquid:n=N --lj-kernel {} --json FILE` (the rebuild count is recorded)",
-            k.name(),
-            k.name()
-        ))
-        .into());
-    }
-    // Kernels the sweep cannot check on their own: refused here, not failed point by point.
-    for k in &kernels {
-        let why = match k.facts().twin {
-            Twin::ContactSelect => Some(
-                "it is one round of the sequential contact scheme, which runs inside the elastic \
-                 responses: time them with `--kernels collision-v3 --response elastic-rotation`"
-                    .to_string(),
-            ),
-            Twin::Elastic(_) => Some(format!(
-                "it is a collision response, which needs a detection before it: time it with \
-                 `--kernels collision-v3 --response {}`",
-                k.name()
-            )),
-            Twin::NoStateChange if k.family() != Family::Calibration => Some(
-                "it changes no state that a twin could check; `atoms-bench run --energy-every K` \
-                 uses it"
-                    .to_string(),
-            ),
-            _ => None,
-        };
-        if let Some(why) = why {
-            let msg = format!("--kernels: sweep does not time {} alone: {why}", k.name());
-            return Err(InputError(msg).into());
-        }
-    }
-    let atoms = if args.atoms == "scene" {
-        Vec::new()
-    } else {
-        parse_atoms(&args.atoms).map_err(|e| InputError(format!("--atoms: {e}")))?
-    };
-    let workgroups = args.workgroup.clone();
-    let checks: Vec<ShaderChecks> = parse_list("shader-checks", &args.shader_checks)?;
-    if args.max_samples < args.min_samples {
-        return Err(InputError(format!(
-            "--max-samples {} is below --min-samples {}",
-            args.max_samples, args.min_samples
-        ))
-        .into());
-    }
-    let cfg = SweepConfig {
-        kernels,
-        atoms,
-        scene: args.scene.clone(),
-        workgroups,
-        checks,
-        seed: args.seed,
-        timing: TimingSettings {
-            warmup: args.warmup,
-            min_samples: args.min_samples,
-            max_samples: args.max_samples,
-            target_rel_noise: args.target_noise,
-            budget_s: args.budget_s,
-        },
-        check_cap: args.check_cap,
-        wall_clock: args.wall_clock,
-        max_call_s: args.max_call_s,
-        out: args.out.clone(),
-        resume: args.resume,
-        command_line: std::env::args().collect(),
-        responses: parse_list("response", &args.response)?,
-        auto,
-    };
+    let cfg = config(&args)?;
     let specs = sweep::expand(&cfg)?;
     crate::io::prepare_output("--out", &args.out).map_err(InputError)?;
     let _lock = crate::io::OutputLock::acquire(&args.out).map_err(InputError)?;
     let ctx = GpuContext::new(args.adapter.as_deref())?;
     // Every point must fit the adapter before the first one runs: a limit found at the last
     // point would waste the whole sweep.
-    for spec in &specs {
-        ctx.check_workgroup(&spec.kernel_name(), spec.workgroup, 0)?;
-        if let Some(n) = spec.n_atoms {
-            crate::gpu::check_atoms_fit(&ctx, n, false).map_err(|e| match e {
-                crate::gpu::GpuError::Limit {
-                    what,
-                    limit,
-                    needed,
-                    available,
-                } => crate::gpu::GpuError::Limit {
-                    what: format!("sweep point {}: {what}", spec.id()),
-                    limit,
-                    needed,
-                    available,
-                },
-                other => other,
-            })?;
-        }
-    }
-    let mut doc = if args.resume && args.out.exists() {
-        let d = Document::load(&args.out)?;
-        if d.adapter.name != ctx.record.name || d.adapter.backend != ctx.record.backend {
-            return Err(InputError(format!(
-                "--resume: {} was measured on {} ({}), this run would use {} ({}); pick that adapter or another --out",
-                args.out.display(),
-                d.adapter.name,
-                d.adapter.backend,
-                ctx.record.name,
-                ctx.record.backend
-            ))
-            .into());
-        }
-        if d.settings.timing != cfg.timing || d.settings.wall_clock != cfg.wall_clock {
-            return Err(InputError(format!("--resume: {} was measured with other timing settings; use the same flags or another --out", args.out.display())).into());
-        }
-        d
-    } else {
-        if args.out.exists() && !args.resume {
-            eprintln!(
-                "note: replacing {} (use --resume to continue it)",
-                args.out.display()
-            );
-        }
-        sweep::new_document(&ctx, &cfg)
-    };
+    check_fits(&ctx, &specs)?;
+    let mut doc = open_document(&args, &ctx, &cfg)?;
     eprintln!(
         "sweep: {} points on {} ({}), timing by {}, results in {}",
         specs.len(),
@@ -312,21 +186,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     );
     let mut pipelines = Pipelines::new();
     let mut twins = sweep::TwinCache::new();
-    let mut frames = match &args.frames {
-        Some(dir) => {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-            let render_ctx = GpuContext::new(args.adapter.as_deref())?;
-            let renderer = crate::render::Renderer::new(&render_ctx, 480, 360)
-                .map_err(|e| anyhow::anyhow!("renderer: {e}"))?;
-            Some(sweep::FrameSink {
-                ctx: render_ctx,
-                renderer,
-                dir: dir.clone(),
-                seen: Default::default(),
-            })
-        }
-        None => None,
-    };
+    let mut frames = frame_sink(&args)?;
     let mut ran = 0;
     for spec in &specs {
         let id = spec.id();
@@ -354,28 +214,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
             continue;
         }
         doc.points.retain(|p| p.id != id);
-        // Predict from the largest finished smaller size of the same variant.
-        let prefix = format!(
-            "{}/",
-            if spec.auto {
-                "auto".to_string()
-            } else {
-                spec.kernel_name()
-            }
-        );
-        let suffix = format!("/wg={}/{}", spec.workgroup, spec.checks);
-        let predicted = spec.n_atoms.and_then(|n| {
-            doc.points
-                .iter()
-                .filter(|p| {
-                    p.id.starts_with(&prefix)
-                        && p.id.ends_with(&suffix)
-                        && p.status == Status::Ok
-                        && p.n_atoms < n
-                })
-                .max_by_key(|p| p.n_atoms)
-                .and_then(|p| sweep::predict(p, spec.kernel, n))
-        });
+        let predicted = predict_from_done(&doc, spec);
         let point = sweep::run_point(
             &ctx,
             &cfg,
@@ -430,6 +269,203 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         return Ok(3);
     }
     Ok(0)
+}
+
+/// The sweep's configuration from its flags, every one checked before the device opens.
+fn config(args: &SweepArgs) -> anyhow::Result<SweepConfig> {
+    // `auto` adds a point per size whose kernel (all pairs or grid) the runner chooses.
+    let auto = args.kernels.split(',').any(|k| k.trim() == "auto");
+    let rest: Vec<&str> = args
+        .kernels
+        .split(',')
+        .filter(|k| k.trim() != "auto")
+        .collect();
+    let kernels = if rest.is_empty() {
+        Vec::new()
+    } else {
+        parse_kernel_list(&rest.join(",")).map_err(InputError)?
+    };
+    if let Some(k) = kernels.iter().find(|k| k.is_verlet()) {
+        return Err(InputError(format!(
+            "--kernels: sweep does not time {}: its cost depends on how often the list is rebuilt, \
+             which only a trajectory shows; time whole steps with \
+             `atoms-bench run lj-liquid:n=N --lj-kernel {} --json FILE` (the rebuild count is recorded)",
+            k.name(),
+            k.name()
+        ))
+        .into());
+    }
+    refuse_unsweepable(&kernels)?;
+    let atoms = if args.atoms == "scene" {
+        Vec::new()
+    } else {
+        parse_atoms(&args.atoms).map_err(|e| InputError(format!("--atoms: {e}")))?
+    };
+    let workgroups = args.workgroup.clone();
+    let checks: Vec<ShaderChecks> = parse_list("shader-checks", &args.shader_checks)?;
+    if args.max_samples < args.min_samples {
+        return Err(InputError(format!(
+            "--max-samples {} is below --min-samples {}",
+            args.max_samples, args.min_samples
+        ))
+        .into());
+    }
+    Ok(SweepConfig {
+        kernels,
+        atoms,
+        scene: args.scene.clone(),
+        workgroups,
+        checks,
+        seed: args.seed,
+        timing: TimingSettings {
+            warmup: args.warmup,
+            min_samples: args.min_samples,
+            max_samples: args.max_samples,
+            target_rel_noise: args.target_noise,
+            budget_s: args.budget_s,
+        },
+        check_cap: args.check_cap,
+        wall_clock: args.wall_clock,
+        max_call_s: args.max_call_s,
+        out: args.out.clone(),
+        resume: args.resume,
+        command_line: std::env::args().collect(),
+        responses: parse_list("response", &args.response)?,
+        auto,
+    })
+}
+
+/// Kernels the sweep cannot check on their own: refused here, not failed point by point.
+fn refuse_unsweepable(kernels: &[KernelId]) -> anyhow::Result<()> {
+    for k in kernels {
+        let why = match k.facts().twin {
+            Twin::ContactSelect => Some(
+                "it is one round of the sequential contact scheme, which runs inside the elastic \
+                 responses: time them with `--kernels collision-v3 --response elastic-rotation`"
+                    .to_string(),
+            ),
+            Twin::Elastic(_) => Some(format!(
+                "it is a collision response, which needs a detection before it: time it with \
+                 `--kernels collision-v3 --response {}`",
+                k.name()
+            )),
+            Twin::NoStateChange if k.family() != Family::Calibration => Some(
+                "it changes no state that a twin could check; `atoms-bench run --energy-every K` \
+                 uses it"
+                    .to_string(),
+            ),
+            _ => None,
+        };
+        if let Some(why) = why {
+            let msg = format!("--kernels: sweep does not time {} alone: {why}", k.name());
+            return Err(InputError(msg).into());
+        }
+    }
+    Ok(())
+}
+
+/// Every point's workgroup and atom count against the adapter's limits.
+fn check_fits(ctx: &GpuContext, specs: &[PointSpec]) -> anyhow::Result<()> {
+    for spec in specs {
+        ctx.check_workgroup(&spec.kernel_name(), spec.workgroup, 0)?;
+        if let Some(n) = spec.n_atoms {
+            crate::gpu::check_atoms_fit(ctx, n, false).map_err(|e| match e {
+                crate::gpu::GpuError::Limit {
+                    what,
+                    limit,
+                    needed,
+                    available,
+                } => crate::gpu::GpuError::Limit {
+                    what: format!("sweep point {}: {what}", spec.id()),
+                    limit,
+                    needed,
+                    available,
+                },
+                other => other,
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// The document the points go into: the one being resumed (same adapter and timing settings),
+/// or a new one.
+fn open_document(
+    args: &SweepArgs,
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+) -> anyhow::Result<Document> {
+    Ok(if args.resume && args.out.exists() {
+        let d = Document::load(&args.out)?;
+        if d.adapter.name != ctx.record.name || d.adapter.backend != ctx.record.backend {
+            return Err(InputError(format!(
+                "--resume: {} was measured on {} ({}), this run would use {} ({}); pick that adapter or another --out",
+                args.out.display(),
+                d.adapter.name,
+                d.adapter.backend,
+                ctx.record.name,
+                ctx.record.backend
+            ))
+            .into());
+        }
+        if d.settings.timing != cfg.timing || d.settings.wall_clock != cfg.wall_clock {
+            return Err(InputError(format!("--resume: {} was measured with other timing settings; use the same flags or another --out", args.out.display())).into());
+        }
+        d
+    } else {
+        if args.out.exists() && !args.resume {
+            eprintln!(
+                "note: replacing {} (use --resume to continue it)",
+                args.out.display()
+            );
+        }
+        sweep::new_document(ctx, cfg)
+    })
+}
+
+/// The sink of `--frames`: a renderer on its own device, so that a lost render device cannot
+/// end the sweep.
+fn frame_sink(args: &SweepArgs) -> anyhow::Result<Option<sweep::FrameSink>> {
+    Ok(match &args.frames {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            let render_ctx = GpuContext::new(args.adapter.as_deref())?;
+            let renderer = crate::render::Renderer::new(&render_ctx, 480, 360)
+                .map_err(|e| anyhow::anyhow!("renderer: {e}"))?;
+            Some(sweep::FrameSink {
+                ctx: render_ctx,
+                renderer,
+                dir: dir.clone(),
+                seen: Default::default(),
+            })
+        }
+        None => None,
+    })
+}
+
+/// A time per call predicted from the largest finished smaller size of the same variant.
+fn predict_from_done(doc: &Document, spec: &PointSpec) -> Option<f64> {
+    let prefix = format!(
+        "{}/",
+        if spec.auto {
+            "auto".to_string()
+        } else {
+            spec.kernel_name()
+        }
+    );
+    let suffix = format!("/wg={}/{}", spec.workgroup, spec.checks);
+    spec.n_atoms.and_then(|n| {
+        doc.points
+            .iter()
+            .filter(|p| {
+                p.id.starts_with(&prefix)
+                    && p.id.ends_with(&suffix)
+                    && p.status == Status::Ok
+                    && p.n_atoms < n
+            })
+            .max_by_key(|p| p.n_atoms)
+            .and_then(|p| sweep::predict(p, spec.kernel, n))
+    })
 }
 
 pub fn markdown_table(doc: &Document) -> String {
