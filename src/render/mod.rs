@@ -23,6 +23,7 @@ mod image;
 mod legend;
 mod palette;
 mod pipelines;
+mod targets;
 
 use wgpu::util::DeviceExt;
 
@@ -34,6 +35,7 @@ pub use image::{write_apng, Image};
 pub use legend::{draw_legend, format_speed, kernel_summary, legend_lines, wrap, ColorKey};
 pub use palette::{ramp as ramp_color, BACKGROUND as BACKGROUND_SRGB, FROZEN, MOVING, RAMP};
 pub use pipelines::{mesh_front_face, shader_sources, FrameUniforms, COLOR_FORMAT, DEPTH_FORMAT};
+use targets::{check_size, Targets};
 
 use crate::gpu::{read_buffer, GpuContext, GpuError, GpuState};
 use crate::mesh;
@@ -164,122 +166,6 @@ impl RenderError {
 pub fn has_mesh(state: &GpuState) -> bool {
     let needed = state.n_atoms as u64 * state.vertices_per_atom as u64 * 12;
     state.vertices_per_atom as usize == mesh::VERTICES_PER_ATOM && state.vbo.size() >= needed
-}
-
-/// The size-dependent targets: the multisampled colour (when MSAA is on), the single-sample
-/// colour that is read back, the depth buffer and the readback buffer.
-struct Targets {
-    width: u32,
-    height: u32,
-    msaa_view: Option<wgpu::TextureView>,
-    color: wgpu::Texture,
-    color_view: wgpu::TextureView,
-    depth_view: wgpu::TextureView,
-    readback: wgpu::Buffer,
-    /// Bytes per row in the readback buffer: 4 * width rounded up to
-    /// `COPY_BYTES_PER_ROW_ALIGNMENT` (256), as texture-to-buffer copies require.
-    padded_row: u32,
-}
-
-/// Checks an image size against [`MAX_IMAGE_SIDE`] and the adapter's limits.
-fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<u32, RenderError> {
-    if width == 0 || height == 0 {
-        return Err(RenderError::BadOption {
-            option: "size",
-            message: format!("image size {width}x{height}: both sides must be at least 1 pixel"),
-        });
-    }
-    let side = width.max(height);
-    if side > MAX_IMAGE_SIDE {
-        return Err(RenderError::BadOption {
-            option: "size",
-            message: format!(
-                "image size {width}x{height}: sides are limited to {MAX_IMAGE_SIDE} pixels"
-            ),
-        });
-    }
-    let limits = ctx.device.limits();
-    if side > limits.max_texture_dimension_2d {
-        return Err(GpuError::Limit {
-            what: format!("a {width}x{height} render target"),
-            limit: "max_texture_dimension_2d",
-            needed: side as u64,
-            available: limits.max_texture_dimension_2d as u64,
-        }
-        .into());
-    }
-    let padded_row = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-    let bytes = padded_row as u64 * height as u64;
-    if bytes > limits.max_buffer_size {
-        return Err(GpuError::Limit {
-            what: format!("readback of a {width}x{height} image"),
-            limit: "max_buffer_size",
-            needed: bytes,
-            available: limits.max_buffer_size,
-        }
-        .into());
-    }
-    Ok(padded_row)
-}
-
-impl Targets {
-    fn new(ctx: &GpuContext, width: u32, height: u32, samples: u32) -> Result<Self, RenderError> {
-        let padded_row = check_size(ctx, width, height)?;
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
-        let texture = |label: &str, format, samples, usage| {
-            ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let color = texture(
-            "atoms:render:color",
-            COLOR_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        );
-        let msaa_view = (samples > 1).then(|| {
-            texture(
-                "atoms:render:color-msaa",
-                COLOR_FORMAT,
-                samples,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
-            )
-            .create_view(&Default::default())
-        });
-        let depth = texture(
-            "atoms:render:depth",
-            DEPTH_FORMAT,
-            samples,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
-        let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("atoms:render:readback"),
-            size: padded_row as u64 * height as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Ok(Self {
-            width,
-            height,
-            msaa_view,
-            color_view: color.create_view(&Default::default()),
-            color,
-            depth_view: depth.create_view(&Default::default()),
-            readback,
-            padded_row,
-        })
-    }
 }
 
 /// Draws simulation states into images. Pipelines are compiled once; the render targets are
@@ -472,7 +358,7 @@ impl Renderer {
             }
             .into());
         }
-        let mut image = self.read_image(ctx)?;
+        let mut image = self.targets.read_image(ctx)?;
         draw_legend(&mut image, &opts.legend, key);
         Ok(image)
     }
@@ -614,78 +500,49 @@ impl Renderer {
             pass.set_pipeline(&p.lines);
             pass.set_bind_group(0, &lines_bg, &[]);
             pass.draw(0..24, 0..1);
-            let n = state.n_atoms;
-            if n > 0 {
-                match mode {
-                    RenderMode::Spheres => {
-                        pass.set_pipeline(&p.spheres);
-                        pass.set_bind_group(0, &atoms_bg, &[]);
-                        let vertex_bytes = n as u64 * state.vertices_per_atom as u64 * 12;
-                        pass.set_vertex_buffer(0, state.vbo.slice(..vertex_bytes));
-                        pass.set_index_buffer(
-                            self.chunk_indices.slice(..),
-                            wgpu::IndexFormat::Uint32,
-                        );
-                        let vpa = state.vertices_per_atom;
-                        let mut first = 0u32;
-                        while first < n {
-                            let atoms = ATOMS_PER_CHUNK.min(n - first);
-                            // check_mode bounds n * vpa by i32::MAX, so the base vertex fits.
-                            let base = (first as u64 * vpa as u64) as i32;
-                            pass.draw_indexed(0..atoms * self.indices_per_atom, base, 0..1);
-                            first += atoms;
-                        }
-                    }
-                    RenderMode::Points => {
-                        pass.set_pipeline(&p.points);
-                        pass.set_bind_group(0, &atoms_bg, &[]);
-                        pass.draw(0..6, 0..n);
-                    }
-                }
-            }
+            self.draw_atoms(&mut pass, state, mode, &atoms_bg);
         }
-        encoder.copy_texture_to_buffer(
-            t.color.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &t.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(t.padded_row),
-                    rows_per_image: Some(t.height),
-                },
-            },
-            wgpu::Extent3d {
-                width: t.width,
-                height: t.height,
-                depth_or_array_layers: 1,
-            },
-        );
+        t.copy_to_readback(&mut encoder);
         ctx.queue.submit([encoder.finish()]);
         Ok(())
     }
 
-    /// Maps the readback buffer and drops the row padding.
-    fn read_image(&self, ctx: &GpuContext) -> Result<Image, RenderError> {
-        let t = &self.targets;
-        let padded: Vec<u8> = crate::gpu::map_and_read(ctx, &t.readback, "rendered frame")?;
-        let row = 4 * t.width as usize;
-        let mut rgba = Vec::with_capacity(row * t.height as usize);
-        for y in 0..t.height as usize {
-            let start = y * t.padded_row as usize;
-            let Some(src) = padded.get(start..start + row) else {
-                return Err(GpuError::Readback {
-                    what: "rendered frame".into(),
-                    message: format!("readback holds {} bytes, too few for row {y}", padded.len()),
+    /// The atoms of `state`: spheres in chunks of [`ATOMS_PER_CHUNK`] (the index buffer holds
+    /// one chunk's triangles), or one point sprite per atom.
+    fn draw_atoms(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        state: &GpuState,
+        mode: RenderMode,
+        atoms_bg: &wgpu::BindGroup,
+    ) {
+        let p = &self.pipelines;
+        let n = state.n_atoms;
+        if n > 0 {
+            match mode {
+                RenderMode::Spheres => {
+                    pass.set_pipeline(&p.spheres);
+                    pass.set_bind_group(0, atoms_bg, &[]);
+                    let vertex_bytes = n as u64 * state.vertices_per_atom as u64 * 12;
+                    pass.set_vertex_buffer(0, state.vbo.slice(..vertex_bytes));
+                    pass.set_index_buffer(self.chunk_indices.slice(..), wgpu::IndexFormat::Uint32);
+                    let vpa = state.vertices_per_atom;
+                    let mut first = 0u32;
+                    while first < n {
+                        let atoms = ATOMS_PER_CHUNK.min(n - first);
+                        // check_mode bounds n * vpa by i32::MAX, so the base vertex fits.
+                        let base = (first as u64 * vpa as u64) as i32;
+                        pass.draw_indexed(0..atoms * self.indices_per_atom, base, 0..1);
+                        first += atoms;
+                    }
                 }
-                .into());
-            };
-            rgba.extend_from_slice(src);
+                RenderMode::Points => {
+                    pass.set_pipeline(&p.points);
+                    pass.set_bind_group(0, atoms_bg, &[]);
+                    pass.draw(0..6, 0..n);
+                }
+            }
         }
-        Ok(Image {
-            width: t.width,
-            height: t.height,
-            rgba,
-        })
     }
 }
 

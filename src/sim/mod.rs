@@ -1,18 +1,21 @@
 //! A scene's step pipeline: which kernels its physics needs, in which order, on the GPU and
 //! on the CPU twin. A scene runs no kernel it does not need.
 
-use crate::cpu::{self, CpuState, Edge};
+use crate::cpu::{self, CpuState};
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, GpuState, SoaState, StateDesc};
 use crate::kernels::pipelines::{PipelineKey, Pipelines};
 use crate::kernels::KernelId;
-use crate::kernels::Twin;
-use crate::scene::{Boundary, Integrator, Physics, Response, Scene, ATOM_RADIUS};
+use crate::scene::{Boundary, Integrator, Physics, Scene, ATOM_RADIUS};
 
 mod check;
+mod plan;
 pub mod thermo;
+mod twin;
 pub use check::*;
+pub use plan::*;
 pub use thermo::*;
+pub use twin::*;
 
 /// The assignment's eating demo: 0.01 per step along y, direction flips every 9 steps.
 pub const EATING_AMPLITUDE: f64 = 0.01;
@@ -86,182 +89,6 @@ pub enum SimError {
     Gpu(#[from] GpuError),
     #[error("scene {scene}: {message}")]
     Unsupported { scene: String, message: String },
-}
-
-/// The ordered kernels of one step for `physics`: forces first, then collisions, then walls,
-/// then the position update, then the mesh.
-pub fn plan(
-    physics: &Physics,
-    detection: KernelId,
-    scene_name: &str,
-) -> Result<Vec<KernelId>, SimError> {
-    plan_with(
-        physics,
-        &SimOptions {
-            detection,
-            ..SimOptions::default()
-        },
-        scene_name,
-    )
-}
-
-pub fn plan_with(
-    physics: &Physics,
-    opts: &SimOptions,
-    scene_name: &str,
-) -> Result<Vec<KernelId>, SimError> {
-    let detection = opts.detection;
-    let unsupported = |m: String| SimError::Unsupported {
-        scene: scene_name.into(),
-        message: m,
-    };
-    let mut k = Vec::new();
-    if let Some(_lj) = physics.lj {
-        if !opts.lj_kernel.is_lj_force() {
-            return Err(unsupported(format!(
-                "{} is not a Lennard-Jones force kernel",
-                opts.lj_kernel.name()
-            )));
-        }
-        if physics.integrator == Integrator::VelocityVerlet {
-            if physics.response != Response::None || physics.gravity != 0.0 || physics.eating {
-                return Err(unsupported("velocity Verlet runs Lennard-Jones forces only: set response = none, gravity = 0".into()));
-            }
-            // Half kick, drift (walls bounce first), new forces, half kick.
-            k.push(KernelId::LjKick);
-            if physics.boundary == Boundary::Walls {
-                k.push(KernelId::Border);
-            }
-            k.push(KernelId::Drift);
-            k.push(opts.lj_kernel);
-            k.push(KernelId::LjKick);
-            if physics.move_vertices {
-                return Err(unsupported("the sphere mesh follows per-step displacements; set move_vertices = false with velocity Verlet".into()));
-            }
-            return Ok(k);
-        }
-        // The assignment's integrator: speed += F k, then the usual pipeline (pos += speed).
-        k.push(opts.lj_kernel);
-        k.push(KernelId::LjKick);
-    }
-    let periodic = physics.boundary == Boundary::Periodic;
-    if periodic && physics.response != Response::None {
-        return Err(unsupported("collisions are not supported in a periodic box (the detection kernels have no minimum image)".into()));
-    }
-    if physics.gravity != 0.0 {
-        k.push(KernelId::Gravity);
-    }
-    match physics.response {
-        Response::None => {}
-        Response::Freeze => {
-            if !detection.is_detection() {
-                return Err(unsupported(format!(
-                    "{} is not a collision-detection kernel",
-                    detection.name()
-                )));
-            }
-            k.push(detection);
-            k.push(KernelId::Freeze);
-        }
-        Response::ElasticRotation | Response::ElasticProjection => {
-            if !detection.is_detection() {
-                return Err(unsupported(format!(
-                    "{} is not a collision-detection kernel",
-                    detection.name()
-                )));
-            }
-            k.push(detection);
-            let response = if physics.response == Response::ElasticRotation {
-                KernelId::ElasticRotation
-            } else {
-                KernelId::ElasticProjection
-            };
-            match opts.contact_scheme {
-                ContactScheme::Jacobi => k.push(response),
-                ContactScheme::Sequential => {
-                    for _ in 0..opts.contact_rounds.max(1) {
-                        k.push(KernelId::ContactSelect);
-                        k.push(response);
-                    }
-                }
-            }
-        }
-    }
-    if periodic {
-        // pos += speed (dt = 1 for this integrator), wrapped into the box.
-        k.push(KernelId::Drift);
-    } else {
-        k.push(KernelId::Border);
-        // One thread per atom measured faster than one per float (shaders/update_position.wgsl).
-        k.push(KernelId::UpdatePositionAtom);
-    }
-    if physics.move_vertices && !periodic {
-        k.push(KernelId::MoveVertices);
-    }
-    if physics.eating {
-        k.push(KernelId::Eating);
-    }
-    Ok(k)
-}
-
-fn needs_mesh(kernels: &[KernelId]) -> bool {
-    kernels
-        .iter()
-        .any(|k| matches!(k, KernelId::MoveVertices | KernelId::Eating))
-}
-
-/// `--kernels auto`: all pairs or the grid, by the cost model of `grid::CrossoverModel`
-/// (measured on lavapipe for CPU adapters, a first guess for GPUs that the sweep calibrates).
-/// Returns the detection kernel (collisions) or force kernel (LJ with a cutoff) and the reason.
-pub fn choose_auto(scene: &Scene, device_type: &str) -> (KernelId, KernelId, String) {
-    let model = if device_type == "Cpu" {
-        crate::grid::CrossoverModel::LAVAPIPE
-    } else {
-        crate::grid::CrossoverModel::GPU
-    };
-    let n = scene.n_atoms();
-    let volume: f64 = (0..3)
-        .map(|c| scene.max_ext[c] - scene.min_ext[c])
-        .product();
-    let density = n as f64 / volume.max(f64::MIN_POSITIVE);
-    let pick = |range: f64, all: KernelId, grid: KernelId| {
-        let cand = crate::grid::CrossoverModel::candidates(density, range);
-        let g = model.recommended(n, density, range);
-        let k = if g { grid } else { all };
-        (
-            k,
-            format!(
-                "N = {n}, density {density:.3}, range {range:.3}: about {cand:.1} grid candidates per atom against {:.0} all-pairs tests, model {:?} ({} device) -> {}",
-                n as f64 / 2.0,
-                model,
-                device_type,
-                k.name()
-            ),
-        )
-    };
-    let (detection, why_d) = pick(
-        2.0 * ATOM_RADIUS,
-        KernelId::CollisionV3,
-        KernelId::CollisionGrid,
-    );
-    let (force, why_f) = match scene.physics.lj.and_then(|l| l.cutoff) {
-        Some(rc) => pick(rc, KernelId::LjV1x2, KernelId::LjCell),
-        None => (
-            KernelId::LjV1x2,
-            "no cutoff: cell lists do not apply, all pairs".to_string(),
-        ),
-    };
-    let mut reason = Vec::new();
-    if scene.physics.response != Response::None {
-        reason.push(format!("detection: {why_d}"));
-    }
-    if scene.physics.lj.is_some() {
-        reason.push(format!("forces: {why_f}"));
-    }
-    if reason.is_empty() {
-        reason.push("no pair kernel needed".into());
-    }
-    (detection, force, reason.join("; "))
 }
 
 /// Initial f32 state of a scene and the f64 twin state built from the *same* f32 values, so
@@ -531,140 +358,6 @@ impl<'a> Simulation<'a> {
         }
         Ok(())
     }
-}
-
-/// Rounds a constant the way the GPU sees it. The twin takes the same inputs as the kernels,
-/// and the uniform parameters are f32: with f64 constants a wall test such as
-/// `max_ext - y < radius` can flip on a different step than on the GPU.
-fn as_gpu(x: f64) -> f64 {
-    x as f32 as f64
-}
-
-/// The largest coordinate magnitude of a scene (at least 1): the scale of the f32 rounding of
-/// its positions, which sets the tolerances and the bands of the edge events.
-pub fn coordinate_scale(scene: &Scene) -> f64 {
-    scene
-        .min_ext
-        .iter()
-        .chain(&scene.max_ext)
-        .fold(1.0f64, |m, x| m.max(x.abs()))
-}
-
-/// The events on a threshold (within f32 rounding of it) that the twin met.
-#[derive(Clone, Debug, Default)]
-pub struct EdgeEvents {
-    /// Pairs on the LJ cutoff or at a contact distance of exactly 2r, atoms on a wall band's edge.
-    pub count: usize,
-    /// The LJ pairs on the cutoff in the last step: (atom, the pair's force on it), twice a pair.
-    pub lj: Vec<(u32, [f64; 3])>,
-}
-
-/// Advances the CPU twin by `steps` steps of the same kernel sequence, deciding the events on
-/// a threshold as `edge` says, and returns the events it met.
-pub fn run_twin(
-    twin: &mut CpuState,
-    kernels: &[KernelId],
-    scene: &Scene,
-    opts: &SimOptions,
-    steps: u32,
-    edge: Edge,
-) -> EdgeEvents {
-    let mut on_edge = EdgeEvents::default();
-    let scale = coordinate_scale(scene);
-    let capacity = crate::gpu::CONTACT_CAPACITY as usize;
-    let mut choice: Vec<u32> = Vec::new();
-    let lj = lj_config(scene);
-    let mut gp = crate::gpu::GpuParams::default();
-    apply_lj_params(&mut gp, scene);
-    let (kick, dt) = (gp.kick as f64, gp.dt as f64);
-    let periodic = (scene.physics.boundary == Boundary::Periodic).then(|| {
-        let lo = scene.min_ext.map(as_gpu);
-        (lo, [0, 1, 2].map(|c| gp.box_len_for(scene, c)))
-    });
-    let min_ext = scene.min_ext.map(as_gpu);
-    let max_ext = scene.max_ext.map(as_gpu);
-    let radius = as_gpu(ATOM_RADIUS);
-    for _ in 0..steps {
-        for &k in kernels {
-            match k.facts().twin {
-                Twin::Gravity => cpu::per_atom::gravity(twin, as_gpu(scene.physics.gravity)),
-                Twin::PairSet => {
-                    let sets = if twin.n_atoms() > 4096 {
-                        cpu::collision::colliding_pairs_grid(&twin.pos, radius)
-                    } else {
-                        cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX)
-                    };
-                    let mut contacts = vec![Vec::new(); twin.n_atoms()];
-                    on_edge.count += sets.ambiguous.len();
-                    let ambiguous: &[(u32, u32)] = match edge {
-                        Edge::AsComputed | Edge::Inside => &sets.ambiguous,
-                        Edge::Outside => &[],
-                    };
-                    for &(i, j) in sets.certain.iter().chain(ambiguous) {
-                        contacts[i as usize].push(j);
-                        contacts[j as usize].push(i);
-                    }
-                    for c in &mut contacts {
-                        c.sort_unstable();
-                        c.truncate(capacity);
-                    }
-                    twin.contacts = contacts;
-                }
-                Twin::Freeze => {
-                    let flagged: Vec<bool> = std::mem::take(&mut twin.contacts)
-                        .iter()
-                        .map(|c| !c.is_empty())
-                        .collect();
-                    cpu::per_atom::freeze(twin, &flagged);
-                }
-                Twin::ContactSelect => {
-                    choice = cpu::elastic::select(twin, &twin.contacts, opts.approach_test)
-                }
-                Twin::Elastic(method) => match opts.contact_scheme {
-                    ContactScheme::Jacobi => {
-                        let contacts = std::mem::take(&mut twin.contacts);
-                        cpu::elastic::resolve(
-                            twin,
-                            &contacts,
-                            method,
-                            opts.approach_test,
-                            capacity,
-                        );
-                    }
-                    ContactScheme::Sequential => {
-                        let mut contacts = std::mem::take(&mut twin.contacts);
-                        cpu::elastic::apply_matched(twin, &mut contacts, &choice, method);
-                        twin.contacts = contacts;
-                    }
-                },
-                Twin::Border => {
-                    on_edge.count +=
-                        cpu::per_atom::border(twin, min_ext, max_ext, radius, scale, edge)
-                }
-                Twin::UpdatePosition => cpu::per_atom::update_position(twin),
-                Twin::MoveVertices => cpu::per_atom::move_vertices(twin),
-                Twin::Eating => {
-                    cpu::per_atom::eating(twin, as_gpu(EATING_AMPLITUDE), EATING_PERIOD)
-                }
-                Twin::LjForces => {
-                    if let Some(cfg) = &lj {
-                        let f = cpu::lj::forces_edge(&twin.pos, cfg, scale, edge);
-                        twin.force = f.force;
-                        on_edge.count += f.on_edge.len() / 2;
-                        on_edge.lj = f.on_edge;
-                    }
-                }
-                Twin::LjKick => cpu::lj::kick(twin, kick),
-                Twin::Drift => cpu::lj::drift(twin, dt, periodic),
-                Twin::NoStateChange => {}
-                Twin::Missing => {
-                    unreachable!("{} has no twin (the registry test forbids it)", k.name())
-                }
-            }
-        }
-        twin.step += 1;
-    }
-    on_edge
 }
 
 /// SoA f32 (ROUND(N) blocks) to AoS f64.
