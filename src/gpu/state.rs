@@ -54,6 +54,57 @@ pub struct GpuParams {
 }
 
 impl GpuParams {
+    /// The parameters of a new state of `n` atoms; the LJ, integrator and detection fields are
+    /// neutral until the step's setup writes them.
+    fn initial(n: usize, desc: &StateDesc) -> Self {
+        let r = round_n(n);
+        let vpa = crate::mesh::VERTICES_PER_ATOM;
+        GpuParams {
+            n_atoms: n as u32,
+            round_n: r as u32,
+            vertices_per_atom: vpa as u32,
+            step: 0,
+            min_ext: [
+                desc.min_ext[0] as f32,
+                desc.min_ext[1] as f32,
+                desc.min_ext[2] as f32,
+                0.0,
+            ],
+            max_ext: [
+                desc.max_ext[0] as f32,
+                desc.max_ext[1] as f32,
+                desc.max_ext[2] as f32,
+                0.0,
+            ],
+            radius: desc.radius as f32,
+            gravity: desc.gravity as f32,
+            pair_capacity: desc.pair_capacity,
+            half_rows: n.div_ceil(2) as u32,
+            n_tiles: 0,
+            eating_amplitude: desc.eating_amplitude as f32,
+            eating_period: desc.eating_period.max(1),
+            contact_capacity: CONTACT_CAPACITY,
+            approach_test: 1,
+            contact_scheme: 0,
+            pad1: 0,
+            pad2: 0,
+            lj_sigma2: 1.0,
+            lj_eps24: 24.0,
+            lj_eps4: 4.0,
+            lj_rc2: f32::MAX,
+            box_len: [
+                (desc.max_ext[0] - desc.min_ext[0]) as f32,
+                (desc.max_ext[1] - desc.min_ext[1]) as f32,
+                (desc.max_ext[2] - desc.min_ext[2]) as f32,
+                0.0,
+            ],
+            dt: 1.0,
+            kick: 1.0,
+            lj_eshift: 0.0,
+            pad4: 0,
+        }
+    }
+
     /// The periodic box length on axis `c` as the kernels see it (f32).
     pub fn box_len_for(&self, scene: &crate::scene::Scene, c: usize) -> f64 {
         ((scene.max_ext[c] - scene.min_ext[c]) as f32) as f64
@@ -197,51 +248,7 @@ impl GpuState {
             &format!("pair list of {} pairs", desc.pair_capacity),
             pair_bytes,
         )?;
-        let tiles_guess = 0;
-        let params = GpuParams {
-            n_atoms: n as u32,
-            round_n: r as u32,
-            vertices_per_atom: vpa as u32,
-            step: 0,
-            min_ext: [
-                desc.min_ext[0] as f32,
-                desc.min_ext[1] as f32,
-                desc.min_ext[2] as f32,
-                0.0,
-            ],
-            max_ext: [
-                desc.max_ext[0] as f32,
-                desc.max_ext[1] as f32,
-                desc.max_ext[2] as f32,
-                0.0,
-            ],
-            radius: desc.radius as f32,
-            gravity: desc.gravity as f32,
-            pair_capacity: desc.pair_capacity,
-            half_rows: n.div_ceil(2) as u32,
-            n_tiles: tiles_guess,
-            eating_amplitude: desc.eating_amplitude as f32,
-            eating_period: desc.eating_period.max(1),
-            contact_capacity: CONTACT_CAPACITY,
-            approach_test: 1,
-            contact_scheme: 0,
-            pad1: 0,
-            pad2: 0,
-            lj_sigma2: 1.0,
-            lj_eps24: 24.0,
-            lj_eps4: 4.0,
-            lj_rc2: f32::MAX,
-            box_len: [
-                (desc.max_ext[0] - desc.min_ext[0]) as f32,
-                (desc.max_ext[1] - desc.min_ext[1]) as f32,
-                (desc.max_ext[2] - desc.min_ext[2]) as f32,
-                0.0,
-            ],
-            dt: 1.0,
-            kick: 1.0,
-            lj_eshift: 0.0,
-            pad4: 0,
-        };
+        let params = GpuParams::initial(n, desc);
         let params_buf = ctx
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -261,21 +268,7 @@ impl GpuState {
             bytemuck::cast_slice(&soa.speed),
             wgpu::BufferUsages::empty(),
         );
-        let vbo_data: Vec<f32> = if desc.with_mesh {
-            let sphere = crate::mesh::unit_sphere();
-            let mut v = Vec::with_capacity(n * vpa * 3);
-            for i in 0..n {
-                let c = soa.pos_of(i);
-                for s in &sphere {
-                    for k in 0..3 {
-                        v.push(c[k] + (s[k] * desc.radius) as f32);
-                    }
-                }
-            }
-            v
-        } else {
-            vec![0.0; 4]
-        };
+        let vbo_data = mesh_vertices(soa, desc);
         let vbo = storage(
             ctx,
             "atoms:vbo",
@@ -288,12 +281,12 @@ impl GpuState {
             &vec![0u8; r.max(1) * 4],
             wgpu::BufferUsages::empty(),
         );
-        let pairs = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("atoms:pairs"),
-            size: pair_bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
+        let pairs = buffer(
+            ctx,
+            "atoms:pairs",
+            pair_bytes,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        );
         let counters = storage(
             ctx,
             "atoms:counters",
@@ -311,24 +304,24 @@ impl GpuState {
             })
         };
         let contact_bytes = (n.max(1) as u64) * CONTACT_CAPACITY as u64 * 4;
-        let contacts = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("atoms:contacts"),
-            size: contact_bytes,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
-        let speed_prev = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("atoms:speed-prev"),
-            size: soa_bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let choice = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("atoms:choice"),
-            size: (n.max(1) as u64) * 4,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
+        let contacts = buffer(
+            ctx,
+            "atoms:contacts",
+            contact_bytes,
+            wgpu::BufferUsages::STORAGE,
+        );
+        let speed_prev = buffer(
+            ctx,
+            "atoms:speed-prev",
+            soa_bytes,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        );
+        let choice = buffer(
+            ctx,
+            "atoms:choice",
+            (n.max(1) as u64) * 4,
+            wgpu::BufferUsages::STORAGE,
+        );
         let plain = |label, size: u64| {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -565,4 +558,34 @@ pub fn map_and_read<T: Pod>(
     };
     staging.unmap();
     Ok(data)
+}
+
+/// An unmapped buffer of `size` bytes.
+fn buffer(ctx: &GpuContext, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage,
+        mapped_at_creation: false,
+    })
+}
+
+/// The sphere mesh of every atom around its centre (a 4-float placeholder without a mesh).
+fn mesh_vertices(soa: &SoaState, desc: &StateDesc) -> Vec<f32> {
+    let (n, vpa) = (soa.n_atoms, crate::mesh::VERTICES_PER_ATOM);
+    if desc.with_mesh {
+        let sphere = crate::mesh::unit_sphere();
+        let mut v = Vec::with_capacity(n * vpa * 3);
+        for i in 0..n {
+            let c = soa.pos_of(i);
+            for s in &sphere {
+                for k in 0..3 {
+                    v.push(c[k] + (s[k] * desc.radius) as f32);
+                }
+            }
+        }
+        v
+    } else {
+        vec![0.0; 4]
+    }
 }

@@ -105,59 +105,78 @@ pub(super) fn check_point(
     mut twin: CpuState,
     gravity: f64,
 ) -> Result<Correctness, PointError> {
-    let n = soa.n_atoms;
-    let kernel = spec.kernel;
-    if kernel == KernelId::LjKick {
-        // The sweep's scenes carry no force: give the kick a deterministic field to apply, so
-        // that the check compares real speed changes.
-        let r = state.round_n as usize;
-        let mut field = vec![0f32; 3 * r];
-        for i in 0..n {
-            for c in 0..3 {
-                field[i + c * r] = 0.01 * ((3 * i + c) as f32 * 0.618).sin();
-            }
-        }
-        ctx.queue
-            .write_buffer(&state.force, 0, bytemuck::cast_slice(&field));
-        twin.force = (0..n)
-            .map(|i| [0, 1, 2].map(|c| field[i + c * r] as f64))
-            .collect();
+    if spec.kernel == KernelId::LjKick {
+        kick_field(ctx, state, &mut twin, soa.n_atoms);
     }
     dispatch_once(ctx, pipelines, state, key)?;
-    if kernel.is_detection() {
-        let pairs = match state.read_pairs(ctx)? {
-            Ok(p) => p,
-            Err(count) => {
-                return Ok(Correctness {
-                    metric: "pair-set".into(),
-                    ok: false,
-                    checked_atoms: 0,
-                    cap: None,
-                    missing: None,
-                    extra: None,
-                    ambiguous: None,
-                    value: None,
-                    tolerance: None,
-                    detail: Some(format!(
-                        "pair list overflow: {count} pairs > capacity {}",
-                        state.params.pair_capacity
-                    )),
-                })
-            }
-        };
-        let radius = ATOM_RADIUS as f32 as f64;
-        let sets = twins
-            .entry(spec.scene.clone())
-            .or_insert_with(|| {
-                std::sync::Arc::new(if (n as u64) <= cfg.check_cap {
-                    cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX)
-                } else {
-                    cpu::collision::colliding_pairs_grid(&twin.pos, radius)
-                })
+    if spec.kernel.is_detection() {
+        check_pair_set(ctx, cfg, spec, twins, state, &twin, soa.n_atoms)
+    } else {
+        check_per_atom(ctx, cfg, key, state, twin, gravity, soa.n_atoms)
+    }
+}
+
+/// The sweep's scenes carry no force: gives lj-kick a deterministic field to apply, on the GPU
+/// and in the twin, so that the check compares real speed changes.
+fn kick_field(ctx: &GpuContext, state: &GpuState, twin: &mut CpuState, n: usize) {
+    let r = state.round_n as usize;
+    let mut field = vec![0f32; 3 * r];
+    for i in 0..n {
+        for c in 0..3 {
+            field[i + c * r] = 0.01 * ((3 * i + c) as f32 * 0.618).sin();
+        }
+    }
+    ctx.queue
+        .write_buffer(&state.force, 0, bytemuck::cast_slice(&field));
+    twin.force = (0..n)
+        .map(|i| [0, 1, 2].map(|c| field[i + c * r] as f64))
+        .collect();
+}
+
+/// A detection kernel's pairs against the twin's pair set (all pairs up to the check cap, the
+/// exhaustive grid above it), computed once per scene.
+fn check_pair_set(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    spec: &PointSpec,
+    twins: &mut TwinCache,
+    state: &GpuState,
+    twin: &CpuState,
+    n: usize,
+) -> Result<Correctness, PointError> {
+    let pairs = match state.read_pairs(ctx)? {
+        Ok(p) => p,
+        Err(count) => {
+            return Ok(Correctness {
+                metric: "pair-set".into(),
+                ok: false,
+                checked_atoms: 0,
+                cap: None,
+                missing: None,
+                extra: None,
+                ambiguous: None,
+                value: None,
+                tolerance: None,
+                detail: Some(format!(
+                    "pair list overflow: {count} pairs > capacity {}",
+                    state.params.pair_capacity
+                )),
             })
-            .clone();
-        let c = cpu::collision::check_pairs(&pairs, &sets, usize::MAX);
-        return Ok(Correctness {
+        }
+    };
+    let radius = ATOM_RADIUS as f32 as f64;
+    let sets = twins
+        .entry(spec.scene.clone())
+        .or_insert_with(|| {
+            std::sync::Arc::new(if (n as u64) <= cfg.check_cap {
+                cpu::collision::colliding_pairs(&twin.pos, radius, usize::MAX)
+            } else {
+                cpu::collision::colliding_pairs_grid(&twin.pos, radius)
+            })
+        })
+        .clone();
+    let c = cpu::collision::check_pairs(&pairs, &sets, usize::MAX);
+    Ok(Correctness {
             metric: "pair-set".into(),
             ok: c.ok(),
             checked_atoms: n as u64,
@@ -176,9 +195,20 @@ pub(super) fn check_point(
                 c.extra,
                 c.duplicates
             )),
-        });
-    }
-    // Per-atom kernels: one call against one twin call, on the first `check_cap` atoms.
+        })
+}
+
+/// A per-atom kernel: one call against one twin call, on the first `check_cap` atoms.
+fn check_per_atom(
+    ctx: &GpuContext,
+    cfg: &SweepConfig,
+    key: PipelineKey,
+    state: &GpuState,
+    mut twin: CpuState,
+    gravity: f64,
+    n: usize,
+) -> Result<Correctness, PointError> {
+    let kernel = key.kernel;
     let cap = (cfg.check_cap as usize).min(n);
     let gpu = state.read_soa(ctx)?;
     let vbo = if twin.vbo.is_empty() {
