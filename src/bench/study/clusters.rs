@@ -12,7 +12,7 @@ use crate::bench::timing::{self, TimingMethod, TimingSettings};
 use crate::cpu::elastic::{self, Method};
 use crate::gpu::shader::PassTimestamps;
 use crate::gpu::shader::ShaderChecks;
-use crate::gpu::{GpuContext, GpuError};
+use crate::gpu::{GpuContext, GpuError, SoaState};
 use crate::kernels::pipelines::{PipelineKey, Pipelines};
 use crate::kernels::{Family, KernelId};
 use crate::scene::{self, Response, ATOM_RADIUS};
@@ -146,7 +146,8 @@ fn time_kernels(
 /// did not reach and those a later exchange of one of their atoms turned around (a contact is
 /// resolved at most once per step); the Jacobi pass leaves those its simultaneous impulses did
 /// not separate.
-pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, StudyError> {
+/// The sizes a clusters study takes: 2 to MAX_STUDY_ATOMS atoms, 0 to 20 contacts per atom.
+fn check_params(p: &ClustersParams) -> Result<(), StudyError> {
     let study = StudyName::Clusters;
     if p.n_atoms < 2 || p.n_atoms > MAX_STUDY_ATOMS {
         return Err(bad(
@@ -170,6 +171,64 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
             ),
         ));
     }
+    Ok(())
+}
+
+/// The colliding pairs of one step and what the response left of them.
+struct StepPairs {
+    pairs: Vec<(u32, u32)>,
+    /// Counted on the f64 twin's pair set: the GPU's list overflowed.
+    from_twin: bool,
+    /// Pairs still approaching after the response.
+    unresolved: usize,
+}
+
+/// The colliding pairs of one step (the GPU's list, or the f64 twin's set of the same f32
+/// positions where the list overflowed: the flag says which) and how many of them are still
+/// approaching after the response.
+fn pairs_after(
+    ctx: &GpuContext,
+    simulation: &Simulation,
+    before: &SoaState,
+    after: &SoaState,
+) -> Result<StepPairs, StudyError> {
+    let study = StudyName::Clusters;
+    let (pairs, from_twin) = match simulation
+        .state
+        .read_pairs(ctx)
+        .map_err(sim_err(study, "reading the pair list"))?
+    {
+        Ok(pairs) => (pairs, false),
+        Err(_) => {
+            let sets =
+                crate::cpu::collision::colliding_pairs_grid(&before.pos_aos(), f32r(ATOM_RADIUS));
+            let mut all: Vec<(u32, u32)> = sets.certain.into_iter().chain(sets.ambiguous).collect();
+            all.sort_unstable();
+            (all, true)
+        }
+    };
+    let unresolved = pairs
+        .iter()
+        .filter(|&&(i, j)| {
+            let (i, j) = (i as usize, j as usize);
+            elastic::approaching(
+                widen(after.pos_of(i)),
+                widen(after.pos_of(j)),
+                widen(after.speed_of(i)),
+                widen(after.speed_of(j)),
+            )
+        })
+        .count();
+    Ok(StepPairs {
+        pairs,
+        from_twin,
+        unresolved,
+    })
+}
+
+pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, StudyError> {
+    let study = StudyName::Clusters;
+    check_params(p)?;
     let mut points = Vec::new();
     let mut detection_ns = Vec::new();
     let mut timing_method = None;
@@ -224,35 +283,11 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                 .read_contact_overflow(ctx)
                 .map_err(sim_err(study, "reading the contact overflow counter"))?
                 as u64;
-            let (pairs, from_twin) = match simulation
-                .state
-                .read_pairs(ctx)
-                .map_err(sim_err(study, "reading the pair list"))?
-            {
-                Ok(pairs) => (pairs, false),
-                Err(_) => {
-                    let sets = crate::cpu::collision::colliding_pairs_grid(
-                        &before.pos_aos(),
-                        f32r(ATOM_RADIUS),
-                    );
-                    let mut all: Vec<(u32, u32)> =
-                        sets.certain.into_iter().chain(sets.ambiguous).collect();
-                    all.sort_unstable();
-                    (all, true)
-                }
-            };
-            let unresolved = pairs
-                .iter()
-                .filter(|&&(i, j)| {
-                    let (i, j) = (i as usize, j as usize);
-                    elastic::approaching(
-                        widen(after.pos_of(i)),
-                        widen(after.pos_of(j)),
-                        widen(after.speed_of(i)),
-                        widen(after.speed_of(j)),
-                    )
-                })
-                .count();
+            let StepPairs {
+                pairs,
+                from_twin,
+                unresolved,
+            } = pairs_after(ctx, &simulation, &before, &after)?;
             let (s0, s1) = (sim::summarize(&before, 0), sim::summarize(&after, 0));
             let timed = match (&p.timing, method) {
                 (Some(settings), Method::Rotation) => {
@@ -319,14 +354,31 @@ impl ClustersResult {
 
     pub fn outcome(&self) -> StudyOutcome {
         let p = &self.params;
+        let series = self.series();
+        let notes = self.notes(&series);
+        let parameters = self.parameters();
+        let contacts = || self.points.iter().map(|q| q.mean_contacts);
+        StudyOutcome {
+            study: StudyName::Clusters,
+            description: format!(
+                "When an atom touches several others in one step, the contacts must be resolved without two threads writing one speed. The sequential scheme resolves them as a sequence of two-body collisions (matching rounds), which conserves kinetic energy; the Jacobi scheme applies every contact's impulse at once from the speeds at the start of the step, which conserves momentum pair by pair but not energy. Random gases of {} atoms (uniform centres, overlaps allowed) were generated at densities giving {:.2} to {:.2} contacts per atom on average. For each scheme, one step's detection (collision-v3) and elastic response (the assignment's rotation; the projection too for the sequential scheme) ran on the GPU, without walls or position update. Measured: the relative change of total kinetic energy and of total momentum, the fraction of contacts still approaching after the response, the fraction dropped by the per-atom contact capacity, and the GPU time of detection + response.",
+                p.n_atoms,
+                contacts().fold(f64::INFINITY, f64::min),
+                contacts().fold(0.0, f64::max),
+            ),
+            parameters,
+            series,
+            notes,
+        }
+    }
+
+    /// Conservation, unresolved and dropped contacts, and (when timed) the GPU times, against
+    /// the mean contacts per atom.
+    fn series(&self) -> Vec<Series> {
         let x_label = "mean contacts per atom (2·pairs / N)";
         let conservation = "relative change in one step";
         let fraction = "fraction of contacts";
         let time = "GPU time per call [ms]";
-        let label = |scheme: ContactScheme, method: Method| match method {
-            Method::Rotation => scheme_name(scheme).to_string(),
-            Method::Projection => format!("{}, projection", scheme_name(scheme)),
-        };
         let mut series = Vec::new();
         for (what, f) in [
             (
@@ -337,7 +389,7 @@ impl ClustersResult {
         ] {
             for (scheme, method) in CLUSTER_RUNS {
                 let mut s = Series::new(
-                    &format!("{what}, {}", label(scheme, method)),
+                    &format!("{what}, {}", run_label(scheme, method)),
                     x_label,
                     conservation,
                     true,
@@ -397,6 +449,13 @@ impl ClustersResult {
             }
             series.push(det);
         }
+        series
+    }
+
+    /// The signed energy changes, what the schemes do, where contacts were dropped, the
+    /// rotation's momentum error, the timing method and the exact zeros of the series.
+    fn notes(&self, series: &[Series]) -> Vec<String> {
+        let p = &self.params;
         let signs = |scheme: ContactScheme, method: Method| {
             let v: Vec<String> = self
                 .of(scheme, method)
@@ -409,7 +468,7 @@ impl ClustersResult {
             .map(|&(s, m)| {
                 format!(
                     "Signed energy change ΔE/E per density, {}: {}.",
-                    label(s, m),
+                    run_label(s, m),
                     signs(s, m)
                 )
             })
@@ -466,7 +525,7 @@ impl ClustersResult {
             )),
             _ => notes.push("Not timed.".into()),
         }
-        for s in &series {
+        for s in series {
             let zeros = s.points.iter().filter(|pt| pt.1 == 0.0).count();
             if zeros > 0 {
                 notes.push(format!(
@@ -476,6 +535,11 @@ impl ClustersResult {
                 ));
             }
         }
+        notes
+    }
+
+    fn parameters(&self) -> serde_json::Map<String, serde_json::Value> {
+        let p = &self.params;
         let mut parameters = serde_json::Map::new();
         param(&mut parameters, "seed", p.seed);
         param(&mut parameters, "n_atoms", p.n_atoms as u64);
@@ -491,19 +555,15 @@ impl ClustersResult {
             crate::gpu::CONTACT_CAPACITY as u64,
         );
         param(&mut parameters, "detection", "collision-v3");
-        let contacts = || self.points.iter().map(|q| q.mean_contacts);
-        StudyOutcome {
-            study: StudyName::Clusters,
-            description: format!(
-                "When an atom touches several others in one step, the contacts must be resolved without two threads writing one speed. The sequential scheme resolves them as a sequence of two-body collisions (matching rounds), which conserves kinetic energy; the Jacobi scheme applies every contact's impulse at once from the speeds at the start of the step, which conserves momentum pair by pair but not energy. Random gases of {} atoms (uniform centres, overlaps allowed) were generated at densities giving {:.2} to {:.2} contacts per atom on average. For each scheme, one step's detection (collision-v3) and elastic response (the assignment's rotation; the projection too for the sequential scheme) ran on the GPU, without walls or position update. Measured: the relative change of total kinetic energy and of total momentum, the fraction of contacts still approaching after the response, the fraction dropped by the per-atom contact capacity, and the GPU time of detection + response.",
-                p.n_atoms,
-                contacts().fold(f64::INFINITY, f64::min),
-                contacts().fold(0.0, f64::max),
-            ),
-            parameters,
-            series,
-            notes,
-        }
+        parameters
+    }
+}
+
+/// A run's name: the scheme, and the method where it is not the assignment's rotation.
+fn run_label(scheme: ContactScheme, method: Method) -> String {
+    match method {
+        Method::Rotation => scheme_name(scheme).to_string(),
+        Method::Projection => format!("{}, projection", scheme_name(scheme)),
     }
 }
 
