@@ -5,7 +5,6 @@
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
         @builtin(local_invocation_index) local: u32) {
-    keep_contacts_binding();
     let i = linear_id(wg_id, n_wg, local);
     let n = params.n_atoms;
     if (i >= n) {

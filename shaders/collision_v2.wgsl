@@ -14,7 +14,6 @@ fn test_row(i: u32, n: u32, threshold2: f32) {
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
         @builtin(local_invocation_index) local: u32) {
-    keep_contacts_binding();
     let t = linear_id(wg_id, n_wg, local);
     let n = params.n_atoms;
     if (t >= params.half_rows) {

@@ -10,7 +10,6 @@ var<workgroup> tile: array<vec4<f32>, WG>;
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
         @builtin(local_invocation_index) local: u32) {
-    keep_contacts_binding();
     let w = linear_group(wg_id, n_wg);
     let n_pairs_of_tiles = params.n_tiles * (params.n_tiles + 1u) / 2u;
     // Whole workgroups past the triangle leave together, before any barrier.

@@ -19,7 +19,6 @@ fn load_or(i: u32, n: u32, sentinel: f32) -> vec3<f32> {
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
         @builtin(local_invocation_index) local: u32) {
-    keep_contacts_binding();
     let w = linear_group(wg_id, n_wg);
     let n = params.n_atoms;
     let span = 2u * WG;

@@ -27,14 +27,6 @@ fn push_contact(a: u32, partner: u32) {
 // lavapipe (collision-v3, N = 2048: 7-12 ms without, 21 ms with), even though hits are rare.
 override RECORD_CONTACTS: bool = true;
 
-// Keeps the contacts binding in every variant's layout (the automatic layout lists only
-// bindings a shader uses): a uniform branch after the loop that is never taken.
-fn keep_contacts_binding() {
-    if (params.n_atoms == 0xffffffffu) {
-        contacts[0] = 0u;
-    }
-}
-
 // Records a hit: both atoms get the other in their contact list (their count is the flag)
 // and the pair is appended for verification. Only the rare hits pay for atomics; the response
 // runs in a later pass, so the outcome does not depend on which thread found the pair first.

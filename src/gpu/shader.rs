@@ -144,9 +144,10 @@ pub struct PassTimestamps<'a> {
     pub end: Option<u32>,
 }
 
-/// Creates a compute pipeline (entry point `main`, automatic layout) from WGSL source, with
-/// the given override constants, inside a validation error scope so that a WGSL or validation
-/// error comes back as an error naming `label`. The one place shader modules are created.
+/// Creates a compute pipeline (entry point `main`) from WGSL source, with the given override
+/// constants and an explicit layout of exactly `bindings` (see [`layout_entries`]), inside a
+/// validation error scope so that a WGSL or validation error comes back as an error naming
+/// `label`. The one place shader modules are created.
 ///
 /// `Unchecked` creates a trusted module without naga's runtime checks: callers pass it only
 /// for kernels whose indexing is bounded by construction and covered by tests at odd sizes
@@ -155,10 +156,28 @@ pub fn build_pipeline(
     ctx: &GpuContext,
     label: String,
     source: String,
+    bindings: &[u32],
     checks: ShaderChecks,
     constants: &[(&str, f64)],
 ) -> Result<wgpu::ComputePipeline, GpuError> {
+    let entries = layout_entries(&source, bindings).map_err(|message| GpuError::Validation {
+        context: label.clone(),
+        message,
+    })?;
     let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let group = ctx
+        .device
+        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(&label),
+            entries: &entries,
+        });
+    let layout = ctx
+        .device
+        .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(&label),
+            bind_group_layouts: &[Some(&group)],
+            immediate_size: 0,
+        });
     let desc = wgpu::ShaderModuleDescriptor {
         label: Some(&label),
         source: wgpu::ShaderSource::Wgsl(source.into()),
@@ -176,7 +195,7 @@ pub fn build_pipeline(
         .device
         .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(&label),
-            layout: None,
+            layout: Some(&layout),
             module: &module,
             entry_point: Some("main"),
             compilation_options: wgpu::PipelineCompilationOptions {
@@ -194,6 +213,54 @@ pub fn build_pipeline(
     Ok(pipeline)
 }
 
+/// The bind-group layout of a kernel: one entry per slot of `bindings` (its registry row), typed
+/// as the WGSL declares it (uniform, read-only or read-write storage). The layout is explicit,
+/// not derived from what the entry point uses, so a binding that a variant's overrides leave
+/// unused (the contact lists without `RECORD_CONTACTS`) stays in it. A slot the source does not
+/// declare, or declares twice, is an error naming it.
+pub fn layout_entries(
+    source: &str,
+    bindings: &[u32],
+) -> Result<Vec<wgpu::BindGroupLayoutEntry>, String> {
+    let module =
+        wgpu::naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
+    let mut entries = Vec::with_capacity(bindings.len());
+    for &slot in bindings {
+        let mut found = module.global_variables.iter().filter(|(_, v)| {
+            v.binding
+                .as_ref()
+                .is_some_and(|b| b.group == 0 && b.binding == slot)
+        });
+        let (Some((_, var)), None) = (found.next(), found.next()) else {
+            return Err(format!(
+                "binding {slot} of the kernel's row is not declared exactly once in group 0"
+            ));
+        };
+        let ty = match var.space {
+            wgpu::naga::AddressSpace::Uniform => wgpu::BufferBindingType::Uniform,
+            wgpu::naga::AddressSpace::Storage { access } => wgpu::BufferBindingType::Storage {
+                read_only: !access.contains(wgpu::naga::StorageAccess::STORE),
+            },
+            other => {
+                return Err(format!(
+                    "binding {slot} is in address space {other:?}, not a buffer"
+                ))
+            }
+        };
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: slot,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        });
+    }
+    Ok(entries)
+}
+
 /// The one compile path: checks the workgroup size and its workgroup memory against the
 /// adapter's limits (and against 1024, the most any kernel's tiles are written for), then
 /// assembles and builds the pipeline. The label names kernel, workgroup, checks and, where the
@@ -203,6 +270,7 @@ pub fn compile(
     ctx: &GpuContext,
     name: &str,
     spec: &ShaderSpec,
+    bindings: &[u32],
     wg: u32,
     workgroup_bytes: u32,
     checks: ShaderChecks,
@@ -223,5 +291,5 @@ pub fn compile(
     if let Some(bits) = options {
         label.push_str(&format!(":opt{bits}"));
     }
-    build_pipeline(ctx, label, spec.source(), checks, constants)
+    build_pipeline(ctx, label, spec.source(), bindings, checks, constants)
 }

@@ -254,6 +254,7 @@ pub fn compile(
         ctx,
         kernel.name(),
         &kernel.shader(),
+        kernel.bindings(),
         wg,
         kernel.workgroup_bytes(wg),
         checks,

@@ -24,6 +24,47 @@ fn every_kernel_shader_parses_and_validates() {
     }
 }
 
+/// Every row's bindings give an explicit layout: each slot is declared once in its WGSL, typed
+/// as the shader declares it; a row naming a slot its shader lacks is refused, naming it.
+#[test]
+fn every_row_gives_an_explicit_layout() {
+    use atoms_bench::gpu::shader::layout_entries;
+    let kernels = KernelId::ALL
+        .iter()
+        .map(|k| (k.name(), k.shader(), k.bindings()));
+    let passes = GridKernel::ALL
+        .iter()
+        .map(|k| (k.name(), k.shader(), k.bindings()));
+    for (name, shader, bindings) in kernels.chain(passes) {
+        let entries =
+            layout_entries(&shader.source(), bindings).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let slots: Vec<u32> = entries.iter().map(|e| e.binding).collect();
+        assert_eq!(slots, bindings, "{name}");
+    }
+    // The contact lists stay in every detection kernel's layout, used or not.
+    let v3 = KernelId::CollisionV3;
+    let entries = layout_entries(&v3.shader().source(), v3.bindings()).unwrap();
+    let contacts = atoms_bench::gpu::shader::slot::CONTACTS;
+    assert!(entries.iter().any(|e| e.binding == contacts
+        && matches!(
+            e.ty,
+            wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                ..
+            }
+        )));
+    let params = entries.iter().find(|e| e.binding == 0).unwrap();
+    assert!(matches!(
+        params.ty,
+        wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            ..
+        }
+    ));
+    let err = layout_entries(&KernelId::UpdatePosition.shader().source(), &[0, 99]).unwrap_err();
+    assert!(err.contains("binding 99"), "{err}");
+}
+
 #[test]
 fn params_struct_layout_matches_wgsl() {
     let module = parse(KernelId::UpdatePosition);
