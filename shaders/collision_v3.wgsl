@@ -22,15 +22,8 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let n = params.n_atoms;
     let i = ti * WG + local;
     let j_load = tj * WG + local;
-    var a = vec3<f32>(-1.0e30);
-    if (i < n) {
-        a = load_pos(i);
-    }
-    if (j_load < n) {
-        tile[local] = vec4<f32>(load_pos(j_load), 0.0);
-    } else {
-        tile[local] = vec4<f32>(1.0e30);
-    }
+    let a = own_atom(i, n).xyz;
+    tile[local] = staged(j_load, n);
     workgroupBarrier();
     let threshold2 = collision_threshold2();
     let j0 = tj * WG;

@@ -3,18 +3,10 @@
 // two halves. Thread l holds atoms ti·2WG + l and ti·2WG + WG + l in registers and tests both
 // against every staged atom, so each read from workgroup memory serves two pair tests (v3:
 // one). The tile count is computed here from WG (params.n_tiles counts tiles of WG atoms).
-// Slots past N hold the sentinels of v3 (-1e30 in registers, +1e30 staged), whose squared
-// distance overflows to +inf and never collides.
+// Slots past N hold the sentinels of common.wgsl (own_atom, staged), which never collide.
 
 var<workgroup> tile_lo: array<vec4<f32>, WG>;
 var<workgroup> tile_hi: array<vec4<f32>, WG>;
-
-fn load_or(i: u32, n: u32, sentinel: f32) -> vec3<f32> {
-    if (i < n) {
-        return load_pos(i);
-    }
-    return vec3<f32>(sentinel);
-}
 
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
@@ -32,11 +24,11 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let ti = ab.y;
     let i0 = ti * span + local;
     let i1 = i0 + WG;
-    let a0 = load_or(i0, n, -1.0e30);
-    let a1 = load_or(i1, n, -1.0e30);
+    let a0 = own_atom(i0, n).xyz;
+    let a1 = own_atom(i1, n).xyz;
     let j0 = tj * span;
-    tile_lo[local] = vec4<f32>(load_or(j0 + local, n, 1.0e30), 0.0);
-    tile_hi[local] = vec4<f32>(load_or(j0 + WG + local, n, 1.0e30), 0.0);
+    tile_lo[local] = staged(j0 + local, n);
+    tile_hi[local] = staged(j0 + WG + local, n);
     workgroupBarrier();
     let threshold2 = collision_threshold2();
     if (ti == tj) {

@@ -85,6 +85,28 @@ fn load_pos(i: u32) -> vec3<f32> {
     return vec3<f32>(pos[i], pos[i + r], pos[i + 2u * r]);
 }
 
+// The one sentinel convention of the tiled kernels. A staged slot past the last atom holds a
+// position FAR on every axis and w = 0; a thread past the last atom holds -FAR and w = 0. Every
+// squared distance between them and real atoms stays finite in f32 ((2 FAR)^2 * 3 = 1.1e38 <
+// 3.4e38), so a pair test is false and an LJ pair weighted by w is zero, with no inf or NaN.
+const FAR: f32 = 3.0e18;
+
+// Atom j as a tile stages it: (position, 1), or (FAR, FAR, FAR, 0) past n.
+fn staged(j: u32, n: u32) -> vec4<f32> {
+    if (j < n) {
+        return vec4<f32>(load_pos(j), 1.0);
+    }
+    return vec4<f32>(FAR, FAR, FAR, 0.0);
+}
+
+// A thread's own atom i: (position, 1), or (-FAR, -FAR, -FAR, 0) past n.
+fn own_atom(i: u32, n: u32) -> vec4<f32> {
+    if (i < n) {
+        return vec4<f32>(load_pos(i), 1.0);
+    }
+    return vec4<f32>(-FAR, -FAR, -FAR, 0.0);
+}
+
 fn load_speed(i: u32) -> vec3<f32> {
     let r = params.round_n;
     return vec3<f32>(speed[i], speed[i + r], speed[i + 2u * r]);

@@ -15,20 +15,13 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let ti = linear_group(wg_id, n_wg);
     let n = params.n_atoms;
     let i = ti * WG + local;
-    var pi = vec3<f32>(-3.0e18);
-    if (i < n) {
-        pi = load_pos(i);
-    }
+    let pi = own_atom(i, n).xyz;
     var acc = vec4<f32>(0.0);
     let n_tiles = params.n_tiles;
     for (var t = 0u; t < n_tiles; t++) {
         let j_load = t * WG + local;
         workgroupBarrier();
-        if (j_load < n) {
-            tile[local] = vec4<f32>(load_pos(j_load), 1.0);
-        } else {
-            tile[local] = vec4<f32>(3.0e18, 3.0e18, 3.0e18, 0.0);
-        }
+        tile[local] = staged(j_load, n);
         workgroupBarrier();
         if (t == ti) {
             for (var k = 0u; k < WG; k++) {

@@ -12,14 +12,8 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let n = params.n_atoms;
     let i0 = 2u * WG * g + local;
     let i1 = i0 + WG;
-    var p0 = vec3<f32>(-3.0e18);
-    var p1 = vec3<f32>(-3.0e18);
-    if (i0 < n) {
-        p0 = load_pos(i0);
-    }
-    if (i1 < n) {
-        p1 = load_pos(i1);
-    }
+    let p0 = own_atom(i0, n).xyz;
+    let p1 = own_atom(i1, n).xyz;
     var acc0 = vec4<f32>(0.0);
     var acc1 = vec4<f32>(0.0);
     let n_tiles = params.n_tiles;
@@ -28,11 +22,7 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     for (var t = 0u; t < n_tiles; t++) {
         let j_load = t * WG + local;
         workgroupBarrier();
-        if (j_load < n) {
-            tile[local] = vec4<f32>(load_pos(j_load), 1.0);
-        } else {
-            tile[local] = vec4<f32>(3.0e18, 3.0e18, 3.0e18, 0.0);
-        }
+        tile[local] = staged(j_load, n);
         workgroupBarrier();
         if (t == own0 || t == own1) {
             // The tile holding i0 or i1: skip the self-interaction.

@@ -46,15 +46,8 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let n = params.n_atoms;
     let i = ti * WG + local;
     let j_load = tj * WG + local;
-    var pi = vec4<f32>(-3.0e18, -3.0e18, -3.0e18, 0.0);
-    if (i < n) {
-        pi = vec4<f32>(load_pos(i), 1.0);
-    }
-    if (j_load < n) {
-        tile[local] = vec4<f32>(load_pos(j_load), 1.0);
-    } else {
-        tile[local] = vec4<f32>(3.0e18, 3.0e18, 3.0e18, 0.0);
-    }
+    let pi = own_atom(i, n);
+    tile[local] = staged(j_load, n);
     for (var c = 0u; c < 4u; c++) {
         atomicStore(&acc_j[4u * local + c], 0u);
     }
