@@ -8,8 +8,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use crate::stats::cell;
+
 pub use atoms_bench::bench::results::{
-    Ceiling, Document as SweepDoc, Point, RunDocument as RunDoc, Status,
+    Ceiling, Document as SweepDoc, Host, Point, RunDocument as RunDoc, Status, Tool,
 };
 pub use atoms_bench::bench::study::{Series as StudySeries, StudyDocument as StudyDoc, StudyName};
 /// The registry's kernel ids and families (`FamilyId`: `model::Family` is the report's view of
@@ -136,6 +138,30 @@ pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
         out.push(parse_run(&name, value).with_context(|| format!("in {}", dir.display()))?);
     }
     Ok(out)
+}
+
+/// The first 12 hex digits of a commit.
+pub fn short_commit(c: &str) -> String {
+    c.chars().take(12).collect()
+}
+
+/// The commit a document was measured at, as a table cell: `abcdef012345`, with "(dirty)"
+/// for a modified tree, or `—` when none was recorded.
+pub fn commit_cell(tool: &Tool) -> String {
+    match (&tool.git_commit, tool.git_dirty) {
+        (Some(c), Some(true)) => format!("`{}` (dirty)", cell(&short_commit(c))),
+        (Some(c), _) => format!("`{}`", cell(&short_commit(c))),
+        (None, _) => "—".into(),
+    }
+}
+
+/// The host's name, OS and architecture, those that were recorded.
+pub fn host_words(h: &Host) -> Vec<&str> {
+    [&h.hostname, &h.os, &h.arch]
+        .into_iter()
+        .map(String::as_str)
+        .filter(|x| !x.is_empty())
+        .collect()
 }
 
 #[cfg(test)]

@@ -114,9 +114,20 @@ fn row(fault: &str, ok: bool, result: String) -> Value {
     json!({ "fault": fault, "ok": ok, "result": result })
 }
 
+/// Each fault provoked against the binary, in order, as a row of the reliability document.
 fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
-    let mut rows = Vec::new();
+    Ok(vec![
+        kill_and_resume(bin, scratch)?,
+        two_writers(bin, scratch)?,
+        device_lost(bin, scratch)?,
+        lj_blowup(bin, scratch)?,
+        binding_limit(bin, scratch)?,
+        lockstep_check(bin)?,
+    ])
+}
 
+/// A sweep killed with SIGKILL once it has a point on disk, then resumed: every point kept.
+fn kill_and_resume(bin: &Path, scratch: &Path) -> Result<Value> {
     let out = scratch.join("kill.json");
     let child = long_sweep(bin, &out).spawn()?;
     let started = wait_for(|| {
@@ -131,7 +142,7 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
     let o = long_sweep(bin, &out).arg("--resume").output()?;
     let after = points(&out);
     let kept = before.iter().all(|p| after.contains(p));
-    rows.push(row(
+    Ok(row(
         "kill -9 in the middle of a sweep, then --resume",
         started && kept && o.status.success() && after.len() == 7,
         format!(
@@ -140,15 +151,18 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
             o.status.code(),
             after.len()
         ),
-    ));
+    ))
+}
 
+/// A second sweep on the same output while the first holds its lock: refused with exit 2.
+fn two_writers(bin: &Path, scratch: &Path) -> Result<Value> {
     let out = scratch.join("lock.json");
     let lock = PathBuf::from(format!("{}.lock", out.display()));
     let first = long_sweep(bin, &out).spawn()?;
     let locked = wait_for(|| std::fs::read_to_string(&lock).is_ok_and(|t| !t.trim().is_empty()));
     let second = long_sweep(bin, &out).stderr(Stdio::piped()).output()?;
     kill(first);
-    rows.push(row(
+    Ok(row(
         "two sweeps writing the same --out at once",
         locked && second.status.code() == Some(2),
         format!(
@@ -156,8 +170,11 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
             second.status.code(),
             message(&second)
         ),
-    ));
+    ))
+}
 
+/// The device lost after two points: the rest are marked failed and the document still parses.
+fn device_lost(bin: &Path, scratch: &Path) -> Result<Value> {
     let out = scratch.join("lost.json");
     let o = long_sweep(bin, &out)
         .env("ATOMS_BENCH_FAULT", "lose-device-after=2")
@@ -172,7 +189,7 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
                 .is_some_and(|r| r.contains("device lost"))
         })
         .count();
-    rows.push(row(
+    Ok(row(
         "device lost after 2 points (Device::destroy)",
         o.status.code() == Some(1) && pts.len() == 7 && lost == 5,
         format!(
@@ -180,8 +197,11 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
             o.status.code(),
             pts.len()
         ),
-    ));
+    ))
+}
 
+/// An LJ liquid with a far too long step: the run stops as unstable with exit 3.
+fn lj_blowup(bin: &Path, scratch: &Path) -> Result<Value> {
     let json_path = scratch.join("blowup.json");
     let o = Command::new(bin)
         .args([
@@ -199,7 +219,7 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or(Value::Null);
-    rows.push(row(
+    Ok(row(
         "LJ liquid with dt = 0.2 (40 times the standard step)",
         o.status.code() == Some(3) && doc["status"] == "unstable" && doc["wall_s"].is_null(),
         format!(
@@ -209,8 +229,11 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
             doc["unstable_at_step"],
             doc["wall_s"]
         ),
-    ));
+    ))
+}
 
+/// A sweep asking for more atoms than a storage binding holds: refused before measuring.
+fn binding_limit(bin: &Path, scratch: &Path) -> Result<Value> {
     let o = Command::new(bin)
         .args([
             "sweep",
@@ -222,7 +245,7 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
         ])
         .arg(scratch.join("limit.json"))
         .output()?;
-    rows.push(row(
+    Ok(row(
         "2^30 atoms: beyond the storage binding limit",
         o.status.code() == Some(2) && !scratch.join("limit.json").exists(),
         format!(
@@ -230,8 +253,11 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
             o.status.code(),
             message(&o)
         ),
-    ));
+    ))
+}
 
+/// `run --check` with the right force kernel passes, with a wrong one fails with exit 3.
+fn lockstep_check(bin: &Path) -> Result<Value> {
     let check = |fault: Option<&str>| -> Result<Output> {
         let mut c = Command::new(bin);
         c.args([
@@ -256,7 +282,7 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
             .map(|l| l.trim().to_string())
             .unwrap_or_default()
     };
-    rows.push(row(
+    Ok(row(
         "run --check on the 4000-atom liquid, right and wrong (epsilon +0.1%) force kernel",
         good.status.code() == Some(0) && bad.status.code() == Some(3),
         format!(
@@ -266,12 +292,9 @@ fn faults(bin: &Path, scratch: &Path) -> Result<Vec<Value>> {
             bad.status.code(),
             lockstep(&bad)
         ),
-    ));
-    Ok(rows)
+    ))
 }
 
-/// Each fuzz target's last campaign, from the libFuzzer log kept in `fuzz/logs/`, and the
-/// kept corpus.
 fn fuzz(root: &Path) -> Result<Vec<Value>> {
     let mut rows = Vec::new();
     let mut logs: Vec<PathBuf> = std::fs::read_dir(root.join("fuzz/logs"))?

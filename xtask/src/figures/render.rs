@@ -46,10 +46,30 @@ where
 {
     root.fill(&WHITE)?;
     let area = root.titled(&plot.title, (FONT, 20).into_font())?;
+    let legend_w = legend_width(&area, plot)?;
+    let (plot_area, legend_area) = area.split_horizontally(WIDTH - legend_w);
+    draw_chart(&plot_area, plot)?;
+    draw_legend(&legend_area, plot)
+}
 
-    // Legend strip on the right, as wide as its longest entry.
-    let legend_font = TextStyle::from((FONT, 13).into_font());
-    let note_font = TextStyle::from((FONT, 12).into_font()).color(&RGBColor(80, 80, 80));
+/// The font of the legend's entries.
+fn legend_font() -> TextStyle<'static> {
+    TextStyle::from((FONT, 13).into_font())
+}
+
+/// The font of the notes under the legend.
+fn note_font() -> TextStyle<'static> {
+    TextStyle::from((FONT, 12).into_font()).color(&RGBColor(80, 80, 80))
+}
+
+/// The width of the legend strip on the right: as wide as its longest entry, at most half the
+/// figure.
+fn legend_width<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, plot: &Plot) -> DrawResult<u32>
+where
+    DB::ErrorType: 'static,
+{
+    let legend_font = legend_font();
+    let note_font = note_font();
     let mut legend_w: u32 = 150;
     for s in plot
         .series
@@ -65,9 +85,14 @@ where
         let (w, _) = area.estimate_text_size(n, &note_font)?;
         legend_w = legend_w.max(w + 20);
     }
-    let legend_w = legend_w.min(WIDTH / 2 - 20);
-    let (plot_area, legend_area) = area.split_horizontally(WIDTH - legend_w);
+    Ok(legend_w.min(WIDTH / 2 - 20))
+}
 
+/// The chart itself: axes and grid, the horizontal lines, then each series.
+fn draw_chart<DB: DrawingBackend>(plot_area: &DrawingArea<DB, Shift>, plot: &Plot) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
     let x = AxisMap::new(
         plot.x.scale,
         &plot
@@ -85,7 +110,7 @@ where
     yvals.extend(plot.hlines.iter().map(|h| h.y));
     let y = AxisMap::new(plot.y.scale, &yvals);
 
-    let mut chart = ChartBuilder::on(&plot_area)
+    let mut chart = ChartBuilder::on(plot_area)
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(72)
@@ -115,54 +140,78 @@ where
         )))?;
     }
     for s in &plot.series {
-        let pts: Vec<(f64, f64)> = s.points.iter().map(|p| (x.t(p.x), y.t(p.y))).collect();
-        let line = s.style.color.stroke_width(2);
-        if s.style.dashed {
-            chart.draw_series(std::iter::once(DashedPathElement::new(
-                pts.clone(),
-                7,
-                4,
-                line,
-            )))?;
-        } else {
-            chart.draw_series(LineSeries::new(pts.clone(), line))?;
-        }
-        let whisker = s.style.color.stroke_width(1);
-        for p in &s.points {
-            let (Some(lo), Some(hi)) = (p.lo, p.hi) else {
-                continue;
-            };
-            if plot.y.scale != Scale::Linear && lo <= 0.0 {
-                continue;
-            }
-            let (xx, ylo, yhi) = (x.t(p.x), y.t(lo), y.t(hi));
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![(xx, ylo), (xx, yhi)],
-                whisker,
-            )))?;
-            for end in [ylo, yhi] {
-                chart.draw_series(std::iter::once(
-                    EmptyElement::at((xx, end)) + PathElement::new(vec![(-4, 0), (4, 0)], whisker),
-                ))?;
-            }
-        }
-        let marker = if s.style.hollow {
-            s.style.color.stroke_width(2)
-        } else {
-            s.style.color.filled()
+        draw_one_series(&mut chart, &x, &y, plot.y.scale, s)?;
+    }
+    Ok(())
+}
+
+/// One series on the chart: its line, its whiskers, then its markers.
+fn draw_one_series<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<TickedAxis, TickedAxis>>,
+    x: &AxisMap,
+    y: &AxisMap,
+    y_scale: Scale,
+    s: &Series,
+) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    let pts: Vec<(f64, f64)> = s.points.iter().map(|p| (x.t(p.x), y.t(p.y))).collect();
+    let line = s.style.color.stroke_width(2);
+    if s.style.dashed {
+        chart.draw_series(std::iter::once(DashedPathElement::new(
+            pts.clone(),
+            7,
+            4,
+            line,
+        )))?;
+    } else {
+        chart.draw_series(LineSeries::new(pts.clone(), line))?;
+    }
+    let whisker = s.style.color.stroke_width(1);
+    for p in &s.points {
+        let (Some(lo), Some(hi)) = (p.lo, p.hi) else {
+            continue;
         };
-        // Long series (a study's time trace) get small markers, so that the line stays visible.
-        let radius = if pts.len() > 80 { 2 } else { 4 };
-        chart.draw_series(pts.iter().map(|p| Circle::new(*p, radius, marker)))?;
-        if s.style.hollow {
-            chart.draw_series(
-                pts.iter()
-                    .map(|p| Circle::new(*p, radius / 2, WHITE.filled())),
-            )?;
+        if y_scale != Scale::Linear && lo <= 0.0 {
+            continue;
+        }
+        let (xx, ylo, yhi) = (x.t(p.x), y.t(lo), y.t(hi));
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(xx, ylo), (xx, yhi)],
+            whisker,
+        )))?;
+        for end in [ylo, yhi] {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((xx, end)) + PathElement::new(vec![(-4, 0), (4, 0)], whisker),
+            ))?;
         }
     }
+    let marker = if s.style.hollow {
+        s.style.color.stroke_width(2)
+    } else {
+        s.style.color.filled()
+    };
+    // Long series (a study's time trace) get small markers, so that the line stays visible.
+    let radius = if pts.len() > 80 { 2 } else { 4 };
+    chart.draw_series(pts.iter().map(|p| Circle::new(*p, radius, marker)))?;
+    if s.style.hollow {
+        chart.draw_series(
+            pts.iter()
+                .map(|p| Circle::new(*p, radius / 2, WHITE.filled())),
+        )?;
+    }
+    Ok(())
+}
 
-    // The legend; a label's second and later lines go under its first, closer together.
+/// The legend; a label's second and later lines go under its first, closer together.
+fn draw_legend<DB: DrawingBackend>(
+    legend_area: &DrawingArea<DB, Shift>,
+    plot: &Plot,
+) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
     let extra_lines: usize = plot
         .series
         .iter()
@@ -174,7 +223,7 @@ where
     let avail = HEIGHT as i32 - 60 - 16 * plot.notes.len() as i32 - 20 - 15 * extra_lines as i32;
     let spacing = (avail / n_entries.max(1)).clamp(11, 21);
     let mut yy = 22;
-    let text_style = legend_font.pos(Pos::new(HPos::Left, VPos::Center));
+    let text_style = legend_font().pos(Pos::new(HPos::Left, VPos::Center));
     let label = |yy: &mut i32, text: &str| -> DrawResult<()> {
         for (i, line) in text.lines().enumerate() {
             if i > 0 {
@@ -211,7 +260,7 @@ where
         yy += spacing;
     }
     yy += 10;
-    let note_style = note_font.pos(Pos::new(HPos::Left, VPos::Center));
+    let note_style = note_font().pos(Pos::new(HPos::Left, VPos::Center));
     for n in &plot.notes {
         legend_area.draw_text(n, &note_style, (8, yy))?;
         yy += 16;

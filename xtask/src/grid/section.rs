@@ -192,26 +192,35 @@ pub(super) fn not_measured(rows: &[&Row], n: u64) -> String {
     }
 }
 
-pub(super) fn auto_section(s: &mut String, g: &SceneGroup) {
-    let mut autos: Vec<&Row> = g.auto.to_vec();
-    autos.sort_by(|a, b| a.n.cmp(&b.n).then_with(|| a.variant.cmp(&b.variant)));
-    if autos.is_empty() {
-        s.push_str("No `--kernels auto` points on this scene.\n\n");
-        return;
+/// One scene's explicit points, against which each `auto` choice is judged.
+struct Judge<'g, 'r, 'a> {
+    g: &'g SceneGroup<'r, 'a>,
+    gb: BTreeMap<u64, &'r Row<'a>>,
+    rb: BTreeMap<u64, &'r Row<'a>>,
+}
+
+impl<'g, 'r, 'a> Judge<'g, 'r, 'a> {
+    fn new(g: &'g SceneGroup<'r, 'a>) -> Self {
+        Judge {
+            g,
+            gb: g.grid_best(),
+            rb: g.reference_best(),
+        }
     }
-    let gb = g.grid_best();
-    let rb = g.reference_best();
-    let method_of = |r: &Row| {
-        if g.is_grid_kernel(&r.point.kernel) || r.point.family == FamilyId::Grid {
+
+    /// The method a point ran.
+    fn method_of(&self, r: &Row) -> Method {
+        if self.g.is_grid_kernel(&r.point.kernel) || r.point.family == FamilyId::Grid {
             Method::Grid
         } else {
             Method::AllPairs
         }
-    };
-    // The faster method at N from the explicit points: Some(Some(m)), Some(None) for a tie,
-    // None when one method was not measured there.
-    let faster_at = |n: u64| -> Option<(Option<Method>, f64)> {
-        let (gr, pr) = (gb.get(&n)?, rb.get(&n)?);
+    }
+
+    /// The faster method at N from the explicit points: Some(Some(m)), Some(None) for a tie,
+    /// None when one method was not measured there.
+    fn faster_at(&self, n: u64) -> Option<(Option<Method>, f64)> {
+        let (gr, pr) = (self.gb.get(&n)?, self.rb.get(&n)?);
         let c = compare(n, pr, gr);
         Some((
             match c.verdict {
@@ -221,15 +230,31 @@ pub(super) fn auto_section(s: &mut String, g: &SceneGroup) {
             },
             c.ratio,
         ))
-    };
+    }
+}
+
+pub(super) fn auto_section(s: &mut String, g: &SceneGroup) {
+    let mut autos: Vec<&Row> = g.auto.to_vec();
+    autos.sort_by(|a, b| a.n.cmp(&b.n).then_with(|| a.variant.cmp(&b.variant)));
+    if autos.is_empty() {
+        s.push_str("No `--kernels auto` points on this scene.\n\n");
+        return;
+    }
+    let judge = Judge::new(g);
+    auto_table(s, &autos, &judge);
+    auto_ends(s, &autos, &judge);
+}
+
+/// The table of what `auto` chose at each point, and whether that was the faster method.
+fn auto_table(s: &mut String, autos: &[&Row], judge: &Judge) {
     s.push_str(
         "**What `auto` chose** (the runner's choice and reason, recorded in each point; the \
          faster method from the explicit points at that N):\n\n\
          | N | chose | status | time | faster method | right? | reason |\n\
          | --- | --- | --- | --- | --- | --- | --- |\n",
     );
-    for r in &autos {
-        let f = faster_at(r.n);
+    for r in autos {
+        let f = judge.faster_at(r.n);
         let (faster, right) = match f {
             Some((Some(m), q)) => (
                 format!(
@@ -242,7 +267,11 @@ pub(super) fn auto_section(s: &mut String, g: &SceneGroup) {
                     },
                     fmt_ratio(if m == Method::Grid { q } else { 1.0 / q })
                 ),
-                if m == method_of(r) { "yes" } else { "**no**" },
+                if m == judge.method_of(r) {
+                    "yes"
+                } else {
+                    "**no**"
+                },
             ),
             Some((None, q)) => (format!("tie (all pairs / grid {})", fmt_ratio(q)), "either"),
             None => ("— (not both measured)".into(), "—"),
@@ -260,7 +289,10 @@ pub(super) fn auto_section(s: &mut String, g: &SceneGroup) {
         );
     }
     s.push('\n');
-    // Both ends of the sweep.
+}
+
+/// The verdict on `auto` at both ends of the sweep: a headline, then one clause per end.
+fn auto_ends(s: &mut String, autos: &[&Row], judge: &Judge) {
     let (lo, hi) = (autos[0].n, autos[autos.len() - 1].n);
     let mut parts = Vec::new();
     let mut verdicts = Vec::new();
@@ -269,63 +301,10 @@ pub(super) fn auto_section(s: &mut String, g: &SceneGroup) {
             break;
         }
         let chosen: Vec<&Row> = autos.iter().copied().filter(|r| r.n == n).collect();
-        let kernels: Vec<&str> = chosen.iter().map(|r| r.point.kernel.as_str()).collect();
-        let m = chosen.first().map(|r| method_of(r));
-        let text = match (faster_at(n), m) {
-            (Some((Some(f), q)), Some(m)) => {
-                verdicts.push(Some(f == m));
-                format!(
-                    "at the {end} N, {}, auto chose {} ({}) and {} was faster (all pairs / grid = {}): {}",
-                    fmt_n(n),
-                    kernels.join(", "),
-                    m.word(),
-                    f.word(),
-                    fmt_ratio(q),
-                    if f == m { "the faster method" } else { "**not** the faster method" }
-                )
-            }
-            (Some((None, q)), Some(m)) => {
-                verdicts.push(Some(true));
-                format!(
-                    "at the {end} N, {}, auto chose {} ({}), and the two methods are within the noise there (all pairs / grid = {})",
-                    fmt_n(n),
-                    kernels.join(", "),
-                    m.word(),
-                    fmt_ratio(q)
-                )
-            }
-            (None, Some(m)) => {
-                verdicts.push(None);
-                let missing = if gb.contains_key(&n) {
-                    &g.reference
-                } else {
-                    &g.grid
-                };
-                let why = missing
-                    .iter()
-                    .find(|r| r.n == n && !r.ok)
-                    .and_then(|r| {
-                        r.point.reason.as_deref().map(|w| {
-                            format!(
-                                " ({} {}: {})",
-                                r.point.kernel,
-                                r.point.status,
-                                shorten(w, 100)
-                            )
-                        })
-                    })
-                    .unwrap_or_default();
-                format!(
-                    "at the {end} N, {}, auto chose {} ({}), but {} was not measured there{why}, so the data cannot say whether it was the faster",
-                    fmt_n(n),
-                    kernels.join(", "),
-                    m.word(),
-                    if gb.contains_key(&n) { "all pairs" } else { "the grid" }
-                )
-            }
-            (_, None) => continue,
-        };
-        parts.push(text);
+        if let Some((verdict, text)) = end_clause(end, n, &chosen, judge) {
+            verdicts.push(verdict);
+            parts.push(text);
+        }
     }
     let headline = if verdicts.iter().all(|v| *v == Some(true)) {
         "**auto picked the faster method at both ends of the sweep.**"
@@ -339,4 +318,67 @@ pub(super) fn auto_section(s: &mut String, g: &SceneGroup) {
         "{headline} {}.\n",
         crate::collision::capitalize(&parts.join("; "))
     );
+}
+
+/// What auto chose at one end of the sweep and whether it was right (None: not measured), or
+/// None when auto has no point there.
+fn end_clause(end: &str, n: u64, chosen: &[&Row], judge: &Judge) -> Option<(Option<bool>, String)> {
+    let g = judge.g;
+    let kernels: Vec<&str> = chosen.iter().map(|r| r.point.kernel.as_str()).collect();
+    let m = judge.method_of(chosen.first()?);
+    Some(match judge.faster_at(n) {
+        Some((Some(f), q)) => (
+            Some(f == m),
+            format!(
+                "at the {end} N, {}, auto chose {} ({}) and {} was faster (all pairs / grid = {}): {}",
+                fmt_n(n),
+                kernels.join(", "),
+                m.word(),
+                f.word(),
+                fmt_ratio(q),
+                if f == m { "the faster method" } else { "**not** the faster method" }
+            ),
+        ),
+        Some((None, q)) => (
+            Some(true),
+            format!(
+                "at the {end} N, {}, auto chose {} ({}), and the two methods are within the noise there (all pairs / grid = {})",
+                fmt_n(n),
+                kernels.join(", "),
+                m.word(),
+                fmt_ratio(q)
+            ),
+        ),
+        None => {
+            let missing = if judge.gb.contains_key(&n) {
+                &g.reference
+            } else {
+                &g.grid
+            };
+            let why = missing
+                .iter()
+                .find(|r| r.n == n && !r.ok)
+                .and_then(|r| {
+                    r.point.reason.as_deref().map(|w| {
+                        format!(
+                            " ({} {}: {})",
+                            r.point.kernel,
+                            r.point.status,
+                            shorten(w, 100)
+                        )
+                    })
+                })
+                .unwrap_or_default();
+            (
+                None,
+                format!(
+                    "at the {end} N, {}, auto chose {} ({}), but {} was not measured there{why}, so the data cannot say whether it was the faster",
+                    fmt_n(n),
+                    kernels.join(", "),
+                    m.word(),
+                    if judge.gb.contains_key(&n) { "all pairs" } else { "the grid" }
+                ),
+            )
+        }
+    })
 }

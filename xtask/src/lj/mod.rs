@@ -16,6 +16,7 @@ use crate::figures::{variant_styles, Axis, Plot, Scale, Series, XY};
 use crate::model::{scene_key, Report, Row, Variant};
 use crate::stats::{fmt_n, fmt_time_ns};
 
+mod accuracy;
 mod section;
 
 /// The family name of the all-pairs LJ kernels.

@@ -115,129 +115,146 @@ pub(super) fn tunnelling_conclusions(doc: &StudyDoc) -> Vec<String> {
         pts(doc, "measured, random b"),
         pts(doc, "expected, random b"),
     ) {
-        let mut m = m.to_vec();
-        m.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let (xl, yl) = m[m.len() - 1];
-        out.push(format!(
-            "With a random impact parameter, the missed fraction reaches {} at s/(2r) = {} \
-             (expected {}).",
-            num(yl),
-            num(xl),
-            y_at(e, xl).map(num).unwrap_or_else(|| "—".into())
-        ));
-        match m.iter().position(|p| p.1 > 0.0) {
-            Some(0) => out.push(format!(
-                "Pairs are missed already at the smallest s/(2r) measured, {} ({}; expected {}): \
-                 grazing pairs, with b close to 2r, overlap over a vanishing stretch of their path.",
-                num(m[0].0),
-                num(m[0].1),
-                y_at(e, m[0].0).map(num).unwrap_or_else(|| "—".into())
-            )),
-            Some(k) => out.push(format!(
-                "No pair is missed up to s/(2r) = {}; the first misses appear at s/(2r) = {} ({}, \
-                 expected {}): grazing pairs, with b close to 2r, overlap over a vanishing stretch \
-                 of their path.",
-                num(m[k - 1].0),
-                num(m[k].0),
-                num(m[k].1),
-                y_at(e, m[k].0).map(num).unwrap_or_else(|| "—".into())
-            )),
-            None => out.push("No pair with a random impact parameter was missed.".into()),
-        }
-        let dev = m
-            .iter()
-            .filter_map(|&(x, y)| y_at(e, x).map(|ey| (x, (y - ey).abs(), ey)))
-            .fold((f64::NAN, -1.0, 0.0), |a, d| if d.1 > a.1 { d } else { a });
-        if dev.1 >= 0.0 {
-            let mut line = format!(
-                "The largest deviation from the uniform-phase expectation is {} (at s/(2r) = {})",
-                num(dev.1),
-                num(dev.0)
-            );
-            if let Some(n) = doc.parameter("pairs").filter(|n| *n >= 1.0) {
-                let within = m
-                    .iter()
-                    .filter(|&&(x, y)| {
-                        y_at(e, x).is_some_and(|ey| {
-                            (y - ey).abs() <= 3.0 * (ey * (1.0 - ey) / n).sqrt() + 1.0 / n
-                        })
-                    })
-                    .count();
-                let _ = write!(
-                    line,
-                    "; {within} of {} points lie within 3 binomial standard deviations (+1/n) of \
-                     it, with {} pairs per point",
-                    m.len(),
-                    num(n)
-                );
-            }
-            line.push('.');
-            out.push(line);
-        }
+        let m = sorted_by_x(m);
+        out.extend(random_b_misses(&m, e));
+        out.extend(expectation_deviation(doc, &m, e));
     }
     if let (Some(m), Some(e)) = (
         pts(doc, "measured, head-on (b = 0)"),
         pts(doc, "expected, head-on (b = 0)"),
     ) {
-        let mut m = m.to_vec();
-        m.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let zero_up_to = e
-            .iter()
-            .filter(|p| p.1 == 0.0)
-            .map(|p| p.0)
-            .fold(f64::NAN, f64::max);
-        let first = m.iter().find(|p| p.1 > 0.0);
-        let mut line = match first {
-            Some(&(x, y)) => {
-                let before = m
-                    .iter()
-                    .filter(|p| p.0 < x)
-                    .map(|p| p.0)
-                    .fold(f64::NAN, f64::max);
-                let mut l = if before.is_finite() {
-                    format!(
-                        "Head-on pairs (b = 0) are never missed up to s/(2r) = {}; the first are \
-                         missed at s/(2r) = {} ({})",
-                        num(before),
-                        num(x),
-                        num(y)
-                    )
-                } else {
-                    format!(
-                        "Head-on pairs (b = 0) are missed already at s/(2r) = {} ({})",
-                        num(x),
-                        num(y)
-                    )
-                };
-                let (xl, yl) = m[m.len() - 1];
-                if xl != x {
-                    let _ = write!(
-                        l,
-                        " and {} at s/(2r) = {} (expected {})",
-                        num(yl),
-                        num(xl),
-                        y_at(e, xl).map(num).unwrap_or_else(|| "—".into())
-                    );
-                }
-                l
-            }
-            None => format!(
-                "No head-on pair (b = 0) was missed, up to s/(2r) = {}",
-                num(m[m.len() - 1].0)
-            ),
-        };
-        if zero_up_to.is_finite() {
-            let _ = write!(
-                line,
-                "; the expectation is zero up to s/(2r) = {} of those measured (a head-on pair \
-                 overlaps over 4r of its relative path, so it cannot be missed while s < 4r)",
-                num(zero_up_to)
-            );
-        }
-        line.push('.');
-        out.push(line);
+        out.push(head_on_misses(&sorted_by_x(m), e));
     }
     out
+}
+
+/// With a random impact parameter (`m` sorted by x): the missed fraction at the largest
+/// s/(2r), and where the first pairs are missed.
+fn random_b_misses(m: &[(f64, f64)], e: &[(f64, f64)]) -> Vec<String> {
+    let mut out = Vec::new();
+    let (xl, yl) = m[m.len() - 1];
+    out.push(format!(
+        "With a random impact parameter, the missed fraction reaches {} at s/(2r) = {} \
+         (expected {}).",
+        num(yl),
+        num(xl),
+        y_at(e, xl).map(num).unwrap_or_else(|| "—".into())
+    ));
+    match m.iter().position(|p| p.1 > 0.0) {
+        Some(0) => out.push(format!(
+            "Pairs are missed already at the smallest s/(2r) measured, {} ({}; expected {}): \
+             grazing pairs, with b close to 2r, overlap over a vanishing stretch of their path.",
+            num(m[0].0),
+            num(m[0].1),
+            y_at(e, m[0].0).map(num).unwrap_or_else(|| "—".into())
+        )),
+        Some(k) => out.push(format!(
+            "No pair is missed up to s/(2r) = {}; the first misses appear at s/(2r) = {} ({}, \
+             expected {}): grazing pairs, with b close to 2r, overlap over a vanishing stretch \
+             of their path.",
+            num(m[k - 1].0),
+            num(m[k].0),
+            num(m[k].1),
+            y_at(e, m[k].0).map(num).unwrap_or_else(|| "—".into())
+        )),
+        None => out.push("No pair with a random impact parameter was missed.".into()),
+    }
+    out
+}
+
+/// The largest deviation of the random-b misses from the uniform-phase expectation, and how
+/// many points lie within the binomial noise of it.
+fn expectation_deviation(doc: &StudyDoc, m: &[(f64, f64)], e: &[(f64, f64)]) -> Option<String> {
+    let dev = m
+        .iter()
+        .filter_map(|&(x, y)| y_at(e, x).map(|ey| (x, (y - ey).abs(), ey)))
+        .fold((f64::NAN, -1.0, 0.0), |a, d| if d.1 > a.1 { d } else { a });
+    if dev.1 < 0.0 {
+        return None;
+    }
+    let mut line = format!(
+        "The largest deviation from the uniform-phase expectation is {} (at s/(2r) = {})",
+        num(dev.1),
+        num(dev.0)
+    );
+    if let Some(n) = doc.parameter("pairs").filter(|n| *n >= 1.0) {
+        let within = m
+            .iter()
+            .filter(|&&(x, y)| {
+                y_at(e, x).is_some_and(|ey| {
+                    (y - ey).abs() <= 3.0 * (ey * (1.0 - ey) / n).sqrt() + 1.0 / n
+                })
+            })
+            .count();
+        let _ = write!(
+            line,
+            "; {within} of {} points lie within 3 binomial standard deviations (+1/n) of \
+             it, with {} pairs per point",
+            m.len(),
+            num(n)
+        );
+    }
+    line.push('.');
+    Some(line)
+}
+
+/// Where head-on pairs (`m` sorted by x) are first missed, against the expectation's zero range.
+fn head_on_misses(m: &[(f64, f64)], e: &[(f64, f64)]) -> String {
+    let zero_up_to = e
+        .iter()
+        .filter(|p| p.1 == 0.0)
+        .map(|p| p.0)
+        .fold(f64::NAN, f64::max);
+    let first = m.iter().find(|p| p.1 > 0.0);
+    let mut line = match first {
+        Some(&(x, y)) => {
+            let before = m
+                .iter()
+                .filter(|p| p.0 < x)
+                .map(|p| p.0)
+                .fold(f64::NAN, f64::max);
+            let mut l = if before.is_finite() {
+                format!(
+                    "Head-on pairs (b = 0) are never missed up to s/(2r) = {}; the first are \
+                     missed at s/(2r) = {} ({})",
+                    num(before),
+                    num(x),
+                    num(y)
+                )
+            } else {
+                format!(
+                    "Head-on pairs (b = 0) are missed already at s/(2r) = {} ({})",
+                    num(x),
+                    num(y)
+                )
+            };
+            let (xl, yl) = m[m.len() - 1];
+            if xl != x {
+                let _ = write!(
+                    l,
+                    " and {} at s/(2r) = {} (expected {})",
+                    num(yl),
+                    num(xl),
+                    y_at(e, xl).map(num).unwrap_or_else(|| "—".into())
+                );
+            }
+            l
+        }
+        None => format!(
+            "No head-on pair (b = 0) was missed, up to s/(2r) = {}",
+            num(m[m.len() - 1].0)
+        ),
+    };
+    if zero_up_to.is_finite() {
+        let _ = write!(
+            line,
+            "; the expectation is zero up to s/(2r) = {} of those measured (a head-on pair \
+             overlaps over 4r of its relative path, so it cannot be missed while s < 4r)",
+            num(zero_up_to)
+        );
+    }
+    line.push('.');
+    line
 }
 
 pub(super) fn clusters_conclusions(doc: &StudyDoc) -> Vec<String> {
@@ -247,6 +264,17 @@ pub(super) fn clusters_conclusions(doc: &StudyDoc) -> Vec<String> {
     };
     let xmin = es.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
     let xmax = es.iter().map(|p| p.0).fold(0.0, f64::max);
+    out.push(sequential_energy(doc, es, xmin, xmax));
+    out.extend(jacobi_energy(doc, es, xmin, xmax));
+    out.extend(momentum_change(doc));
+    out.extend(unresolved_contacts(doc, xmin, xmax));
+    out.extend(capacity_drops(doc));
+    out.extend(cluster_timing(doc, xmax));
+    out
+}
+
+/// How well the sequential scheme conserves kinetic energy, with the rotation and the projection.
+fn sequential_energy(doc: &StudyDoc, es: &[(f64, f64)], xmin: f64, xmax: f64) -> String {
     let mut line = format!(
         "The sequential scheme conserves kinetic energy to {} (largest |ΔE/E| of one step over \
          {} to {} contacts per atom)",
@@ -262,37 +290,41 @@ pub(super) fn clusters_conclusions(doc: &StudyDoc) -> Vec<String> {
         );
     }
     line.push('.');
-    out.push(line);
-    if let Some(ej) = pts(doc, "energy, jacobi") {
-        let (lo, hi) = (y_at(ej, xmin), y_at(ej, xmax));
-        if let (Some(lo), Some(hi)) = (lo, hi) {
-            let mut line = format!(
-                "The Jacobi scheme changes it by {} at {} contacts per atom and by {} at {}",
-                fmt_sci(lo),
-                num(xmin),
-                fmt_sci(hi),
-                num(xmax)
-            );
-            if let Some(s) = y_at(es, xmax).filter(|s| *s > 0.0) {
-                let _ = write!(
-                    line,
-                    ", {} times the sequential scheme's error there",
-                    times(hi / s)
-                );
-            }
-            let mut sorted = ej.to_vec();
-            sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-            if let Some(p) = sorted.iter().find(|p| p.1 > 1e-3) {
-                let _ = write!(
-                    line,
-                    "; it exceeds 1e-3 from {} contacts per atom on",
-                    num(p.0)
-                );
-            }
-            line.push('.');
-            out.push(line);
-        }
+    line
+}
+
+/// How much the Jacobi scheme changes the kinetic energy at both ends of the densities, against
+/// the sequential scheme.
+fn jacobi_energy(doc: &StudyDoc, es: &[(f64, f64)], xmin: f64, xmax: f64) -> Option<String> {
+    let ej = pts(doc, "energy, jacobi")?;
+    let (lo, hi) = (y_at(ej, xmin)?, y_at(ej, xmax)?);
+    let mut line = format!(
+        "The Jacobi scheme changes it by {} at {} contacts per atom and by {} at {}",
+        fmt_sci(lo),
+        num(xmin),
+        fmt_sci(hi),
+        num(xmax)
+    );
+    if let Some(s) = y_at(es, xmax).filter(|s| *s > 0.0) {
+        let _ = write!(
+            line,
+            ", {} times the sequential scheme's error there",
+            times(hi / s)
+        );
     }
+    if let Some(p) = sorted_by_x(ej).iter().find(|p| p.1 > 1e-3) {
+        let _ = write!(
+            line,
+            "; it exceeds 1e-3 from {} contacts per atom on",
+            num(p.0)
+        );
+    }
+    line.push('.');
+    Some(line)
+}
+
+/// The largest change of total momentum of each scheme.
+fn momentum_change(doc: &StudyDoc) -> Option<String> {
     let momentum: Vec<String> = [
         ("momentum, sequential", "sequential, rotation"),
         ("momentum, jacobi", "Jacobi, rotation"),
@@ -301,12 +333,12 @@ pub(super) fn clusters_conclusions(doc: &StudyDoc) -> Vec<String> {
     .iter()
     .filter_map(|(name, what)| pts(doc, name).map(|p| format!("{} ({what})", fmt_sci(max_y(p).1))))
     .collect();
-    if !momentum.is_empty() {
-        out.push(format!(
-            "Total momentum changes by at most {}.",
-            momentum.join(", ")
-        ));
-    }
+    (!momentum.is_empty())
+        .then(|| format!("Total momentum changes by at most {}.", momentum.join(", ")))
+}
+
+/// The fraction of contacts still approaching after one step, at both ends of the densities.
+fn unresolved_contacts(doc: &StudyDoc, xmin: f64, xmax: f64) -> Option<String> {
     let unresolved: Vec<String> = [
         ("unresolved, sequential", "sequential"),
         ("unresolved, jacobi", "Jacobi"),
@@ -323,71 +355,72 @@ pub(super) fn clusters_conclusions(doc: &StudyDoc) -> Vec<String> {
         ))
     })
     .collect();
-    if !unresolved.is_empty() {
-        out.push(format!(
+    (!unresolved.is_empty()).then(|| {
+        format!(
             "Fraction of the contacts still approaching after one step's response: {}.",
             unresolved.join("; ")
-        ));
-    }
-    if let Some(d) = pts(doc, "dropped by the contact capacity") {
-        let mut d = d.to_vec();
-        d.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let cap = doc
-            .parameter("contact_capacity")
-            .map(|c| format!(" ({} per atom)", num(c)))
-            .unwrap_or_default();
-        out.push(match d.iter().find(|p| p.1 > 0.0) {
-            Some(&(x, y)) => {
-                let (xl, yl) = d[d.len() - 1];
-                format!(
-                    "The contact capacity{cap} drops contacts from {} contacts per atom on ({} of \
-                     the contacts there{}).",
-                    num(x),
-                    fmt_sci(y),
-                    if xl == x {
-                        String::new()
-                    } else {
-                        format!(", {} at {}", fmt_sci(yl), num(xl))
-                    }
-                )
-            }
-            None => format!("The contact capacity{cap} never drops a contact."),
-        });
-    }
-    if let (Some(ts), Some(tj)) = (pts(doc, "sequential"), pts(doc, "jacobi")) {
-        let mut line = String::new();
-        if let (Some(a), Some(b)) = (y_at(ts, xmax), y_at(tj, xmax)) {
-            let _ = write!(
-                line,
-                "GPU time of one step's detection + response at {} contacts per atom: {} ms \
-                 (sequential), {} ms (Jacobi)",
-                num(xmax),
-                num(a),
-                num(b)
-            );
-            if let Some(d) = pts(doc, "detection alone").and_then(|d| y_at(d, xmax)) {
-                let _ = write!(line, ", {} ms for detection alone", num(d));
-            }
-            line.push_str(". ");
+        )
+    })
+}
+
+/// From which density the contact capacity drops contacts, if ever.
+fn capacity_drops(doc: &StudyDoc) -> Option<String> {
+    let d = sorted_by_x(pts(doc, "dropped by the contact capacity")?);
+    let cap = doc
+        .parameter("contact_capacity")
+        .map(|c| format!(" ({} per atom)", num(c)))
+        .unwrap_or_default();
+    Some(match d.iter().find(|p| p.1 > 0.0) {
+        Some(&(x, y)) => {
+            let (xl, yl) = d[d.len() - 1];
+            format!(
+                "The contact capacity{cap} drops contacts from {} contacts per atom on ({} of \
+                 the contacts there{}).",
+                num(x),
+                fmt_sci(y),
+                if xl == x {
+                    String::new()
+                } else {
+                    format!(", {} at {}", fmt_sci(yl), num(xl))
+                }
+            )
         }
-        let ratios: Vec<f64> = ts
-            .iter()
-            .filter_map(|&(x, a)| y_at(tj, x).filter(|b| *b > 0.0).map(|b| a / b))
-            .collect();
-        if let Some(m) = median(&ratios) {
-            let _ = write!(
-                line,
-                "Over the {} densities, the sequential scheme takes {} times the Jacobi scheme's \
-                 time (median of the ratios).",
-                ratios.len(),
-                fmt_sig(m, 3)
-            );
+        None => format!("The contact capacity{cap} never drops a contact."),
+    })
+}
+
+/// The GPU time of the two schemes at the densest point, and their median ratio.
+fn cluster_timing(doc: &StudyDoc, xmax: f64) -> Option<String> {
+    let (ts, tj) = (pts(doc, "sequential")?, pts(doc, "jacobi")?);
+    let mut line = String::new();
+    if let (Some(a), Some(b)) = (y_at(ts, xmax), y_at(tj, xmax)) {
+        let _ = write!(
+            line,
+            "GPU time of one step's detection + response at {} contacts per atom: {} ms \
+             (sequential), {} ms (Jacobi)",
+            num(xmax),
+            num(a),
+            num(b)
+        );
+        if let Some(d) = pts(doc, "detection alone").and_then(|d| y_at(d, xmax)) {
+            let _ = write!(line, ", {} ms for detection alone", num(d));
         }
-        if !line.is_empty() {
-            out.push(line.trim_end().to_string());
-        }
+        line.push_str(". ");
     }
-    out
+    let ratios: Vec<f64> = ts
+        .iter()
+        .filter_map(|&(x, a)| y_at(tj, x).filter(|b| *b > 0.0).map(|b| a / b))
+        .collect();
+    if let Some(m) = median(&ratios) {
+        let _ = write!(
+            line,
+            "Over the {} densities, the sequential scheme takes {} times the Jacobi scheme's \
+             time (median of the ratios).",
+            ratios.len(),
+            fmt_sig(m, 3)
+        );
+    }
+    (!line.is_empty()).then(|| line.trim_end().to_string())
 }
 
 pub(super) fn sticking_conclusions(doc: &StudyDoc) -> Vec<String> {

@@ -9,9 +9,9 @@
 
 use std::fmt::Write as _;
 
-use crate::data::{DataFile, StudyDoc, StudyName, StudySeries};
-use crate::figures::FigureIndex;
+use crate::data::{commit_cell, host_words, DataFile, StudyDoc, StudyName, StudySeries};
 use crate::figures::{device_color, Axis, Plot, Scale, Series, SeriesStyle, XY};
+use crate::figures::{figure_link, FigureIndex};
 use crate::stats::{cell, fmt_sci, fmt_sig, median, shorten};
 
 mod collisions;
@@ -206,6 +206,13 @@ fn y_at(points: &[(f64, f64)], x: f64) -> Option<f64> {
     points.iter().find(|p| p.0 == x).map(|p| p.1)
 }
 
+/// The points in order of x.
+fn sorted_by_x(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut v = points.to_vec();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v
+}
+
 fn max_y(points: &[(f64, f64)]) -> (f64, f64) {
     points.iter().copied().fold(
         (f64::NAN, f64::NEG_INFINITY),
@@ -332,6 +339,14 @@ pub fn write_sections(s: &mut String, files: &[DataFile], figs: &FigureIndex) {
         return;
     }
     s.push_str("## Stability studies\n\n");
+    studies_table(s, &studies);
+    for sf in &studies {
+        study_section(s, sf, figs);
+    }
+}
+
+/// The table of study files: study, device, versions and when.
+fn studies_table(s: &mut String, studies: &[StudyFile]) {
     s.push_str(
         "Each study provokes one known failure of the collision responses on purpose, with the \
          real kernels on the GPU, and measures it (`atoms-bench study NAME`; the document format \
@@ -340,16 +355,8 @@ pub fn write_sections(s: &mut String, files: &[DataFile], figs: &FigureIndex) {
          | file | study | device | type | wgpu | git commit | created (UTC) |\n\
          | --- | --- | --- | --- | --- | --- | --- |\n",
     );
-    for sf in &studies {
+    for sf in studies {
         let doc = sf.doc;
-        let commit = match (&doc.tool.git_commit, doc.tool.git_dirty) {
-            (Some(c), Some(true)) => format!(
-                "`{}` (dirty)",
-                cell(&c.chars().take(12).collect::<String>())
-            ),
-            (Some(c), _) => format!("`{}`", cell(&c.chars().take(12).collect::<String>())),
-            (None, _) => "—".into(),
-        };
         let _ = writeln!(
             s,
             "| `{}` | {} | {} | {} | {} | {} | {} |",
@@ -358,102 +365,105 @@ pub fn write_sections(s: &mut String, files: &[DataFile], figs: &FigureIndex) {
             cell(&sf.label),
             cell(&doc.adapter.device_type),
             cell(&doc.wgpu_version),
-            commit,
+            commit_cell(&doc.tool),
             cell(&doc.created_utc),
         );
     }
     s.push('\n');
-    for sf in &studies {
-        let doc = sf.doc;
-        let _ = writeln!(
-            s,
-            "### {} — {} (`{}`)\n",
-            title(doc.study.name()),
-            sf.label,
-            sf.file
+}
+
+/// One study file's section: description, figures, conclusions, tables, notes and how it was run.
+fn study_section(s: &mut String, sf: &StudyFile, figs: &FigureIndex) {
+    let doc = sf.doc;
+    let _ = writeln!(
+        s,
+        "### {} — {} (`{}`)\n",
+        title(doc.study.name()),
+        sf.label,
+        sf.file
+    );
+    if !doc.description.is_empty() {
+        let _ = writeln!(s, "{}\n", doc.description.trim());
+    }
+    let groups = groups(doc);
+    if groups.is_empty() {
+        s.push_str("This study file has no series with points: nothing to draw.\n\n");
+    }
+    let stems = figs.studies.get(sf.file);
+    for (y_label, group) in &groups {
+        let Some((stem, _)) = stems.and_then(|v| v.iter().find(|(_, y)| y == y_label)) else {
+            continue;
+        };
+        study_figure(s, stem, y_label, group);
+    }
+    let c = conclusions(doc);
+    if !c.is_empty() {
+        s.push_str("**Conclusions** (computed from the data):\n\n");
+        for line in &c {
+            let _ = writeln!(s, "- {line}");
+        }
+        s.push('\n');
+    }
+    for (y_label, group) in &groups {
+        table(s, y_label, group);
+    }
+    if !doc.notes.is_empty() {
+        s.push_str("Notes from the study:\n\n");
+        for n in &doc.notes {
+            let _ = writeln!(s, "- {}", n.trim());
+        }
+        s.push('\n');
+    }
+    provenance(s, doc);
+}
+
+/// One group's figure with its caption.
+fn study_figure(s: &mut String, stem: &str, y_label: &str, group: &[&StudySeries]) {
+    let mut caption = format!(
+        "{} against {}, {}, one line per series.",
+        y_label,
+        group[0].x_label,
+        axes_words(group)
+    );
+    if group.iter().any(|g| is_model(g)) {
+        caption.push_str(" Dashed lines with hollow markers: the model expectation.");
+    }
+    if group
+        .iter()
+        .any(|g| g.points.iter().any(|p| !drawable(group, *p)))
+    {
+        caption.push_str(
+            " Points at or below 0 cannot be drawn on the log axis; the table lists them.",
         );
-        if !doc.description.is_empty() {
-            let _ = writeln!(s, "{}\n", doc.description.trim());
-        }
-        let groups = groups(doc);
-        if groups.is_empty() {
-            s.push_str("This study file has no series with points: nothing to draw.\n\n");
-        }
-        let stems = figs.studies.get(sf.file);
-        for (y_label, group) in &groups {
-            let Some((stem, _)) = stems.and_then(|v| v.iter().find(|(_, y)| y == y_label)) else {
-                continue;
-            };
-            let mut caption = format!(
-                "{} against {}, {}, one line per series.",
-                y_label,
-                group[0].x_label,
-                axes_words(group)
-            );
-            if group.iter().any(|g| is_model(g)) {
-                caption.push_str(" Dashed lines with hollow markers: the model expectation.");
-            }
-            if group
-                .iter()
-                .any(|g| g.points.iter().any(|p| !drawable(group, *p)))
-            {
-                caption.push_str(
-                    " Points at or below 0 cannot be drawn on the log axis; the table lists them.",
-                );
-            }
-            let _ = writeln!(
-                s,
-                "![{}](figures/{stem}.svg)\n\n*{}* ([PNG](figures/{stem}.png))\n",
-                cell(y_label),
-                caption
-            );
-        }
-        let c = conclusions(doc);
-        if !c.is_empty() {
-            s.push_str("**Conclusions** (computed from the data):\n\n");
-            for line in &c {
-                let _ = writeln!(s, "- {line}");
-            }
-            s.push('\n');
-        }
-        for (y_label, group) in &groups {
-            table(s, y_label, group);
-        }
-        if !doc.notes.is_empty() {
-            s.push_str("Notes from the study:\n\n");
-            for n in &doc.notes {
-                let _ = writeln!(s, "- {}", n.trim());
-            }
-            s.push('\n');
-        }
-        let mut prov = Vec::new();
-        if !doc.command_line.is_empty() {
-            prov.push(format!(
-                "command `{}`",
-                doc.command_line.join(" ").replace('`', "'")
-            ));
-        }
-        if !doc.parameters.is_empty() {
-            let p: Vec<String> = doc
-                .parameters
-                .iter()
-                .map(|(k, v)| format!("{k} = {}", parameter_text(v)))
-                .collect();
-            prov.push(format!("parameters: {}", p.join(", ")));
-        }
-        let h = &doc.host;
-        let host: Vec<&str> = [&h.hostname, &h.os, &h.arch]
-            .into_iter()
-            .map(String::as_str)
-            .filter(|x| !x.is_empty())
+    }
+    figure_link(s, stem, &cell(y_label), &caption);
+}
+
+/// How a study was run: its command line, parameters and host.
+fn provenance(s: &mut String, doc: &StudyDoc) {
+    let mut prov = Vec::new();
+    if !doc.command_line.is_empty() {
+        prov.push(format!(
+            "command `{}`",
+            doc.command_line.join(" ").replace('`', "'")
+        ));
+    }
+    if !doc.parameters.is_empty() {
+        let p: Vec<String> = doc
+            .parameters
+            .iter()
+            .map(|(k, v)| format!("{k} = {}", parameter_text(v)))
             .collect();
-        if !host.is_empty() {
-            let mut t = format!("host {}", host.join(" "));
-            let _ = write!(t, " ({} CPU threads)", h.cpu_threads);
-            prov.push(t);
-        }
-        if !prov.is_empty() {
-            let _ = writeln!(s, "Run: {}.\n", prov.join("; "));
-        }
+        prov.push(format!("parameters: {}", p.join(", ")));
+    }
+    let h = &doc.host;
+    let host = host_words(h);
+    if !host.is_empty() {
+        let mut t = format!("host {}", host.join(" "));
+        let _ = write!(t, " ({} CPU threads)", h.cpu_threads);
+        prov.push(t);
+    }
+    if !prov.is_empty() {
+        let _ = writeln!(s, "Run: {}.\n", prov.join("; "));
     }
 }

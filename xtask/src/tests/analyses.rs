@@ -3,11 +3,11 @@
 //! with `auto` and phases, the performance targets, the compact calibration table, run
 //! documents in `data/runs/`, and the sanity frames.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
-use super::{readme_of, TempDir};
+use super::{names_of, readme_of, write_doc, TempDir};
 use crate::report;
 
 /// A sweep point with 9 samples ±0.3% around `median_s`.
@@ -275,40 +275,35 @@ fn png_header(w: u32, h: u32, frames: Option<u32>) -> Vec<u8> {
     b
 }
 
-fn write_json(path: &Path, v: &Value) {
-    let doc = super::fixtures::complete(path, v.clone());
-    std::fs::write(path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
-}
-
 /// A data directory with H100 and lavapipe files of every analysis, run documents and frames.
 fn write_analyses_sample(root: &Path) {
     let data = root.join("data");
     let h100 = "NVIDIA H100 80GB HBM3";
     let lava = "llvmpipe (LLVM 15.0.7, 256 bits)";
-    write_json(
+    write_doc(
         &data.join("h100-lj.json"),
-        &sweep_doc(h100, "DiscreteGpu", lj_points()),
+        sweep_doc(h100, "DiscreteGpu", lj_points()),
     );
-    write_json(
+    write_doc(
         &data.join("h100-grid-gas.json"),
-        &sweep_doc(h100, "DiscreteGpu", grid_gas_points("collision-v3")),
+        sweep_doc(h100, "DiscreteGpu", grid_gas_points("collision-v3")),
     );
-    write_json(
+    write_doc(
         &data.join("h100-grid-liquid.json"),
-        &sweep_doc(h100, "DiscreteGpu", grid_liquid_points()),
+        sweep_doc(h100, "DiscreteGpu", grid_liquid_points()),
     );
-    write_json(
+    write_doc(
         &data.join("lavapipe-grid-gas.json"),
-        &sweep_doc(lava, "Cpu", grid_gas_points("collision-grid")),
+        sweep_doc(lava, "Cpu", grid_gas_points("collision-grid")),
     );
-    write_json(
+    write_doc(
         &data.join("lavapipe-response.json"),
-        &sweep_doc(lava, "Cpu", response_points()),
+        sweep_doc(lava, "Cpu", response_points()),
     );
     std::fs::create_dir_all(data.join("runs")).unwrap();
-    write_json(
+    write_doc(
         &data.join("runs/h100-run-liquid-1m.json"),
-        &json!({
+        json!({
             "command_line": ["atoms-bench", "run", "lj-liquid:n=1048576"],
             "scene": {"name": "lj-liquid:n=1048576", "n_atoms": 1048576},
             "adapter": {"name": h100, "backend": "Vulkan"},
@@ -317,9 +312,9 @@ fn write_analyses_sample(root: &Path) {
             "energy": {"relative_drift": -2.5e-6, "max_relative_deviation": 3e-6}
         }),
     );
-    write_json(
+    write_doc(
         &data.join("runs/h100-run-gas-4m.json"),
-        &json!({
+        json!({
             "scene": {"name": "gas:n=4194304", "n_atoms": 4194304},
             "adapter": {"name": h100, "backend": "Vulkan"},
             "kernels": ["collision-grid"], "steps": 200, "wall_s": 0.5,
@@ -335,9 +330,9 @@ fn write_analyses_sample(root: &Path) {
             json!({"skin": 0.3, "rebuilds_during_steps": 10, "stats": {"builds": 11, "max_neighbours": 95}}),
         ),
     ] {
-        write_json(
+        write_doc(
             &data.join(file),
-            &json!({
+            json!({
                 "scene": {"name": "lj-liquid:n=32000", "n_atoms": 32000},
                 "adapter": {"name": h100, "backend": "Vulkan"},
                 "kernels": ["lj-kick", "drift", kernel, "lj-kick"], "steps": 100,
@@ -376,19 +371,21 @@ fn analyses_are_computed_from_the_data() {
         &readme,
         &["| whole steps of `runs/h100-verlet-32k.json` (issues 7, 14) | NVIDIA H100 80GB HBM3 (Vulkan) | 8.00e6 atom-steps/s (100 steps of N = 32000, lj-verlet) | **missed** (2.7% of 3.00e8) |"],
     );
-    let names: Vec<String> = files
-        .iter()
-        .map(|(p, _)| {
-            p.strip_prefix(&tmp.0)
-                .unwrap()
-                .to_string_lossy()
-                .into_owned()
-        })
-        .collect();
+    let names = names_of(&files, &tmp.0);
+    assert_calibration_and_runs(&readme, &names);
+    assert_lj(&readme);
+    assert_elastic(&readme);
+    assert_grid(&readme);
+    assert_targets(&readme);
+    assert_frames(&readme);
+    assert_figures(&files, &readme, &names);
+    assert_deterministic_and_checked(&tmp, &files);
+}
 
+fn assert_calibration_and_runs(readme: &str, names: &[String]) {
     // Calibration: one compact table, no family section; auto points: no generic section.
     assert_has(
-        &readme,
+        readme,
         &[
             "## Calibration\n",
             "| `h100-lj.json` | NVIDIA H100 80GB HBM3 (Vulkan) | calib-fma |",
@@ -407,13 +404,15 @@ fn analyses_are_computed_from_the_data() {
         "run documents are not sweep devices"
     );
     assert_has(
-        &readme,
+        readme,
         &["Run documents (`atoms-bench run --json`, whole simulation steps; listed with the grid): `runs/h100-cell-32k.json`, `runs/h100-run-gas-4m.json`, `runs/h100-run-liquid-1m.json`, `runs/h100-verlet-32k.json`."],
     );
+}
 
+fn assert_lj(readme: &str) {
     // Lennard-Jones: time at equal N, the atomics, run to run, error growth.
     assert_has(
-        &readme,
+        readme,
         &[
             "### Lennard-Jones: v1 against v2, the cost of the atomics, accuracy",
             "#### NVIDIA H100 80GB HBM3 (Vulkan), scene `gas` (`h100-lj.json`)",
@@ -428,10 +427,12 @@ fn analyses_are_computed_from_the_data() {
             "Only v1 kernels were measured here",
         ],
     );
+}
 
+fn assert_elastic(readme: &str) {
     // Elastic against freeze.
     assert_has(
-        &readme,
+        readme,
         &[
             "### Elastic against freeze",
             "| collision-v3 | wg=64 unchecked | 2^12 | 93.2 ms | 94.1 ms (≈1.01×) | 121 ms (1.30×) | 112 ms (1.20×) | 1.29 | 1.19 |",
@@ -440,10 +441,12 @@ fn analyses_are_computed_from_the_data() {
             "Against detection + freeze: elastic-rotation 1.29×, elastic-projection 1.19×",
         ],
     );
+}
 
+fn assert_grid(readme: &str) {
     // Grid against all pairs: crossovers, auto at both ends, phases, whole steps.
     assert_has(
-        &readme,
+        readme,
         &[
             "## Grid cell lists against all pairs",
             "**Crossover:** between N = 2^12 and 2^16 (the grid is faster from N = 2^16 on",
@@ -461,10 +464,12 @@ fn analyses_are_computed_from_the_data() {
             "1 of 4 document(s) record no wall time",
         ],
     );
+}
 
+fn assert_targets(readme: &str) {
     // Targets.
     assert_has(
-        &readme,
+        readme,
         &[
             "## Performance targets",
             "| lj-v1 without cutoff ≥ 1.50e12 pair interactions/s at N ≥ 2^18 (issue 5) | NVIDIA H100 80GB HBM3 (Vulkan) | 2.00e12 (lj-v1-x2 wg=128 unchecked at N = 2^18); lj-v1 itself: 1.60e12 (lj-v1 wg=128 unchecked at N = 2^18) | met (133.3% of the target) |",
@@ -477,10 +482,12 @@ fn analyses_are_computed_from_the_data() {
             "| collision-v3 faster than v1 at every N ≥ 4096 (issue 3) | NVIDIA H100 80GB HBM3 (Vulkan) | faster beyond the noise at 3 of 3 N",
         ],
     );
+}
 
+fn assert_frames(readme: &str) {
     // Frames: grouped by scene, lavapipe before the H100, previews linked; non-PNG ignored.
     assert_has(
-        &readme,
+        readme,
         &[
             "## Sanity frames",
             "3 still frame(s) and 1 animated preview(s), from lavapipe, H100.",
@@ -492,7 +499,9 @@ fn analyses_are_computed_from_the_data() {
     );
     assert!(!readme.contains("render-log"), "{readme}");
     assert!(readme.find("### `bounce`") < readme.find("### `plan`"));
+}
 
+fn assert_figures(files: &[(PathBuf, Vec<u8>)], readme: &str, names: &[String]) {
     // The analyses' figures exist and are linked.
     for stem in [
         "lj-accuracy-gas-nvidia-h100-80gb-hbm3-vulkan",
@@ -525,7 +534,9 @@ fn analyses_are_computed_from_the_data() {
             "README links {target}, not produced"
         );
     }
+}
 
+fn assert_deterministic_and_checked(tmp: &TempDir, files: &[(PathBuf, Vec<u8>)]) {
     // Deterministic, and the staleness check sees the frames.
     assert!(files == report::generate(&tmp.data(), &tmp.0).unwrap());
     report::write(&tmp.data(), &tmp.0).unwrap();
@@ -543,9 +554,9 @@ fn analyses_are_computed_from_the_data() {
 #[test]
 fn targets_without_h100_data_say_not_measured() {
     let tmp = TempDir::new("no-h100");
-    write_json(
+    write_doc(
         &tmp.data().join("lavapipe-response.json"),
-        &sweep_doc("llvmpipe (LLVM 15.0.7, 256 bits)", "Cpu", response_points()),
+        sweep_doc("llvmpipe (LLVM 15.0.7, 256 bits)", "Cpu", response_points()),
     );
     let files = report::generate(&tmp.data(), &tmp.0).unwrap();
     let readme = readme_of(&files);

@@ -1,6 +1,7 @@
 //! The summary's data sets: every document with its device, commit and settings, and which come from another code version.
 
 use super::*;
+use crate::data::{commit_cell, host_words, short_commit};
 
 pub(super) fn data_sets(s: &mut String, report: &Report) {
     s.push_str("## Data sets\n\n");
@@ -13,98 +14,106 @@ pub(super) fn data_sets(s: &mut String, report: &Report) {
         return;
     }
     if !report.devices.is_empty() {
-        s.push_str(
-            "Each sweep file is one device in the family sections; the analyses after them \
-             (targets, elastic against freeze, Lennard-Jones, grid) group the files of one adapter \
-             (name and backend).\n\n\
-             | file | device | type | driver | wgpu | git commit | started (UTC) | points ok / all | timing |\n\
-             | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        sweep_table(s, &report.devices);
+        sweep_settings(s, &report.devices);
+    }
+    other_files(s, report.files);
+    if report.devices.is_empty() {
+        s.push_str("No sweep data to draw yet.\n\n");
+    }
+    code_versions(s, report.files);
+}
+
+/// The table of sweep files: device, driver, versions, when, how many points ran and how
+/// they were timed.
+fn sweep_table(s: &mut String, devices: &[Device]) {
+    s.push_str(
+        "Each sweep file is one device in the family sections; the analyses after them \
+         (targets, elastic against freeze, Lennard-Jones, grid) group the files of one adapter \
+         (name and backend).\n\n\
+         | file | device | type | driver | wgpu | git commit | started (UTC) | points ok / all | timing |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for d in devices {
+        let doc = d.doc;
+        let driver = [
+            doc.adapter.driver.as_str(),
+            doc.adapter.driver_info.as_str(),
+        ]
+        .into_iter()
+        .filter(|x| !x.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ");
+        let commit = commit_cell(&doc.tool);
+        let ok = doc.points.iter().filter(|p| p.status == Status::Ok).count();
+        let mut methods: Vec<&str> = doc
+            .points
+            .iter()
+            .filter_map(|p| Some(p.timing.as_ref()?.method.as_str()))
+            .collect();
+        methods.sort();
+        methods.dedup();
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} / {} | {} |",
+            cell(d.file),
+            cell(&d.label),
+            cell(&doc.adapter.device_type),
+            cell(if driver.is_empty() { "—" } else { &driver }),
+            cell(&doc.wgpu_version),
+            commit,
+            cell(&doc.created_utc),
+            ok,
+            doc.points.len(),
+            cell(&if methods.is_empty() {
+                "—".to_string()
+            } else {
+                methods.join(", ")
+            }),
         );
-        for d in &report.devices {
-            let doc = d.doc;
-            let driver = [
-                doc.adapter.driver.as_str(),
-                doc.adapter.driver_info.as_str(),
-            ]
-            .into_iter()
-            .filter(|x| !x.is_empty())
-            .collect::<Vec<_>>()
-            .join(" ");
-            let commit = match (&doc.tool.git_commit, doc.tool.git_dirty) {
-                (Some(c), Some(true)) => format!(
-                    "`{}` (dirty)",
-                    cell(&c.chars().take(12).collect::<String>())
-                ),
-                (Some(c), _) => format!("`{}`", cell(&c.chars().take(12).collect::<String>())),
-                (None, _) => "—".into(),
-            };
-            let ok = doc.points.iter().filter(|p| p.status == Status::Ok).count();
-            let mut methods: Vec<&str> = doc
-                .points
-                .iter()
-                .filter_map(|p| Some(p.timing.as_ref()?.method.as_str()))
-                .collect();
-            methods.sort();
-            methods.dedup();
-            let _ = writeln!(
+    }
+    s.push('\n');
+}
+
+/// One line per sweep file: its command line, timing settings, host and last update.
+fn sweep_settings(s: &mut String, devices: &[Device]) {
+    for d in devices {
+        let doc = d.doc;
+        let _ = write!(s, "- `{}`", d.file);
+        if !doc.command_line.is_empty() {
+            let _ = write!(s, ": `{}`", doc.command_line.join(" ").replace('`', "'"));
+        }
+        let st = &doc.settings.timing;
+        let parts = [
+            format!("warm-up {} calls", st.warmup),
+            format!("{}–{} samples", st.min_samples, st.max_samples),
+            format!(
+                "target noise of the median {}",
+                fmt_pct(st.target_rel_noise)
+            ),
+            format!("budget {} s per point", fmt_sig(st.budget_s, 3)),
+            format!("correctness check cap {} atoms", doc.settings.check_cap),
+        ];
+        let _ = write!(s, "; settings: {}", parts.join(", "));
+        let h = &doc.host;
+        let host = host_words(h);
+        if !host.is_empty() {
+            let _ = write!(
                 s,
-                "| `{}` | {} | {} | {} | {} | {} | {} | {} / {} | {} |",
-                cell(d.file),
-                cell(&d.label),
-                cell(&doc.adapter.device_type),
-                cell(if driver.is_empty() { "—" } else { &driver }),
-                cell(&doc.wgpu_version),
-                commit,
-                cell(&doc.created_utc),
-                ok,
-                doc.points.len(),
-                cell(&if methods.is_empty() {
-                    "—".to_string()
-                } else {
-                    methods.join(", ")
-                }),
+                "; host {} ({} CPU threads)",
+                host.join(" "),
+                h.cpu_threads
             );
         }
-        s.push('\n');
-        for d in &report.devices {
-            let doc = d.doc;
-            let _ = write!(s, "- `{}`", d.file);
-            if !doc.command_line.is_empty() {
-                let _ = write!(s, ": `{}`", doc.command_line.join(" ").replace('`', "'"));
-            }
-            let st = &doc.settings.timing;
-            let parts = [
-                format!("warm-up {} calls", st.warmup),
-                format!("{}–{} samples", st.min_samples, st.max_samples),
-                format!(
-                    "target noise of the median {}",
-                    fmt_pct(st.target_rel_noise)
-                ),
-                format!("budget {} s per point", fmt_sig(st.budget_s, 3)),
-                format!("correctness check cap {} atoms", doc.settings.check_cap),
-            ];
-            let _ = write!(s, "; settings: {}", parts.join(", "));
-            let h = &doc.host;
-            let host: Vec<&str> = [&h.hostname, &h.os, &h.arch]
-                .into_iter()
-                .map(String::as_str)
-                .filter(|x| !x.is_empty())
-                .collect();
-            if !host.is_empty() {
-                let _ = write!(
-                    s,
-                    "; host {} ({} CPU threads)",
-                    host.join(" "),
-                    h.cpu_threads
-                );
-            }
-            let _ = write!(s, "; last updated {}", doc.updated_utc);
-            s.push_str(".\n");
-        }
-        s.push('\n');
+        let _ = write!(s, "; last updated {}", doc.updated_utc);
+        s.push_str(".\n");
     }
-    let others: Vec<(&str, &str)> = report
-        .files
+    s.push('\n');
+}
+
+/// The run documents, and the files of a kind this report does not draw yet.
+fn other_files(s: &mut String, files: &[DataFile]) {
+    let others: Vec<(&str, &str)> = files
         .iter()
         .filter_map(|f| match f {
             DataFile::Other { kind, .. } if kind == "reliability" => None,
@@ -112,8 +121,7 @@ pub(super) fn data_sets(s: &mut String, report: &Report) {
             DataFile::Sweep { .. } | DataFile::Study { .. } | DataFile::Run { .. } => None,
         })
         .collect();
-    let runs: Vec<&str> = report
-        .files
+    let runs: Vec<&str> = files
         .iter()
         .filter_map(|f| match f {
             DataFile::Run { file, .. } => Some(file.as_str()),
@@ -138,10 +146,6 @@ pub(super) fn data_sets(s: &mut String, report: &Report) {
         }
         s.push('\n');
     }
-    if report.devices.is_empty() {
-        s.push_str("No sweep data to draw yet.\n\n");
-    }
-    code_versions(s, report.files);
 }
 
 /// The commit (12 hex digits, "(dirty)" for a modified tree) that each sweep, study and run
@@ -157,7 +161,7 @@ pub(super) fn versions(files: &[DataFile]) -> Vec<(&str, String)> {
                 DataFile::Other { .. } => return None,
             };
             let commit = match &tool.git_commit {
-                Some(c) => c.chars().take(12).collect::<String>(),
+                Some(c) => short_commit(c),
                 None => "unknown".into(),
             };
             let dirty = if tool.git_dirty == Some(true) {
