@@ -23,6 +23,7 @@ const REPORT: &[&str] = &[
     "elastic",
     "frames",
     "grid",
+    "scenes",
     "lj",
     "study",
     "reliability",

@@ -28,6 +28,9 @@ pub enum DataFile {
     /// A run document (`atoms-bench run --json`): in `runs/`, or a document without `kind` and
     /// `points` that has `steps` and `summary`. `file` is relative to the data directory.
     Run { file: String, doc: Box<RunDoc> },
+    /// A sweep of one builtin scene at its own size (in `scenes/`), for the page of what each
+    /// scene needs; the families leave it out.
+    Scene { file: String, doc: Box<SweepDoc> },
     /// A document of another kind; listed, not drawn yet.
     Other { file: String, kind: String },
 }
@@ -112,7 +115,8 @@ pub fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// Reads and parses every `*.json` file of `dir`, sorted by file name, then the run documents
-/// of `dir/runs/` (named `runs/FILE.json`). Other subdirectories are not read.
+/// of `dir/runs/` (named `runs/FILE.json`) and the per-scene sweeps of `dir/scenes/`. Other
+/// subdirectories are not read.
 pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
     let mut out = Vec::new();
     for path in json_files(dir)? {
@@ -137,8 +141,28 @@ pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
             .with_context(|| format!("in {}", dir.display()))?;
         out.push(parse_run(&name, value).with_context(|| format!("in {}", dir.display()))?);
     }
+    for path in json_files(&dir.join(SCENES_DIR))? {
+        let name = format!(
+            "{SCENES_DIR}/{}",
+            path.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        );
+        let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+        let file = match parse(&name, &bytes).with_context(|| format!("in {}", dir.display()))? {
+            DataFile::Sweep { file, doc } => DataFile::Scene { file, doc },
+            _ => bail!(
+                "{name} in {}: a file of scenes/ must be a sweep",
+                dir.display()
+            ),
+        };
+        out.push(file);
+    }
     Ok(out)
 }
+
+/// The subdirectory of the data directory that holds the per-scene sweeps.
+pub const SCENES_DIR: &str = "scenes";
 
 /// The first 12 hex digits of a commit.
 pub fn short_commit(c: &str) -> String {

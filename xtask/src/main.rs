@@ -33,6 +33,7 @@ mod model;
 mod precision;
 mod reliability;
 mod report;
+mod scenes;
 mod stats;
 mod study;
 mod targets;

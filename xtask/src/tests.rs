@@ -9,6 +9,7 @@ use crate::report;
 
 mod analyses;
 mod fixtures;
+mod scenes;
 mod studies;
 
 /// Writes a fixture, completed as `atoms-bench` would write it.

@@ -118,7 +118,10 @@ fn other_files(s: &mut String, files: &[DataFile]) {
         .filter_map(|f| match f {
             DataFile::Other { kind, .. } if kind == "reliability" => None,
             DataFile::Other { file, kind } => Some((file.as_str(), kind.as_str())),
-            DataFile::Sweep { .. } | DataFile::Study { .. } | DataFile::Run { .. } => None,
+            DataFile::Sweep { .. }
+            | DataFile::Study { .. }
+            | DataFile::Run { .. }
+            | DataFile::Scene { .. } => None,
         })
         .collect();
     let runs: Vec<&str> = files
@@ -155,7 +158,7 @@ pub(super) fn versions(files: &[DataFile]) -> Vec<(&str, String)> {
         .iter()
         .filter_map(|f| {
             let (file, tool) = match f {
-                DataFile::Sweep { file, doc } => (file, &doc.tool),
+                DataFile::Sweep { file, doc } | DataFile::Scene { file, doc } => (file, &doc.tool),
                 DataFile::Study { file, doc } => (file, &doc.tool),
                 DataFile::Run { file, doc } => (file, &doc.tool),
                 DataFile::Other { .. } => return None,

@@ -84,6 +84,9 @@ pub fn pages(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Frame
         "Grid cell lists against all pairs",
         grid,
     ));
+    let mut scenes = String::new();
+    crate::scenes::write_section(&mut scenes, report.files);
+    details.extend(detail("scenes.md".into(), "What each scene needs", scenes));
     let mut studies = String::new();
     crate::study::write_sections(&mut studies, report.files, figs);
     details.extend(detail("studies.md".into(), "Stability studies", studies));
