@@ -102,8 +102,8 @@ pub(super) fn log10_ticks(lo: f64, hi: f64) -> (Vec<Tick>, Vec<f64>) {
     (major, minor)
 }
 
-pub(super) fn linear_ticks(hi: f64) -> (Vec<Tick>, Vec<f64>) {
-    let raw = hi / 6.0;
+/// The step of a linear axis near `raw`: s · 10^e with s in 1, 2, 5, 10, and the step itself.
+fn nice_step(raw: f64) -> (i64, i32, f64) {
     let e = raw.log10().floor() as i32;
     let f = raw / 10f64.powi(e);
     let s: i64 = if f <= 1.0 {
@@ -115,7 +115,12 @@ pub(super) fn linear_ticks(hi: f64) -> (Vec<Tick>, Vec<f64>) {
     } else {
         10
     };
-    let step = s as f64 * 10f64.powi(e);
+    (s, e, s as f64 * 10f64.powi(e))
+}
+
+pub(super) fn linear_ticks(hi: f64) -> (Vec<Tick>, Vec<f64>) {
+    let raw = hi / 6.0;
+    let (s, e, step) = nice_step(raw);
     let mut major = Vec::new();
     let mut minor = Vec::new();
     let mut k: i64 = 0;
@@ -137,18 +142,7 @@ pub(super) fn linear_ticks(hi: f64) -> (Vec<Tick>, Vec<f64>) {
 /// never is, and keeps [`linear_ticks`]).
 pub(super) fn linear_ticks_signed(lo: f64, hi: f64) -> (Vec<Tick>, Vec<f64>) {
     let raw = (hi - lo) / 6.0;
-    let e = raw.log10().floor() as i32;
-    let f = raw / 10f64.powi(e);
-    let s: i64 = if f <= 1.0 {
-        1
-    } else if f <= 2.0 {
-        2
-    } else if f <= 5.0 {
-        5
-    } else {
-        10
-    };
-    let step = s as f64 * 10f64.powi(e);
+    let (s, e, step) = nice_step(raw);
     let mut major = Vec::new();
     let mut minor = Vec::new();
     let (k0, k1) = ((lo / step).ceil() as i64, (hi / step).floor() as i64);
