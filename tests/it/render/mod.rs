@@ -17,6 +17,8 @@ use wgpu::naga;
 
 use crate::{gpu, gpu_lock};
 
+mod cpu;
+
 /// Largest difference of one channel (of 255) that still counts as the same pixel: lavapipe
 /// and GPU drivers round shading and sRGB encoding differently by a few steps.
 pub const CHANNEL_TOLERANCE: u8 = 8;
@@ -116,22 +118,35 @@ fn render_scene(
     )
 }
 
+/// Renders `spec` after `steps` steps and compares the frame with `tests/golden/NAME.png`
+/// (nothing to compare without an adapter: `gpu()` decides whether that is allowed).
+fn golden(
+    name: &str,
+    spec: &str,
+    steps: u32,
+    mode: RenderMode,
+    color_by: ColorBy,
+    physics: impl FnOnce(&mut Physics),
+) {
+    if let Some(img) = render_scene(spec, steps, mode, color_by, physics) {
+        check_golden(name, &img);
+    }
+}
+
 fn no_response(p: &mut Physics) {
     p.response = Response::None;
 }
 
 #[test]
 fn golden_bounce_step_0() {
-    let Some(img) = render_scene(
+    golden(
+        "bounce_step0",
         "bounce",
         0,
         RenderMode::Spheres,
         ColorBy::Speed,
         no_response,
-    ) else {
-        return;
-    };
-    check_golden("bounce_step0", &img);
+    );
 }
 
 /// At step 40 without a response the two atoms of `bounce` sit exactly on top of each other
@@ -140,24 +155,26 @@ fn golden_bounce_step_0() {
 #[test]
 fn golden_bounce_step_40() {
     let freeze = |p: &mut Physics| p.response = Response::Freeze;
-    let Some(img) = render_scene("bounce", 40, RenderMode::Spheres, ColorBy::State, freeze) else {
-        return;
-    };
-    check_golden("bounce_step40", &img);
+    golden(
+        "bounce_step40",
+        "bounce",
+        40,
+        RenderMode::Spheres,
+        ColorBy::State,
+        freeze,
+    );
 }
 
 #[test]
 fn golden_collide_step_30() {
-    let Some(img) = render_scene(
+    golden(
+        "collide_step30",
         "collide",
         30,
         RenderMode::Spheres,
         ColorBy::Speed,
         no_response,
-    ) else {
-        return;
-    };
-    check_golden("collide_step30", &img);
+    );
 }
 
 /// Colour by state: with the freeze response the two atoms of `collide` stop where they meet,
@@ -165,24 +182,26 @@ fn golden_collide_step_30() {
 #[test]
 fn golden_collide_freeze_by_state() {
     let freeze = |p: &mut Physics| p.response = Response::Freeze;
-    let Some(img) = render_scene("collide", 40, RenderMode::Spheres, ColorBy::State, freeze) else {
-        return;
-    };
-    check_golden("collide_freeze_state", &img);
+    golden(
+        "collide_freeze_state",
+        "collide",
+        40,
+        RenderMode::Spheres,
+        ColorBy::State,
+        freeze,
+    );
 }
 
 #[test]
 fn golden_default_first_frame() {
-    let Some(img) = render_scene(
+    golden(
+        "default_step0",
         "default",
         0,
         RenderMode::Spheres,
         ColorBy::Speed,
         no_response,
-    ) else {
-        return;
-    };
-    check_golden("default_step0", &img);
+    );
 }
 
 #[test]
@@ -193,16 +212,14 @@ fn golden_gas_points() {
         p.response = Response::None;
         p.move_vertices = false;
     };
-    let Some(img) = render_scene(
+    golden(
+        "gas20000_points",
         "gas:n=20000",
         0,
         RenderMode::Points,
         ColorBy::Speed,
         no_mesh,
-    ) else {
-        return;
-    };
-    check_golden("gas20000_points", &img);
+    );
 }
 
 #[test]
@@ -472,158 +489,4 @@ fn auto_mode_switches_to_points_above_the_threshold() {
         RenderMode::auto(render::AUTO_SPHERES_MAX_ATOMS + 1),
         RenderMode::Points
     );
-}
-
-#[test]
-fn render_shaders_parse_and_validate() {
-    for (name, src) in shader_sources() {
-        let module = crate::validate_wgsl(name, &src);
-        assert!(
-            module.entry_points.len() >= 2,
-            "{name} has a vertex and a fragment entry point"
-        );
-    }
-}
-
-#[test]
-fn frame_uniforms_layout_matches_wgsl() {
-    let (name, src) = &shader_sources()[0];
-    let module = crate::parse_wgsl(name, src);
-    let (handle, ty) = module
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some("Frame"))
-        .expect("struct Frame in render_common.wgsl");
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).unwrap();
-    let naga::TypeInner::Struct { members, span } = &ty.inner else {
-        panic!("Frame is not a struct")
-    };
-    let size = std::mem::size_of::<FrameUniforms>();
-    assert_eq!(*span as usize, size, "size of Frame");
-    assert_eq!(layouter[handle].size as usize, size);
-    macro_rules! offsets {
-        ($($f:ident),*) => { [$((stringify!($f), std::mem::offset_of!(FrameUniforms, $f))),*] };
-    }
-    let host = offsets!(
-        view_proj,
-        view,
-        proj,
-        eye,
-        light_world,
-        light_view,
-        min_ext,
-        max_ext,
-        floor_rect,
-        floor_info,
-        speed_map,
-        viewport,
-        counts,
-        frozen_color,
-        moving_color,
-        line_color,
-        floor_a,
-        floor_b,
-        ramp
-    );
-    assert_eq!(members.len(), host.len(), "member count");
-    for (m, (name, offset)) in members.iter().zip(host) {
-        assert_eq!(m.name.as_deref(), Some(name));
-        assert_eq!(m.offset as usize, offset, "offset of {name}");
-    }
-}
-
-/// `mesh::triangle_indices` is documented as counter-clockwise seen from outside, but lists
-/// every triangle clockwise; the renderer derives the winding, and this pins it down.
-#[test]
-fn mesh_triangles_have_one_winding() {
-    assert_eq!(
-        mesh_front_face(),
-        Some(wgpu::FrontFace::Cw),
-        "triangle winding of mesh::triangle_indices"
-    );
-}
-
-#[test]
-fn font_covers_legend_text() {
-    let text = "bounce gas:n=20000 N=108 step 40 kernels: collision-v3+freeze walls only speed 0.05 - 1.2e-3 \
-                frozen moving ABCDEFGHIJKLMNOPQRSTUVWXYZ abcdefghijklmnopqrstuvwxyz 0123456789 ,;()[]_!?#%*<>/'\"|@";
-    for c in text.chars() {
-        assert!(glyph(c).is_some(), "no glyph for {c:?}");
-    }
-    assert!(glyph('\u{e9}').is_none());
-}
-
-#[test]
-fn legend_helpers() {
-    assert_eq!(format_speed(0.0), "0");
-    assert_eq!(format_speed(0.05), "0.05");
-    assert_eq!(format_speed(0.123456), "0.123");
-    assert_eq!(format_speed(12.34), "12.3");
-    assert_eq!(format_speed(1234.0), "1234");
-    assert_eq!(format_speed(2.5e-5), "2.50e-5");
-    assert_eq!(
-        wrap("kernels: collision-v3+freeze", 12),
-        vec!["kernels:", "collision-v3", "+freeze"]
-    );
-    assert_eq!(wrap("short", 12), vec!["short"]);
-    use atoms_bench::kernels::KernelId as K;
-    let plan = [
-        K::CollisionV3,
-        K::Freeze,
-        K::Border,
-        K::UpdatePosition,
-        K::MoveVertices,
-    ];
-    assert_eq!(render::kernel_summary(&plan), "collision-v3+freeze");
-    assert_eq!(
-        render::kernel_summary(&[K::Border, K::UpdatePosition]),
-        "walls only"
-    );
-    assert_eq!(
-        render::kernel_summary(&[K::Gravity, K::Freeze, K::Freeze, K::Border]),
-        "gravity+freeze x2"
-    );
-    assert_eq!(wrap("", 5), vec![""]);
-    for piece in wrap("abcdefghijklmnopqrstuvwxyz", 7) {
-        assert!(piece.chars().count() <= 7, "{piece}");
-    }
-}
-
-#[test]
-fn png_round_trip_diff_and_apng() {
-    let dir = std::env::temp_dir().join(format!("atoms-render-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut a = Image::filled(7, 5, [10, 20, 30, 255]);
-    a.blend_rect(1, 1, 2, 2, [200, 100, 50, 255]);
-    let path = dir.join("a.png");
-    a.write_png(&path).unwrap();
-    assert_eq!(Image::read_png(&path).unwrap(), a);
-
-    let mut b = a.clone();
-    b.rgba[0] += 8; // within a tolerance of 8
-    b.rgba[4 * 6 + 1] += 9; // beyond it
-    let (n, diff) = a.diff(&b, 8);
-    assert_eq!(n, 1);
-    assert_eq!(diff.pixel(6, 0), Some([255, 0, 0, 255]));
-    assert_ne!(diff.pixel(0, 0), Some([255, 0, 0, 255]));
-    let (n, _) = a.diff(&Image::filled(3, 3, [0; 4]), 255);
-    assert_eq!(n, 35, "different sizes differ everywhere");
-
-    let frames = vec![a.clone(), b.clone(), a.clone()];
-    let anim = dir.join("anim.png");
-    write_apng(&frames, 80, &anim).unwrap();
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&anim).unwrap()));
-    let reader = decoder.read_info().unwrap();
-    let actl = reader.info().animation_control.expect("acTL chunk");
-    assert_eq!(actl.num_frames, 3);
-    assert!(write_apng(&[], 80, &anim).is_err());
-    assert!(write_apng(&[a.clone(), Image::filled(2, 2, [0; 4])], 80, &anim).is_err());
-    let broken = Image {
-        width: 4,
-        height: 4,
-        rgba: vec![0; 3],
-    };
-    assert!(broken.write_png(&dir.join("broken.png")).is_err());
-    std::fs::remove_dir_all(&dir).ok();
 }
