@@ -132,50 +132,17 @@ fn median_of(v: &mut [f64]) -> f64 {
     }
 }
 
-/// The rotation method near its singular direction, against the projection method.
-///
-/// Pair k of δ has centre A on a grid (exact in f32) and centre B = A + 0.3·i with
-/// i = (−1 + δ, s cos φ, s sin φ), s = sqrt(δ(2 − δ)), φ random, rounded to f32; pairs are 1.5
-/// apart so that each atom has exactly one contact. Speeds have random directions, are rounded
-/// to f32, and are swapped if needed so that the pair approaches (by at least a fifth of the
-/// typical speed along i, far from the approach test's threshold). The GPU runs collision-v3
-/// and one Jacobi pass, so each pair exchanges exactly once; the f64 twin
-/// (`cpu::elastic::*_exchange`) evaluates the same exchange on the same f32 inputs. A pair's
-/// error is max(|v_A,gpu − v_A,f64|, |v_B,gpu − v_B,f64|) / sqrt(|v_A|² + |v_B|²): the speed
-/// scale of the pair, which the exchange conserves.
-pub fn singularity(
-    ctx: &GpuContext,
+/// The pairs of the study: pair k of δ's block sits at a site of an m³ lattice of spacing `h`,
+/// its second atom at SINGULARITY_DISTANCE along a direction with 1 + x = δ (x the first
+/// component), with speeds drawn until the pair approaches at least 0.2 · speed.
+#[allow(clippy::type_complexity)]
+fn place_pairs(
     p: &SingularityParams,
-) -> Result<SingularityResult, StudyError> {
+    total: usize,
+    m: usize,
+    h: f64,
+) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>), StudyError> {
     let study = StudyName::Singularity;
-    if p.deltas.is_empty()
-        || p.deltas
-            .iter()
-            .any(|d| !(d.is_finite() && *d > 0.0 && *d <= 1.0))
-    {
-        return Err(bad(
-            study,
-            format!("every δ must be in (0, 1]; got {:?}", p.deltas),
-        ));
-    }
-    if p.pairs_per_delta == 0 || !(p.speed.is_finite() && p.speed > 0.0 && p.speed < 0.1) {
-        return Err(bad(
-            study,
-            format!(
-                "need pairs_per_delta >= 1 and 0 < speed < 0.1 (length per step), got {} and {}",
-                p.pairs_per_delta, p.speed
-            ),
-        ));
-    }
-    let total = p
-        .deltas
-        .len()
-        .checked_mul(p.pairs_per_delta)
-        .filter(|t| 2 * t <= MAX_STUDY_ATOMS)
-        .ok_or_else(|| bad(study, format!("at most {} atoms", MAX_STUDY_ATOMS)))?;
-    let m = cube_side(total);
-    let h = 1.5;
-    let l = 2.0 + m as f64 * h + 1.0;
     let mut rng = SplitMix64::stream(p.seed, STREAM_SINGULARITY);
     let (mut pos, mut speed) = (Vec::with_capacity(2 * total), Vec::with_capacity(2 * total));
     for (di, &delta) in p.deltas.iter().enumerate() {
@@ -224,6 +191,54 @@ pub fn singularity(
             speed.push(vb);
         }
     }
+    Ok((pos, speed))
+}
+
+/// The rotation method near its singular direction, against the projection method.
+///
+/// Pair k of δ has centre A on a grid (exact in f32) and centre B = A + 0.3·i with
+/// i = (−1 + δ, s cos φ, s sin φ), s = sqrt(δ(2 − δ)), φ random, rounded to f32; pairs are 1.5
+/// apart so that each atom has exactly one contact. Speeds have random directions, are rounded
+/// to f32, and are swapped if needed so that the pair approaches (by at least a fifth of the
+/// typical speed along i, far from the approach test's threshold). The GPU runs collision-v3
+/// and one Jacobi pass, so each pair exchanges exactly once; the f64 twin
+/// (`cpu::elastic::*_exchange`) evaluates the same exchange on the same f32 inputs. A pair's
+/// error is max(|v_A,gpu − v_A,f64|, |v_B,gpu − v_B,f64|) / sqrt(|v_A|² + |v_B|²): the speed
+/// scale of the pair, which the exchange conserves.
+pub fn singularity(
+    ctx: &GpuContext,
+    p: &SingularityParams,
+) -> Result<SingularityResult, StudyError> {
+    let study = StudyName::Singularity;
+    if p.deltas.is_empty()
+        || p.deltas
+            .iter()
+            .any(|d| !(d.is_finite() && *d > 0.0 && *d <= 1.0))
+    {
+        return Err(bad(
+            study,
+            format!("every δ must be in (0, 1]; got {:?}", p.deltas),
+        ));
+    }
+    if p.pairs_per_delta == 0 || !(p.speed.is_finite() && p.speed > 0.0 && p.speed < 0.1) {
+        return Err(bad(
+            study,
+            format!(
+                "need pairs_per_delta >= 1 and 0 < speed < 0.1 (length per step), got {} and {}",
+                p.pairs_per_delta, p.speed
+            ),
+        ));
+    }
+    let total = p
+        .deltas
+        .len()
+        .checked_mul(p.pairs_per_delta)
+        .filter(|t| 2 * t <= MAX_STUDY_ATOMS)
+        .ok_or_else(|| bad(study, format!("at most {} atoms", MAX_STUDY_ATOMS)))?;
+    let m = cube_side(total);
+    let h = 1.5;
+    let l = 2.0 + m as f64 * h + 1.0;
+    let (pos, speed) = place_pairs(p, total, m, h)?;
     let expected: Vec<(u32, u32)> = (0..total as u32).map(|k| (2 * k, 2 * k + 1)).collect();
     let mut per_method = Vec::new();
     for (response, method) in [
