@@ -93,14 +93,8 @@ pub fn expected_missed_fraction(ratio: f64) -> f64 {
 /// of different rows stay more than 1.1 apart and never touch.
 const TUNNEL_SPACING: f64 = 1.5;
 
-/// Missed collisions against the displacement per step.
-///
-/// Per ratio, each pair starts with a relative x separation 2r + 0.01 + u·s (u uniform in
-/// [0, 1): the random phase of the sampling lattice) and the two atoms move toward each other
-/// at s/2 each along x; B is offset by b in y. The freeze response stops both atoms of every
-/// detected pair. After enough steps for every pair to pass (the relative separation goes
-/// below −2r), a pair whose speeds are still the initial ones was never detected: a miss.
-pub fn tunnelling(ctx: &GpuContext, p: &TunnellingParams) -> Result<TunnellingResult, StudyError> {
+/// The ratios a tunnelling study takes (0 < s/(2r) <= 20) and its pair count.
+fn check_params(p: &TunnellingParams) -> Result<(), StudyError> {
     let study = StudyName::Tunnelling;
     if p.ratios.is_empty()
         || p.ratios
@@ -122,6 +116,20 @@ pub fn tunnelling(ctx: &GpuContext, p: &TunnellingParams) -> Result<TunnellingRe
             ),
         ));
     }
+    Ok(())
+}
+
+/// Missed collisions against the displacement per step.
+///
+/// Per ratio, each pair starts with a relative x separation 2r + 0.01 + u·s (u uniform in
+/// [0, 1): the random phase of the sampling lattice) and the two atoms move toward each other
+/// at s/2 each along x; B is offset by b in y. The freeze response stops both atoms of every
+/// detected pair. After enough steps for every pair to pass (the relative separation goes
+/// below −2r), a pair whose speeds are still the initial ones was never detected: a miss.
+pub fn tunnelling(ctx: &GpuContext, p: &TunnellingParams) -> Result<TunnellingResult, StudyError> {
+    let study = StudyName::Tunnelling;
+    check_params(p)?;
+    let q = p.pairs + p.head_on_pairs;
     let r = ATOM_RADIUS;
     let mut rng = SplitMix64::stream(p.seed, STREAM_TUNNELLING);
     let mut points = Vec::new();
