@@ -41,7 +41,7 @@ pub struct Pipelines {
     /// is rebuilt whenever an atom of the state it is used on is more than skin / 2 from the
     /// positions it was built from.
     verlets: HashMap<(GridKey, u64), crate::grid::verlet::VerletList>,
-    /// The skin of the Verlet lists made from now on.
+    /// The skin of this cache's Verlet lists, fixed when the cache is made.
     verlet_skin: f64,
     /// Bind groups of the state encoded last (`GpuState::id`), by pipeline: made once per
     /// state and kernel rather than once per dispatch, and dropped when another state comes.
@@ -65,20 +65,20 @@ impl Default for Pipelines {
 
 impl Pipelines {
     pub fn new() -> Self {
+        Self::with_verlet_skin(crate::grid::verlet::DEFAULT_SKIN)
+    }
+
+    /// A cache whose Verlet lists (lj-verlet) have this skin, in length units.
+    pub fn with_verlet_skin(verlet_skin: f64) -> Self {
         Self {
             pipelines: HashMap::new(),
             grid_pipelines: HashMap::new(),
             grids: HashMap::new(),
             verlet_pipelines: HashMap::new(),
             verlets: HashMap::new(),
-            verlet_skin: crate::grid::verlet::DEFAULT_SKIN,
+            verlet_skin,
             bind_groups: (0, HashMap::new()),
         }
-    }
-
-    /// Sets the skin of the Verlet lists made from now on (lj-verlet).
-    pub fn set_verlet_skin(&mut self, skin: f64) {
-        self.verlet_skin = skin;
     }
 
     /// Compiles (once) the pipeline for `key`, checking the workgroup against the limits
@@ -154,7 +154,7 @@ impl Pipelines {
     }
 
     /// The Verlet list and pipelines for lj-verlet on `state` (made on first use, with the skin
-    /// of [`Pipelines::set_verlet_skin`]).
+    /// the cache was made with).
     pub fn verlet_for(
         &mut self,
         ctx: &GpuContext,

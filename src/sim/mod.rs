@@ -215,13 +215,12 @@ impl<'a> Simulation<'a> {
             ctx,
             state,
             kernels,
-            pipelines: Pipelines::new(),
+            pipelines: Pipelines::with_verlet_skin(opts.verlet_skin),
             opts,
             step: 0,
             lj_options,
             physics: scene.physics,
         };
-        sim.pipelines.set_verlet_skin(sim.opts.verlet_skin);
         // Compile everything up front so that errors surface before the first step.
         for &k in &sim.kernels.clone() {
             let key = sim.key(k);

@@ -359,8 +359,7 @@ fn a_verlet_list_without_skin_rebuilds_every_step_and_loses_no_pair() {
     let s = walled_lj_gas(2000, 6);
     let mut r = lj_setup(ctx, &s, None);
     let cfg = sim::lj_config(&s).unwrap();
-    let mut p = Pipelines::new();
-    p.set_verlet_skin(0.0);
+    let mut p = Pipelines::with_verlet_skin(0.0);
     for round in 0..3u32 {
         if round > 0 {
             shift_atoms(ctx, &mut r, |i| [1e-4 * (i % 7) as f64, 0.0, -1e-4]);
