@@ -420,6 +420,24 @@ fn cluster_timing(doc: &StudyDoc, xmax: f64) -> Option<String> {
             fmt_sig(m, 3)
         );
     }
+    if let Some(d) = pts(doc, "detection alone") {
+        let below = |t: &[(f64, f64)]| {
+            t.iter()
+                .filter(|&&(x, a)| y_at(d, x).is_some_and(|alone| a < alone))
+                .count()
+        };
+        let (bs, bj) = (below(ts), below(tj));
+        if bs + bj > 0 {
+            let _ = write!(
+                line,
+                " At {bs} of {} densities (sequential) and {bj} of {} (Jacobi), detection + \
+                 response is timed below detection alone, which it contains: differences of \
+                 that size are the noise of these timings, not a cost, and are not read as one.",
+                ts.len(),
+                tj.len()
+            );
+        }
+    }
     (!line.is_empty()).then(|| line.trim_end().to_string())
 }
 

@@ -365,6 +365,7 @@ fn studies_are_drawn_with_conclusions() {
         "The Jacobi scheme changes it by 1.90e-4 at 0.110 contacts per atom and by 2.28e0 at 9.09",
         "The contact capacity (16 per atom) drops contacts from 9.09 contacts per atom on (3.10e-3 of the contacts there).",
         "159 ms (sequential), 166 ms (Jacobi), 117 ms for detection alone",
+        "At 1 of 5 densities (sequential) and 1 of 5 (Jacobi), detection + response is timed below detection alone, which it contains",
         "Both runs start with 589 overlapping pairs (step 0).",
         "At step 299:",
         "Points at or below 0 cannot be drawn on the log axis; the table lists them.",
