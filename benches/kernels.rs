@@ -10,7 +10,7 @@ use atoms_bench::bench::timing::{self, TimingSettings};
 use atoms_bench::cpu;
 use atoms_bench::gpu::shader::ShaderChecks;
 use atoms_bench::gpu::{GpuContext, GpuState, SoaState, StateDesc};
-use atoms_bench::kernels::pipelines::{PipelineKey, Pipelines};
+use atoms_bench::kernels::pipelines::{DeviceState, PipelineKey, Pipelines};
 use atoms_bench::kernels::KernelId;
 use atoms_bench::scene;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -79,7 +79,7 @@ fn gpu_kernels(c: &mut Criterion) {
             eating_period: 1,
             scratch_bytes: 0,
         };
-        let mut state = GpuState::new(&ctx, &soa, &desc).unwrap();
+        let mut state = DeviceState::new(GpuState::new(&ctx, &soa, &desc).unwrap());
         state.set_params(&ctx, 64, 0);
         let key = PipelineKey::new(kernel, 64, ShaderChecks::Checked);
         let mut pipelines = Pipelines::new();
@@ -95,7 +95,7 @@ fn gpu_kernels(c: &mut Criterion) {
                 };
                 let m = timing::measure(&ctx, &settings, false, |enc, ts| {
                     state.encode_clear_detection(enc);
-                    pipelines.encode(&ctx, enc, &state, key, ts)
+                    pipelines.encode(&ctx, enc, &mut state, key, ts)
                 })
                 .unwrap();
                 Duration::from_nanos(m.samples.as_slice().iter().sum::<f64>() as u64)

@@ -193,9 +193,6 @@ pub fn check_atoms_fit(ctx: &GpuContext, n: u64, with_mesh: bool) -> Result<(), 
 }
 
 pub struct GpuState {
-    /// Unique per state made in this process: caches of objects that hold its buffers (bind
-    /// groups) key on it.
-    pub id: u64,
     pub n_atoms: u32,
     pub round_n: u32,
     pub vertices_per_atom: u32,
@@ -340,9 +337,7 @@ impl GpuState {
         );
         let scratch_a = scratch("atoms:scratch-a");
         let scratch_b = scratch("atoms:scratch-b");
-        static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
         Ok(Self {
-            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             n_atoms: n as u32,
             round_n: r as u32,
             vertices_per_atom: vpa as u32,

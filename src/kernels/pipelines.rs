@@ -28,24 +28,65 @@ impl PipelineKey {
     }
 }
 
+/// The compiled pipelines, and nothing derived from a state: one cache serves every state.
 pub struct Pipelines {
     pipelines: HashMap<PipelineKey, wgpu::ComputePipeline>,
     /// The grid kernels' pipelines, by (workgroup, checks).
     grid_pipelines: HashMap<(u32, ShaderChecks), crate::grid::GridPipelines>,
-    /// Cell lists by the geometry they were built for (atoms, range, box, periodic): the
-    /// buffers depend only on sizes, so states of one geometry share them.
-    grids: HashMap<GridKey, crate::grid::GridState>,
     /// The Verlet kernels' pipelines, by (workgroup, checks).
     verlet_pipelines: HashMap<(u32, ShaderChecks), crate::grid::verlet::VerletPipelines>,
-    /// Verlet lists by geometry (range rc) and skin. Sharing one between states is safe: a list
-    /// is rebuilt whenever an atom of the state it is used on is more than skin / 2 from the
-    /// positions it was built from.
-    verlets: HashMap<(GridKey, u64), crate::grid::verlet::VerletList>,
-    /// The skin of this cache's Verlet lists, fixed when the cache is made.
+}
+
+/// A state on the GPU and everything derived from it: the atoms' buffers, the cell lists and
+/// the Verlet list its kernels need (built on first use, for the range and box the kernel's key
+/// and the state's parameters give, with the skin fixed when the state is made), and the bind
+/// groups of its kernels (made once per kernel, not per dispatch). It reads as its atoms'
+/// [`GpuState`].
+pub struct DeviceState {
+    pub atoms: GpuState,
     verlet_skin: f64,
-    /// Bind groups of the state encoded last (`GpuState::id`), by pipeline: made once per
-    /// state and kernel rather than once per dispatch, and dropped when another state comes.
-    bind_groups: (u64, HashMap<PipelineKey, wgpu::BindGroup>),
+    grids: HashMap<GridKey, crate::grid::GridState>,
+    verlets: HashMap<GridKey, crate::grid::verlet::VerletList>,
+    bind_groups: HashMap<PipelineKey, wgpu::BindGroup>,
+}
+
+impl DeviceState {
+    /// The atoms, with the default Verlet skin.
+    pub fn new(atoms: GpuState) -> Self {
+        Self::with_verlet_skin(atoms, crate::grid::verlet::DEFAULT_SKIN)
+    }
+
+    /// The atoms, with Verlet lists of this skin, in length units.
+    pub fn with_verlet_skin(atoms: GpuState, verlet_skin: f64) -> Self {
+        Self {
+            atoms,
+            verlet_skin,
+            grids: HashMap::new(),
+            verlets: HashMap::new(),
+            bind_groups: HashMap::new(),
+        }
+    }
+
+    /// The counters of every Verlet list made so far (empty when lj-verlet never ran).
+    pub fn verlet_stats(
+        &self,
+        ctx: &GpuContext,
+    ) -> Result<Vec<crate::grid::verlet::VerletStats>, GpuError> {
+        self.verlets.values().map(|l| l.stats(ctx)).collect()
+    }
+}
+
+impl std::ops::Deref for DeviceState {
+    type Target = GpuState;
+    fn deref(&self) -> &GpuState {
+        &self.atoms
+    }
+}
+
+impl std::ops::DerefMut for DeviceState {
+    fn deref_mut(&mut self) -> &mut GpuState {
+        &mut self.atoms
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -65,19 +106,10 @@ impl Default for Pipelines {
 
 impl Pipelines {
     pub fn new() -> Self {
-        Self::with_verlet_skin(crate::grid::verlet::DEFAULT_SKIN)
-    }
-
-    /// A cache whose Verlet lists (lj-verlet) have this skin, in length units.
-    pub fn with_verlet_skin(verlet_skin: f64) -> Self {
         Self {
             pipelines: HashMap::new(),
             grid_pipelines: HashMap::new(),
-            grids: HashMap::new(),
             verlet_pipelines: HashMap::new(),
-            verlets: HashMap::new(),
-            verlet_skin,
-            bind_groups: (0, HashMap::new()),
         }
     }
 
@@ -107,13 +139,13 @@ impl Pipelines {
     pub fn prepare(
         &mut self,
         ctx: &GpuContext,
-        state: &GpuState,
+        state: &mut DeviceState,
         key: PipelineKey,
     ) -> Result<(), GpuError> {
         if key.kernel.is_grid() {
             self.grid_for(ctx, state, key).map(|_| ())
         } else if key.kernel.is_verlet() {
-            let (pipelines, _) = self.verlet_for(ctx, state, key)?;
+            let (pipelines, _, _) = self.verlet_for(ctx, state, key)?;
             pipelines.prepare(ctx, key.options)
         } else {
             self.get(ctx, key).map(|_| ())
@@ -121,18 +153,25 @@ impl Pipelines {
     }
 
     /// The cell lists and pipelines for a grid kernel on `state` (built on first use).
-    pub fn grid_for(
+    pub fn grid_for<'s>(
         &mut self,
         ctx: &GpuContext,
-        state: &GpuState,
+        state: &'s mut DeviceState,
         key: PipelineKey,
-    ) -> Result<(&mut crate::grid::GridPipelines, &crate::grid::GridState), GpuError> {
+    ) -> Result<
+        (
+            &mut crate::grid::GridPipelines,
+            &'s GpuState,
+            &'s crate::grid::GridState,
+        ),
+        GpuError,
+    > {
         let (range, min_ext, max_ext, periodic) = extent_of(state, key)?;
         let gk = GridKey::new(state, range, min_ext, max_ext, periodic);
-        if let Entry::Vacant(e) = self.grids.entry(gk) {
+        if let Entry::Vacant(e) = state.grids.entry(gk) {
             e.insert(crate::grid::GridState::new(
                 ctx,
-                state,
+                &state.atoms,
                 range as f64,
                 min_ext.map(|x| x as f64),
                 max_ext.map(|x| x as f64),
@@ -147,36 +186,36 @@ impl Pipelines {
                 key.checks,
             )?);
         }
+        let state: &'s DeviceState = state;
         Ok((
             self.grid_pipelines.get_mut(&pk).expect("inserted"),
-            &self.grids[&gk],
+            &state.atoms,
+            &state.grids[&gk],
         ))
     }
 
-    /// The Verlet list and pipelines for lj-verlet on `state` (made on first use, with the skin
-    /// the cache was made with).
-    pub fn verlet_for(
+    /// The Verlet list and pipelines for lj-verlet on `state` (the list made on first use, with
+    /// the state's skin).
+    pub fn verlet_for<'s>(
         &mut self,
         ctx: &GpuContext,
-        state: &GpuState,
+        state: &'s mut DeviceState,
         key: PipelineKey,
     ) -> Result<
         (
             &mut crate::grid::verlet::VerletPipelines,
-            &crate::grid::verlet::VerletList,
+            &'s GpuState,
+            &'s crate::grid::verlet::VerletList,
         ),
         GpuError,
     > {
         let (rc, min_ext, max_ext, periodic) = extent_of(state, key)?;
-        let skin = self.verlet_skin;
-        let gk = (
-            GridKey::new(state, rc, min_ext, max_ext, periodic),
-            skin.to_bits(),
-        );
-        if let Entry::Vacant(e) = self.verlets.entry(gk) {
+        let skin = state.verlet_skin;
+        let gk = GridKey::new(state, rc, min_ext, max_ext, periodic);
+        if let Entry::Vacant(e) = state.verlets.entry(gk) {
             e.insert(crate::grid::verlet::VerletList::new(
                 ctx,
-                state,
+                &state.atoms,
                 rc as f64,
                 skin,
                 min_ext.map(|x| x as f64),
@@ -188,18 +227,12 @@ impl Pipelines {
         self.verlet_pipelines.entry(pk).or_insert_with(|| {
             crate::grid::verlet::VerletPipelines::new(key.workgroup, key.checks)
         });
+        let state: &'s DeviceState = state;
         Ok((
             self.verlet_pipelines.get_mut(&pk).expect("inserted"),
-            &self.verlets[&gk],
+            &state.atoms,
+            &state.verlets[&gk],
         ))
-    }
-
-    /// The counters of every Verlet list made so far (empty when lj-verlet never ran).
-    pub fn verlet_stats(
-        &self,
-        ctx: &GpuContext,
-    ) -> Result<Vec<crate::grid::verlet::VerletStats>, GpuError> {
-        self.verlets.values().map(|l| l.stats(ctx)).collect()
     }
 
     /// Records one call of `key` over `state`: one compute pass, or the grid's passes.
@@ -207,7 +240,7 @@ impl Pipelines {
         &mut self,
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
-        state: &GpuState,
+        state: &mut DeviceState,
         key: PipelineKey,
         timestamps: Option<PassTimestamps<'_>>,
     ) -> Result<(), GpuError> {
@@ -218,13 +251,13 @@ impl Pipelines {
                     crate::grid::GridSearch::Lj(key.options & !crate::gpu::shader::options::CUTOFF)
                 }
             };
-            let (pipelines, grid) = self.grid_for(ctx, state, key)?;
-            return pipelines.encode_spanned(ctx, encoder, state, grid, search, timestamps);
+            let (pipelines, atoms, grid) = self.grid_for(ctx, state, key)?;
+            return pipelines.encode_spanned(ctx, encoder, atoms, grid, search, timestamps);
         }
         if key.kernel.is_verlet() {
             let options = key.options & !crate::gpu::shader::options::CUTOFF;
-            let (pipelines, list) = self.verlet_for(ctx, state, key)?;
-            return pipelines.encode(ctx, encoder, state, list, options, timestamps);
+            let (pipelines, atoms, list) = self.verlet_for(ctx, state, key)?;
+            return pipelines.encode(ctx, encoder, atoms, list, options, timestamps);
         }
         let groups = key.kernel.workgroups(
             state.n_atoms,
@@ -234,10 +267,12 @@ impl Pipelines {
         );
         let dims = ctx.fold_dispatch(key.kernel.name(), groups)?;
         let pipeline = self.get(ctx, key)?.clone();
-        if self.bind_groups.0 != state.id {
-            self.bind_groups = (state.id, HashMap::new());
-        }
-        let bind_group = self.bind_groups.1.entry(key).or_insert_with(|| {
+        let DeviceState {
+            atoms: state,
+            bind_groups,
+            ..
+        } = state;
+        let bind_group = bind_groups.entry(key).or_insert_with(|| {
             let entries: Vec<wgpu::BindGroupEntry> = key
                 .kernel
                 .bindings()
@@ -374,10 +409,11 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
 pub fn dispatch_once(
     ctx: &GpuContext,
     pipelines: &mut Pipelines,
-    state: &mut GpuState,
+    state: &mut DeviceState,
     key: PipelineKey,
 ) -> Result<(), GpuError> {
-    state.set_params(ctx, key.workgroup, state.params.step);
+    let step = state.params.step;
+    state.set_params(ctx, key.workgroup, step);
     let mut encoder = ctx
         .device
         .create_command_encoder(&wgpu::CommandEncoderDescriptor {

@@ -4,7 +4,7 @@
 use crate::cpu::{self, CpuState};
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, GpuState, SoaState, StateDesc};
-use crate::kernels::pipelines::{PipelineKey, Pipelines};
+use crate::kernels::pipelines::{DeviceState, PipelineKey, Pipelines};
 use crate::kernels::KernelId;
 use crate::scene::{Boundary, Integrator, Physics, Scene, ATOM_RADIUS};
 
@@ -107,7 +107,7 @@ pub fn initial_states(scene: &Scene, with_mesh: bool) -> (SoaState, CpuState) {
 
 pub struct Simulation<'a> {
     ctx: &'a GpuContext,
-    pub state: GpuState,
+    pub state: DeviceState,
     pub kernels: Vec<KernelId>,
     pipelines: Pipelines,
     pub opts: SimOptions,
@@ -213,9 +213,9 @@ impl<'a> Simulation<'a> {
         }
         let mut sim = Self {
             ctx,
-            state,
+            state: DeviceState::with_verlet_skin(state, opts.verlet_skin),
             kernels,
-            pipelines: Pipelines::with_verlet_skin(opts.verlet_skin),
+            pipelines: Pipelines::new(),
             opts,
             step: 0,
             lj_options,
@@ -224,7 +224,7 @@ impl<'a> Simulation<'a> {
         // Compile everything up front so that errors surface before the first step.
         for &k in &sim.kernels.clone() {
             let key = sim.key(k);
-            sim.pipelines.prepare(ctx, &sim.state, key)?;
+            sim.pipelines.prepare(ctx, &mut sim.state, key)?;
         }
         // Velocity Verlet starts with a half kick, which needs the forces of the initial state.
         if scene.physics.lj.is_some() && scene.physics.integrator == Integrator::VelocityVerlet {
@@ -254,7 +254,7 @@ impl<'a> Simulation<'a> {
         if !self.kernels.contains(&KernelId::LjVerlet) {
             return Ok(None);
         }
-        let all = self.pipelines.verlet_stats(self.ctx)?;
+        let all = self.state.verlet_stats(self.ctx)?;
         let Some(first) = all.first().copied() else {
             return Ok(None);
         };
@@ -323,7 +323,7 @@ impl<'a> Simulation<'a> {
             }
             let key = self.key(k);
             self.pipelines
-                .encode(self.ctx, encoder, &self.state, key, None)?;
+                .encode(self.ctx, encoder, &mut self.state, key, None)?;
         }
         Ok(())
     }

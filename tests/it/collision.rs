@@ -4,7 +4,7 @@
 use atoms_bench::cpu::collision::{check_pairs, colliding_pairs};
 use atoms_bench::gpu::shader::ShaderChecks;
 use atoms_bench::gpu::{GpuState, SoaState, StateDesc};
-use atoms_bench::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
+use atoms_bench::kernels::pipelines::{dispatch_once, DeviceState, PipelineKey, Pipelines};
 use atoms_bench::kernels::KernelId;
 
 use crate::{gpu, gpu_lock};
@@ -39,7 +39,7 @@ fn detect(
         eating_period: 1,
         scratch_bytes: 0,
     };
-    let mut state = GpuState::new(ctx, &soa, &desc).unwrap();
+    let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc).unwrap());
     let mut p = Pipelines::new();
     dispatch_once(
         ctx,

@@ -6,7 +6,7 @@ use atoms_bench::cpu::lj::{force_errors, forces};
 use atoms_bench::gpu::shader::options;
 use atoms_bench::gpu::shader::ShaderChecks;
 use atoms_bench::gpu::{GpuState, StateDesc};
-use atoms_bench::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
+use atoms_bench::kernels::pipelines::{dispatch_once, DeviceState, PipelineKey, Pipelines};
 use atoms_bench::kernels::KernelId;
 use atoms_bench::scene::{self, LjParams, Scene};
 use atoms_bench::sim::{self, SimOptions, Simulation};
@@ -54,7 +54,7 @@ fn gpu_and_twin(s: &Scene, kernel: KernelId, wg: u32) -> Option<ForcePair> {
         eating_period: 1,
         scratch_bytes: 0,
     };
-    let mut state = GpuState::new(ctx, &soa, &desc).unwrap();
+    let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc).unwrap());
     let bits = sim::apply_lj_params(&mut state.params, s);
     let mut key = PipelineKey::new(kernel, wg, ShaderChecks::Checked);
     key.options = bits & (options::CUTOFF | options::PERIODIC | options::ATTRACTION_ONLY);

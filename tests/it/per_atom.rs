@@ -3,7 +3,7 @@
 
 use atoms_bench::gpu::shader::ShaderChecks;
 use atoms_bench::gpu::{GpuState, SoaState, StateDesc};
-use atoms_bench::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
+use atoms_bench::kernels::pipelines::{dispatch_once, DeviceState, PipelineKey, Pipelines};
 use atoms_bench::kernels::KernelId;
 
 use crate::{gpu, gpu_lock};
@@ -33,7 +33,7 @@ fn run(
     let ctx = gpu()?;
     let _g = gpu_lock();
     let soa = SoaState::from_aos(pos, speed);
-    let mut state = GpuState::new(ctx, &soa, &desc(with_mesh)).unwrap();
+    let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc(with_mesh)).unwrap());
     let vbo_before = state.read_vbo(ctx).unwrap();
     state.params.step = step;
     let mut p = Pipelines::new();
@@ -167,14 +167,14 @@ fn freeze_stops_exactly_the_flagged_atoms_and_clears_flags() {
     let pos = [[0.5, 0.5, 0.5], [2.0, 2.0, 2.0], [0.75, 0.5, 0.5]];
     let speed = [[0.5, 0.5, 0.5], [0.25, 0.25, 0.25], [-0.5, 0.0, 0.0]];
     let soa = SoaState::from_aos(&pos, &speed);
-    let mut state = GpuState::new(ctx, &soa, &desc(false)).unwrap();
+    let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc(false)).unwrap());
     let mut p = Pipelines::new();
     // Atoms 0 and 2 are 0.25 apart (< 2r = 0.5): detection flags them, freeze stops them.
     let key = |kernel| PipelineKey::new(kernel, 64, ShaderChecks::Checked);
     dispatch_once(ctx, &mut p, &mut state, key(KernelId::CollisionV1)).unwrap();
     assert_eq!(state.read_flags(ctx).unwrap(), vec![1, 0, 1]);
     let mut enc = ctx.device.create_command_encoder(&Default::default());
-    p.encode(ctx, &mut enc, &state, key(KernelId::Freeze), None)
+    p.encode(ctx, &mut enc, &mut state, key(KernelId::Freeze), None)
         .unwrap();
     ctx.queue.submit([enc.finish()]);
     let s = state.read_soa(ctx).unwrap();

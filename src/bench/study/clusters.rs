@@ -105,13 +105,13 @@ pub struct ClustersResult {
 fn time_kernels(
     ctx: &GpuContext,
     settings: &TimingSettings,
-    simulation: &Simulation<'_>,
+    simulation: &mut Simulation<'_>,
     speed0: &wgpu::Buffer,
     kernels: &[KernelId],
 ) -> Result<(Option<Summary>, TimingMethod), GpuError> {
     let mut pipelines = Pipelines::new();
-    let state = &simulation.state;
     let wg = simulation.opts.workgroup;
+    let state = &mut simulation.state;
     let last = kernels.len().saturating_sub(1);
     let measured = timing::measure(ctx, settings, false, |enc, ts| {
         enc.copy_buffer_to_buffer(speed0, 0, &state.speed, 0, None);
@@ -299,7 +299,7 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                             usage: wgpu::BufferUsages::COPY_SRC,
                         });
                     let (t, m) =
-                        time_kernels(ctx, settings, &simulation, &speed0, &kernels).map_err(
+                        time_kernels(ctx, settings, &mut simulation, &speed0, &kernels).map_err(
                             sim_err(study, format!("timing {} on {spec}", scheme_name(scheme))),
                         )?;
                     timing_method = Some(m);
@@ -309,9 +309,10 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                             .copied()
                             .filter(|k| k.is_detection())
                             .collect();
-                        det_time = time_kernels(ctx, settings, &simulation, &speed0, &detection)
-                            .map_err(sim_err(study, format!("timing detection on {spec}")))?
-                            .0;
+                        det_time =
+                            time_kernels(ctx, settings, &mut simulation, &speed0, &detection)
+                                .map_err(sim_err(study, format!("timing detection on {spec}")))?
+                                .0;
                     }
                     t
                 }

@@ -6,7 +6,7 @@ use super::{PointSpec, SweepConfig};
 use crate::bench::results::Correctness;
 use crate::cpu::{self, CpuState};
 use crate::gpu::{GpuContext, GpuState, SoaState};
-use crate::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
+use crate::kernels::pipelines::{dispatch_once, DeviceState, PipelineKey, Pipelines};
 use crate::kernels::{KernelId, Twin};
 use crate::scene::{self, ATOM_RADIUS};
 
@@ -37,7 +37,7 @@ pub(super) fn check_lj(
     cfg: &SweepConfig,
     key: PipelineKey,
     pipelines: &mut Pipelines,
-    state: &mut GpuState,
+    state: &mut DeviceState,
     soa: &SoaState,
     sc: &scene::Scene,
 ) -> Result<Correctness, PointError> {
@@ -100,7 +100,7 @@ pub(super) fn check_point(
     key: PipelineKey,
     pipelines: &mut Pipelines,
     twins: &mut TwinCache,
-    state: &mut GpuState,
+    state: &mut DeviceState,
     soa: &SoaState,
     mut twin: CpuState,
     gravity: f64,

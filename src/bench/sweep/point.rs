@@ -10,7 +10,7 @@ use crate::bench::timing::{self, TimingSettings};
 use crate::gpu::shader::PassTimestamps;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, GpuState, StateDesc};
-use crate::kernels::pipelines::{PipelineKey, Pipelines};
+use crate::kernels::pipelines::{DeviceState, PipelineKey, Pipelines};
 use crate::kernels::{Family, KernelId};
 use crate::scene::{self, Response, ATOM_RADIUS};
 
@@ -142,7 +142,7 @@ fn run_point_inner(
             state.encode_clear_detection(enc);
         }
         if response.is_empty() {
-            return pipelines.encode(ctx, enc, &state, key, ts);
+            return pipelines.encode(ctx, enc, &mut state, key, ts);
         }
         // Detection then the response passes: the start stamp on the first pass, the end
         // stamp on the last.
@@ -151,7 +151,7 @@ fn run_point_inner(
             end: None,
             ..t
         });
-        pipelines.encode(ctx, enc, &state, key, first)?;
+        pipelines.encode(ctx, enc, &mut state, key, first)?;
         for (i, k) in response.iter().enumerate() {
             let last = (i + 1 == response.len())
                 .then(|| {
@@ -162,7 +162,7 @@ fn run_point_inner(
                     })
                 })
                 .flatten();
-            pipelines.encode(ctx, enc, &state, *k, last)?;
+            pipelines.encode(ctx, enc, &mut state, *k, last)?;
         }
         Ok(())
     })?;
@@ -182,8 +182,8 @@ fn run_point_inner(
         } else {
             crate::grid::GridSearch::Lj(key.options & !crate::gpu::shader::options::CUTOFF)
         };
-        let (gp, grid) = pipelines.grid_for(ctx, &state, key)?;
-        match crate::grid::measure_phases(ctx, gp, &state, grid, search, 5) {
+        let (gp, atoms, grid) = pipelines.grid_for(ctx, &mut state, key)?;
+        match crate::grid::measure_phases(ctx, gp, atoms, grid, search, 5) {
             Ok(t) => point.phases_ns = Some(t),
             Err(e) => eprintln!("note: phases of {} not timed: {e}", spec.id()),
         }
@@ -227,7 +227,7 @@ fn scene_state(
     frames: Option<&mut FrameSink>,
     point: &mut Point,
     key: &mut PipelineKey,
-) -> Result<(GpuState, scene::Scene), PointError> {
+) -> Result<(DeviceState, scene::Scene), PointError> {
     point.n_atoms = sc.n_atoms() as u64;
     if spec.kernel.is_lj_force() && sc.physics.lj.is_none() {
         // A scene without LJ physics (the gas) gets the assignment's suggestion: sigma a
@@ -262,7 +262,7 @@ fn scene_state(
         eating_period: crate::sim::EATING_PERIOD,
         scratch_bytes: 0,
     };
-    let mut state = GpuState::new(ctx, &soa, &desc)?;
+    let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc)?);
     let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
     let bits = if matches!(
         spec.response,
@@ -273,7 +273,7 @@ fn scene_state(
         bits
     };
     key.options = bits & spec.kernel.overrides().iter().fold(0, |m, (_, b)| m | b);
-    pipelines.prepare(ctx, &state, *key)?;
+    pipelines.prepare(ctx, &mut state, *key)?;
     point.correctness = Some(if spec.kernel.is_lj_force() {
         check_lj(ctx, cfg, *key, pipelines, &mut state, &soa, &sc)?
     } else {
@@ -372,7 +372,7 @@ fn calibration_state(
     ctx: &GpuContext,
     pipelines: &mut Pipelines,
     key: PipelineKey,
-) -> Result<GpuState, PointError> {
+) -> Result<DeviceState, PointError> {
     let max_threads = (ctx.caps.max_storage_buffer_binding_size.min(64 << 20) / 16) as u32;
     let probe = TimingSettings {
         warmup: 1,
@@ -383,11 +383,11 @@ fn calibration_state(
     };
     let mut threads = 1u32 << 16;
     loop {
-        let mut state = GpuState::calibration(ctx, threads)?;
+        let mut state = DeviceState::new(GpuState::calibration(ctx, threads)?);
         state.set_params(ctx, key.workgroup, 0);
         pipelines.get(ctx, key)?;
         let m = timing::measure(ctx, &probe, false, |enc, ts| {
-            pipelines.encode(ctx, enc, &state, key, ts)
+            pipelines.encode(ctx, enc, &mut state, key, ts)
         })?;
         let median_s = m.samples.summary().map(|s| s.median * 1e-9).unwrap_or(0.0);
         if median_s >= 1e-3 || threads >= max_threads {

@@ -7,7 +7,7 @@ use atoms_bench::gpu::{GpuContext, GpuState, SoaState};
 use atoms_bench::grid::kernels::GridKernel;
 use atoms_bench::grid::scan::{scan_exclusive, Scanner, SCAN_ITEMS};
 use atoms_bench::grid::{GridParams, GridPipelines, GridState};
-use atoms_bench::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
+use atoms_bench::kernels::pipelines::{dispatch_once, DeviceState, PipelineKey, Pipelines};
 use atoms_bench::kernels::KernelId;
 use atoms_bench::scene::{self, SplitMix64, ATOM_RADIUS};
 use atoms_bench::sim;
@@ -86,7 +86,7 @@ fn grid_pairs(
     )
 }
 
-fn v3_pairs(ctx: &GpuContext, state: &mut GpuState) -> (Vec<(u32, u32)>, Vec<u32>) {
+fn v3_pairs(ctx: &GpuContext, state: &mut DeviceState) -> (Vec<(u32, u32)>, Vec<u32>) {
     let mut p = Pipelines::new();
     dispatch_once(
         ctx,
@@ -113,7 +113,7 @@ fn v3_pairs(ctx: &GpuContext, state: &mut GpuState) -> (Vec<(u32, u32)>, Vec<u32
 fn check_collisions(
     ctx: &GpuContext,
     gp: &mut GridPipelines,
-    state: &mut GpuState,
+    state: &mut DeviceState,
     soa: &SoaState,
     grid: &GridState,
     what: &str,
@@ -392,8 +392,8 @@ fn a_grid_narrower_than_the_collision_range_is_refused() {
 /// Detection then 8 sequential rounds of contact-select + elastic-rotation; returns the speeds.
 fn elastic_after(
     ctx: &GpuContext,
-    state: &mut GpuState,
-    detect: &mut dyn FnMut(&mut GpuState),
+    state: &mut DeviceState,
+    detect: &mut dyn FnMut(&mut DeviceState),
 ) -> Vec<f32> {
     detect(state);
     let mut p = Pipelines::new();

@@ -15,6 +15,7 @@ mod verlet;
 use atoms_bench::gpu::{GpuContext, GpuState, SoaState, StateDesc};
 use atoms_bench::grid::kernels::GridKernel;
 use atoms_bench::grid::{GridPipelines, GridState};
+use atoms_bench::kernels::pipelines::DeviceState;
 use atoms_bench::scene::{self, Boundary, LjParams, Scene, SplitMix64, ATOM_RADIUS};
 use atoms_bench::sim;
 use wgpu::naga;
@@ -51,14 +52,15 @@ pub(super) fn state_of(
     speed: &[[f64; 3]],
     min_ext: [f64; 3],
     max_ext: [f64; 3],
-) -> (GpuState, SoaState) {
+) -> (DeviceState, SoaState) {
     let soa = SoaState::from_aos(pos, speed);
-    let mut state = GpuState::new(ctx, &soa, &desc_for(min_ext, max_ext, pos.len())).unwrap();
+    let mut state =
+        DeviceState::new(GpuState::new(ctx, &soa, &desc_for(min_ext, max_ext, pos.len())).unwrap());
     state.set_params(ctx, WG, 0);
     (state, soa)
 }
 
-pub(super) fn scene_state(ctx: &GpuContext, s: &Scene) -> (GpuState, SoaState) {
+pub(super) fn scene_state(ctx: &GpuContext, s: &Scene) -> (DeviceState, SoaState) {
     state_of(ctx, &s.pos, &s.speed, s.min_ext, s.max_ext)
 }
 
@@ -136,7 +138,7 @@ pub(super) fn walled_lj(spec: &str, seed: u64) -> Scene {
 }
 
 pub(super) struct LjRun {
-    pub(super) state: GpuState,
+    pub(super) state: DeviceState,
     pub(super) soa: SoaState,
     pub(super) grid: GridState,
     pub(super) options: u32,

@@ -132,7 +132,7 @@ fn grid_phase_timings() {
     let ms = |ns: f64| ns * 1e-6;
     for n in sizes.into_iter().map(|n| n as usize).filter(|&n| n > 0) {
         let s = scene::load(&format!("gas:n={n},layout=random"), 1).unwrap();
-        let (state, _) = scene_state(ctx, &s);
+        let (mut state, _) = scene_state(ctx, &s);
         for &width in &widths {
             let grid = if width == 0.0 {
                 GridState::new(ctx, &state, 0.4, s.min_ext, s.max_ext, false).unwrap()
@@ -161,7 +161,7 @@ fn grid_phase_timings() {
             let key = PipelineKey::new(KernelId::CollisionV3, 64, ShaderChecks::Unchecked);
             let v3 = measured_ms(ctx, calls, |enc, ts| {
                 state.encode_clear_detection(enc);
-                p.encode(ctx, enc, &state, key, ts)
+                p.encode(ctx, enc, &mut state, key, ts)
             });
             eprintln!(
                 "gas n={n}: grid (default width) {g:.3} ms, collision-v3 {v3:.3} ms, ratio {:.1}",
@@ -175,7 +175,7 @@ fn grid_phase_timings() {
         .filter(|&n| n > 0)
     {
         let s = jittered_liquid(&format!("lj-liquid:n={liquid_n}"), 1);
-        let r = lj_setup(ctx, &s, None);
+        let mut r = lj_setup(ctx, &s, None);
         let t = grid::measure_phases(
             ctx,
             &mut gp,
@@ -197,7 +197,9 @@ fn grid_phase_timings() {
         if all_pairs {
             let mut key = PipelineKey::new(KernelId::LjV1, 64, ShaderChecks::Unchecked);
             key.options = r.options;
-            let v1 = measured_ms(ctx, calls, |enc, ts| p.encode(ctx, enc, &r.state, key, ts));
+            let v1 = measured_ms(ctx, calls, |enc, ts| {
+                p.encode(ctx, enc, &mut r.state, key, ts)
+            });
             eprintln!(
                 "lj-liquid n={}: lj-v1 with the cutoff {v1:.3} ms, ratio {:.1}",
                 r.soa.n_atoms,

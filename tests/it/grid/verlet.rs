@@ -3,10 +3,10 @@
 use atoms_bench::cpu::lj::{force_errors, forces};
 use atoms_bench::gpu::shader::options;
 use atoms_bench::gpu::shader::ShaderChecks;
-use atoms_bench::gpu::{GpuContext, GpuState, SoaState};
+use atoms_bench::gpu::{GpuContext, SoaState};
 use atoms_bench::grid::kernels::GridKernel;
 use atoms_bench::grid::GridPipelines;
-use atoms_bench::kernels::pipelines::{dispatch_once, PipelineKey, Pipelines};
+use atoms_bench::kernels::pipelines::{dispatch_once, DeviceState, PipelineKey, Pipelines};
 use atoms_bench::kernels::KernelId;
 use atoms_bench::scene::{self, Scene, SplitMix64};
 use atoms_bench::sim;
@@ -25,7 +25,7 @@ use super::{
 fn verlet_lj(
     ctx: &GpuContext,
     p: &mut Pipelines,
-    state: &mut GpuState,
+    state: &mut DeviceState,
     options: u32,
 ) -> (Vec<f32>, Vec<f32>) {
     let mut key = PipelineKey::new(KernelId::LjVerlet, WG, ShaderChecks::Checked);
@@ -91,8 +91,8 @@ fn check_verlet(ctx: &GpuContext, s: &Scene, what: &str) -> (Pipelines, LjRun) {
     (p, r)
 }
 
-fn only_list(p: &Pipelines, ctx: &GpuContext) -> atoms_bench::grid::verlet::VerletStats {
-    let stats = p.verlet_stats(ctx).unwrap();
+fn only_list(state: &DeviceState, ctx: &GpuContext) -> atoms_bench::grid::verlet::VerletStats {
+    let stats = state.verlet_stats(ctx).unwrap();
     assert_eq!(stats.len(), 1, "one Verlet list");
     stats[0]
 }
@@ -106,7 +106,7 @@ fn verlet_lists_hold_every_pair_within_rc_plus_skin_and_give_the_forces_of_the_t
         (walled_lj_gas(3000, 2), "walled gas n=3000"),
     ] {
         let (p, r) = check_verlet(ctx, &spec_scene, what);
-        let stats = only_list(&p, ctx);
+        let stats = only_list(&r.state, ctx);
         assert_eq!(stats.builds, 1, "{what}: the first call builds");
         stats.check().unwrap();
         let skin = atoms_bench::grid::verlet::DEFAULT_SKIN;
@@ -115,7 +115,8 @@ fn verlet_lists_hold_every_pair_within_rc_plus_skin_and_give_the_forces_of_the_t
         let mut key = PipelineKey::new(KernelId::LjVerlet, WG, ShaderChecks::Checked);
         key.options = r.options;
         let mut p = p;
-        let (_, list) = p.verlet_for(ctx, &r.state, key).unwrap();
+        let mut r = r;
+        let (_, _, list) = p.verlet_for(ctx, &mut r.state, key).unwrap();
         let got = list.read_lists(ctx).unwrap();
         // Only pairs within rounding of rc + skin (the f32 list range is widened by 1e-6) may
         // differ from the f64 pairs within rc + skin.
@@ -227,7 +228,7 @@ fn verlet_lists_are_rebuilt_exactly_when_an_atom_moves_half_the_skin() {
         });
         let (f, _) = verlet_lj(ctx, &mut p, &mut r.state, opts);
         assert_eq!(
-            only_list(&p, ctx).builds,
+            only_list(&r.state, ctx).builds,
             1,
             "round {round}: no rebuild below skin/2"
         );
@@ -248,7 +249,11 @@ fn verlet_lists_are_rebuilt_exactly_when_an_atom_moves_half_the_skin() {
         }
     });
     let (f, _) = verlet_lj(ctx, &mut p, &mut r.state, opts);
-    assert_eq!(only_list(&p, ctx).builds, 2, "an atom past skin/2 rebuilds");
+    assert_eq!(
+        only_list(&r.state, ctx).builds,
+        2,
+        "an atom past skin/2 rebuilds"
+    );
     let (reference, _) = forces(&r.soa.pos_aos(), &cfg, usize::MAX);
     let (rel, _) = force_errors(&sim::soa_to_aos(&f, r.soa.n_atoms), &reference);
     assert!(rel < 1e-5, "after the rebuild: rel L2 {rel:.3e}");
@@ -264,7 +269,7 @@ fn a_verlet_list_that_loses_pairs_is_an_error() {
     let mut r = lj_setup(ctx, &s, None);
     let mut p = Pipelines::new();
     let _ = verlet_lj(ctx, &mut p, &mut r.state, r.options);
-    let stats = only_list(&p, ctx);
+    let stats = only_list(&r.state, ctx);
     assert!(
         stats.list_overflow > 0 && stats.cell_overflow == 0,
         "{stats:?}"
@@ -283,7 +288,7 @@ fn a_verlet_list_that_loses_pairs_is_an_error() {
     let mut r = lj_setup(ctx, &s, None);
     let mut p = Pipelines::new();
     let _ = verlet_lj(ctx, &mut p, &mut r.state, r.options);
-    let stats = only_list(&p, ctx);
+    let stats = only_list(&r.state, ctx);
     assert!(stats.cell_overflow > 0, "{stats:?}");
     let err = stats.check().unwrap_err().to_string();
     assert!(err.contains("cell of the list's grid full"), "{err}");
@@ -357,15 +362,19 @@ fn a_verlet_list_without_skin_rebuilds_every_step_and_loses_no_pair() {
     let Some(ctx) = gpu() else { return };
     let _g = gpu_lock();
     let s = walled_lj_gas(2000, 6);
-    let mut r = lj_setup(ctx, &s, None);
+    let r = lj_setup(ctx, &s, None);
+    let mut r = LjRun {
+        state: DeviceState::with_verlet_skin(r.state.atoms, 0.0),
+        ..r
+    };
     let cfg = sim::lj_config(&s).unwrap();
-    let mut p = Pipelines::with_verlet_skin(0.0);
+    let mut p = Pipelines::new();
     for round in 0..3u32 {
         if round > 0 {
             shift_atoms(ctx, &mut r, |i| [1e-4 * (i % 7) as f64, 0.0, -1e-4]);
         }
         let (f, _) = verlet_lj(ctx, &mut p, &mut r.state, r.options);
-        let stats = only_list(&p, ctx);
+        let stats = only_list(&r.state, ctx);
         assert_eq!(stats.builds, round + 1, "skin 0: every move rebuilds");
         let (reference, _) = forces(&r.soa.pos_aos(), &cfg, usize::MAX);
         let (rel, max) = force_errors(&sim::soa_to_aos(&f, r.soa.n_atoms), &reference);
