@@ -94,8 +94,7 @@ fn gpu_kernels(c: &mut Criterion) {
                     budget_s: 1e9,
                 };
                 let m = timing::measure(&ctx, &settings, false, |enc, ts| {
-                    state.encode_clear_detection(enc);
-                    pipelines.encode(&ctx, enc, &mut state, key, ts)
+                    pipelines.encode_plan(&ctx, enc, &mut state, &[key], ts)
                 })
                 .unwrap();
                 Duration::from_nanos(m.samples.as_slice().iter().sum::<f64>() as u64)

@@ -235,6 +235,35 @@ impl Pipelines {
         ))
     }
 
+    /// Records `keys` in order as one span: before a detection kernel its flags, counters and
+    /// pair list are cleared; the start stamp goes on the first pass and the end stamp on the
+    /// last (wgpu refuses a pass with neither index, so the middle passes get none). The one
+    /// path by which the step, the sweep and the studies encode a sequence of kernels.
+    pub fn encode_plan(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &mut DeviceState,
+        keys: &[PipelineKey],
+        timestamps: Option<PassTimestamps<'_>>,
+    ) -> Result<(), GpuError> {
+        let last = keys.len().saturating_sub(1);
+        for (i, &key) in keys.iter().enumerate() {
+            if key.kernel.is_detection() {
+                state.encode_clear_detection(encoder);
+            }
+            let stamps = timestamps
+                .filter(|_| i == 0 || i == last)
+                .map(|t| PassTimestamps {
+                    begin: if i == 0 { t.begin } else { None },
+                    end: if i == last { t.end } else { None },
+                    ..t
+                });
+            self.encode(ctx, encoder, state, key, stamps)?;
+        }
+        Ok(())
+    }
+
     /// Records one call of `key` over `state`: one compute pass, or the grid's passes.
     pub fn encode(
         &mut self,
@@ -419,10 +448,7 @@ pub fn dispatch_once(
         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("atoms:once"),
         });
-    if key.kernel.is_detection() {
-        state.encode_clear_detection(&mut encoder);
-    }
-    pipelines.encode(ctx, &mut encoder, state, key, None)?;
+    pipelines.encode_plan(ctx, &mut encoder, state, &[key], None)?;
     ctx.queue.submit([encoder.finish()]);
     ctx.device
         .poll(wgpu::PollType::wait_indefinitely())

@@ -317,14 +317,9 @@ impl<'a> Simulation<'a> {
         encoder: &mut wgpu::CommandEncoder,
         kernels: &[KernelId],
     ) -> Result<(), SimError> {
-        for &k in kernels {
-            if k.is_detection() {
-                self.state.encode_clear_detection(encoder);
-            }
-            let key = self.key(k);
-            self.pipelines
-                .encode(self.ctx, encoder, &mut self.state, key, None)?;
-        }
+        let plan: Vec<PipelineKey> = kernels.iter().map(|&k| self.key(k)).collect();
+        self.pipelines
+            .encode_plan(self.ctx, encoder, &mut self.state, &plan, None)?;
         Ok(())
     }
 

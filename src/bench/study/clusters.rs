@@ -10,7 +10,6 @@ use super::{
 use crate::bench::stats::Summary;
 use crate::bench::timing::{self, TimingMethod, TimingSettings};
 use crate::cpu::elastic::{self, Method};
-use crate::gpu::shader::PassTimestamps;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, SoaState};
 use crate::kernels::pipelines::{PipelineKey, Pipelines};
@@ -112,26 +111,13 @@ fn time_kernels(
     let mut pipelines = Pipelines::new();
     let wg = simulation.opts.workgroup;
     let state = &mut simulation.state;
-    let last = kernels.len().saturating_sub(1);
+    let plan: Vec<PipelineKey> = kernels
+        .iter()
+        .map(|&k| PipelineKey::new(k, wg, ShaderChecks::Checked))
+        .collect();
     let measured = timing::measure(ctx, settings, false, |enc, ts| {
         enc.copy_buffer_to_buffer(speed0, 0, &state.speed, 0, None);
-        state.encode_clear_detection(enc);
-        for (k, &kernel) in kernels.iter().enumerate() {
-            // Middle passes get no timestamp writes at all: wgpu refuses writes with neither index.
-            let t = ts.filter(|_| k == 0 || k == last).map(|t| PassTimestamps {
-                query_set: t.query_set,
-                begin: if k == 0 { t.begin } else { None },
-                end: if k == last { t.end } else { None },
-            });
-            pipelines.encode(
-                ctx,
-                enc,
-                state,
-                PipelineKey::new(kernel, wg, ShaderChecks::Checked),
-                t,
-            )?;
-        }
-        Ok(())
+        pipelines.encode_plan(ctx, enc, state, &plan, ts)
     })?;
     Ok((measured.samples.summary(), measured.method))
 }

@@ -7,7 +7,6 @@ use super::frames::{FrameSink, TwinCache};
 use super::{response_kernels, PointSpec, SweepConfig};
 use crate::bench::results::{Point, Status, Timing, Work};
 use crate::bench::timing::{self, TimingSettings};
-use crate::gpu::shader::PassTimestamps;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, GpuState, StateDesc};
 use crate::kernels::pipelines::{DeviceState, PipelineKey, Pipelines};
@@ -129,7 +128,6 @@ fn run_point_inner(
         calibration_state(ctx, pipelines, key)?
     };
     state.set_params(ctx, spec.workgroup, 0);
-    let is_detection = spec.kernel.is_detection();
     let response: Vec<PipelineKey> = response_kernels(spec.response)
         .into_iter()
         .map(|k| PipelineKey::new(k, spec.workgroup, ShaderChecks::Checked))
@@ -137,34 +135,10 @@ fn run_point_inner(
     for k in &response {
         pipelines.get(ctx, *k)?;
     }
+    // Detection then the response passes, timed as one span.
+    let plan: Vec<PipelineKey> = std::iter::once(key).chain(response).collect();
     let measured = timing::measure(ctx, &cfg.timing, cfg.wall_clock, |enc, ts| {
-        if is_detection {
-            state.encode_clear_detection(enc);
-        }
-        if response.is_empty() {
-            return pipelines.encode(ctx, enc, &mut state, key, ts);
-        }
-        // Detection then the response passes: the start stamp on the first pass, the end
-        // stamp on the last.
-        let first = ts.map(|t| PassTimestamps {
-            begin: t.begin,
-            end: None,
-            ..t
-        });
-        pipelines.encode(ctx, enc, &mut state, key, first)?;
-        for (i, k) in response.iter().enumerate() {
-            let last = (i + 1 == response.len())
-                .then(|| {
-                    ts.map(|t| PassTimestamps {
-                        begin: None,
-                        end: t.end,
-                        ..t
-                    })
-                })
-                .flatten();
-            pipelines.encode(ctx, enc, &mut state, *k, last)?;
-        }
-        Ok(())
+        pipelines.encode_plan(ctx, enc, &mut state, &plan, ts)
     })?;
     if let (Some(f), Some(sc)) = (frames, &frame_scene) {
         let what = format!(

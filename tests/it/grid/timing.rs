@@ -160,8 +160,7 @@ fn grid_phase_timings() {
             });
             let key = PipelineKey::new(KernelId::CollisionV3, 64, ShaderChecks::Unchecked);
             let v3 = measured_ms(ctx, calls, |enc, ts| {
-                state.encode_clear_detection(enc);
-                p.encode(ctx, enc, &mut state, key, ts)
+                p.encode_plan(ctx, enc, &mut state, &[key], ts)
             });
             eprintln!(
                 "gas n={n}: grid (default width) {g:.3} ms, collision-v3 {v3:.3} ms, ratio {:.1}",
