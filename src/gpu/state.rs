@@ -292,14 +292,7 @@ impl GpuState {
         );
         let scratch_bytes = desc.scratch_bytes.max(16).next_multiple_of(16);
         ctx.check_storage_binding("calibration scratch buffer", scratch_bytes)?;
-        let scratch = |label| {
-            ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: scratch_bytes,
-                usage: wgpu::BufferUsages::STORAGE,
-                mapped_at_creation: false,
-            })
-        };
+        let scratch = |label| buffer(ctx, label, scratch_bytes, wgpu::BufferUsages::STORAGE);
         let contact_bytes = (n.max(1) as u64) * CONTACT_CAPACITY as u64 * 4;
         let contacts = buffer(
             ctx,
@@ -320,14 +313,8 @@ impl GpuState {
             wgpu::BufferUsages::STORAGE,
         );
         let plain = |label, size: u64| {
-            ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage: wgpu::BufferUsages::STORAGE
-                    | wgpu::BufferUsages::COPY_SRC
-                    | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
+            let usage = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+            buffer(ctx, label, size, wgpu::BufferUsages::STORAGE | usage)
         };
         let force = plain("atoms:force", soa_bytes);
         let epot = plain("atoms:epot", (r.max(1) * 4) as u64);

@@ -109,7 +109,9 @@ pub struct Simulation<'a> {
     ctx: &'a GpuContext,
     pub state: DeviceState,
     pub kernels: Vec<KernelId>,
-    pipelines: Pipelines,
+    /// The pipelines of the plan, compiled up front; drivers that time the plan's kernels
+    /// reuse them.
+    pub(crate) pipelines: Pipelines,
     pub opts: SimOptions,
     pub step: u32,
     /// `kernels::options` bits for the LJ kernels and the drift (cutoff, periodic, ...).
@@ -233,7 +235,7 @@ impl<'a> Simulation<'a> {
         Ok(sim)
     }
 
-    fn key(&self, kernel: KernelId) -> PipelineKey {
+    pub(crate) fn key(&self, kernel: KernelId) -> PipelineKey {
         let checks = if kernel.allows_unchecked() {
             self.opts.checks
         } else {

@@ -10,9 +10,8 @@ use super::{
 use crate::bench::stats::Summary;
 use crate::bench::timing::{self, TimingMethod, TimingSettings};
 use crate::cpu::elastic::{self, Method};
-use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, SoaState};
-use crate::kernels::pipelines::{PipelineKey, Pipelines};
+use crate::kernels::pipelines::PipelineKey;
 use crate::kernels::{Family, KernelId};
 use crate::scene::{self, Response, ATOM_RADIUS};
 use crate::sim::{self, ContactScheme, SimOptions, Simulation, CONTACT_ROUNDS};
@@ -108,13 +107,10 @@ fn time_kernels(
     speed0: &wgpu::Buffer,
     kernels: &[KernelId],
 ) -> Result<(Option<Summary>, TimingMethod), GpuError> {
-    let mut pipelines = Pipelines::new();
-    let wg = simulation.opts.workgroup;
-    let state = &mut simulation.state;
-    let plan: Vec<PipelineKey> = kernels
-        .iter()
-        .map(|&k| PipelineKey::new(k, wg, ShaderChecks::Checked))
-        .collect();
+    // The keys and pipelines the step itself uses (compiled already, so no compilation lands in
+    // the timing): with an elastic response the detection records the contacts it reads.
+    let plan: Vec<PipelineKey> = kernels.iter().map(|&k| simulation.key(k)).collect();
+    let (pipelines, state) = (&mut simulation.pipelines, &mut simulation.state);
     let measured = timing::measure(ctx, settings, false, |enc, ts| {
         enc.copy_buffer_to_buffer(speed0, 0, &state.speed, 0, None);
         pipelines.encode_plan(ctx, enc, state, &plan, ts)
