@@ -118,45 +118,42 @@ pub fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
 /// of `dir/runs/` (named `runs/FILE.json`) and the per-scene sweeps of `dir/scenes/`. Other
 /// subdirectories are not read.
 pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
+    let here = |e: anyhow::Error| e.context(format!("in {}", dir.display()));
     let mut out = Vec::new();
-    for path in json_files(dir)? {
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-        out.push(parse(&name, &bytes).with_context(|| format!("in {}", dir.display()))?);
+    for (name, bytes) in documents(dir, None)? {
+        out.push(parse(&name, &bytes).map_err(here)?);
     }
-    let runs = dir.join(RUNS_DIR);
-    for path in json_files(&runs)? {
-        let name = format!(
-            "{RUNS_DIR}/{}",
-            path.file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        );
-        let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+    for (name, bytes) in documents(dir, Some(RUNS_DIR))? {
         let value: serde_json::Value = serde_json::from_slice(&bytes)
             .with_context(|| format!("{name}: not valid JSON"))
-            .with_context(|| format!("in {}", dir.display()))?;
-        out.push(parse_run(&name, value).with_context(|| format!("in {}", dir.display()))?);
+            .map_err(here)?;
+        out.push(parse_run(&name, value).map_err(here)?);
     }
-    for path in json_files(&dir.join(SCENES_DIR))? {
-        let name = format!(
-            "{SCENES_DIR}/{}",
-            path.file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        );
-        let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-        let file = match parse(&name, &bytes).with_context(|| format!("in {}", dir.display()))? {
-            DataFile::Sweep { file, doc } => DataFile::Scene { file, doc },
+    for (name, bytes) in documents(dir, Some(SCENES_DIR))? {
+        match parse(&name, &bytes).map_err(here)? {
+            DataFile::Sweep { file, doc } => out.push(DataFile::Scene { file, doc }),
             _ => bail!(
                 "{name} in {}: a file of scenes/ must be a sweep",
                 dir.display()
             ),
-        };
-        out.push(file);
+        }
+    }
+    Ok(out)
+}
+
+/// The `*.json` files of `dir` (or of its subdirectory `sub`), named as the report names them
+/// (`FILE.json`, `sub/FILE.json`), with their bytes.
+fn documents(dir: &Path, sub: Option<&str>) -> Result<Vec<(String, Vec<u8>)>> {
+    let folder = sub.map_or_else(|| dir.to_path_buf(), |s| dir.join(s));
+    let mut out = Vec::new();
+    for path in json_files(&folder)? {
+        let file = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let name = sub.map_or_else(|| file.clone(), |s| format!("{s}/{file}"));
+        let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+        out.push((name, bytes));
     }
     Ok(out)
 }

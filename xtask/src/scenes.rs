@@ -50,16 +50,19 @@ fn median_ns(p: &Point) -> Option<f64> {
         .map(|t| t.median_ns)
 }
 
+/// A collision response: timed with the detection before it, as one point.
+fn is_response(k: KernelId) -> bool {
+    matches!(
+        k,
+        KernelId::Freeze | KernelId::ElasticRotation | KernelId::ElasticProjection
+    )
+}
+
 /// The parts of a step of `kernels` and the points of `doc` that measured them.
 fn cost<'d>(doc: &'d SweepDoc, kernels: &[KernelId]) -> StepCost<'d> {
     let find = |name: &str| doc.points.iter().find(|p| p.kernel == name && !p.is_auto());
     let detection = kernels.iter().find(|k| k.facts().role == Role::Detection);
-    let response = kernels.iter().find(|k| {
-        matches!(
-            k,
-            KernelId::Freeze | KernelId::ElasticRotation | KernelId::ElasticProjection
-        )
-    });
+    let response = kernels.iter().find(|k| is_response(**k));
     let mut parts = Vec::new();
     if let Some(d) = detection {
         let name = match response {
@@ -72,13 +75,8 @@ fn cost<'d>(doc: &'d SweepDoc, kernels: &[KernelId]) -> StepCost<'d> {
     let mut seen = Vec::new();
     for k in kernels {
         let with_detection = k.facts().role == Role::Detection
-            || matches!(
-                k,
-                KernelId::Freeze
-                    | KernelId::ContactSelect
-                    | KernelId::ElasticRotation
-                    | KernelId::ElasticProjection
-            );
+            || is_response(*k)
+            || *k == KernelId::ContactSelect;
         if with_detection || seen.contains(k) {
             continue;
         }
