@@ -29,8 +29,11 @@ step 80 "$BIN" sweep --kernels collision-v3,collision-grid,auto --atoms 2^12,2^1
   "${FAST[@]}" --out "$W/$DEV-grid-gas.json"; pack
 step 25 "$BIN" run gas:n=4194304 --steps 200 --kernels auto --workgroup 128 --shader-checks unchecked \
   --json "$W/runs/$DEV-run-gas-4m.json"; pack
-step 90 "$BIN" sweep --kernels collision-v3,v3-x2 --atoms 2^14,2^18,2^20 --workgroup 64,256 \
+step 75 "$BIN" sweep --kernels collision-v3,v3-x2 --atoms 2^14,2^18,2^20 --workgroup 64,256 \
   --shader-checks checked,unchecked --budget-s 0.25 --max-call-s 1.5 --out "$W/$DEV-collision-tiles.json"; pack
+# The v3/v1 ablation: tiles without v3's launch, v3's launch without tiles (issue 13).
+step 45 "$BIN" sweep --kernels collision-v1,v1-tiled,v3,v3-untiled --atoms 2^14,2^18 --workgroup 256 \
+  "${FAST[@]}" --out "$W/$DEV-collision-ablation.json"; pack
 step 60 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick \
   --atoms 2^20,2^24 --workgroup 256 --scene gas --budget-s 0.2 --out "$W/$DEV-per-atom.json"; pack
 PYTHONUNBUFFERED=1 step 45 python3 "$HERE/../peers/cupy_lj_allpairs.py" "$W/peers/$DEV-peers-cupy.json" 2^16 2^18; pack

@@ -26,6 +26,8 @@ pub enum KernelId {
     CollisionV2,
     CollisionV3,
     CollisionV3x2,
+    CollisionV1Tiled,
+    CollisionV3Untiled,
     CollisionGrid,
     ContactSelect,
     ElasticRotation,
@@ -202,6 +204,18 @@ pub const KERNELS: &[KernelFacts] = &[
         ..detection(KernelId::CollisionV3x2, "collision-v3-x2", Family::Collision,
             "detection, collision-v3's tile pairs with two atoms per thread (tiles of 2 WG atoms)",
             shader!("collision_v3_x2", ["common", "pair_test", "tiles"]))
+    },
+    KernelFacts {
+        workgroup_bytes_per_thread: 16,
+        ..detection(KernelId::CollisionV1Tiled, "collision-v1-tiled", Family::Collision,
+            "ablation: v1's launch (one thread per atom, unbalanced rows) with v3's tiles in workgroup memory",
+            shader!("collision_v1_tiled", ["common", "pair_test"]))
+    },
+    KernelFacts {
+        threads: Threads::TilePairs { atoms_per_thread: 1 },
+        ..detection(KernelId::CollisionV3Untiled, "collision-v3-untiled", Family::Collision,
+            "ablation: v3's launch (one workgroup per tile pair) with every position read from global memory",
+            shader!("collision_v3_untiled", ["common", "pair_test", "tiles"]))
     },
     KernelFacts {
         work: Work::atoms(),

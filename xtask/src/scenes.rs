@@ -74,9 +74,8 @@ fn cost<'d>(doc: &'d SweepDoc, kernels: &[KernelId]) -> StepCost<'d> {
     }
     let mut seen = Vec::new();
     for k in kernels {
-        let with_detection = k.facts().role == Role::Detection
-            || is_response(*k)
-            || *k == KernelId::ContactSelect;
+        let with_detection =
+            k.facts().role == Role::Detection || is_response(*k) || *k == KernelId::ContactSelect;
         if with_detection || seen.contains(k) {
             continue;
         }
