@@ -7,6 +7,7 @@ use std::fmt::Write as _;
 use crate::model::{standings, Family, Report, Row};
 use crate::stats::{fmt_n, fmt_ratio, fmt_time_ns};
 
+mod ablation;
 mod why;
 
 use why::why;
@@ -172,6 +173,14 @@ impl DeviceCmp<'_, '_> {
 }
 
 pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
+    v2_question(s, report, fam);
+    if ablation::has_data(report, fam) {
+        ablation::write(s, report, fam);
+    }
+}
+
+/// The assignment's question, with v3 against v1 after it.
+fn v2_question(s: &mut String, report: &Report, fam: &Family) {
     s.push_str("### Is v2 really faster than v1?\n\n");
     let (Some(k1), Some(k2)) = (kernel(fam, 1), kernel(fam, 2)) else {
         s.push_str(
@@ -204,7 +213,7 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
 
     answer(s, &measured);
     why(s, &measured);
-    v3_against_v1(s, &devs, &k3);
+    v3_against_v1(s, report, fam, &devs, &k3);
 }
 
 /// The per-device tables: each N with the best v1, v2 (and v3) times and their ratios.
@@ -333,7 +342,13 @@ fn answer(s: &mut String, measured: &[&DeviceCmp]) {
 }
 
 /// v3 against v1.
-fn v3_against_v1(s: &mut String, devs: &[DeviceCmp], k3: &Option<String>) {
+fn v3_against_v1(
+    s: &mut String,
+    report: &Report,
+    fam: &Family,
+    devs: &[DeviceCmp],
+    k3: &Option<String>,
+) {
     let with3: Vec<&DeviceCmp> = devs.iter().filter(|d| !d.v13.is_empty()).collect();
     if let Some(k3) = &k3 {
         if with3.is_empty() {
@@ -366,36 +381,18 @@ fn v3_against_v1(s: &mut String, devs: &[DeviceCmp], k3: &Option<String>) {
                 ));
             }
             let _ = writeln!(s, "{}.\n", capitalize(&parts.join("; ")));
-            let v3_helps = with3
-                .iter()
-                .any(|d| d.v13.iter().any(|r| r.verdict == Verdict::Faster));
-            // Is v3 faster somewhere v2 is not?
-            let v3_not_v2 = with3.iter().any(|d| {
-                d.v13.iter().any(|r3| {
-                    r3.verdict == Verdict::Faster
-                        && d.v12
-                            .iter()
-                            .any(|r2| r2.n == r3.n && r2.verdict != Verdict::Faster)
-                })
-            });
-            if v3_helps {
+            if ablation::has_data(report, fam) {
                 s.push_str(
-                    "v3 does the same tests as v1 but stages tiles of positions in workgroup \
-                     memory, so each position is read from global memory once per workgroup \
-                     instead of once per thread.",
+                    "v3 differs from v1 in its launch and in its tiles; the ablation below \
+                     measures which of the two gives what.\n\n",
                 );
-                if v3_not_v2 {
-                    s.push_str(
-                        " That it is faster at N where v2 is not shows where v1's time goes: \
-                         into loading positions, not into idle threads.",
-                    );
-                }
-                s.push_str("\n\n");
             } else {
                 s.push_str(
-                    "v3 stages tiles of positions in workgroup memory; that it does not beat v1 \
-                     here means that global-memory reads are not what limits v1 on these devices \
-                     (caches already serve them), while the tile loads and barriers add work.\n\n",
+                    "v3 differs from v1 in its launch (one balanced workgroup per tile pair, many \
+                     more workgroups) and in its tiles in workgroup memory. Which of the two gives \
+                     the difference is not measured on these devices: that needs \
+                     `collision-v1-tiled` and `collision-v3-untiled` in the same sweep (the \
+                     ablation).\n\n",
                 );
             }
         }
@@ -412,8 +409,8 @@ fn v3_against_v1(s: &mut String, devs: &[DeviceCmp], k3: &Option<String>) {
            limit the kernel;\n\
          - at small N keep the thread count up (smaller workgroups, or several threads per \
            row reducing into the flags) instead of halving it as v2 does;\n\
-         - and spend the effort where the time goes: cut global-memory traffic with \
-           workgroup-memory tiles, as v3 does.\n\n",
+         - and measure where the time goes before choosing, as the ablation of v3's launch \
+           and tiles does.\n\n",
     );
 }
 

@@ -7,6 +7,7 @@ use serde_json::{json, Value};
 
 use crate::report;
 
+mod ablation;
 mod analyses;
 mod fixtures;
 mod scenes;
