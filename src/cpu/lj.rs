@@ -59,12 +59,30 @@ fn pair_terms(r2: f64, cfg: &LjConfig) -> (f64, f64) {
 /// Forces and per-atom potential energies (half of each pair's) of atoms `0..rows` from all
 /// other atoms.
 pub fn forces(pos: &[[f64; 3]], cfg: &LjConfig, rows: usize) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let t = twin_forces(pos, cfg, rows);
+    (t.force, t.energy)
+}
+
+/// What the f64 twin gives for atoms `0..rows`: the net force, the potential energy (half of
+/// each pair's) and the force scale, the sum of the magnitudes of the pair forces. The f32
+/// rounding error of a net force is a few ulps of its scale, not of the net force itself,
+/// which nearly cancels in a liquid and vanishes on a lattice.
+pub struct TwinForces {
+    pub force: Vec<[f64; 3]>,
+    pub energy: Vec<f64>,
+    pub scale: Vec<f64>,
+}
+
+pub fn twin_forces(pos: &[[f64; 3]], cfg: &LjConfig, rows: usize) -> TwinForces {
     let rows = rows.min(pos.len());
-    let mut f = vec![[0.0; 3]; rows];
-    let mut e = vec![0.0; rows];
+    let mut out = TwinForces {
+        force: vec![[0.0; 3]; rows],
+        energy: vec![0.0; rows],
+        scale: vec![0.0; rows],
+    };
     for i in 0..rows {
         let mut acc = [0.0; 3];
-        let mut ei = 0.0;
+        let (mut ei, mut si) = (0.0, 0.0);
         for (j, pj) in pos.iter().enumerate() {
             if j == i {
                 continue;
@@ -78,11 +96,13 @@ pub fn forces(pos: &[[f64; 3]], cfg: &LjConfig, rows: usize) -> (Vec<[f64; 3]>, 
                 acc[c] += fij[c];
             }
             ei += 0.5 * eij;
+            si += (fij[0] * fij[0] + fij[1] * fij[1] + fij[2] * fij[2]).sqrt();
         }
-        f[i] = acc;
-        e[i] = ei;
+        out.force[i] = acc;
+        out.energy[i] = ei;
+        out.scale[i] = si;
     }
-    (f, e)
+    out
 }
 
 /// Half-width of the band around rc^2 in which f32 and f64 may put a pair on either side of
@@ -256,6 +276,22 @@ pub fn drift(s: &mut CpuState, dt: f64, periodic: Option<([f64; 3], [f64; 3])>) 
 }
 
 /// Relative L2 error and largest absolute error of `gpu` forces against `reference`.
+/// The L2 norm of the force errors over the L2 norm of the force scales
+/// ([`TwinForces::scale`]): sqrt(sum |f_gpu - f_ref|^2 / sum scale^2). Well conditioned where
+/// the net forces cancel, unlike the relative error of [`force_errors`].
+pub fn scaled_force_error(gpu: &[[f64; 3]], reference: &[[f64; 3]], scale: &[f64]) -> f64 {
+    let mut num = 0.0f64;
+    for (g, r) in gpu.iter().zip(reference) {
+        num += (0..3).map(|c| (g[c] - r[c]) * (g[c] - r[c])).sum::<f64>();
+    }
+    let den: f64 = scale.iter().take(gpu.len()).map(|s| s * s).sum();
+    if !num.is_finite() {
+        return f64::INFINITY;
+    }
+    (num / den.max(f64::MIN_POSITIVE)).sqrt()
+}
+
+/// (relative L2 error sqrt(sum |f_gpu - f_ref|^2 / sum |f_ref|^2), largest error on an atom).
 pub fn force_errors(gpu: &[[f64; 3]], reference: &[[f64; 3]]) -> (f64, f64) {
     let (mut num, mut den, mut max) = (0.0f64, 0.0f64, 0.0f64);
     for (g, r) in gpu.iter().zip(reference) {
@@ -277,6 +313,50 @@ pub fn force_errors(gpu: &[[f64; 3]], reference: &[[f64; 3]]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 13, defect 3: on the lattice that `lj-liquid` starts from, the net forces vanish
+    /// by symmetry, so the relative L2 error of a few-ulp f32 rounding is O(1) and meaningless;
+    /// the error relative to the force scale stays a few ulps.
+    #[test]
+    fn a_lattice_start_gives_a_small_scaled_error_where_the_relative_error_blows_up() {
+        let (k, h) = (6usize, 1.12);
+        let l = k as f64 * h;
+        let cfg = LjConfig {
+            sigma: 1.0,
+            epsilon: 1.0,
+            cutoff: Some(2.5),
+            attraction_only: false,
+            shift: false,
+            periodic: Some([l; 3]),
+        };
+        let pos: Vec<[f64; 3]> = (0..k * k * k)
+            .map(|q| [q % k, q / k % k, q / (k * k)].map(|c| (c as f64 + 0.5) * h))
+            .collect();
+        let twin = twin_forces(&pos, &cfg, usize::MAX);
+        let net = twin
+            .force
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        let scale = twin.scale.iter().fold(f64::INFINITY, |m, &x| m.min(x));
+        assert!(net < 1e-9 * scale, "net {net:e} against scale {scale:e}");
+        // What an f32 sum gives: each component off by a few ulps of the scale.
+        let ulp = f32::EPSILON as f64;
+        let gpu: Vec<[f64; 3]> = twin
+            .force
+            .iter()
+            .zip(&twin.scale)
+            .enumerate()
+            .map(|(i, (f, s))| f.map(|x| x + (i % 5) as f64 * ulp * s))
+            .collect();
+        let scaled = scaled_force_error(&gpu, &twin.force, &twin.scale);
+        let (rel, _) = force_errors(&gpu, &twin.force);
+        assert!(
+            scaled > ulp && scaled < 10.0 * ulp,
+            "scaled error {scaled:e}"
+        );
+        assert!(rel > 1e3, "relative L2 error {rel:e}");
+    }
 
     #[test]
     fn cells_give_the_all_pairs_forces_and_edge_pairs_go_either_way() {

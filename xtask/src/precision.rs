@@ -3,7 +3,7 @@
 //! computed from the front that says which method to pick for what accuracy.
 //!
 //! The diagrams come from data the report already holds: the LJ force checks of the sweeps
-//! (relative L2 force error against the f64 twin, time per atom), the clusters study
+//! (force error relative to the force scale, against the f64 twin; time per atom), the clusters study
 //! (energy change of one response step against its GPU time) and the lj-stability study
 //! (energy error against GPU time per unit of simulated time). Detection has no diagram: every
 //! detection point is exact (no missing and no extra pair), so its choice is speed alone.
@@ -174,14 +174,14 @@ pub fn plot(d: &Diagram) -> Plot {
     }
 }
 
-/// LJ forces: every LJ point with a relative L2 check, per machine and scene.
+/// LJ forces: every LJ point with a force-scale error, per machine and scene.
 fn lj_forces(report: &Report) -> Vec<Diagram> {
     let mut out = Vec::new();
     for m in &report.machines {
         let mut by_scene: BTreeMap<String, Vec<Marker>> = BTreeMap::new();
         for fam in [crate::lj::FAMILY, crate::grid::FAMILY] {
             for r in report.machine_rows(fam, m) {
-                let Some(err) = crate::lj::rel_l2(r).filter(|_| r.ok) else {
+                let Some(err) = crate::lj::force_error(r).filter(|_| r.ok) else {
                     continue;
                 };
                 by_scene
@@ -206,7 +206,7 @@ fn lj_forces(report: &Report) -> Vec<Diagram> {
                     shorten(&m.label, 40)
                 ),
                 x_label: "GPU time per call per atom [ns]".into(),
-                y_label: "relative L2 force error against f64".into(),
+                y_label: "force error / force scale, against f64".into(),
                 cost_words: "ns per atom",
                 markers,
                 notes: vec![format!(

@@ -20,18 +20,19 @@ pub const NONDETERMINISM_RUNS: usize = 5;
 /// `min(check_cap, budget / N)` atoms against all N, so the check stays under a second.
 pub const LJ_CHECK_BUDGET: u64 = 1 << 28;
 
-/// Named tolerance of the LJ force check: relative L2 error of f32 all-pairs sums. The error
-/// of a sum of N terms grows like sqrt(N) ulps for random rounding, and the near-cancelling
-/// sums of a dense liquid amplify it; 1e-3 flags real bugs (wrong pairs give O(1)).
-pub const LJ_REL_L2_TOLERANCE: f64 = 1e-3;
+/// Named tolerance of the LJ force check, on the error relative to the force scale
+/// (`cpu::lj::scaled_force_error`). Summing K pair forces in f32 errs by about sqrt(K) ulps of
+/// the scale for random rounding (6e-5 for K = 2^20 partners, no cutoff); a missing or wrong
+/// pair errs by a sizeable fraction of the scale, so 1e-3 flags real bugs.
+pub const LJ_SCALED_TOLERANCE: f64 = 1e-3;
 
-/// Named tolerance of the largest force error relative to a pair's force scale 24 eps/sigma,
-/// used where the net forces nearly vanish.
-pub const LJ_ABS_TOLERANCE: f64 = 1e-4;
+/// The metric name results give the LJ force check.
+pub const LJ_METRIC: &str = "force-scale-l2";
 
-/// Force check of an LJ kernel: one call against the f64 all-pairs twin on a capped subset
-/// (relative L2 error and the largest error on an atom), plus, for the atomics kernels, the
-/// run-to-run differences over NONDETERMINISM_RUNS calls.
+/// Force check of an LJ kernel: one call against the f64 all-pairs twin on a capped subset,
+/// as the error relative to the force scale (the value), the plain relative L2 error and the
+/// largest error on an atom (in the detail), plus, for the atomics kernels, the run-to-run
+/// differences over NONDETERMINISM_RUNS calls.
 pub(super) fn check_lj(
     ctx: &GpuContext,
     cfg: &SweepConfig,
@@ -49,9 +50,10 @@ pub(super) fn check_lj(
     let cfg_lj = crate::sim::lj_config(sc)
         .ok_or_else(|| PointError::Fail("scene has no LJ parameters".into()))?;
     let pos = soa.pos_aos();
-    let (reference, _) = cpu::lj::forces(&pos, &cfg_lj, rows);
-    let (rel_l2, max_err) = cpu::lj::force_errors(&gpu[..rows], &reference);
-    let mut detail = format!("forces of {rows} atoms vs the f64 all-pairs twin: relative L2 error {rel_l2:.3e}, largest error on an atom {max_err:.3e}");
+    let twin = cpu::lj::twin_forces(&pos, &cfg_lj, rows);
+    let scaled = cpu::lj::scaled_force_error(&gpu[..rows], &twin.force, &twin.scale);
+    let (rel_l2, max_err) = cpu::lj::force_errors(&gpu[..rows], &twin.force);
+    let mut detail = format!("forces of {rows} atoms vs the f64 all-pairs twin: error relative to the force scale {scaled:.3e}, relative L2 error {rel_l2:.3e}, largest error on an atom {max_err:.3e}");
     if key.kernel.accumulates_forces() {
         let mut differing = 0usize;
         let mut max_diff: f64 = 0.0;
@@ -71,22 +73,17 @@ pub(super) fn check_lj(
             100.0 * differing as f64 / total.max(1) as f64
         ));
     }
-    // A perfect lattice (lj-liquid at t = 0) has zero net forces, where a relative error is
-    // meaningless: there the largest error must instead be small against one pair's force
-    // scale 24 eps / sigma.
-    let lj = sc.physics.lj.expect("checked above");
-    let abs_tol = LJ_ABS_TOLERANCE * 24.0 * lj.epsilon / lj.sigma;
-    let ok = rel_l2.is_finite() && (rel_l2 <= LJ_REL_L2_TOLERANCE || max_err <= abs_tol);
+    let ok = scaled <= LJ_SCALED_TOLERANCE;
     Ok(Correctness {
-        metric: "rel-l2".into(),
+        metric: LJ_METRIC.into(),
         ok,
         checked_atoms: rows as u64,
         cap: if rows < n { Some(rows as u64) } else { None },
         missing: None,
         extra: None,
         ambiguous: None,
-        value: Some(rel_l2),
-        tolerance: Some(LJ_REL_L2_TOLERANCE),
+        value: Some(scaled),
+        tolerance: Some(LJ_SCALED_TOLERANCE),
         detail: Some(detail),
     })
 }

@@ -6,8 +6,7 @@ mod frames;
 mod point;
 
 pub use check::{
-    DEFAULT_SWEEP_SIGMA, LJ_ABS_TOLERANCE, LJ_CHECK_BUDGET, LJ_REL_L2_TOLERANCE,
-    NONDETERMINISM_RUNS,
+    DEFAULT_SWEEP_SIGMA, LJ_CHECK_BUDGET, LJ_METRIC, LJ_SCALED_TOLERANCE, NONDETERMINISM_RUNS,
 };
 pub use frames::{FrameSink, TwinCache};
 pub use point::{failed_point, run_point};

@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use super::{
-    growth_exponent, is_v1, is_v2, largest_atom_error, parse_run_to_run, rel_l2, Group, RunToRun,
+    force_error, growth_exponent, is_v1, is_v2, largest_atom_error, parse_run_to_run, Group,
+    RunToRun,
 };
 use crate::model::{Row, Standing};
 use crate::stats::{cell, fmt_n, fmt_pct, fmt_sci};
@@ -126,7 +127,7 @@ pub(super) fn error_against_n(
         .filter(|k| {
             g.rows
                 .iter()
-                .any(|r| r.ok && &r.point.kernel == *k && rel_l2(r).is_some())
+                .any(|r| r.ok && &r.point.kernel == *k && force_error(r).is_some())
         })
         .collect();
     if with_err.is_empty() {
@@ -134,7 +135,6 @@ pub(super) fn error_against_n(
     }
     let series = error_table(s, st, &with_err);
     error_growth(s, &with_err, &series);
-    above_tolerance(s, g);
 }
 
 /// The table of each kernel's error at its fastest settings per N; returns its points.
@@ -144,8 +144,10 @@ fn error_table<'k>(
     with_err: &[&'k String],
 ) -> ErrorSeries<'k> {
     s.push_str(
-        "**f32 error against N** (relative L2 error of the forces against the f64 all-pairs \
-         twin, each kernel at its fastest settings at that N):\n\n| N |",
+        "**f32 error against N** (the force error against the f64 all-pairs twin relative to \
+         the force scale: the L2 norm of the errors over the L2 norm of each atom's sum of \
+         pair-force magnitudes, which is what f32 rounding scales with; each kernel at its \
+         fastest settings at that N):\n\n| N |",
     );
     for k in with_err {
         let _ = write!(s, " {} |", cell(k));
@@ -155,13 +157,13 @@ fn error_table<'k>(
     for x in st {
         if !with_err
             .iter()
-            .any(|k| x.get(*k).and_then(rel_l2).is_some())
+            .any(|k| x.get(*k).and_then(force_error).is_some())
         {
             continue;
         }
         let _ = write!(s, "| {} |", fmt_n(x.n));
         for k in with_err {
-            match x.get(*k).and_then(rel_l2) {
+            match x.get(*k).and_then(force_error) {
                 Some(e) => {
                     series.entry(*k).or_default().push((x.n as f64, e));
                     let _ = write!(s, " {} |", fmt_sci(e));
@@ -225,45 +227,4 @@ fn error_growth(s: &mut String, with_err: &[&String], series: &ErrorSeries) {
         );
     }
     s.push_str("\n\n");
-}
-
-/// Points whose figure exceeds its own tolerance and are still marked ok.
-fn above_tolerance(s: &mut String, g: &Group) {
-    let odd: Vec<&Row> = g
-        .rows
-        .iter()
-        .copied()
-        .filter(|r| r.ok)
-        .filter(|r| {
-            let c = r.point.correctness.as_ref();
-            let tol = c.and_then(|c| c.tolerance);
-            c.is_some_and(|c| c.ok) && matches!((rel_l2(r), tol), (Some(e), Some(t)) if e > t)
-        })
-        .collect();
-    if odd.is_empty() {
-        return;
-    }
-    let tol = odd
-        .iter()
-        .filter_map(|r| r.point.correctness.as_ref()?.tolerance)
-        .fold(f64::NAN, f64::max);
-    let atom = odd
-        .iter()
-        .filter_map(|r| atom_error(r))
-        .fold(f64::NAN, f64::max);
-    let _ = writeln!(
-        s,
-        "{} of these points report a relative L2 error above their recorded tolerance \
-         ({}) and are still marked `ok`{}; the figures are shown as recorded.\n",
-        odd.len(),
-        fmt_sci(tol),
-        if atom.is_finite() {
-            format!(
-                " (their largest error on an atom is at most {})",
-                fmt_sci(atom)
-            )
-        } else {
-            String::new()
-        }
-    );
 }

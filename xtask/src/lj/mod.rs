@@ -74,10 +74,12 @@ pub fn groups<'r, 'a>(report: &'r Report<'a>) -> Vec<Group<'r, 'a>> {
     out
 }
 
-/// The relative L2 error of a point against the f64 twin, when it has one.
-pub fn rel_l2(r: &Row) -> Option<f64> {
+/// A point's force error against the f64 twin, relative to the force scale
+/// (`atoms_bench::cpu::lj::scaled_force_error`), when it has one. Documents of the older
+/// `rel-l2` metric have none: that figure was ill-conditioned where net forces cancel.
+pub fn force_error(r: &Row) -> Option<f64> {
     let c = r.point.correctness.as_ref()?;
-    if c.metric != "rel-l2" {
+    if c.metric != atoms_bench::bench::sweep::LJ_METRIC {
         return None;
     }
     c.value.filter(|v| v.is_finite() && *v >= 0.0)
@@ -93,12 +95,12 @@ fn number_after(text: &str, marker: &str) -> Option<f64> {
     num.trim_end_matches(['.', 'e', 'E', '-', '+']).parse().ok()
 }
 
-/// The largest error on one atom, from a rel-l2 detail: `largest error on an atom 3.700e-6`.
+/// The largest error on one atom, from an LJ check's detail: `largest error on an atom 3.700e-6`.
 pub fn largest_atom_error(detail: &str) -> Option<f64> {
     number_after(detail, "largest error on an atom ")
 }
 
-/// How repeated runs of a kernel differed, from a rel-l2 detail:
+/// How repeated runs of a kernel differed, from an LJ check's detail:
 /// `over 5 runs 5608 of 49152 force components differed in their bits (11.41%), by at most 4.768e-7`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunToRun {
@@ -156,7 +158,7 @@ pub fn growth_exponent(points: &[(f64, f64)]) -> Option<f64> {
 /// an ok point with an error figure.
 fn scatter_n(rows: &[&Row]) -> Option<u64> {
     let mut count: BTreeMap<u64, Vec<&Variant>> = BTreeMap::new();
-    for r in rows.iter().filter(|r| r.ok && rel_l2(r).is_some()) {
+    for r in rows.iter().filter(|r| r.ok && force_error(r).is_some()) {
         let v = count.entry(r.n).or_default();
         if !v.contains(&&r.variant) {
             v.push(&r.variant);
@@ -173,7 +175,7 @@ fn rows_at<'r, 'a>(rows: &[&'r Row<'a>], n: u64) -> Vec<&'r Row<'a>> {
     let mut out: Vec<&Row> = Vec::new();
     for r in rows
         .iter()
-        .filter(|r| r.ok && r.n == n && rel_l2(r).is_some())
+        .filter(|r| r.ok && r.n == n && force_error(r).is_some())
     {
         match out.iter_mut().find(|o| o.variant == r.variant) {
             Some(o) if o.median() <= r.median() => {}
@@ -208,7 +210,7 @@ pub fn plots(report: &Report) -> Vec<((usize, String), String, Plot)> {
                 style: styles[&r.variant],
                 points: vec![XY {
                     x: r.median() * 1e-6,
-                    y: rel_l2(r).unwrap_or(f64::NAN),
+                    y: force_error(r).unwrap_or(f64::NAN),
                     lo: None,
                     hi: None,
                 }],
@@ -229,7 +231,7 @@ pub fn plots(report: &Report) -> Vec<((usize, String), String, Plot)> {
                     scale: Scale::Log10,
                 },
                 y: Axis {
-                    label: "relative L2 force error against f64".into(),
+                    label: "force error / force scale, against f64".into(),
                     scale: Scale::Log10,
                 },
                 series,

@@ -56,8 +56,8 @@ pub(super) fn group_section(s: &mut String, report: &Report, g: &Group, figs: &F
             s,
             stem,
             "LJ speed against accuracy",
-            "Speed against accuracy: time per call against the relative L2 error of the forces \
-             against the f64 all-pairs twin, log-log, one marker per LJ variant, at the largest \
+            "Speed against accuracy: time per call against the force error relative to the \
+             force scale (f64 all-pairs twin), log-log, one marker per LJ variant, at the largest \
              N where the most variants were measured.",
         );
     }

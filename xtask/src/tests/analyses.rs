@@ -97,7 +97,7 @@ fn lj_points() -> Vec<Value> {
                 1e-9 * n as f64
             };
             let mut detail = format!(
-                "forces of {n} atoms vs the f64 all-pairs twin: relative L2 error {err:.3e}, \
+                "forces of {n} atoms vs the f64 all-pairs twin: error relative to the force scale {err:.3e}, relative L2 error {err:.3e}, \
                  largest error on an atom {:.3e}",
                 err * 10.0
             );
@@ -108,7 +108,7 @@ fn lj_points() -> Vec<Value> {
                     3 * n
                 ));
             }
-            p["correctness"] = json!({"metric": "rel-l2", "ok": true, "checked_atoms": n,
+            p["correctness"] = json!({"metric": "force-scale-l2", "ok": true, "checked_atoms": n,
                 "value": err, "tolerance": 1e-3, "detail": detail});
             pts.push(p);
         }
@@ -206,7 +206,7 @@ fn grid_liquid_points() -> Vec<Value> {
                 "pair-interactions",
                 nn(n),
             );
-            p["correctness"] = json!({"metric": "rel-l2", "ok": true, "value": 1e-6,
+            p["correctness"] = json!({"metric": "force-scale-l2", "ok": true, "value": 1e-6,
                 "detail": "relative L2 error 1e-6, largest error on an atom 2e-5"});
             pts.push(p);
         }
@@ -523,7 +523,7 @@ fn assert_figures(files: &[(PathBuf, Vec<u8>)], readme: &str, names: &[String]) 
         String::from_utf8(b.clone()).unwrap()
     };
     let acc = svg("lj-accuracy-gas-nvidia-h100-80gb-hbm3-vulkan");
-    assert!(acc.contains("relative L2 force error against f64") && acc.contains("lj-v2-cas"));
+    assert!(acc.contains("force error / force scale, against f64") && acc.contains("lj-v2-cas"));
     let steps = svg("grid-atom-steps-nvidia-h100-80gb-hbm3-vulkan");
     assert!(steps.contains("target collision-grid,") && steps.contains("target lj-cell, liquid"));
     assert!(!svg("grid-atom-steps-llvmpipe-llvm-15-0-7-256-bits-vulkan").contains("target"));
