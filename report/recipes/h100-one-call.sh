@@ -25,7 +25,7 @@ step 20 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto --workgroup 128
   --json "$W/runs/$DEV-run-liquid-32k.json"; pack
 step 25 "$BIN" run lj-liquid:n=1048576 --steps 1000 --lj-kernel lj-verlet --workgroup 128 --shader-checks unchecked \
   --json "$W/runs/$DEV-run-liquid-1m-verlet.json"; pack
-step 80 "$BIN" sweep --kernels collision-v3,collision-grid,auto --atoms 2^12,2^16,2^22,2^24 --workgroup 256 \
+step 70 "$BIN" sweep --kernels collision-v3,collision-grid,auto --atoms 2^12,2^16,2^22,2^24 --workgroup 256 \
   "${FAST[@]}" --out "$W/$DEV-grid-gas.json"; pack
 step 25 "$BIN" run gas:n=4194304 --steps 200 --kernels auto --workgroup 128 --shader-checks unchecked \
   --json "$W/runs/$DEV-run-gas-4m.json"; pack
@@ -34,7 +34,10 @@ step 75 "$BIN" sweep --kernels collision-v3,v3-x2 --atoms 2^14,2^18,2^20 --workg
 # The v3/v1 ablation: tiles without v3's launch, v3's launch without tiles (issue 13).
 step 45 "$BIN" sweep --kernels collision-v1,v1-tiled,v3,v3-untiled --atoms 2^14,2^18 --workgroup 256 \
   "${FAST[@]}" --out "$W/$DEV-collision-ablation.json"; pack
-step 60 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick \
+# Where an elastic step's time goes: detection, recording, contact-select rounds, response.
+step 40 "$BIN" sweep --kernels collision-v3 --response none,freeze,elastic-rotation --atoms 2^16,2^18 --workgroup 256 \
+  "${FAST[@]}" --out "$W/$DEV-response.json"; pack
+step 50 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick \
   --atoms 2^20,2^24 --workgroup 256 --scene gas --budget-s 0.2 --out "$W/$DEV-per-atom.json"; pack
 PYTHONUNBUFFERED=1 step 45 python3 "$HERE/../peers/cupy_lj_allpairs.py" "$W/peers/$DEV-peers-cupy.json" 2^16 2^18; pack
 ls -la "$W" "$W/runs" | tee -a "$OUT/log.txt"

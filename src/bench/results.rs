@@ -93,6 +93,30 @@ pub struct Point {
     /// For grid kernels: median GPU time of each phase (binning, sort, search) and their total.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub phases_ns: Option<crate::grid::PhaseTimes>,
+    /// For points of several kernels (detection with a response): the plan timed again with
+    /// stamps around every kernel, so that its span splits by kernel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kernels_ns: Option<KernelTimes>,
+}
+
+/// A point's plan timed kernel by kernel: `calls` calls after one warm-up, each kernel between
+/// its own begin and end stamps. The span minus the sum of the kernels is the time between
+/// passes (barriers, launches, the clears before detection), which no kernel owns.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct KernelTimes {
+    pub calls: u32,
+    /// Median, over the calls, of the first kernel's begin to the last kernel's end.
+    pub span_ns: f64,
+    /// In plan order, each kernel once with the number of its passes in the plan.
+    pub kernels: Vec<KernelTime>,
+}
+
+/// One kernel of a plan: its passes and the sum of their median GPU times.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct KernelTime {
+    pub kernel: String,
+    pub passes: u32,
+    pub median_ns: f64,
 }
 
 /// serde_json writes a NaN or an infinity as `null`; this reads it back as NaN, so the binary

@@ -248,18 +248,49 @@ impl Pipelines {
         timestamps: Option<PassTimestamps<'_>>,
     ) -> Result<(), GpuError> {
         let last = keys.len().saturating_sub(1);
-        for (i, &key) in keys.iter().enumerate() {
-            if key.kernel.is_detection() {
-                state.encode_clear_detection(encoder);
-            }
-            let stamps = timestamps
+        self.encode_plan_with(ctx, encoder, state, keys, |i| {
+            timestamps
                 .filter(|_| i == 0 || i == last)
                 .map(|t| PassTimestamps {
                     begin: if i == 0 { t.begin } else { None },
                     end: if i == last { t.end } else { None },
                     ..t
-                });
-            self.encode(ctx, encoder, state, key, stamps)?;
+                })
+        })
+    }
+
+    /// Records `keys` as [`Self::encode_plan`] does, with a begin and an end stamp around every
+    /// kernel (kernel i: queries 2i and 2i + 1 of `query_set`), to split the span by kernel.
+    pub fn encode_plan_per_kernel(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &mut DeviceState,
+        keys: &[PipelineKey],
+        query_set: &wgpu::QuerySet,
+    ) -> Result<(), GpuError> {
+        self.encode_plan_with(ctx, encoder, state, keys, |i| {
+            Some(PassTimestamps {
+                query_set,
+                begin: Some(2 * i as u32),
+                end: Some(2 * i as u32 + 1),
+            })
+        })
+    }
+
+    fn encode_plan_with<'q>(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        state: &mut DeviceState,
+        keys: &[PipelineKey],
+        stamps: impl Fn(usize) -> Option<PassTimestamps<'q>>,
+    ) -> Result<(), GpuError> {
+        for (i, &key) in keys.iter().enumerate() {
+            if key.kernel.is_detection() {
+                state.encode_clear_detection(encoder);
+            }
+            self.encode(ctx, encoder, state, key, stamps(i))?;
         }
         Ok(())
     }

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use crate::repeats::{self, Rounds, REPEATS_DIR};
 use crate::stats::cell;
 
 pub use atoms_bench::bench::results::{
@@ -21,8 +22,13 @@ pub use atoms_bench::kernels::{Family as FamilyId, KernelId};
 /// One file of `report/data/`.
 #[derive(Debug, Clone)]
 pub enum DataFile {
-    /// A sweep document (no `kind` field, or `kind == "sweep"`).
-    Sweep { file: String, doc: Box<SweepDoc> },
+    /// A sweep document (no `kind` field, or `kind == "sweep"`), with its later rounds
+    /// (`repeats/`) pooled into its points.
+    Sweep {
+        file: String,
+        doc: Box<SweepDoc>,
+        rounds: Box<Rounds>,
+    },
     /// A stability study (`kind == "study"`).
     Study { file: String, doc: Box<StudyDoc> },
     /// A run document (`atoms-bench run --json`): in `runs/`, or a document without `kind` and
@@ -75,6 +81,7 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<DataFile> {
     Ok(DataFile::Sweep {
         file: file.to_string(),
         doc: Box::new(doc),
+        rounds: Box::default(),
     })
 }
 
@@ -123,6 +130,7 @@ pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
     for (name, bytes) in documents(dir, None)? {
         out.push(parse(&name, &bytes).map_err(here)?);
     }
+    pool_rounds(&mut out, documents(dir, Some(REPEATS_DIR))?).map_err(here)?;
     for (name, bytes) in documents(dir, Some(RUNS_DIR))? {
         let value: serde_json::Value = serde_json::from_slice(&bytes)
             .with_context(|| format!("{name}: not valid JSON"))
@@ -131,7 +139,7 @@ pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
     }
     for (name, bytes) in documents(dir, Some(SCENES_DIR))? {
         match parse(&name, &bytes).map_err(here)? {
-            DataFile::Sweep { file, doc } => out.push(DataFile::Scene { file, doc }),
+            DataFile::Sweep { file, doc, .. } => out.push(DataFile::Scene { file, doc }),
             _ => bail!(
                 "{name} in {}: a file of scenes/ must be a sweep",
                 dir.display()
@@ -139,6 +147,41 @@ pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
         }
     }
     Ok(out)
+}
+
+/// Pools the later rounds of `repeats/` (`NAME-rK.json`, K >= 2) into the sweeps `NAME.json`
+/// of `files`. A round whose base is missing or is no sweep is an error that names it.
+fn pool_rounds(files: &mut [DataFile], docs: Vec<(String, Vec<u8>)>) -> Result<()> {
+    let mut by_base: std::collections::BTreeMap<String, Vec<(u32, String, SweepDoc)>> =
+        Default::default();
+    for (name, bytes) in docs {
+        let file = name
+            .strip_prefix(&format!("{REPEATS_DIR}/"))
+            .unwrap_or(&name);
+        let Some((base, k)) = repeats::base_of(file) else {
+            bail!("{name}: a round must be named NAME-rK.json (K >= 2) after its sweep NAME.json");
+        };
+        let DataFile::Sweep { doc, .. } = parse(&name, &bytes)? else {
+            bail!("{name}: a file of {REPEATS_DIR}/ must be a sweep");
+        };
+        by_base.entry(base).or_default().push((k, name, *doc));
+    }
+    for (base, mut rs) in by_base {
+        rs.sort_by_key(|r| r.0);
+        let target = files.iter_mut().find_map(|f| match f {
+            DataFile::Sweep { file, doc, rounds } if *file == base => Some((doc, rounds)),
+            _ => None,
+        });
+        let Some((doc, rounds)) = target else {
+            bail!(
+                "{}: its first round {base} is not a sweep of the data directory",
+                rs[0].1
+            );
+        };
+        let list = rs.into_iter().map(|(_, n, d)| (n, d)).collect();
+        **rounds = repeats::pool(&base, doc, list)?;
+    }
+    Ok(())
 }
 
 /// The `*.json` files of `dir` (or of its subdirectory `sub`), named as the report names them

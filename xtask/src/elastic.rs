@@ -12,6 +12,8 @@ use crate::data::{FamilyId, KernelId};
 use crate::model::{scene_key, Family, Report, Row};
 use crate::stats::{cell, fmt_n, fmt_ratio, fmt_time_ns, natural_cmp};
 
+mod split;
+
 pub const FAMILY: &str = FamilyId::CollisionResponse.name();
 const DETECTION_FAMILY: &str = FamilyId::Collision.name();
 const FREEZE: &str = KernelId::Freeze.name();
@@ -154,6 +156,7 @@ pub fn write_section(s: &mut String, report: &Report, _fam: &Family) {
     if !any {
         s.push_str("No `collision-response` point has status `ok` yet.\n\n");
     }
+    split::write(s, report);
 }
 
 /// The fastest (device, row) of each response in each (detection, settings, scene, N) cell.

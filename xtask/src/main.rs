@@ -32,6 +32,7 @@ mod lj;
 mod model;
 mod precision;
 mod reliability;
+mod repeats;
 mod report;
 mod scenes;
 mod stats;

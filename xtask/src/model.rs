@@ -6,12 +6,15 @@ use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
 use crate::data::{Ceiling, DataFile, KernelId, Point, Status, SweepDoc};
+use crate::repeats::Rounds;
 use crate::stats::{self, natural_cmp, positive, slugify, MAD_TO_SIGMA};
 
 /// One sweep file; the report treats each file as one device.
 pub struct Device<'a> {
     pub file: &'a str,
     pub doc: &'a SweepDoc,
+    /// The later rounds pooled into the file's points (none: one process).
+    pub rounds: &'a Rounds,
     /// `adapter.name (adapter.backend)`.
     pub label: String,
     /// File-name-safe form of the label, unique among the devices.
@@ -156,6 +159,8 @@ pub struct Row<'a> {
     pub unit: Option<String>,
     /// Status `ok` with a positive median time.
     pub ok: bool,
+    /// The median of each process, where rounds of the sweep were pooled (empty: one).
+    pub process_medians: &'a [f64],
 }
 
 impl<'a> Row<'a> {
@@ -164,13 +169,29 @@ impl<'a> Row<'a> {
         self.point.kernel == kernel.name()
     }
 
-    /// The 95% confidence interval of the median, for a table cell (`stats::fmt_ci`).
+    /// The 95% confidence interval of the median, for a table cell (`stats::fmt_ci`); for
+    /// pooled rounds, the range of the process medians instead, since samples of different
+    /// processes are not draws of one distribution.
     pub fn ci_cell(&self) -> String {
+        if let (Some(m), [_, _, ..]) = (self.median_ns, self.process_medians) {
+            let lo = self
+                .process_medians
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min);
+            let hi = self.process_medians.iter().copied().fold(0.0f64, f64::max);
+            return format!(
+                "{} processes: -{} / +{}",
+                self.process_medians.len(),
+                crate::stats::fmt_pct((m - lo).max(0.0) / m),
+                crate::stats::fmt_pct((hi - m).max(0.0) / m)
+            );
+        }
         let samples = self.point.timing.as_ref().map(|t| t.samples_ns.as_slice());
         crate::stats::fmt_ci(samples.unwrap_or(&[]), self.median_ns)
     }
 
-    fn new(point: &'a Point, device: usize) -> Self {
+    fn new(point: &'a Point, device: usize, process_medians: Option<&'a Vec<f64>>) -> Self {
         let t = point.timing.as_ref();
         let samples: &[f64] = t.map(|t| t.samples_ns.as_slice()).unwrap_or(&[]);
         let median_ns = positive(t.map(|t| t.median_ns)).or_else(|| stats::median(samples));
@@ -221,6 +242,7 @@ impl<'a> Row<'a> {
             n_samples,
             per_s,
             unit,
+            process_medians: process_medians.map_or(&[], |m| m.as_slice()),
         }
     }
 
@@ -318,7 +340,7 @@ impl<'a> Report<'a> {
     pub fn build(files: &'a [DataFile]) -> Self {
         let mut devices: Vec<Device<'a>> = Vec::new();
         for f in files {
-            let DataFile::Sweep { file, doc } = f else {
+            let DataFile::Sweep { file, doc, rounds } = f else {
                 continue;
             };
             let label = format!("{} ({})", doc.adapter.name, doc.adapter.backend);
@@ -336,6 +358,7 @@ impl<'a> Report<'a> {
             devices.push(Device {
                 file: file.as_str(),
                 doc,
+                rounds,
                 label,
                 slug,
             });
@@ -345,10 +368,11 @@ impl<'a> Report<'a> {
         for (di, d) in devices.iter().enumerate() {
             let mut by_family: BTreeMap<String, Vec<Row<'a>>> = BTreeMap::new();
             for p in &d.doc.points {
-                by_family
-                    .entry(family_of(p))
-                    .or_default()
-                    .push(Row::new(p, di));
+                by_family.entry(family_of(p)).or_default().push(Row::new(
+                    p,
+                    di,
+                    d.rounds.medians.get(&p.id),
+                ));
             }
             for (name, mut rows) in by_family {
                 rows.sort_by(|a, b| {

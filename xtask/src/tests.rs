@@ -10,6 +10,7 @@ use crate::report;
 mod ablation;
 mod analyses;
 mod fixtures;
+mod repeats;
 mod scenes;
 mod studies;
 

@@ -3,6 +3,7 @@
 
 mod check;
 mod frames;
+mod kernel_times;
 mod point;
 
 pub use check::{

@@ -31,6 +31,7 @@ pub fn failed_point(cfg: &SweepConfig, spec: &PointSpec, reason: String) -> Poin
         correctness: None,
         choice: None,
         phases_ns: None,
+        kernels_ns: None,
     }
 }
 
@@ -162,8 +163,17 @@ fn run_point_inner(
             Err(e) => eprintln!("note: phases of {} not timed: {e}", spec.id()),
         }
     }
+    if plan.len() > 1 && ctx.caps.timestamps {
+        match super::kernel_times::measure(ctx, pipelines, &mut state, &plan, KERNEL_TIME_CALLS) {
+            Ok(t) => point.kernels_ns = Some(t),
+            Err(e) => eprintln!("note: kernels of {} not timed apart: {e}", spec.id()),
+        }
+    }
     record(point, cfg, spec, state.n_atoms as u64, &measured)
 }
+
+/// Calls of a point's plan timed kernel by kernel, after its measurement.
+const KERNEL_TIME_CALLS: u32 = 9;
 
 /// `auto` resolved to the kernel it picks for the point's scene (recorded in the point).
 fn resolve_auto(

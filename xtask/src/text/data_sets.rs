@@ -28,7 +28,8 @@ pub(super) fn data_sets(s: &mut String, report: &Report) {
 /// they were timed.
 fn sweep_table(s: &mut String, devices: &[Device]) {
     s.push_str(
-        "Each sweep file is one device in the family sections; the analyses after them \
+        "Each sweep file, with the later rounds of the same sweep pooled into it (`repeats/`), \
+         is one device in the family sections; the analyses after them \
          (targets, elastic against freeze, Lennard-Jones, grid) group the files of one adapter \
          (name and backend).\n\n\
          | file | device | type | driver | wgpu | git commit | started (UTC) | points ok / all | timing |\n\
@@ -106,6 +107,18 @@ fn sweep_settings(s: &mut String, devices: &[Device]) {
             );
         }
         let _ = write!(s, "; last updated {}", doc.updated_utc);
+        if !d.rounds.files.is_empty() {
+            let names: Vec<String> = d
+                .rounds
+                .files
+                .iter()
+                .map(|(f, _)| format!("`{f}`"))
+                .collect();
+            let _ = write!(s, "; pooled with its later rounds {}", names.join(", "));
+            if let Some(drift) = crate::repeats::drift_sentence(d.rounds) {
+                let _ = write!(s, ": {drift}");
+            }
+        }
         s.push_str(".\n");
     }
     s.push('\n');
@@ -154,15 +167,22 @@ fn other_files(s: &mut String, files: &[DataFile]) {
 /// The commit (12 hex digits, "(dirty)" for a modified tree) that each sweep, study and run
 /// document was measured at.
 pub(super) fn versions(files: &[DataFile]) -> Vec<(&str, String)> {
+    let rounds = files.iter().flat_map(|f| match f {
+        DataFile::Sweep { rounds, .. } => rounds.files.iter().map(|(f, t)| (f, t)).collect(),
+        _ => Vec::new(),
+    });
     files
         .iter()
-        .filter_map(|f| {
-            let (file, tool) = match f {
-                DataFile::Sweep { file, doc } | DataFile::Scene { file, doc } => (file, &doc.tool),
-                DataFile::Study { file, doc } => (file, &doc.tool),
-                DataFile::Run { file, doc } => (file, &doc.tool),
-                DataFile::Other { .. } => return None,
-            };
+        .filter_map(|f| match f {
+            DataFile::Sweep { file, doc, .. } | DataFile::Scene { file, doc } => {
+                Some((file, &doc.tool))
+            }
+            DataFile::Study { file, doc } => Some((file, &doc.tool)),
+            DataFile::Run { file, doc } => Some((file, &doc.tool)),
+            DataFile::Other { .. } => None,
+        })
+        .chain(rounds)
+        .map(|(file, tool)| {
             let commit = match &tool.git_commit {
                 Some(c) => short_commit(c),
                 None => "unknown".into(),
@@ -172,7 +192,7 @@ pub(super) fn versions(files: &[DataFile]) -> Vec<(&str, String)> {
             } else {
                 ""
             };
-            Some((file.as_str(), format!("{commit}{dirty}")))
+            (file.as_str(), format!("{commit}{dirty}"))
         })
         .collect()
 }

@@ -143,7 +143,11 @@ fn conventions(s: &mut String) {
          (ranks n/2 ∓ 1.96·√n/2), given only from 6 samples on; elsewhere *±* is \
          1.4826·MAD of the samples (a robust standard deviation) relative to the median; *n* \
          is the number of samples; *throughput* is the useful work of one call divided by the \
-         median time. Only points with status `ok` are drawn and ranked. A *variant* is a kernel \
+         median time. Where a sweep was run in several processes (rounds, `data/repeats/`), \
+         a point's time is the median of the process medians, its *95% CI* cell gives the \
+         range of the process medians instead, and the noise that the verdicts test against \
+         is the larger of the noise within a process and the spread between processes. Only \
+         points with status `ok` are drawn and ranked. A *variant* is a kernel \
          with its workgroup size (`wg`) and shader mode (`checked`: naga's runtime bounds \
          checks; `unchecked`: trusted module).\n\n",
     );

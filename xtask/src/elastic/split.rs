@@ -1,0 +1,112 @@
+//! Where a response step's time goes: the points timed kernel by kernel (`kernels_ns`), each
+//! span split into detection, the contact-select rounds and the response kernel, and the
+//! time between passes; contact recording is the detection pass of an elastic step over the
+//! detection pass of the frozen step at the same N and settings (freeze records no contacts).
+
+use super::*;
+use crate::data::Point;
+
+fn kernel_ns(p: &Point, kernel: &str) -> Option<(u32, f64)> {
+    let k = p.kernels_ns.as_ref()?;
+    k.kernels
+        .iter()
+        .find(|x| x.kernel == kernel)
+        .map(|x| (x.passes, x.median_ns))
+}
+
+fn share(part: f64, span: f64) -> String {
+    format!(
+        "{} ({})",
+        fmt_time_ns(part),
+        crate::stats::fmt_pct(part / span)
+    )
+}
+
+pub(super) fn write(s: &mut String, report: &Report) {
+    let mut header = false;
+    for m in &report.machines {
+        let rows: Vec<&Row> = rows_with_device(report, FAMILY, &m.devices)
+            .into_iter()
+            .map(|(_, r)| r)
+            .filter(|r| r.point.kernels_ns.is_some())
+            .collect();
+        if rows.is_empty() {
+            continue;
+        }
+        if !header {
+            header = true;
+            s.push_str(
+                "### Where a response step's time goes\n\n\
+                 Each step of the table was timed again, kernel by kernel: 9 calls after a \
+                 warm-up, with GPU timestamps around every kernel's pass. *span* is the median \
+                 from the first kernel's begin to the last one's end; each kernel's column is the \
+                 sum of the medians of its passes (the elastic step runs contact-select and the \
+                 response once per matching round); *between* is the span minus the kernels: \
+                 barriers, launches and the clears before detection. *recording* is what \
+                 recording contacts costs detection: its pass in the elastic step over its pass \
+                 in the frozen step, which records none, at the same N and settings. Shares are \
+                 of the span.\n\n",
+            );
+        }
+        let _ = writeln!(
+            s,
+            "#### {} ({})\n",
+            m.label,
+            crate::model::files_of(&report.devices, rows.iter().copied())
+        );
+        s.push_str(
+            "| step | settings | N | span | detection | recording | contact-select | response | between |\n\
+             | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        );
+        for r in &rows {
+            row(s, r, &rows);
+        }
+        s.push('\n');
+    }
+}
+
+fn row(s: &mut String, r: &Row, rows: &[&Row]) {
+    let Some((det, resp)) = split_kernel(&r.point.kernel) else {
+        return;
+    };
+    let Some(kt) = r.point.kernels_ns.as_ref() else {
+        return;
+    };
+    let span = kt.span_ns;
+    let d = kernel_ns(r.point, det);
+    let sel = kernel_ns(r.point, KernelId::ContactSelect.name());
+    let rs = kernel_ns(r.point, resp);
+    let sum: f64 = kt.kernels.iter().map(|k| k.median_ns).sum();
+    let frozen = rows.iter().find(|f| {
+        f.point.kernel == format!("{det}+{FREEZE}")
+            && f.n == r.n
+            && f.variant.workgroup == r.variant.workgroup
+            && f.variant.checks == r.variant.checks
+    });
+    let recording = match (
+        resp != FREEZE,
+        d,
+        frozen.and_then(|f| kernel_ns(f.point, det)),
+    ) {
+        (true, Some((_, a)), Some((_, b))) => fmt_time_ns(a - b),
+        _ => "—".into(),
+    };
+    let passes = |x: Option<(u32, f64)>| match x {
+        Some((p, t)) if p > 1 => format!("{} in {p} passes", share(t, span)),
+        Some((_, t)) => share(t, span),
+        None => "—".into(),
+    };
+    let _ = writeln!(
+        s,
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+        cell(&r.point.kernel),
+        r.variant.settings(),
+        fmt_n(r.n),
+        fmt_time_ns(span),
+        passes(d),
+        recording,
+        passes(sel),
+        passes(rs),
+        share(span - sum, span),
+    );
+}

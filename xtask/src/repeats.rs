@@ -1,0 +1,203 @@
+//! Repeated processes of one sweep. `repeats/NAME-rK.json` holds round K of the sweep whose
+//! first round is `NAME.json` (`report/recipes/lavapipe.sh` writes them). The report pools the
+//! rounds into the first round's points, so that a verdict rests on several processes: on
+//! lavapipe the same point differs between processes by far more than the noise within one.
+
+use std::collections::BTreeMap;
+
+use anyhow::{bail, Result};
+
+use crate::data::{Status, SweepDoc, Tool};
+use crate::stats;
+
+/// The subdirectory of the data directory that holds the later rounds.
+pub const REPEATS_DIR: &str = "repeats";
+
+/// The later rounds pooled into one sweep file.
+#[derive(Debug, Clone, Default)]
+pub struct Rounds {
+    /// The round files (`repeats/NAME-rK.json`) and the code that measured each.
+    pub files: Vec<(String, Tool)>,
+    /// Per point id: the median of each process where the point was ok in every round, the
+    /// first round's first.
+    pub medians: BTreeMap<String, Vec<f64>>,
+    /// Per point id: the relative noise of the median within each of those processes.
+    pub within: BTreeMap<String, Vec<f64>>,
+}
+
+impl Rounds {
+    /// How many processes measured the file's points (1 without rounds).
+    pub fn processes(&self) -> usize {
+        self.files.len() + 1
+    }
+}
+
+/// `lavapipe-lj-r2.json` → (`lavapipe-lj.json`, 2).
+pub fn base_of(repeat: &str) -> Option<(String, u32)> {
+    let stem = repeat.strip_suffix(".json")?;
+    let (base, k) = stem.rsplit_once("-r")?;
+    let k: u32 = k.parse().ok().filter(|k| *k >= 2)?;
+    Some((format!("{base}.json"), k))
+}
+
+/// The command line without the output file, which differs between rounds by design.
+fn command_without_out(doc: &SweepDoc) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut skip = false;
+    for a in &doc.command_line {
+        if skip {
+            skip = false;
+            continue;
+        }
+        if a == "--out" {
+            skip = true;
+            continue;
+        }
+        if a.starts_with("--out=") {
+            continue;
+        }
+        out.push(a.clone());
+    }
+    out
+}
+
+/// Pools the rounds (`(file, doc)`, in round order) into `base`: each point ok in every round
+/// takes the median of the process medians as its median, all processes' samples as its
+/// samples, and as its relative noise the larger of the noise within the processes and the
+/// spread between them (the standard error of a median of K values, 1.2533 sd / sqrt K, of
+/// the log medians). A round of another adapter or command is an error that names it.
+pub fn pool(
+    base_file: &str,
+    base: &mut SweepDoc,
+    rounds: Vec<(String, SweepDoc)>,
+) -> Result<Rounds> {
+    let mut out = Rounds::default();
+    for (file, doc) in &rounds {
+        if doc.adapter.name != base.adapter.name || doc.adapter.backend != base.adapter.backend {
+            bail!(
+                "{file}: measured on {} ({}), but {base_file}, whose round it is, on {} ({})",
+                doc.adapter.name,
+                doc.adapter.backend,
+                base.adapter.name,
+                base.adapter.backend
+            );
+        }
+        if command_without_out(doc) != command_without_out(base) {
+            bail!(
+                "{file}: its command `{}` is not the command of {base_file} (`{}`) but for --out",
+                doc.command_line.join(" "),
+                base.command_line.join(" ")
+            );
+        }
+        out.files.push((file.clone(), doc.tool.clone()));
+    }
+    for p in base.points.iter_mut() {
+        let Some(t) = p.timing.as_mut() else { continue };
+        if p.status != Status::Ok {
+            continue;
+        }
+        let mut medians = vec![t.median_ns];
+        let mut within = vec![t.rel_noise];
+        let mut samples = t.samples_ns.clone();
+        let mut min_ns = t.min_ns;
+        for (_, doc) in &rounds {
+            let same = doc
+                .points
+                .iter()
+                .find(|q| q.id == p.id && q.status == Status::Ok);
+            let Some(qt) = same.and_then(|q| q.timing.as_ref()) else {
+                break;
+            };
+            medians.push(qt.median_ns);
+            within.push(qt.rel_noise);
+            samples.extend_from_slice(&qt.samples_ns);
+            min_ns = min_ns.min(qt.min_ns);
+        }
+        if medians.len() != rounds.len() + 1 || medians.len() < 2 {
+            continue;
+        }
+        let k = medians.len() as f64;
+        let Some(median) = stats::median(&medians) else {
+            continue;
+        };
+        let logs: Vec<f64> = medians.iter().map(|m| m.ln()).collect();
+        let mean = logs.iter().sum::<f64>() / k;
+        let sd = (logs.iter().map(|l| (l - mean) * (l - mean)).sum::<f64>() / (k - 1.0)).sqrt();
+        let between = 1.2533 * sd / k.sqrt();
+        let within_rms = (within
+            .iter()
+            .filter(|w| w.is_finite())
+            .map(|w| w * w)
+            .sum::<f64>()
+            / k)
+            .sqrt()
+            / k.sqrt();
+        t.median_ns = median;
+        t.min_ns = min_ns;
+        t.mad_ns = stats::mad(&samples).unwrap_or(t.mad_ns);
+        t.n_samples = samples.len();
+        t.samples_ns = samples;
+        t.rel_noise = between.max(within_rms);
+        if let Some(w) = p.work.as_mut() {
+            w.per_s = w.per_call / (median * 1e-9);
+        }
+        out.medians.insert(p.id.clone(), medians);
+        out.within.insert(p.id.clone(), within);
+    }
+    Ok(out)
+}
+
+/// One sentence on how far processes disagree against the noise within each: the median and
+/// the largest spread of the process medians (largest over smallest, minus one), and the
+/// median noise within a process.
+pub fn drift_sentence(r: &Rounds) -> Option<String> {
+    let spreads: Vec<f64> = r
+        .medians
+        .values()
+        .filter_map(|m| {
+            let lo = m.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = m.iter().copied().fold(0.0f64, f64::max);
+            (lo > 0.0).then(|| hi / lo - 1.0)
+        })
+        .collect();
+    let within: Vec<f64> = r
+        .within
+        .values()
+        .flatten()
+        .copied()
+        .filter(|w| w.is_finite())
+        .collect();
+    let (Some(med), Some(w)) = (stats::median(&spreads), stats::median(&within)) else {
+        return None;
+    };
+    let max = spreads.iter().copied().fold(0.0f64, f64::max);
+    Some(format!(
+        "over its {} processes, the medians of one point differ by {} (median over {} points; \
+         at most {}), against a median noise of the median of {} within one process",
+        r.processes(),
+        stats::fmt_pct(med),
+        spreads.len(),
+        stats::fmt_pct(max),
+        stats::fmt_pct(w)
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounds_are_named_after_their_base() {
+        assert_eq!(
+            base_of("lavapipe-lj-r2.json"),
+            Some(("lavapipe-lj.json".into(), 2))
+        );
+        assert_eq!(
+            base_of("lavapipe-grid-gas-r3.json"),
+            Some(("lavapipe-grid-gas.json".into(), 3))
+        );
+        assert_eq!(base_of("lavapipe-lj.json"), None);
+        assert_eq!(base_of("lavapipe-lj-r1.json"), None);
+        assert_eq!(base_of("lavapipe-lj-rx.json"), None);
+    }
+}
