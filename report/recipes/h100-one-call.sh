@@ -31,8 +31,8 @@ step 25 "$BIN" run gas:n=4194304 --steps 200 --kernels auto --workgroup 128 --sh
   --json "$W/runs/$DEV-run-gas-4m.json"; pack
 step 75 "$BIN" sweep --kernels collision-v3,v3-x2 --atoms 2^14,2^18,2^20 --workgroup 64,256 \
   --shader-checks checked,unchecked --budget-s 0.25 --max-call-s 1.5 --out "$W/$DEV-collision-tiles.json"; pack
-# The v3/v1 ablation: tiles without v3's launch, v3's launch without tiles (issue 13).
-step 45 "$BIN" sweep --kernels collision-v1,v1-tiled,v3,v3-untiled --atoms 2^14,2^18 --workgroup 256 \
+# The v3/v1 ablation (tiles without v3's launch, v3's launch without tiles) and v1's rows reversed (issue 13).
+step 45 "$BIN" sweep --kernels collision-v1,v1-reversed,v1-tiled,v3,v3-untiled --atoms 2^14,2^18 --workgroup 256 \
   "${FAST[@]}" --out "$W/$DEV-collision-ablation.json"; pack
 # Where an elastic step's time goes: detection, recording, contact-select rounds, response.
 step 40 "$BIN" sweep --kernels collision-v3 --response none,freeze,elastic-rotation --atoms 2^16,2^18 --workgroup 256 \

@@ -18,7 +18,7 @@ sweep() { local out=$1; shift; rm -f "$out"; step "$BIN" sweep "$@" --out "$out"
 # processes: round 1 is report/data/NAME.json, rounds 2 and 3 report/data/repeats/NAME-rK.json.
 family_sweeps() {
   local D=$1 R=$2
-  sweep $D/lavapipe-collision$R.json --kernels collision-v1,v2,v3 --atoms 2^8..2^13 --workgroup 64,256 --budget-s 0.5
+  sweep $D/lavapipe-collision$R.json --kernels collision-v1,v1-reversed,v2,v3 --atoms 2^8..2^13 --workgroup 64,256 --budget-s 0.5
   sweep $D/lavapipe-collision-ablation$R.json --kernels collision-v1,v1-tiled,v3,v3-untiled --atoms 2^10,2^12,2^13 --workgroup 64 --budget-s 1
   sweep $D/lavapipe-response$R.json --kernels collision-v1,v2,v3 --response none,freeze,elastic-rotation,elastic-projection \
     --atoms 2^10,2^12 --workgroup 64 --budget-s 0.4

@@ -27,6 +27,7 @@ pub enum KernelId {
     CollisionV3,
     CollisionV3x2,
     CollisionV1Tiled,
+    CollisionV1Reversed,
     CollisionV3Untiled,
     CollisionGrid,
     ContactSelect,
@@ -211,6 +212,9 @@ pub const KERNELS: &[KernelFacts] = &[
             "ablation: v1's launch (one thread per atom, unbalanced rows) with v3's tiles in workgroup memory",
             shader!("collision_v1_tiled", ["common", "pair_test"]))
     },
+    detection(KernelId::CollisionV1Reversed, "collision-v1-reversed", Family::Collision,
+        "experiment: v1 with its rows in the opposite order, the shortest rows in the first workgroups",
+        shader!("collision_v1_reversed", ["common", "pair_test"])),
     KernelFacts {
         threads: Threads::TilePairs { atoms_per_thread: 1 },
         ..detection(KernelId::CollisionV3Untiled, "collision-v3-untiled", Family::Collision,

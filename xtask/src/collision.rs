@@ -160,6 +160,8 @@ struct DeviceCmp<'r, 'a> {
     ns: Vec<u64>,
     v12: Vec<Ratio<'r, 'a>>,
     v13: Vec<Ratio<'r, 'a>>,
+    /// v1 over collision-v1-reversed (its rows in the opposite order), where both were swept.
+    reversed: Vec<Ratio<'r, 'a>>,
 }
 
 impl DeviceCmp<'_, '_> {
@@ -236,6 +238,7 @@ fn device_comparisons<'r, 'a>(
             ns: Vec::new(),
             v12: Vec::new(),
             v13: Vec::new(),
+            reversed: Vec::new(),
         };
         let _ = writeln!(s, "**{}** (`{}`):\n", dev.label, dev.file);
         s.push_str("| N | v1 | v2 | v1 / v2 | v2 vs v1 |");
@@ -246,7 +249,13 @@ fn device_comparisons<'r, 'a>(
         } else {
             s.push_str("\n| --- | --- | --- | --- | --- |\n");
         }
+        let rev = crate::data::KernelId::CollisionV1Reversed
+            .name()
+            .to_string();
         for x in &st {
+            if let (Some(a), Some(b)) = (x.get(k1), x.get(&rev)) {
+                d.reversed.push(compare(x.n, a, b));
+            }
             let r1 = x.get(k1);
             let r2 = x.get(k2);
             let r3 = k3.as_ref().and_then(|k| x.get(k));

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 
 use anyhow::{bail, Result};
 
-use crate::data::{Status, SweepDoc, Tool};
+use atoms_bench::bench::results::{Document as SweepDoc, Status, Tool};
 use crate::stats;
 
 /// The subdirectory of the data directory that holds the later rounds.

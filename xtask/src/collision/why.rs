@@ -47,16 +47,72 @@ fn why_not_at_large_n(s: &mut String, measured: &[&DeviceCmp]) {
              *between* workgroups — neighbouring threads have rows that differ by one test, so \
              the lanes of one workgroup finish nearly together. The device does not wait for \
              its slowest workgroup: it keeps as many workgroups running as it has room for and \
-             starts a new one whenever one finishes. Workgroups are started roughly in index order, so v1's \
-             longest rows run first and the short ones fill the gaps at the end, as in \
-             longest-job-first scheduling; with many more workgroups than fit at once, the time \
-             is the total work divided by the throughput, the same for both kernels. \
-             Balancing each thread, as v2 does, removes a cost that the hardware scheduler had \
-             already removed, and v2 pays for it with two inner loops per thread and more index \
-             arithmetic.\n",
+             starts a new one whenever one finishes, so with many more workgroups than fit at \
+             once, the time is the total work divided by the throughput, the same for both \
+             kernels. Balancing each thread, as v2 does, removes a cost that the hardware \
+             scheduler had already removed, and v2 pays for it with two inner loops per thread \
+             and more index arithmetic.\n",
             examples.join("; ")
         );
+        order(s, measured);
     }
+}
+
+/// Whether the order of v1's rows matters: collision-v1-reversed hands the shortest rows to
+/// the first workgroups. If workgroups start roughly in index order and v1 gains from its
+/// longest rows starting first (longest job first), reversing them leaves a tail of long rows.
+fn order(s: &mut String, measured: &[&DeviceCmp]) {
+    let with: Vec<&&DeviceCmp> = measured.iter().filter(|d| !d.reversed.is_empty()).collect();
+    if with.is_empty() {
+        s.push_str(
+            "Whether the order of the rows matters too (workgroups starting roughly in index \
+             order, so that v1's longest rows run first, as in longest-job-first scheduling) is \
+             not measured on these devices: WGSL has no clock to time workgroups by, and the \
+             experiment that tests it, `collision-v1-reversed` (v1 with the shortest rows in \
+             the first workgroups), was not swept.\n\n",
+        );
+        return;
+    }
+    let mut parts = Vec::new();
+    for d in with {
+        let slower = d.ns_where(&d.reversed, Verdict::Slower);
+        let same = d.ns_where(&d.reversed, Verdict::Same);
+        let faster = d.ns_where(&d.reversed, Verdict::Faster);
+        let mut p = format!(
+            "on {}, v1 / v1-reversed {}",
+            d.label,
+            range_text(&d.reversed)
+        );
+        for (ns, what) in [
+            (&slower, "reversed slower"),
+            (&same, "within the noise"),
+            (&faster, "reversed faster"),
+        ] {
+            if !ns.is_empty() {
+                let all: Vec<u64> = d.reversed.iter().map(|r| r.n).collect();
+                let _ = write!(p, "; {what} at N = {}", n_list(ns, &all));
+            }
+        }
+        parts.push(p);
+    }
+    let any_slower = measured
+        .iter()
+        .any(|d| d.reversed.iter().any(|r| r.verdict == Verdict::Slower));
+    let verdict = if any_slower {
+        "Where the reversed rows are slower, the order matters: the longest rows gain from \
+         starting first (longest job first), which is consistent with workgroups starting \
+         roughly in index order."
+    } else {
+        "Reversing the rows changes nothing beyond the noise, so the order in which rows start \
+         does not matter here: the hand-out of workgroups evens the imbalance out whatever the \
+         order."
+    };
+    let _ = writeln!(
+        s,
+        "Does the order of the rows matter? `collision-v1-reversed` is v1 with the shortest rows \
+         in the first workgroups: {}. {verdict}\n",
+        parts.join("; ")
+    );
 }
 
 /// Where v2 is slower: at small N (too few threads), or per test (at large N).

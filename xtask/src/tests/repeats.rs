@@ -30,9 +30,19 @@ fn write_rounds(data: &std::path::Path, rounds: &[(f64, f64)], out_of_round_3: &
         let (file, out) = match k {
             0 => ("lavapipe-collision.json".to_string(), "a.json"),
             2 => ("repeats/lavapipe-collision-r3.json".into(), out_of_round_3),
-            _ => (format!("repeats/lavapipe-collision-r{}.json", k + 1), "b.json"),
+            _ => (
+                format!("repeats/lavapipe-collision-r{}.json", k + 1),
+                "b.json",
+            ),
         };
-        let cmd = ["atoms-bench", "sweep", "--kernels", "collision-v1,v2", "--out", out];
+        let cmd = [
+            "atoms-bench",
+            "sweep",
+            "--kernels",
+            "collision-v1,v2",
+            "--out",
+            out,
+        ];
         write_doc(&data.join(file), doc(pts, &cmd));
     }
 }
@@ -41,7 +51,11 @@ fn write_rounds(data: &std::path::Path, rounds: &[(f64, f64)], out_of_round_3: &
 fn a_lead_of_one_process_that_the_others_do_not_repeat_is_within_the_noise() {
     let tmp = TempDir::new("repeats");
     // The first process alone: v2 25% faster, with 0.15% noise. The others disagree.
-    write_rounds(&tmp.data(), &[(10e-3, 8e-3), (8e-3, 10e-3), (10e-3, 9e-3)], "c.json");
+    write_rounds(
+        &tmp.data(),
+        &[(10e-3, 8e-3), (8e-3, 10e-3), (10e-3, 9e-3)],
+        "c.json",
+    );
     let text = readme_of(&report::generate(&tmp.data(), &tmp.0).unwrap());
     // Pooled: median of the process medians, 10 ms against 9 ms, within the spread.
     let row = "| 2^12 | 10.0 ms (wg=64 checked) | 9.00 ms (wg=64 checked) | 1.11 | within noise |";
@@ -59,21 +73,38 @@ fn a_lead_of_one_process_that_the_others_do_not_repeat_is_within_the_noise() {
 #[test]
 fn a_round_of_another_command_or_without_its_sweep_is_refused() {
     let tmp = TempDir::new("repeats-bad");
-    write_rounds(&tmp.data(), &[(1e-3, 1e-3), (1e-3, 1e-3), (1e-3, 1e-3)], "c.json");
+    write_rounds(
+        &tmp.data(),
+        &[(1e-3, 1e-3), (1e-3, 1e-3), (1e-3, 1e-3)],
+        "c.json",
+    );
     // Round 3 of another command.
     let mut v: Value = serde_json::from_slice(
         &std::fs::read(tmp.data().join("repeats/lavapipe-collision-r3.json")).unwrap(),
     )
     .unwrap();
     v["command_line"] = json!(["atoms-bench", "sweep", "--kernels", "collision-v3"]);
-    std::fs::write(tmp.data().join("repeats/lavapipe-collision-r3.json"), v.to_string()).unwrap();
+    std::fs::write(
+        tmp.data().join("repeats/lavapipe-collision-r3.json"),
+        v.to_string(),
+    )
+    .unwrap();
     let e = format!("{:#}", report::generate(&tmp.data(), &tmp.0).unwrap_err());
-    assert!(e.contains("repeats/lavapipe-collision-r3.json") && e.contains("not the command"), "{e}");
+    assert!(
+        e.contains("repeats/lavapipe-collision-r3.json") && e.contains("not the command"),
+        "{e}"
+    );
 
     let tmp = TempDir::new("repeats-orphan");
     std::fs::create_dir_all(tmp.data().join("repeats")).unwrap();
     let pts = vec![point("collision-v1", 4096, 64, "checked", 1e-3)];
-    write_doc(&tmp.data().join("repeats/lavapipe-lj-r2.json"), doc(pts, &["atoms-bench"]));
+    write_doc(
+        &tmp.data().join("repeats/lavapipe-lj-r2.json"),
+        doc(pts, &["atoms-bench"]),
+    );
     let e = format!("{:#}", report::generate(&tmp.data(), &tmp.0).unwrap_err());
-    assert!(e.contains("repeats/lavapipe-lj-r2.json") && e.contains("lavapipe-lj.json"), "{e}");
+    assert!(
+        e.contains("repeats/lavapipe-lj-r2.json") && e.contains("lavapipe-lj.json"),
+        "{e}"
+    );
 }
