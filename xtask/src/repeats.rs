@@ -7,8 +7,8 @@ use std::collections::BTreeMap;
 
 use anyhow::{bail, Result};
 
-use atoms_bench::bench::results::{Document as SweepDoc, Status, Tool};
 use crate::stats;
+use atoms_bench::bench::results::{Document as SweepDoc, Status, Tool};
 
 /// The subdirectory of the data directory that holds the later rounds.
 pub const REPEATS_DIR: &str = "repeats";
@@ -64,8 +64,8 @@ fn command_without_out(doc: &SweepDoc) -> Vec<String> {
 /// Pools the rounds (`(file, doc)`, in round order) into `base`: each point ok in every round
 /// takes the median of the process medians as its median, all processes' samples as its
 /// samples, and as its relative noise the larger of the noise within the processes and the
-/// spread between them (the standard error of a median of K values, 1.2533 sd / sqrt K, of
-/// the log medians). A round of another adapter or command is an error that names it.
+/// spread between them (the standard error of a median of K values, 1.2533 sd / sqrt K, with
+/// sd the 1.4826·MAD of the log medians). A round of another adapter or command is an error that names it.
 pub fn pool(
     base_file: &str,
     base: &mut SweepDoc,
@@ -120,9 +120,10 @@ pub fn pool(
         let Some(median) = stats::median(&medians) else {
             continue;
         };
+        // Robust like the rest of the statistics: one process slowed by something beside it
+        // moves neither the median of the medians nor the MAD of their logs.
         let logs: Vec<f64> = medians.iter().map(|m| m.ln()).collect();
-        let mean = logs.iter().sum::<f64>() / k;
-        let sd = (logs.iter().map(|l| (l - mean) * (l - mean)).sum::<f64>() / (k - 1.0)).sqrt();
+        let sd = stats::MAD_TO_SIGMA * stats::mad(&logs).unwrap_or(0.0);
         let between = 1.2533 * sd / k.sqrt();
         let within_rms = (within
             .iter()

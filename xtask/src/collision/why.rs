@@ -95,13 +95,18 @@ fn order(s: &mut String, measured: &[&DeviceCmp]) {
         }
         parts.push(p);
     }
-    let any_slower = measured
-        .iter()
-        .any(|d| d.reversed.iter().any(|r| r.verdict == Verdict::Slower));
-    let verdict = if any_slower {
-        "Where the reversed rows are slower, the order matters: the longest rows gain from \
-         starting first (longest job first), which is consistent with workgroups starting \
-         roughly in index order."
+    let all = measured.iter().flat_map(|d| d.reversed.iter());
+    let (slower, total) = all.fold((0, 0), |(s, t), r| {
+        (s + usize::from(r.verdict == Verdict::Slower), t + 1)
+    });
+    let verdict = if slower == total {
+        "The order matters at every N measured: the longest rows gain from starting first \
+         (longest job first), which is consistent with workgroups starting roughly in index \
+         order."
+    } else if slower > 0 {
+        "The order matters only where the reversed rows are slower (listed above); at the other \
+         N the hand-out of workgroups evens the imbalance out whatever the order, so longest \
+         job first explains at most part of v1's behaviour."
     } else {
         "Reversing the rows changes nothing beyond the noise, so the order in which rows start \
          does not matter here: the hand-out of workgroups evens the imbalance out whatever the \

@@ -62,7 +62,77 @@ pub(super) fn write(s: &mut String, report: &Report) {
             row(s, r, &rows);
         }
         s.push('\n');
+        summary(s, &rows);
     }
+}
+
+/// At the largest N: what recording contacts adds to detection, and the share of the span
+/// that the matching rounds and the response kernels take, over the elastic steps.
+fn summary(s: &mut String, rows: &[&Row]) {
+    let Some(n) = rows.iter().map(|r| r.n).max() else {
+        return;
+    };
+    let (mut rec, mut rounds, mut passes) = (Vec::new(), Vec::new(), 0);
+    for r in rows.iter().filter(|r| r.n == n) {
+        let Some((det, resp)) = split_kernel(&r.point.kernel) else {
+            continue;
+        };
+        let Some(kt) = r.point.kernels_ns.as_ref().filter(|_| resp != FREEZE) else {
+            continue;
+        };
+        let (p, sel) = kernel_ns(r.point, KernelId::ContactSelect.name()).unwrap_or((0, 0.0));
+        passes = passes.max(p);
+        let rs = kernel_ns(r.point, resp).map_or(0.0, |x| x.1);
+        rounds.push((sel + rs) / kt.span_ns);
+        let frozen = rows.iter().find(|f| {
+            f.point.kernel == format!("{det}+{FREEZE}")
+                && f.n == n
+                && f.variant.workgroup == r.variant.workgroup
+                && f.variant.checks == r.variant.checks
+        });
+        if let (Some((_, a)), Some((_, b))) = (
+            kernel_ns(r.point, det),
+            frozen.and_then(|f| kernel_ns(f.point, det)),
+        ) {
+            rec.push(a / b - 1.0);
+        }
+    }
+    let pct = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        format!(
+            "{}–{}",
+            crate::stats::fmt_pct(lo),
+            crate::stats::fmt_pct(hi)
+        )
+    };
+    if rounds.is_empty() {
+        return;
+    }
+    let _ = write!(
+        s,
+        "**Summary.** At N = {}, over the {} elastic steps, ",
+        fmt_n(n),
+        rounds.len()
+    );
+    if !rec.is_empty() {
+        let _ = write!(
+            s,
+            "recording the contacts makes detection {} slower than in the frozen step, and ",
+            pct(&rec)
+        );
+    }
+    let small = rounds.iter().all(|r| *r < 0.2);
+    let _ = writeln!(
+        s,
+        "the {passes} matching rounds of contact-select and the response take {} of the span{}.\n",
+        pct(&rounds),
+        if small {
+            ": an elastic step costs about what its detection costs, contact recording included"
+        } else {
+            ""
+        }
+    );
 }
 
 fn row(s: &mut String, r: &Row, rows: &[&Row]) {

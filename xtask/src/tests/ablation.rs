@@ -1,22 +1,11 @@
 //! The v3/v1 ablation on synthetic data: the four corners at one setting give the four effects
 //! with their verdicts, and a device without the two ablation kernels says it is not measured.
 
-use serde_json::json;
-
 use super::{point, readme_of, write_doc, TempDir};
 use crate::report;
 
 fn doc(points: Vec<serde_json::Value>) -> serde_json::Value {
-    json!({
-        "schema_version": 1, "kind": "sweep",
-        "tool": {"name": "atoms-bench", "version": "0.1.0", "git_commit": "abc", "git_dirty": false},
-        "created_utc": "2025-02-01T00:00:00Z",
-        "host": {"hostname": "box", "os": "linux", "arch": "x86_64", "cpu_threads": 16},
-        "command_line": ["atoms-bench", "sweep"],
-        "adapter": {"name": "NVIDIA H100 80GB HBM3", "device_type": "DiscreteGpu", "backend": "Vulkan"},
-        "wgpu_version": "30.0.2",
-        "points": points
-    })
+    super::analyses::sweep_doc("NVIDIA H100 80GB HBM3", "DiscreteGpu", points)
 }
 
 #[test]

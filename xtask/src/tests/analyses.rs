@@ -59,7 +59,7 @@ fn calib(median_s: f64) -> Value {
     p
 }
 
-fn sweep_doc(adapter: &str, device_type: &str, points: Vec<Value>) -> Value {
+pub(super) fn sweep_doc(adapter: &str, device_type: &str, points: Vec<Value>) -> Value {
     json!({
         "schema_version": 1, "kind": "sweep",
         "tool": {"name": "atoms-bench", "version": "0.1.0", "git_commit": "abc", "git_dirty": false},
