@@ -220,7 +220,7 @@ fn v2_question(s: &mut String, report: &Report, fam: &Family) {
 
 /// The per-device tables: each N with the best v1, v2 (and v3) times and their ratios.
 fn device_comparisons<'r, 'a>(
-    s: &mut String,
+    out: &mut String,
     report: &Report,
     fam: &'r Family<'a>,
     k1: &String,
@@ -240,6 +240,10 @@ fn device_comparisons<'r, 'a>(
             v13: Vec::new(),
             reversed: Vec::new(),
         };
+        // The table goes to the page only if the file compares something (a file of v3 and
+        // the grid alone has nothing to say about v1).
+        let mut t = String::new();
+        let s = &mut t;
         let _ = writeln!(s, "**{}** (`{}`):\n", dev.label, dev.file);
         s.push_str("| N | v1 | v2 | v1 / v2 | v2 vs v1 |");
         if k3.is_some() {
@@ -294,8 +298,8 @@ fn device_comparisons<'r, 'a>(
             d.v13.extend(c13);
         }
         s.push('\n');
-        if d.v12.is_empty() && d.v13.is_empty() {
-            s.push_str("No N with ok points of both kernels on this device.\n\n");
+        if !(d.v12.is_empty() && d.v13.is_empty()) {
+            out.push_str(&t);
         }
         devs.push(d);
     }
