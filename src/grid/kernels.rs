@@ -50,55 +50,122 @@ pub enum GridKernel {
     VerletLj,
 }
 
-impl GridKernel {
-    pub const ALL: [GridKernel; 13] = [
-        GridKernel::Clear,
-        GridKernel::Bin,
-        GridKernel::Scan,
-        GridKernel::ScanAdd,
-        GridKernel::Scatter,
-        GridKernel::Order,
-        GridKernel::Collision,
-        GridKernel::Lj,
-        GridKernel::VerletCheck,
-        GridKernel::VerletClear,
-        GridKernel::VerletBin,
-        GridKernel::VerletBuild,
-        GridKernel::VerletLj,
-    ];
+/// Everything the host knows about one grid pass: one row of [`GRID_KERNELS`].
+pub struct GridKernelFacts {
+    pub kernel: GridKernel,
+    pub name: &'static str,
+    /// `common`, its shared modules, `grid_common` (and `verlet_common` for the Verlet passes),
+    /// then its own file.
+    pub shader: ShaderSpec,
+    /// The binding slots its entry point uses (its explicit layout has exactly these).
+    pub bindings: &'static [u32],
+    pub workgroup_bytes_per_thread: u32,
+    /// Pipeline overrides besides WG, as (WGSL name, bit of `gpu::shader::options`).
+    pub overrides: &'static [(&'static str, u32)],
+    /// Compiled with the cutoff on (`USE_CUTOFF = 1`): the LJ searches.
+    pub cutoff: bool,
+    /// Belongs to the Verlet neighbour list (it imports verlet_common).
+    pub verlet: bool,
+}
 
-    pub fn name(self) -> &'static str {
-        match self {
-            GridKernel::Clear => "grid-clear",
-            GridKernel::Bin => "grid-bin",
-            GridKernel::Scan => "grid-scan",
-            GridKernel::ScanAdd => "grid-scan-add",
-            GridKernel::Scatter => "grid-scatter",
-            GridKernel::Order => "grid-order",
-            GridKernel::Collision => "grid-collision",
-            GridKernel::Lj => "grid-lj",
-            GridKernel::VerletCheck => "verlet-check",
-            GridKernel::VerletClear => "verlet-clear",
-            GridKernel::VerletBin => "verlet-bin",
-            GridKernel::VerletBuild => "verlet-build",
-            GridKernel::VerletLj => "lj-verlet",
-        }
+/// A row with the common defaults: no workgroup memory, no overrides, no cutoff.
+const fn pass(
+    kernel: GridKernel,
+    name: &'static str,
+    shader: ShaderSpec,
+    bindings: &'static [u32],
+) -> GridKernelFacts {
+    GridKernelFacts {
+        kernel,
+        name,
+        shader,
+        bindings,
+        workgroup_bytes_per_thread: 0,
+        overrides: &[],
+        cutoff: false,
+        verlet: false,
     }
+}
 
-    /// The kernel's WGSL: `common`, its shared modules, `grid_common` (and `verlet_common` for
-    /// the Verlet passes), then its own file.
-    pub fn shader(self) -> ShaderSpec {
-        match self {
-            GridKernel::Clear => shader!("grid_clear", ["common", "grid_common"]),
-            GridKernel::Bin => shader!("grid_bin", ["common", "grid_common"]),
-            GridKernel::Scan => shader!("grid_scan", ["common", "grid_common"]),
-            GridKernel::ScanAdd => shader!("grid_scan_add", ["common", "grid_common"]),
-            GridKernel::Scatter => shader!("grid_scatter", ["common", "grid_common"]),
-            GridKernel::Order => shader!("grid_order", ["common", "grid_common"]),
-            GridKernel::Collision => {
-                shader!("grid_collision", ["common", "pair_test", "grid_common"])
-            }
-            GridKernel::Lj => shader!(
+const LJ_OVERRIDES: &[(&str, u32)] = &[
+    ("PERIODIC", options::PERIODIC),
+    ("WITH_ENERGY", options::ENERGY),
+    ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+];
+
+/// One row per grid pass, in [`GridKernel`] order (a test checks the order).
+pub const GRID_KERNELS: &[GridKernelFacts] = &[
+    pass(
+        GridKernel::Clear,
+        "grid-clear",
+        shader!("grid_clear", ["common", "grid_common"]),
+        &[GRID, CELL_START],
+    ),
+    pass(
+        GridKernel::Bin,
+        "grid-bin",
+        shader!("grid_bin", ["common", "grid_common"]),
+        &[PARAMS, POS, GRID, CELL_COUNT, CELL_OF, RANK],
+    ),
+    GridKernelFacts {
+        workgroup_bytes_per_thread: 4,
+        ..pass(
+            GridKernel::Scan,
+            "grid-scan",
+            shader!("grid_scan", ["common", "grid_common"]),
+            &[SCAN, SCAN_DATA, SCAN_SUMS],
+        )
+    },
+    pass(
+        GridKernel::ScanAdd,
+        "grid-scan-add",
+        shader!("grid_scan_add", ["common", "grid_common"]),
+        &[SCAN, SCAN_DATA, SCAN_SUMS],
+    ),
+    pass(
+        GridKernel::Scatter,
+        "grid-scatter",
+        shader!("grid_scatter", ["common", "grid_common"]),
+        &[GRID, CELL_START, CELL_OF, RANK, UNSORTED],
+    ),
+    pass(
+        GridKernel::Order,
+        "grid-order",
+        shader!("grid_order", ["common", "grid_common"]),
+        &[
+            PARAMS,
+            POS,
+            GRID,
+            CELL_START,
+            CELL_OF,
+            UNSORTED,
+            SORTED_INDEX,
+            SORTED_POS,
+        ],
+    ),
+    pass(
+        GridKernel::Collision,
+        "grid-collision",
+        shader!("grid_collision", ["common", "pair_test", "grid_common"]),
+        &[
+            PARAMS,
+            FLAGS,
+            PAIRS,
+            COUNTERS,
+            CONTACTS,
+            GRID,
+            CELL_START,
+            SORTED_INDEX,
+            SORTED_POS,
+        ],
+    ),
+    GridKernelFacts {
+        overrides: LJ_OVERRIDES,
+        cutoff: true,
+        ..pass(
+            GridKernel::Lj,
+            "grid-lj",
+            shader!(
                 "grid_lj",
                 [
                     "common",
@@ -108,75 +175,7 @@ impl GridKernel {
                     "grid_common"
                 ]
             ),
-            GridKernel::VerletCheck => shader!(
-                "verlet_check",
-                ["common", "lj_common", "grid_common", "verlet_common"]
-            ),
-            GridKernel::VerletClear => {
-                shader!("verlet_clear", ["common", "grid_common", "verlet_common"])
-            }
-            GridKernel::VerletBin => {
-                shader!("verlet_bin", ["common", "grid_common", "verlet_common"])
-            }
-            GridKernel::VerletBuild => shader!(
-                "verlet_build",
-                ["common", "lj_common", "grid_common", "verlet_common"]
-            ),
-            GridKernel::VerletLj => shader!(
-                "lj_verlet",
-                [
-                    "common",
-                    "lj_common",
-                    "lj_force_plain",
-                    "lj_store",
-                    "grid_common",
-                    "verlet_common"
-                ]
-            ),
-        }
-    }
-
-    /// Whether the kernel belongs to the Verlet neighbour list (it imports verlet_common).
-    pub fn is_verlet(self) -> bool {
-        matches!(
-            self,
-            GridKernel::VerletCheck
-                | GridKernel::VerletClear
-                | GridKernel::VerletBin
-                | GridKernel::VerletBuild
-                | GridKernel::VerletLj
-        )
-    }
-
-    /// The binding slots the entry point uses (the automatic layout has exactly these).
-    pub fn bindings(self) -> &'static [u32] {
-        match self {
-            GridKernel::Clear => &[GRID, CELL_START],
-            GridKernel::Bin => &[PARAMS, POS, GRID, CELL_COUNT, CELL_OF, RANK],
-            GridKernel::Scan | GridKernel::ScanAdd => &[SCAN, SCAN_DATA, SCAN_SUMS],
-            GridKernel::Scatter => &[GRID, CELL_START, CELL_OF, RANK, UNSORTED],
-            GridKernel::Order => &[
-                PARAMS,
-                POS,
-                GRID,
-                CELL_START,
-                CELL_OF,
-                UNSORTED,
-                SORTED_INDEX,
-                SORTED_POS,
-            ],
-            GridKernel::Collision => &[
-                PARAMS,
-                FLAGS,
-                PAIRS,
-                COUNTERS,
-                CONTACTS,
-                GRID,
-                CELL_START,
-                SORTED_INDEX,
-                SORTED_POS,
-            ],
-            GridKernel::Lj => &[
+            &[
                 PARAMS,
                 FORCE,
                 EPOT,
@@ -185,10 +184,50 @@ impl GridKernel {
                 SORTED_INDEX,
                 SORTED_POS,
             ],
-            GridKernel::VerletCheck => &[PARAMS, POS, VERLET, CTL, REF_POS],
-            GridKernel::VerletClear => &[GRID, CTL, VCELL_COUNT],
-            GridKernel::VerletBin => &[PARAMS, POS, GRID, VERLET, CTL, VCELL_COUNT, VCELL_ATOMS],
-            GridKernel::VerletBuild => &[
+        )
+    },
+    GridKernelFacts {
+        overrides: &[("PERIODIC", options::PERIODIC)],
+        verlet: true,
+        ..pass(
+            GridKernel::VerletCheck,
+            "verlet-check",
+            shader!(
+                "verlet_check",
+                ["common", "lj_common", "grid_common", "verlet_common"]
+            ),
+            &[PARAMS, POS, VERLET, CTL, REF_POS],
+        )
+    },
+    GridKernelFacts {
+        verlet: true,
+        ..pass(
+            GridKernel::VerletClear,
+            "verlet-clear",
+            shader!("verlet_clear", ["common", "grid_common", "verlet_common"]),
+            &[GRID, CTL, VCELL_COUNT],
+        )
+    },
+    GridKernelFacts {
+        verlet: true,
+        ..pass(
+            GridKernel::VerletBin,
+            "verlet-bin",
+            shader!("verlet_bin", ["common", "grid_common", "verlet_common"]),
+            &[PARAMS, POS, GRID, VERLET, CTL, VCELL_COUNT, VCELL_ATOMS],
+        )
+    },
+    GridKernelFacts {
+        overrides: &[("PERIODIC", options::PERIODIC)],
+        verlet: true,
+        ..pass(
+            GridKernel::VerletBuild,
+            "verlet-build",
+            shader!(
+                "verlet_build",
+                ["common", "lj_common", "grid_common", "verlet_common"]
+            ),
+            &[
                 PARAMS,
                 POS,
                 GRID,
@@ -200,29 +239,81 @@ impl GridKernel {
                 NBR_COUNT,
                 REF_POS,
             ],
-            GridKernel::VerletLj => &[PARAMS, POS, FORCE, EPOT, VERLET, NBR, NBR_COUNT],
+        )
+    },
+    GridKernelFacts {
+        overrides: LJ_OVERRIDES,
+        cutoff: true,
+        verlet: true,
+        ..pass(
+            GridKernel::VerletLj,
+            "lj-verlet",
+            shader!(
+                "lj_verlet",
+                [
+                    "common",
+                    "lj_common",
+                    "lj_force_plain",
+                    "lj_store",
+                    "grid_common",
+                    "verlet_common"
+                ]
+            ),
+            &[PARAMS, POS, FORCE, EPOT, VERLET, NBR, NBR_COUNT],
+        )
+    },
+];
+
+impl GridKernel {
+    pub const ALL: [GridKernel; GRID_KERNELS.len()] = {
+        let mut all = [GridKernel::Clear; GRID_KERNELS.len()];
+        let mut i = 0;
+        while i < GRID_KERNELS.len() {
+            all[i] = GRID_KERNELS[i].kernel;
+            i += 1;
         }
+        all
+    };
+
+    /// This pass's row of [`GRID_KERNELS`].
+    pub const fn facts(self) -> &'static GridKernelFacts {
+        &GRID_KERNELS[self as usize]
+    }
+
+    pub fn name(self) -> &'static str {
+        self.facts().name
+    }
+
+    pub fn shader(self) -> ShaderSpec {
+        self.facts().shader
+    }
+
+    pub fn is_verlet(self) -> bool {
+        self.facts().verlet
+    }
+
+    pub fn bindings(self) -> &'static [u32] {
+        self.facts().bindings
     }
 
     /// Bytes of workgroup memory one workgroup of `wg` threads uses.
     pub fn workgroup_bytes(self, wg: u32) -> u32 {
-        match self {
-            GridKernel::Scan => 4 * wg,
-            _ => 0,
-        }
+        self.facts().workgroup_bytes_per_thread * wg
     }
 
-    /// Pipeline overrides besides WG, as (name, bit of `kernels::options`); grid-lj always has
-    /// the cutoff on.
     pub fn overrides(self) -> &'static [(&'static str, u32)] {
-        match self {
-            GridKernel::Lj | GridKernel::VerletLj => &[
-                ("PERIODIC", options::PERIODIC),
-                ("WITH_ENERGY", options::ENERGY),
-                ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
-            ],
-            GridKernel::VerletCheck | GridKernel::VerletBuild => &[("PERIODIC", options::PERIODIC)],
-            _ => &[],
+        self.facts().overrides
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_in_grid_kernel_order() {
+        for (i, k) in GRID_KERNELS.iter().enumerate() {
+            assert_eq!(k.kernel as usize, i, "row {i} is {:?}", k.kernel);
         }
     }
 }
@@ -243,7 +334,7 @@ pub fn compile(
     // same call), and scan indices are tested against the level's length. tests/it/grid.rs
     // runs them unchecked at odd sizes, tiny grids and atoms outside the box.
     let mut constants = vec![("WG", wg as f64)];
-    if matches!(kernel, GridKernel::Lj | GridKernel::VerletLj) {
+    if kernel.facts().cutoff {
         constants.push(("USE_CUTOFF", 1.0));
     }
     for &(name, bit) in kernel.overrides() {
