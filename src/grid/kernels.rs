@@ -306,17 +306,6 @@ impl GridKernel {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rows_are_in_grid_kernel_order() {
-        for (i, k) in GRID_KERNELS.iter().enumerate() {
-            assert_eq!(k.kernel as usize, i, "row {i} is {:?}", k.kernel);
-        }
-    }
-}
 
 /// Compiles one grid kernel at workgroup size `wg` with `options` bits (grid-lj only), after
 /// checking the workgroup against the adapter's limits. WGSL and validation errors come back as
@@ -386,4 +375,16 @@ pub fn dispatch<'b>(
     pass.set_bind_group(0, &bind_group, &[]);
     pass.dispatch_workgroups(dims[0], dims[1], dims[2]);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_in_grid_kernel_order() {
+        for (i, k) in GRID_KERNELS.iter().enumerate() {
+            assert_eq!(k.kernel as usize, i, "row {i} is {:?}", k.kernel);
+        }
+    }
 }
