@@ -306,7 +306,6 @@ impl GridKernel {
     }
 }
 
-
 /// Compiles one grid kernel at workgroup size `wg` with `options` bits (grid-lj only), after
 /// checking the workgroup against the adapter's limits. WGSL and validation errors come back as
 /// errors naming the pipeline, e.g. `atoms:pipeline:grid-scan:wg256:checked`.

@@ -230,17 +230,22 @@ fn series<'d>(doc: &'d StudyDoc, name: &str) -> Option<&'d [(f64, f64)]> {
 /// and density (the schemes whose time the study records).
 fn responses(file: &str, doc: &StudyDoc) -> Option<Diagram> {
     let mut markers = Vec::new();
-    for scheme in ["sequential", "jacobi"] {
-        let (Some(time), Some(err)) = (
-            series(doc, scheme),
-            series(doc, &format!("energy, {scheme}")),
-        ) else {
+    // The runs' time series are named by scheme, with ", projection" where the method is not
+    // the assignment's rotation; their energy series add "energy, " before the name.
+    for run in ["sequential", "jacobi", "sequential, projection"] {
+        let (Some(time), Some(err)) = (series(doc, run), series(doc, &format!("energy, {run}")))
+        else {
             continue;
+        };
+        let method = if run.ends_with(", projection") {
+            run.to_string()
+        } else {
+            format!("{run}, rotation")
         };
         for &(x, t) in time {
             if let Some(&(_, e)) = err.iter().find(|(xe, _)| *xe == x) {
                 markers.push(Marker {
-                    method: format!("{scheme}, rotation"),
+                    method: method.clone(),
                     setting: format!("{} contacts per atom", fmt_sig(x, 2)),
                     cost: t,
                     error: e,
@@ -261,7 +266,6 @@ fn responses(file: &str, doc: &StudyDoc) -> Option<Diagram> {
         notes: vec![
             "one marker per scheme and density".into(),
             "each density is a different problem".into(),
-            "projection: error only, its time is not recorded".into(),
         ],
     })
 }

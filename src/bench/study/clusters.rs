@@ -271,8 +271,8 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                 unresolved,
             } = pairs_after(ctx, &simulation, &before, &after)?;
             let (s0, s1) = (sim::summarize(&before, 0), sim::summarize(&after, 0));
-            let timed = match (&p.timing, method) {
-                (Some(settings), Method::Rotation) => {
+            let timed = match &p.timing {
+                Some(settings) => {
                     let speed0 = ctx
                         .device
                         .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -285,7 +285,7 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                             sim_err(study, format!("timing {} on {spec}", scheme_name(scheme))),
                         )?;
                     timing_method = Some(m);
-                    if scheme == ContactScheme::Sequential {
+                    if (scheme, method) == (ContactScheme::Sequential, Method::Rotation) {
                         let detection: Vec<KernelId> = kernels
                             .iter()
                             .copied()
@@ -298,7 +298,7 @@ pub fn clusters(ctx: &GpuContext, p: &ClustersParams) -> Result<ClustersResult, 
                     }
                     t
                 }
-                _ => None,
+                None => None,
             };
             let (time_ns, time_rel_noise) = (timed.map(|t| t.median), timed.map(|t| t.rel_noise));
             points.push(ClusterPoint {
@@ -412,9 +412,9 @@ impl ClustersResult {
         }
         series.push(dropped);
         if self.points.iter().any(|q| q.time_ns.is_some()) {
-            for scheme in [ContactScheme::Sequential, ContactScheme::Jacobi] {
-                let mut s = Series::new(scheme_name(scheme), x_label, time, true, true);
-                for q in self.of(scheme, Method::Rotation) {
+            for (scheme, method) in CLUSTER_RUNS {
+                let mut s = Series::new(&run_label(scheme, method), x_label, time, true, true);
+                for q in self.of(scheme, method) {
                     if let Some(t) = q.time_ns {
                         s.push(q.mean_contacts, t * 1e-6);
                     }

@@ -402,10 +402,28 @@ fn cluster_timing(doc: &StudyDoc, xmax: f64) -> Option<String> {
             num(a),
             num(b)
         );
+        if let Some(p) = pts(doc, "sequential, projection").and_then(|p| y_at(p, xmax)) {
+            let _ = write!(line, ", {} ms (sequential, projection)", num(p));
+        }
         if let Some(d) = pts(doc, "detection alone").and_then(|d| y_at(d, xmax)) {
             let _ = write!(line, ", {} ms for detection alone", num(d));
         }
         line.push_str(". ");
+    }
+    if let Some(tp) = pts(doc, "sequential, projection") {
+        let r: Vec<f64> = tp
+            .iter()
+            .filter_map(|&(x, p)| y_at(ts, x).filter(|a| *a > 0.0).map(|a| p / a))
+            .collect();
+        if let Some(m) = median(&r) {
+            let _ = write!(
+                line,
+                "The projection takes {} times the rotation's time with the sequential scheme \
+                 (median over {} densities). ",
+                fmt_sig(m, 3),
+                r.len()
+            );
+        }
     }
     let ratios: Vec<f64> = ts
         .iter()
