@@ -155,6 +155,7 @@ fn best_cell(r: Option<&Row>) -> String {
 
 struct DeviceCmp<'r, 'a> {
     label: String,
+    file: String,
     is_cpu: bool,
     cpu_threads: usize,
     ns: Vec<u64>,
@@ -233,6 +234,7 @@ fn device_comparisons<'r, 'a>(
         let st = standings(df.rows.iter(), |r| r.point.kernel.clone());
         let mut d = DeviceCmp {
             label: dev.label.clone(),
+            file: dev.file.to_string(),
             is_cpu: dev.doc.adapter.device_type.eq_ignore_ascii_case("cpu"),
             cpu_threads: dev.doc.host.cpu_threads,
             ns: Vec::new(),
@@ -328,15 +330,24 @@ fn answer(s: &mut String, measured: &[&DeviceCmp]) {
     } else {
         "**Answer: only in part.** v2 is faster than v1 at some N, but not at others."
     };
+    let mut labels: Vec<&str> = measured.iter().map(|d| d.label.as_str()).collect();
+    labels.sort();
+    labels.dedup();
+    let plural = |n: usize, w: &str| format!("{n} {w}{}", if n == 1 { "" } else { "s" });
     let _ = writeln!(
         s,
-        "{headline} Of the {total} comparisons (one per device and N, {} device{}), v2 is \
+        "{headline} Of the {total} comparisons (one per sweep file and N: {} on {}), v2 is \
          faster in {faster}, slower in {slower} and within the noise in {same}.\n",
-        measured.len(),
-        if measured.len() == 1 { "" } else { "s" }
+        plural(measured.len(), "file"),
+        plural(labels.len(), "device")
     );
     for d in measured {
-        let mut line = format!("- {}: v1 / v2 {}", d.label, range_text(&d.v12));
+        let mut line = format!(
+            "- {} (`{}`): v1 / v2 {}",
+            d.label,
+            d.file,
+            range_text(&d.v12)
+        );
         let all = &d.ns;
         for (v, what) in [
             (Verdict::Faster, "v2 faster"),
