@@ -11,6 +11,7 @@ mod ablation;
 mod analyses;
 mod fixtures;
 mod repeats;
+mod responses;
 mod scenes;
 mod studies;
 

@@ -7,12 +7,13 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
+use super::responses::{assert_elastic, response_points};
 use super::{names_of, readme_of, write_doc, TempDir};
 use crate::report;
 
 /// A sweep point with 9 samples ±0.3% around `median_s`.
 #[allow(clippy::too_many_arguments)]
-fn pt(
+pub(super) fn pt(
     kernel: &str,
     family: &str,
     scene: &str,
@@ -42,7 +43,7 @@ fn pt(
     })
 }
 
-fn calib(median_s: f64) -> Value {
+pub(super) fn calib(median_s: f64) -> Value {
     let mut p = pt(
         "calib-fma",
         "calibration",
@@ -73,7 +74,7 @@ pub(super) fn sweep_doc(adapter: &str, device_type: &str, points: Vec<Value>) ->
     })
 }
 
-fn nn(n: u64) -> f64 {
+pub(super) fn nn(n: u64) -> f64 {
     (n * (n - 1)) as f64
 }
 
@@ -224,55 +225,6 @@ fn grid_liquid_points() -> Vec<Value> {
     pts
 }
 
-/// Detection alone and with each response, on lavapipe.
-fn response_points() -> Vec<Value> {
-    let mut pts = vec![calib(15e-3)];
-    for &n in &[1024u64, 4096] {
-        let scene = format!("gas:n={n},layout=random");
-        let pairs = nn(n) / 2.0;
-        for (d, rate) in [
-            ("collision-v1", 6e7),
-            ("collision-v2", 8e7),
-            ("collision-v3", 9e7),
-        ] {
-            let t = pairs / rate;
-            pts.push(pt(d, "collision", &scene, n, 64, t, "pair-tests", pairs));
-            for (r, f) in [
-                ("freeze", 1.01),
-                ("elastic-rotation", 1.30),
-                ("elastic-projection", 1.20),
-            ] {
-                let mut p = pt(
-                    &format!("{d}+{r}"),
-                    "collision-response",
-                    &scene,
-                    n,
-                    64,
-                    t * f,
-                    "pair-tests",
-                    pairs,
-                );
-                // v3's steps timed kernel by kernel: recording contacts costs detection 0.1 t.
-                if d == "collision-v3" && n == 4096 && r != "elastic-projection" {
-                    let ns = t * 1e9;
-                    p["kernels_ns"] = if r == "freeze" {
-                        json!({"calls": 9, "span_ns": ns * 1.01, "kernels": [
-                            {"kernel": d, "passes": 1, "median_ns": ns},
-                            {"kernel": r, "passes": 1, "median_ns": ns * 0.005}]})
-                    } else {
-                        json!({"calls": 9, "span_ns": ns * 1.30, "kernels": [
-                            {"kernel": d, "passes": 1, "median_ns": ns * 1.1},
-                            {"kernel": "contact-select", "passes": 8, "median_ns": ns * 0.1},
-                            {"kernel": r, "passes": 8, "median_ns": ns * 0.05}]})
-                    };
-                }
-                pts.push(p);
-            }
-        }
-    }
-    pts
-}
-
 /// A PNG signature and IHDR chunk (enough for the report), plus an `acTL` chunk if animated.
 fn png_header(w: u32, h: u32, frames: Option<u32>) -> Vec<u8> {
     let mut b = b"\x89PNG\r\n\x1a\n".to_vec();
@@ -369,7 +321,7 @@ fn write_analyses_sample(root: &Path) {
     std::fs::write(frames.join("h100-render-log.txt"), b"not a frame").unwrap();
 }
 
-fn assert_has(readme: &str, needles: &[&str]) {
+pub(super) fn assert_has(readme: &str, needles: &[&str]) {
     for n in needles {
         assert!(readme.contains(n), "README lacks {n:?}:\n{readme}");
     }
@@ -440,23 +392,6 @@ fn assert_lj(readme: &str) {
             "of the H100 target of 1.50e12 (met)",
             "#### NVIDIA H100 80GB HBM3 (Vulkan), scene `lj-liquid` (`h100-grid-liquid.json`)",
             "Only v1 kernels were measured here",
-        ],
-    );
-}
-
-fn assert_elastic(readme: &str) {
-    // Elastic against freeze.
-    assert_has(
-        readme,
-        &[
-            "### Elastic against freeze",
-            "| collision-v3 | wg=64 unchecked | 2^12 | 93.2 ms | 94.1 ms (≈1.01×) | 121 ms (1.30×) | 112 ms (1.20×) | 1.29 | 1.19 |",
-            "detection + freeze takes 1.01× the time of detection alone (within the noise of detection alone at 6 of 6 points)",
-            "detection + elastic-rotation takes 1.30× the time of detection alone (within the noise of detection alone at 0 of 6 points)",
-            "Against detection + freeze: elastic-rotation 1.29×, elastic-projection 1.19×",
-            "### Where a response step's time goes",
-            "| collision-v3+freeze | wg=64 unchecked | 2^12 | 94.1 ms | 93.2 ms (99.0%) | — | — | 466 µs (0.5%) | 466 µs (0.5%) |",
-            "| collision-v3+elastic-rotation | wg=64 unchecked | 2^12 | 121 ms | 103 ms (84.6%) | 9.32 ms | 9.32 ms (7.7%) in 8 passes | 4.66 ms (3.8%) in 8 passes | 4.66 ms (3.8%) |",
         ],
     );
 }
