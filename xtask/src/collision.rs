@@ -177,7 +177,7 @@ impl DeviceCmp<'_, '_> {
 
 pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
     v2_question(s, report, fam);
-    if ablation::has_data(report, fam) {
+    if ablation::has_data(fam) {
         ablation::write(s, report, fam);
     }
 }
@@ -216,7 +216,7 @@ fn v2_question(s: &mut String, report: &Report, fam: &Family) {
 
     answer(s, &measured);
     why(s, &measured);
-    v3_against_v1(s, report, fam, &devs, &k3);
+    v3_against_v1(s, fam, &devs, &k3);
 }
 
 /// The per-device tables: each N with the best v1, v2 (and v3) times and their ratios.
@@ -366,13 +366,7 @@ fn answer(s: &mut String, measured: &[&DeviceCmp]) {
 }
 
 /// v3 against v1.
-fn v3_against_v1(
-    s: &mut String,
-    report: &Report,
-    fam: &Family,
-    devs: &[DeviceCmp],
-    k3: &Option<String>,
-) {
+fn v3_against_v1(s: &mut String, fam: &Family, devs: &[DeviceCmp], k3: &Option<String>) {
     let with3: Vec<&DeviceCmp> = devs.iter().filter(|d| !d.v13.is_empty()).collect();
     if let Some(k3) = &k3 {
         if with3.is_empty() {
@@ -405,7 +399,7 @@ fn v3_against_v1(
                 ));
             }
             let _ = writeln!(s, "{}.\n", capitalize(&parts.join("; ")));
-            if ablation::has_data(report, fam) {
+            if ablation::has_data(fam) {
                 s.push_str(
                     "v3 differs from v1 in its launch and in its tiles; the ablation below \
                      measures which of the two gives what.\n\n",

@@ -84,11 +84,10 @@ fn cell(r: &Ratio) -> String {
 }
 
 /// Whether any device of the family has the four kernels at one setting.
-pub(super) fn has_data(report: &Report, fam: &Family) -> bool {
+pub(super) fn has_data(fam: &Family) -> bool {
     fam.per_device
         .iter()
         .any(|df| !corners(&df.rows).is_empty())
-        && !report.devices.is_empty()
 }
 
 /// The ablation's tables and the sentence each device's largest N supports.

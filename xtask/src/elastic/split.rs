@@ -14,6 +14,20 @@ fn kernel_ns(p: &Point, kernel: &str) -> Option<(u32, f64)> {
         .map(|x| (x.passes, x.median_ns))
 }
 
+/// The detection pass of the frozen step at `r`'s detection kernel, N and settings (freeze
+/// records no contacts).
+fn frozen_detection(rows: &[&Row], r: &Row, det: &str) -> Option<f64> {
+    rows.iter()
+        .find(|f| {
+            f.point.kernel == format!("{det}+{FREEZE}")
+                && f.n == r.n
+                && f.variant.workgroup == r.variant.workgroup
+                && f.variant.checks == r.variant.checks
+        })
+        .and_then(|f| kernel_ns(f.point, det))
+        .map(|x| x.1)
+}
+
 fn share(part: f64, span: f64) -> String {
     format!(
         "{} ({})",
@@ -84,16 +98,7 @@ fn summary(s: &mut String, rows: &[&Row]) {
         passes = passes.max(p);
         let rs = kernel_ns(r.point, resp).map_or(0.0, |x| x.1);
         rounds.push((sel + rs) / kt.span_ns);
-        let frozen = rows.iter().find(|f| {
-            f.point.kernel == format!("{det}+{FREEZE}")
-                && f.n == n
-                && f.variant.workgroup == r.variant.workgroup
-                && f.variant.checks == r.variant.checks
-        });
-        if let (Some((_, a)), Some((_, b))) = (
-            kernel_ns(r.point, det),
-            frozen.and_then(|f| kernel_ns(f.point, det)),
-        ) {
+        if let (Some((_, a)), Some(b)) = (kernel_ns(r.point, det), frozen_detection(rows, r, det)) {
             rec.push(a / b - 1.0);
         }
     }
@@ -147,18 +152,8 @@ fn row(s: &mut String, r: &Row, rows: &[&Row]) {
     let sel = kernel_ns(r.point, KernelId::ContactSelect.name());
     let rs = kernel_ns(r.point, resp);
     let sum: f64 = kt.kernels.iter().map(|k| k.median_ns).sum();
-    let frozen = rows.iter().find(|f| {
-        f.point.kernel == format!("{det}+{FREEZE}")
-            && f.n == r.n
-            && f.variant.workgroup == r.variant.workgroup
-            && f.variant.checks == r.variant.checks
-    });
-    let recording = match (
-        resp != FREEZE,
-        d,
-        frozen.and_then(|f| kernel_ns(f.point, det)),
-    ) {
-        (true, Some((_, a)), Some((_, b))) => fmt_time_ns(a - b),
+    let recording = match (resp != FREEZE, d, frozen_detection(rows, r, det)) {
+        (true, Some((_, a)), Some(b)) => fmt_time_ns(a - b),
         _ => "—".into(),
     };
     let passes = |x: Option<(u32, f64)>| match x {

@@ -389,6 +389,13 @@ fn capacity_drops(doc: &StudyDoc) -> Option<String> {
     })
 }
 
+/// a(x) / b(x) at every x of `a` where `b` has a positive value.
+fn ratios_at_same_x(a: &[(f64, f64)], b: &[(f64, f64)]) -> Vec<f64> {
+    a.iter()
+        .filter_map(|&(x, ya)| y_at(b, x).filter(|yb| *yb > 0.0).map(|yb| ya / yb))
+        .collect()
+}
+
 /// The GPU time of the two schemes at the densest point, and their median ratio.
 fn cluster_timing(doc: &StudyDoc, xmax: f64) -> Option<String> {
     let (ts, tj) = (pts(doc, "sequential")?, pts(doc, "jacobi")?);
@@ -411,10 +418,7 @@ fn cluster_timing(doc: &StudyDoc, xmax: f64) -> Option<String> {
         line.push_str(". ");
     }
     if let Some(tp) = pts(doc, "sequential, projection") {
-        let r: Vec<f64> = tp
-            .iter()
-            .filter_map(|&(x, p)| y_at(ts, x).filter(|a| *a > 0.0).map(|a| p / a))
-            .collect();
+        let r = ratios_at_same_x(tp, ts);
         if let Some(m) = median(&r) {
             let _ = write!(
                 line,
@@ -425,10 +429,7 @@ fn cluster_timing(doc: &StudyDoc, xmax: f64) -> Option<String> {
             );
         }
     }
-    let ratios: Vec<f64> = ts
-        .iter()
-        .filter_map(|&(x, a)| y_at(tj, x).filter(|b| *b > 0.0).map(|b| a / b))
-        .collect();
+    let ratios = ratios_at_same_x(ts, tj);
     if let Some(m) = median(&ratios) {
         let _ = write!(
             line,
