@@ -226,3 +226,69 @@ fn sweep_checks_the_integrator_kernels() {
         }
     }
 }
+
+/// A point of detection with a response is split by kernel (`kernels_ns`): the plan's kernels
+/// in order, with the number of passes the step plan gives each, every kernel inside the span.
+#[test]
+fn response_points_are_timed_kernel_by_kernel() {
+    if crate::gpu().is_none() {
+        return;
+    }
+    let out_json = write("kernel-times.json", "");
+    let out = bin()
+        .args(["sweep", "--kernels", "collision-v3", "--atoms", "512"])
+        .args(["--response", "none,freeze,elastic-rotation"])
+        .args(["--budget-s", "0.05", "--min-samples", "3"])
+        .args(["--out", out_json.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap();
+    let point = |kernel: &str| {
+        doc["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["kernel"] == kernel)
+            .unwrap_or_else(|| panic!("no {kernel} point"))
+            .clone()
+    };
+    assert!(point("collision-v3").get("kernels_ns").is_none());
+    let rounds = atoms_bench::sim::CONTACT_ROUNDS as u64;
+    for (kernel, expected) in [
+        (
+            "collision-v3+freeze",
+            vec![("collision-v3", 1), ("freeze", 1)],
+        ),
+        (
+            "collision-v3+elastic-rotation",
+            vec![
+                ("collision-v3", 1),
+                ("contact-select", rounds),
+                ("elastic-rotation", rounds),
+            ],
+        ),
+    ] {
+        let k = &point(kernel)["kernels_ns"];
+        let got: Vec<(&str, u64)> = k["kernels"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{kernel}: no kernels_ns"))
+            .iter()
+            .map(|x| (x["kernel"].as_str().unwrap(), x["passes"].as_u64().unwrap()))
+            .collect();
+        assert_eq!(got, expected, "{kernel}");
+        let span = k["span_ns"].as_f64().unwrap();
+        for x in k["kernels"].as_array().unwrap() {
+            let t = x["median_ns"].as_f64().unwrap();
+            assert!(
+                t > 0.0 && t <= span,
+                "{kernel}: {x} against a span of {span} ns"
+            );
+        }
+    }
+}
