@@ -2,6 +2,7 @@
 
 mod context;
 pub mod shader;
+pub mod stamps;
 mod state;
 
 pub use context::*;

@@ -1,6 +1,7 @@
 //! When the grid pays: the crossover model against all pairs, and the timing of the grid's phases.
 
 use super::*;
+use crate::gpu::stamps::time_calls;
 
 /// Whether the grid should beat all pairs for `n_atoms` atoms at number density `density`
 /// (atoms per unit volume) and interaction range `range` (2 radii, or the cutoff), by
@@ -94,61 +95,23 @@ pub fn measure_phases(
     search: GridSearch,
     calls: u32,
 ) -> Result<PhaseTimes, GpuError> {
-    if !ctx.caps.timestamps {
-        return Err(GpuError::Limit {
-            what: "timing the grid's phases".into(),
-            limit: "feature TIMESTAMP_QUERY",
-            needed: 1,
-            available: 0,
-        });
-    }
     let calls = calls.max(1);
-    let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
-        label: Some("atoms:grid:timestamps"),
-        ty: wgpu::QueryType::Timestamp,
-        count: 6,
-    });
-    let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("atoms:grid:timestamps:resolve"),
-        size: 48,
-        usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let ts = PhaseTimestamps {
-        query_set: &query_set,
-        phases: [(0, 1), (2, 3), (4, 5)],
-    };
-    let mut samples: [Vec<f64>; 4] = Default::default();
-    let period = ctx.caps.timestamp_period_ns as f64;
-    for call in 0..=calls {
-        let mut enc = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("atoms:grid:timed"),
-            });
+    let stamps = time_calls(ctx, "timing the grid's phases", 6, calls, |enc, query_set| {
         if search == GridSearch::Collision {
-            state.encode_clear_detection(&mut enc);
+            state.encode_clear_detection(enc);
         }
-        pipelines.encode_call(
-            ctx,
-            &mut enc,
-            state,
-            grid,
-            search,
-            Some(&Writes::phases(&ts)),
-        )?;
-        enc.resolve_query_set(&query_set, 0..6, &resolve, 0);
-        ctx.queue.submit([enc.finish()]);
-        // A later submission copies the values out (reading them in the same one can give zeros).
-        let ticks = read_buffer::<u64>(ctx, &resolve, "grid timestamps")?;
-        if call == 0 {
-            continue;
-        }
-        let d = |b: usize, e: usize| ticks[e].saturating_sub(ticks[b]) as f64 * period;
-        samples[0].push(d(0, 1));
-        samples[1].push(d(2, 3));
-        samples[2].push(d(4, 5));
-        samples[3].push(d(0, 5));
+        let ts = PhaseTimestamps {
+            query_set,
+            phases: [(0, 1), (2, 3), (4, 5)],
+        };
+        pipelines.encode_call(ctx, enc, state, grid, search, Some(&Writes::phases(&ts)))
+    })?;
+    let mut samples: [Vec<f64>; 4] = Default::default();
+    for t in &stamps {
+        samples[0].push(t.ns(0, 1));
+        samples[1].push(t.ns(2, 3));
+        samples[2].push(t.ns(4, 5));
+        samples[3].push(t.span_ns());
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
