@@ -314,6 +314,18 @@ pub fn force_errors(gpu: &[[f64; 3]], reference: &[[f64; 3]]) -> (f64, f64) {
 mod tests {
     use super::*;
 
+    /// The LJ liquid's potential (sigma = epsilon = 1, rc = 2.5, unshifted) in a periodic cube.
+    fn liquid(box_len: f64) -> LjConfig {
+        LjConfig {
+            sigma: 1.0,
+            epsilon: 1.0,
+            cutoff: Some(2.5),
+            attraction_only: false,
+            shift: false,
+            periodic: Some([box_len; 3]),
+        }
+    }
+
     /// Issue 13, defect 3: on the lattice that `lj-liquid` starts from, the net forces vanish
     /// by symmetry, so the relative L2 error of a few-ulp f32 rounding is O(1) and meaningless;
     /// the error relative to the force scale stays a few ulps.
@@ -321,14 +333,7 @@ mod tests {
     fn a_lattice_start_gives_a_small_scaled_error_where_the_relative_error_blows_up() {
         let (k, h) = (6usize, 1.12);
         let l = k as f64 * h;
-        let cfg = LjConfig {
-            sigma: 1.0,
-            epsilon: 1.0,
-            cutoff: Some(2.5),
-            attraction_only: false,
-            shift: false,
-            periodic: Some([l; 3]),
-        };
+        let cfg = liquid(l);
         let pos: Vec<[f64; 3]> = (0..k * k * k)
             .map(|q| [q % k, q / k % k, q / (k * k)].map(|c| (c as f64 + 0.5) * h))
             .collect();
@@ -361,14 +366,7 @@ mod tests {
     #[test]
     fn cells_give_the_all_pairs_forces_and_edge_pairs_go_either_way() {
         let l = 12.0;
-        let cfg = LjConfig {
-            sigma: 1.0,
-            epsilon: 1.0,
-            cutoff: Some(2.5),
-            attraction_only: false,
-            shift: false,
-            periodic: Some([l; 3]),
-        };
+        let cfg = liquid(l);
         // A jittered 7^3 lattice (no close overlaps), with atoms 0 and 1 moved onto the
         // cutoff across the periodic boundary.
         let mut rng = crate::scene::rng::SplitMix64::new(3);
@@ -441,14 +439,7 @@ mod tests {
 
     #[test]
     fn forces_sum_to_zero_and_minimum_image_wraps() {
-        let cfg = LjConfig {
-            sigma: 1.0,
-            epsilon: 1.0,
-            cutoff: Some(2.5),
-            attraction_only: false,
-            shift: false,
-            periodic: Some([5.0; 3]),
-        };
+        let cfg = liquid(5.0);
         let pos = vec![[0.2, 0.1, 0.3], [4.4, 0.2, 0.1], [1.3, 1.1, 4.9]];
         let (f, _) = forces(&pos, &cfg, 3);
         let scale = f.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));

@@ -96,16 +96,22 @@ pub fn measure_phases(
     calls: u32,
 ) -> Result<PhaseTimes, GpuError> {
     let calls = calls.max(1);
-    let stamps = time_calls(ctx, "timing the grid's phases", 6, calls, |enc, query_set| {
-        if search == GridSearch::Collision {
-            state.encode_clear_detection(enc);
-        }
-        let ts = PhaseTimestamps {
-            query_set,
-            phases: [(0, 1), (2, 3), (4, 5)],
-        };
-        pipelines.encode_call(ctx, enc, state, grid, search, Some(&Writes::phases(&ts)))
-    })?;
+    let stamps = time_calls(
+        ctx,
+        "timing the grid's phases",
+        6,
+        calls,
+        |enc, query_set| {
+            if search == GridSearch::Collision {
+                state.encode_clear_detection(enc);
+            }
+            let ts = PhaseTimestamps {
+                query_set,
+                phases: [(0, 1), (2, 3), (4, 5)],
+            };
+            pipelines.encode_call(ctx, enc, state, grid, search, Some(&Writes::phases(&ts)))
+        },
+    )?;
     let mut samples: [Vec<f64>; 4] = Default::default();
     for t in &stamps {
         samples[0].push(t.ns(0, 1));

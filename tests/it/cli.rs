@@ -182,6 +182,25 @@ fn lj_verlet_runs_record_rebuilds_and_sweep_refuses_them() {
     assert_eq!(doc["kernels"][2], "lj-verlet");
 }
 
+/// Runs a short sweep (`args` after `sweep`, a 50 ms budget and 3 samples a point) into the
+/// temporary file `name`, asserts that it succeeded, and returns the document.
+fn quick_sweep(name: &str, args: &[&str]) -> serde_json::Value {
+    let out_json = write(name, "");
+    let out = bin()
+        .arg("sweep")
+        .args(args)
+        .args(["--budget-s", "0.05", "--min-samples", "3"])
+        .args(["--out", out_json.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "sweep {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap()
+}
+
 /// The integrator kernels are checked against their twins in a sweep: drift on a walled gas and
 /// on the periodic liquid, lj-kick with the field the sweep gives it.
 #[test]
@@ -190,28 +209,17 @@ fn sweep_checks_the_integrator_kernels() {
         return;
     }
     for scene in ["gas", "lj-liquid"] {
-        let out_json = write(&format!("integrators-{scene}.json"), "");
-        let out = bin()
-            .args([
-                "sweep",
+        let doc = quick_sweep(
+            &format!("integrators-{scene}.json"),
+            &[
                 "--kernels",
                 "drift,lj-kick",
                 "--atoms",
                 "2k",
                 "--scene",
                 scene,
-            ])
-            .args(["--budget-s", "0.05", "--min-samples", "3"])
-            .args(["--out", out_json.to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{scene}: {}",
-            String::from_utf8_lossy(&out.stderr)
+            ],
         );
-        let doc: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap();
         let points: Vec<&serde_json::Value> = doc["points"]
             .as_array()
             .unwrap()
@@ -234,21 +242,17 @@ fn response_points_are_timed_kernel_by_kernel() {
     if crate::gpu().is_none() {
         return;
     }
-    let out_json = write("kernel-times.json", "");
-    let out = bin()
-        .args(["sweep", "--kernels", "collision-v3", "--atoms", "512"])
-        .args(["--response", "none,freeze,elastic-rotation"])
-        .args(["--budget-s", "0.05", "--min-samples", "3"])
-        .args(["--out", out_json.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let doc = quick_sweep(
+        "kernel-times.json",
+        &[
+            "--kernels",
+            "collision-v3",
+            "--atoms",
+            "512",
+            "--response",
+            "none,freeze,elastic-rotation",
+        ],
     );
-    let doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap();
     let point = |kernel: &str| {
         doc["points"]
             .as_array()

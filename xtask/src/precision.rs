@@ -125,12 +125,7 @@ pub fn plot(d: &Diagram) -> Plot {
     for m in &d.markers {
         by_method.entry(m.method.as_str()).or_default().push(m);
     }
-    let xy = |m: &Marker| XY {
-        x: m.cost,
-        y: m.error,
-        lo: None,
-        hi: None,
-    };
+    let xy = |m: &Marker| XY::at(m.cost, m.error);
     let mut series: Vec<Series> = by_method
         .into_iter()
         .enumerate()

@@ -158,14 +158,7 @@ fn v3_unchecked(lines: &mut Vec<Line>, report: &Report) {
                         throughput_verdict(m, v, V3_TARGET),
                     )
                 }
-                None => (
-                    format!(
-                        "no N ≥ {} measured (largest {})",
-                        fmt_n(V3_TARGET_MIN_N),
-                        fmt_n(rows.iter().map(|r| r.n).max().unwrap_or(0))
-                    ),
-                    "—".into(),
-                ),
+                None => not_reached(V3_TARGET_MIN_N, &rows),
             };
         lines.push(Line {
             target: t.clone(),
@@ -287,14 +280,7 @@ fn lj_v1(lines: &mut Vec<Line>, report: &Report) {
                 }
                 (measured, throughput_verdict(m, p, lj::V1_TARGET_PER_S))
             }
-            None => (
-                format!(
-                    "no N ≥ {} measured (largest {})",
-                    fmt_n(lj::V1_TARGET_MIN_N),
-                    fmt_n(v1.iter().map(|r| r.n).max().unwrap_or(0))
-                ),
-                "—".into(),
-            ),
+            None => not_reached(lj::V1_TARGET_MIN_N, &v1),
         };
         lines.push(Line {
             target: t.clone(),
@@ -579,4 +565,17 @@ fn per_atom_bandwidth(lines: &mut Vec<Line>, report: &Report) {
         });
     }
     no_h100(lines, report, &t, from, "per-atom kernels and calib-copy");
+}
+
+/// The cells of a target no measured N reached: what was measured instead, and no verdict.
+fn not_reached(min_n: u64, rows: &[&Row]) -> (String, String) {
+    let largest = rows.iter().map(|r| r.n).max().unwrap_or(0);
+    (
+        format!(
+            "no N ≥ {} measured (largest {})",
+            fmt_n(min_n),
+            fmt_n(largest)
+        ),
+        "—".into(),
+    )
 }

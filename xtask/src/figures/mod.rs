@@ -96,6 +96,32 @@ pub struct XY {
     pub hi: Option<f64>,
 }
 
+impl XY {
+    /// A point without whiskers.
+    pub fn at(x: f64, y: f64) -> Self {
+        Self {
+            x,
+            y,
+            lo: None,
+            hi: None,
+        }
+    }
+}
+
+impl Axis {
+    pub fn new(label: &str, scale: Scale) -> Self {
+        Self {
+            label: label.into(),
+            scale,
+        }
+    }
+
+    /// The atom count N, on a log2 axis (the x axis of every size sweep).
+    pub fn atoms() -> Self {
+        Self::new("atoms N", Scale::Log2)
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 pub struct SeriesStyle {
     pub color: RGBColor,
@@ -267,14 +293,8 @@ pub fn time_plot(fam: &Family, dev: &Device, df: &DeviceFamily) -> Option<Plot> 
     }
     Some(Plot {
         title: format!("{}: time per call — {}", fam.name, shorten(&dev.label, 60)),
-        x: Axis {
-            label: "atoms N".into(),
-            scale: Scale::Log2,
-        },
-        y: Axis {
-            label: "time per call [ms]".into(),
-            scale: Scale::Log10,
-        },
+        x: Axis::atoms(),
+        y: Axis::new("time per call [ms]", Scale::Log10),
         series,
         hlines: Vec::new(),
         notes,
@@ -298,12 +318,7 @@ pub fn throughput_plot(fam: &Family, dev: &Device, df: &DeviceFamily, unit: &str
             style: styles[v],
             points: rows
                 .iter()
-                .map(|r| XY {
-                    x: r.n as f64,
-                    y: r.per_s.unwrap_or(f64::NAN),
-                    lo: None,
-                    hi: None,
-                })
+                .map(|r| XY::at(r.n as f64, r.per_s.unwrap_or(f64::NAN)))
                 .collect(),
         });
     }
@@ -339,10 +354,7 @@ pub fn throughput_plot(fam: &Family, dev: &Device, df: &DeviceFamily, unit: &str
     };
     Some(Plot {
         title: format!("{}: throughput — {}", fam.name, shorten(&dev.label, 60)),
-        x: Axis {
-            label: "atoms N".into(),
-            scale: Scale::Log2,
-        },
+        x: Axis::atoms(),
         y: Axis {
             label: unit_per_s(unit),
             scale: y_scale,
@@ -409,12 +421,7 @@ pub fn devices_plot(fam: &Family, devices: &[Device], unit: &str) -> Option<Plot
             },
             points: rows
                 .iter()
-                .map(|r| XY {
-                    x: r.n as f64,
-                    y: r.per_s.unwrap_or(f64::NAN),
-                    lo: None,
-                    hi: None,
-                })
+                .map(|r| XY::at(r.n as f64, r.per_s.unwrap_or(f64::NAN)))
                 .collect(),
         });
         match dev.ceiling(unit) {
@@ -442,10 +449,7 @@ pub fn devices_plot(fam: &Family, devices: &[Device], unit: &str) -> Option<Plot
     }
     Some(Plot {
         title: format!("{}: best variant per device", fam.name),
-        x: Axis {
-            label: "atoms N".into(),
-            scale: Scale::Log2,
-        },
+        x: Axis::atoms(),
         y: Axis {
             label: unit_per_s(unit),
             scale: Scale::Log10,

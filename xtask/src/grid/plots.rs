@@ -75,12 +75,7 @@ pub fn plots(report: &Report) -> GridPlots {
 /// Atom-steps/s against N of each row.
 fn rate_points(rows: &[&Row]) -> Vec<XY> {
     rows.iter()
-        .map(|r| XY {
-            x: r.n as f64,
-            y: atom_steps_per_s(r),
-            lo: None,
-            hi: None,
-        })
+        .map(|r| XY::at(r.n as f64, atom_steps_per_s(r)))
         .collect()
 }
 
@@ -167,14 +162,8 @@ fn steps_plot(m: &Machine, series: Vec<Series>, hlines: Vec<HLine>) -> Plot {
             "grid vs all pairs: atom-steps / s — {}",
             shorten(&m.label, 44)
         ),
-        x: Axis {
-            label: "atoms N".into(),
-            scale: Scale::Log2,
-        },
-        y: Axis {
-            label: "atom steps / s (N per call / median time)".into(),
-            scale: Scale::Log10,
-        },
+        x: Axis::atoms(),
+        y: Axis::new("atom steps / s (N per call / median time)", Scale::Log10),
         series,
         hlines,
         notes: vec![
@@ -201,25 +190,14 @@ fn phases_plot(m: &Machine, g: &SceneGroup, k: &str) -> Option<Plot> {
         },
         points: rows
             .iter()
-            .map(|r| XY {
-                x: r.n as f64,
-                y: r.median() * 1e-6,
-                lo: None,
-                hi: None,
-            })
+            .map(|r| XY::at(r.n as f64, r.median() * 1e-6))
             .collect(),
     });
     series.retain(|s| !s.points.is_empty());
     Some(Plot {
         title: format!("{k}: phases — {}", shorten(&m.label, 44)),
-        x: Axis {
-            label: "atoms N".into(),
-            scale: Scale::Log2,
-        },
-        y: Axis {
-            label: "time per call [ms]".into(),
-            scale: Scale::Log10,
-        },
+        x: Axis::atoms(),
+        y: Axis::new("time per call [ms]", Scale::Log10),
         series,
         hlines: Vec::new(),
         notes: vec![
@@ -253,12 +231,10 @@ fn phase_series(rows: &[&Row]) -> Vec<Series> {
             points: rows
                 .iter()
                 .filter_map(|r| {
-                    phases_of(r).into_iter().find(|x| x.0 == *p).map(|x| XY {
-                        x: r.n as f64,
-                        y: x.1 * 1e-6,
-                        lo: None,
-                        hi: None,
-                    })
+                    phases_of(r)
+                        .into_iter()
+                        .find(|x| x.0 == *p)
+                        .map(|x| XY::at(r.n as f64, x.1 * 1e-6))
                 })
                 .filter(|xy| xy.y > 0.0)
                 .collect(),

@@ -208,12 +208,10 @@ pub fn plots(report: &Report) -> Vec<((usize, String), String, Plot)> {
             .map(|r| Series {
                 label: r.variant.label(false),
                 style: styles[&r.variant],
-                points: vec![XY {
-                    x: r.median() * 1e-6,
-                    y: force_error(r).unwrap_or(f64::NAN),
-                    lo: None,
-                    hi: None,
-                }],
+                points: vec![XY::at(
+                    r.median() * 1e-6,
+                    force_error(r).unwrap_or(f64::NAN),
+                )],
             })
             .collect();
         let stem = format!("lj-accuracy-{}-{}", crate::stats::slugify(&g.scene), m.slug);
@@ -230,10 +228,7 @@ pub fn plots(report: &Report) -> Vec<((usize, String), String, Plot)> {
                     label: format!("time per call at N = {} [ms]", fmt_n(n)),
                     scale: Scale::Log10,
                 },
-                y: Axis {
-                    label: "force error / force scale, against f64".into(),
-                    scale: Scale::Log10,
-                },
+                y: Axis::new("force error / force scale, against f64", Scale::Log10),
                 series,
                 hlines: Vec::new(),
                 notes: vec![

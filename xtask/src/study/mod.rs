@@ -109,12 +109,7 @@ pub fn plot(sf: &StudyFile, y_label: &str, group: &[&StudySeries]) -> Option<Plo
             .points
             .iter()
             .filter(|p| drawable(group, **p))
-            .map(|&(x, y)| XY {
-                x,
-                y,
-                lo: None,
-                hi: None,
-            })
+            .map(|&(x, y)| XY::at(x, y))
             .collect();
         hidden += s.points.len() - points.len();
         if points.is_empty() {
