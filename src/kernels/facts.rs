@@ -192,3 +192,106 @@ impl Work {
         }
     }
 }
+
+/// FP32 ALU instructions of one collision pair test (`pair_test.wgsl`: 3 subtractions, a dot
+/// product as a multiply and 2 FMAs, 1 comparison).
+pub const PAIR_TEST_ALU: f64 = 7.0;
+/// FP32 ALU instructions of one Lennard-Jones interaction without cutoff in an open box
+/// (`lj_common.wgsl`: 3 subtractions, r² in 3, 1/r², (σ²/r²)³ in 3, the force factor in 3,
+/// and the force added in 3 FMAs; the reciprocal counted as one instruction).
+pub const LJ_PAIR_ALU: f64 = 16.0;
+/// The symmetric kernels also subtract the force from the partner's sum (3 more adds).
+pub const LJ_SYMMETRIC_PAIR_ALU: f64 = LJ_PAIR_ALU + 3.0;
+/// Bytes of one position read from global memory: a vec4 of f32 in a staged tile, three f32
+/// of the SoA buffer elsewhere.
+const TILE_ATOM_BYTES: f64 = 16.0;
+const SOA_ATOM_BYTES: f64 = 12.0;
+
+/// Where a kernel sits on a roofline: FP32 ALU instructions and bytes requested from global
+/// memory per unit of its work, counted from its WGSL and its launch (the bytes before any
+/// cache, so a kernel can run above the DRAM roof when its reads hit L1 or L2). Pair kernels are
+/// modelled for the open box without cutoff (the gas scene); per-atom kernels, the grid and
+/// the responses have no model here (their time goes to memory, atomics or divergence).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Roofline {
+    pub alu_per_unit: f64,
+    pub bytes_per_unit: f64,
+}
+
+impl Roofline {
+    /// ALU instructions per byte.
+    pub fn intensity(&self) -> f64 {
+        self.alu_per_unit / self.bytes_per_unit
+    }
+}
+
+impl KernelFacts {
+    /// The roofline model at workgroup size `wg`, where the kernel has one.
+    pub fn roofline(&self, wg: u32) -> Option<Roofline> {
+        let wg = wg.max(1) as f64;
+        let staged = self.workgroup_bytes_per_thread > 0;
+        // Bytes per pair: a staged tile of `tile` atoms serves `rows` atoms held in registers
+        // (rows x tile pairs); a tile pair also reads its own row tile. Unstaged, every pair
+        // reads its partner's position.
+        let pair_bytes = match self.threads {
+            Threads::TilePairs { atoms_per_thread } if staged => {
+                2.0 * TILE_ATOM_BYTES / (wg * atoms_per_thread as f64)
+            }
+            Threads::HalfRows if staged => TILE_ATOM_BYTES / (2.0 * wg),
+            Threads::Atoms if staged => TILE_ATOM_BYTES / wg,
+            _ => SOA_ATOM_BYTES,
+        };
+        let (alu_per_unit, bytes_per_unit) = match self.work {
+            Work::PairTests => (PAIR_TEST_ALU, pair_bytes),
+            Work::PairInteractions => (LJ_PAIR_ALU, pair_bytes),
+            // The force sums of both tiles go back to global memory once per tile pair.
+            Work::SymmetricPairInteractions => (LJ_SYMMETRIC_PAIR_ALU, 2.0 * pair_bytes),
+            // 4 x 4 x 256 FMAs per thread, one vec4 written.
+            Work::Fma => (1.0, TILE_ATOM_BYTES / 4096.0),
+            Work::AtomSteps { .. } | Work::Bytes => return None,
+        };
+        Some(Roofline {
+            alu_per_unit,
+            bytes_per_unit,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The all-pairs kernels are on the roofline, with the staged tiles' reads shrinking as the
+    /// tile grows; kernels without a pair model are not.
+    #[test]
+    fn roofline_models_follow_the_launch() {
+        let v1 = KernelId::CollisionV1.roofline(256).unwrap();
+        assert_eq!(v1.bytes_per_unit, SOA_ATOM_BYTES);
+        assert_eq!(v1.intensity(), PAIR_TEST_ALU / SOA_ATOM_BYTES);
+        for wg in [64, 256] {
+            let v3 = KernelId::CollisionV3.roofline(wg).unwrap();
+            assert_eq!(v3.intensity(), PAIR_TEST_ALU * wg as f64 / 32.0);
+            // Two atoms a thread: tiles twice as long, half the bytes per test.
+            let x2 = KernelId::CollisionV3x2.roofline(wg).unwrap();
+            assert_eq!(x2.bytes_per_unit, v3.bytes_per_unit / 2.0);
+            // The ablations: v3's launch without tiles reads like v1, v1 with tiles like a tile.
+            assert_eq!(KernelId::CollisionV3Untiled.roofline(wg), Some(v1));
+            let tiled = KernelId::CollisionV1Tiled.roofline(wg).unwrap();
+            assert_eq!(tiled.bytes_per_unit, TILE_ATOM_BYTES / wg as f64);
+            let lj1 = KernelId::LjV1.roofline(wg).unwrap();
+            let lj2 = KernelId::LjV2Native.roofline(wg).unwrap();
+            assert_eq!(lj1.alu_per_unit, LJ_PAIR_ALU);
+            assert_eq!(lj2.bytes_per_unit, 2.0 * v3.bytes_per_unit);
+            assert!(lj2.alu_per_unit > lj1.alu_per_unit);
+        }
+        for k in [
+            KernelId::CollisionGrid,
+            KernelId::LjCell,
+            KernelId::UpdatePosition,
+            KernelId::ElasticRotation,
+            KernelId::CalibCopy,
+        ] {
+            assert_eq!(k.roofline(256), None, "{}", k.name());
+        }
+    }
+}

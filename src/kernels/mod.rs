@@ -388,6 +388,11 @@ impl KernelId {
         self.facts().needs_speed_snapshot
     }
 
+    /// Its roofline model at workgroup size `wg` (see [`facts::Roofline`]).
+    pub fn roofline(self, wg: u32) -> Option<Roofline> {
+        self.facts().roofline(wg)
+    }
+
     /// Bytes of workgroup memory one workgroup of `wg` threads uses.
     pub fn workgroup_bytes(self, wg: u32) -> u32 {
         self.facts().workgroup_bytes_per_thread * wg

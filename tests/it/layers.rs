@@ -20,6 +20,7 @@ const REPORT: &[&str] = &[
     "model",
     "figures",
     "calibration",
+    "roofline",
     "collision",
     "elastic",
     "frames",

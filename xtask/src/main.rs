@@ -13,7 +13,8 @@
 //! (statistics and fixed-precision formatting), `figures` (plot descriptions and the plotters
 //! renderer), `text` (README.md), `report` (`generate`, `check`, `write`), and the analyses:
 //! `targets` (the issues' performance targets and the sweep overhead), `calibration` (one
-//! compact table of the calibration points), `collision` (the v1/v2/v3 question), `elastic`
+//! compact table of the calibration points), `roofline` (every modelled kernel against the
+//! machine's roofs), `collision` (the v1/v2/v3 question), `elastic`
 //! (responses against detection alone), `lj` (v1 against v2, atomics, run-to-run differences,
 //! error growth, speed against accuracy), `grid` (grid against all pairs, `auto`, phases, run
 //! documents), `study` (the stability studies, `kind: "study"`) and `frames` (the PNGs in
@@ -34,6 +35,7 @@ mod precision;
 mod reliability;
 mod repeats;
 mod report;
+mod roofline;
 mod scenes;
 mod stats;
 mod study;

@@ -87,6 +87,11 @@ fn plan(report: &Report) -> (FigureIndex, Vec<(String, Plot)>) {
         index.precision.insert(d.key.clone(), stem.clone());
         plots.push((stem, crate::precision::plot(&d)));
     }
+    for (machine, root, p) in crate::roofline::plots(report) {
+        let stem = unique(&mut used, &root);
+        index.roofline.insert(machine, stem.clone());
+        plots.push((stem, p));
+    }
     let gp = crate::grid::plots(report);
     for (key, root, p) in gp.steps {
         let stem = unique(&mut used, &root);

@@ -12,6 +12,7 @@ mod analyses;
 mod fixtures;
 mod repeats;
 mod responses;
+mod roofline;
 mod scenes;
 mod studies;
 
@@ -278,11 +279,14 @@ fn synthetic_report() {
             Some("svg") => {
                 let t = std::str::from_utf8(bytes).unwrap();
                 assert!(t.starts_with("<svg"), "{}", p.display());
-                let is_study = p.file_name().is_some_and(|n| {
+                // Figures whose x axis is not the atom count.
+                let other_x = p.file_name().is_some_and(|n| {
                     let n = n.to_string_lossy();
-                    n.starts_with("study-") || n.starts_with("precision-")
+                    ["study-", "precision-", "roofline-"]
+                        .iter()
+                        .any(|prefix| n.starts_with(prefix))
                 });
-                assert!(is_study || t.contains("atoms N"), "{}", p.display());
+                assert!(other_x || t.contains("atoms N"), "{}", p.display());
             }
             Some("png") => assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n"),
             _ => {}

@@ -47,6 +47,8 @@ pub struct FigureIndex {
     pub grid_steps: BTreeMap<usize, String>,
     /// (machine index, scene key, grid kernel) → phases figure.
     pub grid_phases: BTreeMap<(usize, String, String), String>,
+    /// Machine index → roofline figure.
+    pub roofline: BTreeMap<usize, String>,
 }
 
 /// A figure as Markdown: the SVG, its caption, and a link to the PNG.

@@ -65,6 +65,7 @@ pub fn pages(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Frame
     if !report.devices.is_empty() {
         let mut cal = String::new();
         crate::calibration::write_section(&mut cal, report);
+        crate::roofline::write_section(&mut cal, report, figs);
         details.extend(detail("calibration.md".into(), "Calibration", cal));
         for fam in report
             .families
