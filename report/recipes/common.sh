@@ -4,7 +4,12 @@
 mkdir -p "$OUT"
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
 # File prefix: the card, so that documents from an H200 are not named h100.
-DEV=${DEV:-h100}
+if [ -z "${DEV:-}" ]; then
+  case "$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -n 1)" in
+    *H200*) DEV=h200 ;;
+    *) DEV=h100 ;;
+  esac
+fi
 log() { echo "== $(date -u +%H:%M:%S) $*" | tee -a "$OUT/log.txt"; }
 step() {
   local limit=$1
