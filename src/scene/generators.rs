@@ -423,6 +423,25 @@ fn gas(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
     ))
 }
 
+/// The 4·C³ sites of a face-centred cubic lattice of C³ cells of side `a`, each moved by
+/// `offset` cells on every axis, cell by cell in x-fastest order.
+fn fcc_sites(cells: usize, a: f64, offset: f64) -> Vec<[f64; 3]> {
+    let mut pos = Vec::with_capacity(4 * cells * cells * cells);
+    for iz in 0..cells {
+        for iy in 0..cells {
+            for ix in 0..cells {
+                let cell = [ix, iy, iz];
+                for b in FCC_BASIS {
+                    pos.push(std::array::from_fn(|c| {
+                        (cell[c] as f64 + b[c] + offset) * a
+                    }));
+                }
+            }
+        }
+    }
+    pos
+}
+
 /// `fcc`: a face-centred cubic crystal of C³ cells of side A, 4C³ atoms in
 /// the cube [0, C·A]³.  The lattice is shifted by A/4 on every axis so that
 /// no atom sits on a wall; the default scene is `fcc:cells=3` with jitter.
@@ -443,23 +462,11 @@ fn fcc(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
             ),
         });
     }
-    let mut rng = SplitMix64::stream(seed, STREAM_POSITIONS);
-    let mut pos = Vec::with_capacity(4 * cells * cells * cells);
-    for iz in 0..cells {
-        for iy in 0..cells {
-            for ix in 0..cells {
-                let cell = [ix, iy, iz];
-                for b in FCC_BASIS {
-                    pos.push(std::array::from_fn(|c| {
-                        let site = (cell[c] as f64 + b[c] + 0.25) * a;
-                        if jitter > 0.0 {
-                            site + rng.uniform(-jitter, jitter)
-                        } else {
-                            site
-                        }
-                    }));
-                }
-            }
+    let mut pos = fcc_sites(cells, a, 0.25);
+    if jitter > 0.0 {
+        let mut rng = SplitMix64::stream(seed, STREAM_POSITIONS);
+        for c in pos.iter_mut().flatten() {
+            *c += rng.uniform(-jitter, jitter);
         }
     }
     let n = pos.len();
@@ -517,17 +524,7 @@ fn lj_liquid(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
     };
     let a = (4.0 / density).cbrt();
 
-    let mut pos = Vec::with_capacity(4 * cells * cells * cells);
-    for iz in 0..cells {
-        for iy in 0..cells {
-            for ix in 0..cells {
-                let cell = [ix, iy, iz];
-                for b in FCC_BASIS {
-                    pos.push(std::array::from_fn(|c| (cell[c] as f64 + b[c]) * a));
-                }
-            }
-        }
-    }
+    let pos = fcc_sites(cells, a, 0.0);
     let n = pos.len();
 
     let mut rng = SplitMix64::stream(seed, STREAM_SPEEDS);
