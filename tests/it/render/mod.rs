@@ -222,14 +222,20 @@ fn golden_gas_points() {
     );
 }
 
-#[test]
-fn rendering_the_same_state_twice_gives_identical_bytes() {
-    let Some(ctx) = gpu() else { return };
-    let _g = gpu_lock();
+/// The default scene with its response off, so that frames show the atoms where they move.
+fn default_without_response() -> scene::Scene {
     let mut scene = scene::load("default", 1).unwrap();
     let mut p = scene.physics;
     p.response = Response::None;
     scene.set_physics(p);
+    scene
+}
+
+#[test]
+fn rendering_the_same_state_twice_gives_identical_bytes() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let scene = default_without_response();
     let mut sim = Simulation::new(ctx, &scene, SimOptions::default()).unwrap();
     sim.run(5).unwrap();
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
@@ -258,10 +264,7 @@ fn rendering_the_same_state_twice_gives_identical_bytes() {
 fn point_mode_and_sphere_mode_agree() {
     let Some(ctx) = gpu() else { return };
     let _g = gpu_lock();
-    let mut scene = scene::load("default", 1).unwrap();
-    let mut p = scene.physics;
-    p.response = Response::None;
-    scene.set_physics(p);
+    let scene = default_without_response();
     let sim = Simulation::new(ctx, &scene, SimOptions::default()).unwrap();
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
     let opts = |mode| FrameOptions {
