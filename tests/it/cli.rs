@@ -167,13 +167,7 @@ fn lj_verlet_runs_record_rebuilds_and_sweep_refuses_them() {
         .args(["--json", json.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let doc = document_of(&out, &json);
     let builds = doc["verlet"]["stats"]["builds"].as_u64().unwrap();
     assert!((2..60).contains(&builds), "{builds} builds in 60 steps");
     assert_eq!(doc["verlet"]["skin"].as_f64(), Some(0.3));
@@ -193,12 +187,17 @@ fn quick_sweep(name: &str, args: &[&str]) -> serde_json::Value {
         .args(["--out", out_json.to_str().unwrap()])
         .output()
         .unwrap();
+    document_of(&out, &out_json)
+}
+
+/// The JSON document a command that must have succeeded wrote to `path`.
+fn document_of(out: &std::process::Output, path: &std::path::Path) -> serde_json::Value {
     assert!(
         out.status.success(),
-        "sweep {args:?}: {}",
+        "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap()
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// The integrator kernels are checked against their twins in a sweep: drift on a walled gas and

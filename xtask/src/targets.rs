@@ -39,6 +39,17 @@ struct Line {
     verdict: String,
 }
 
+impl Line {
+    fn new(target: &str, device: &str, measured: String, verdict: String) -> Line {
+        Line {
+            target: target.into(),
+            device: device.into(),
+            measured,
+            verdict,
+        }
+    }
+}
+
 fn throughput_verdict(m: &Machine, value: f64, target: f64) -> String {
     if !m.is_h100() {
         "— (an H100 target)".into()
@@ -160,12 +171,7 @@ fn v3_unchecked(lines: &mut Vec<Line>, report: &Report) {
                 }
                 None => not_reached(V3_TARGET_MIN_N, &rows),
             };
-        lines.push(Line {
-            target: t.clone(),
-            device: m.label.clone(),
-            measured,
-            verdict,
-        });
+        lines.push(Line::new(&t, &m.label, measured, verdict));
     }
     no_h100(
         lines,
@@ -282,12 +288,7 @@ fn lj_v1(lines: &mut Vec<Line>, report: &Report) {
             }
             None => not_reached(lj::V1_TARGET_MIN_N, &v1),
         };
-        lines.push(Line {
-            target: t.clone(),
-            device: m.label.clone(),
-            measured,
-            verdict,
-        });
+        lines.push(Line::new(&t, &m.label, measured, verdict));
     }
     no_h100(lines, report, &t, from, "lj-v1 at N ≥ 2^18");
 }
@@ -365,12 +366,7 @@ fn grid_rates(lines: &mut Vec<Line>, report: &Report) {
                     "—".into(),
                 ),
             };
-            lines.push(Line {
-                target: what.clone(),
-                device: m.label.clone(),
-                measured,
-                verdict,
-            });
+            lines.push(Line::new(&what, &m.label, measured, verdict));
         }
         no_h100(
             lines,
