@@ -68,17 +68,7 @@ fn gpu_kernels(c: &mut Criterion) {
         let n = 2048;
         let pos = gas(n);
         let soa = SoaState::from_aos(&pos, &vec![[0.0; 3]; n]);
-        let desc = StateDesc {
-            min_ext: [-1.0; 3],
-            max_ext: [100.0; 3],
-            radius: 0.2,
-            gravity: 0.0,
-            with_mesh: false,
-            pair_capacity: 8 * n as u32,
-            eating_amplitude: 0.0,
-            eating_period: 1,
-            scratch_bytes: 0,
-        };
+        let desc = StateDesc::plain([-1.0; 3], [100.0; 3], 0.2, 8 * n as u32);
         let mut state = DeviceState::new(GpuState::new(&ctx, &soa, &desc).unwrap());
         state.set_params(&ctx, 64, 0);
         let key = PipelineKey::new(kernel, 64, ShaderChecks::Checked);

@@ -172,6 +172,24 @@ pub struct StateDesc {
     pub scratch_bytes: u64,
 }
 
+impl StateDesc {
+    /// A box of atoms of `radius` with room for `pair_capacity` detected pairs, and nothing
+    /// else: no gravity, no sphere mesh, no eating demo, no calibration scratch.
+    pub fn plain(min_ext: [f64; 3], max_ext: [f64; 3], radius: f64, pair_capacity: u32) -> Self {
+        StateDesc {
+            min_ext,
+            max_ext,
+            radius,
+            gravity: 0.0,
+            with_mesh: false,
+            pair_capacity,
+            eating_amplitude: 0.0,
+            eating_period: 1,
+            scratch_bytes: 0,
+        }
+    }
+}
+
 /// Checks the per-atom storage bindings that a state of `n` atoms needs (positions, contact
 /// lists, the sphere mesh if asked) against the adapter's limits, without allocating: a sweep
 /// calls it for every point before it runs any, and `GpuState::new` before its first buffer.
@@ -356,15 +374,8 @@ impl GpuState {
             speed: vec![0.0; 48],
         };
         let desc = StateDesc {
-            min_ext: [0.0; 3],
-            max_ext: [1.0; 3],
-            radius: 0.2,
-            gravity: 0.0,
-            with_mesh: false,
-            pair_capacity: 1,
-            eating_amplitude: 0.0,
-            eating_period: 1,
             scratch_bytes: threads as u64 * 16,
+            ..StateDesc::plain([0.0; 3], [1.0; 3], 0.2, 1)
         };
         let mut s = Self::new(ctx, &soa, &desc)?;
         s.n_atoms = threads;

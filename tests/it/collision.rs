@@ -28,17 +28,7 @@ fn detect(
     let _g = gpu_lock();
     let speed = vec![[0.0; 3]; pos.len()];
     let soa = SoaState::from_aos(pos, &speed);
-    let desc = StateDesc {
-        min_ext: [-1.0; 3],
-        max_ext: [100.0; 3],
-        radius: 0.2,
-        gravity: 0.0,
-        with_mesh: false,
-        pair_capacity: (8 * pos.len()).max(64) as u32,
-        eating_amplitude: 0.0,
-        eating_period: 1,
-        scratch_bytes: 0,
-    };
+    let desc = StateDesc::plain([-1.0; 3], [100.0; 3], 0.2, (8 * pos.len()).max(64) as u32);
     let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc).unwrap());
     let mut p = Pipelines::new();
     dispatch_once(

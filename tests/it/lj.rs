@@ -43,17 +43,7 @@ fn gpu_and_twin(s: &Scene, kernel: KernelId, wg: u32) -> Option<ForcePair> {
         return None;
     }
     let (soa, _) = sim::initial_states(s, false);
-    let desc = StateDesc {
-        min_ext: s.min_ext,
-        max_ext: s.max_ext,
-        radius: 0.2,
-        gravity: 0.0,
-        with_mesh: false,
-        pair_capacity: 64,
-        eating_amplitude: 0.0,
-        eating_period: 1,
-        scratch_bytes: 0,
-    };
+    let desc = StateDesc::plain(s.min_ext, s.max_ext, 0.2, 64);
     let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc).unwrap());
     let bits = sim::apply_lj_params(&mut state.params, s);
     let mut key = PipelineKey::new(kernel, wg, ShaderChecks::Checked);

@@ -42,16 +42,9 @@ impl FrameSink {
         let soa = state.read_soa(ctx).map_err(|e| e.to_string())?;
         let n = soa.n_atoms;
         let desc = StateDesc {
-            min_ext: sc.min_ext,
-            max_ext: sc.max_ext,
-            radius: ATOM_RADIUS,
-            gravity: 0.0,
             with_mesh: crate::render::RenderMode::auto(n as u32)
                 == crate::render::RenderMode::Spheres,
-            pair_capacity: 1,
-            eating_amplitude: 0.0,
-            eating_period: 1,
-            scratch_bytes: 0,
+            ..StateDesc::plain(sc.min_ext, sc.max_ext, ATOM_RADIUS, 1)
         };
         let copy = GpuState::new(&self.ctx, &soa, &desc).map_err(|e| e.to_string())?;
         let ctx = &self.ctx;

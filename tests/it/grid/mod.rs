@@ -31,18 +31,9 @@ pub(super) fn parse(kernel: GridKernel) -> naga::Module {
 // ---- helpers ----
 
 fn desc_for(min_ext: [f64; 3], max_ext: [f64; 3], n: usize) -> StateDesc {
-    StateDesc {
-        min_ext,
-        max_ext,
-        radius: ATOM_RADIUS,
-        gravity: 0.0,
-        with_mesh: false,
-        // Every pair of a small dense test fits; larger ones have at most 8 pairs per atom.
-        pair_capacity: if n <= 1000 { n * n / 2 } else { 8 * n }.max(1024) as u32,
-        eating_amplitude: 0.0,
-        eating_period: 1,
-        scratch_bytes: 0,
-    }
+    // Every pair of a small dense test fits; larger ones have at most 8 pairs per atom.
+    let pairs = if n <= 1000 { n * n / 2 } else { 8 * n }.max(1024);
+    StateDesc::plain(min_ext, max_ext, ATOM_RADIUS, pairs as u32)
 }
 
 /// A state of f32 positions (and speeds) with the given box; params uploaded for WG.
