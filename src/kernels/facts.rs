@@ -200,18 +200,21 @@ pub const PAIR_TEST_ALU: f64 = 7.0;
 /// (`lj_common.wgsl`: 3 subtractions, r² in 3, 1/r², (σ²/r²)³ in 3, the force factor in 3,
 /// and the force added in 3 FMAs; the reciprocal counted as one instruction).
 pub const LJ_PAIR_ALU: f64 = 16.0;
-/// The symmetric kernels also subtract the force from the partner's sum (3 more adds).
-pub const LJ_SYMMETRIC_PAIR_ALU: f64 = LJ_PAIR_ALU + 3.0;
-/// Bytes of one position read from global memory: a vec4 of f32 in a staged tile, three f32
-/// of the SoA buffer elsewhere.
-const TILE_ATOM_BYTES: f64 = 16.0;
-const SOA_ATOM_BYTES: f64 = 12.0;
+/// The symmetric kernels also subtract the force from the partner's sum: 3 more adds, and the
+/// force factor times d no longer fuses into the accumulation (3 more multiplies).
+pub const LJ_SYMMETRIC_PAIR_ALU: f64 = LJ_PAIR_ALU + 6.0;
+/// Bytes of one position read from global memory: three f32 of the SoA buffer (`load_pos`;
+/// a staged tile's vec4 is built in the shader and lives in workgroup memory), and of one
+/// atom's force sum written back by the symmetric kernels (an atomic add counted as a write).
+const ATOM_BYTES: f64 = 12.0;
 
 /// Where a kernel sits on a roofline: FP32 ALU instructions and bytes requested from global
 /// memory per unit of its work, counted from its WGSL and its launch (the bytes before any
 /// cache, so a kernel can run above the DRAM roof when its reads hit L1 or L2). Pair kernels are
 /// modelled for the open box without cutoff (the gas scene); per-atom kernels, the grid and
-/// the responses have no model here (their time goes to memory, atomics or divergence).
+/// the responses have no model here (their time goes to memory, atomics or divergence). A row
+/// stages tiles when it has workgroup memory and a pair work model (energy-reduce's workgroup
+/// memory is a reduction, and its work is atom-steps).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Roofline {
     pub alu_per_unit: f64,
@@ -230,24 +233,25 @@ impl KernelFacts {
     pub fn roofline(&self, wg: u32) -> Option<Roofline> {
         let wg = wg.max(1) as f64;
         let staged = self.workgroup_bytes_per_thread > 0;
-        // Bytes per pair: a staged tile of `tile` atoms serves `rows` atoms held in registers
-        // (rows x tile pairs); a tile pair also reads its own row tile. Unstaged, every pair
-        // reads its partner's position.
+        // Bytes per pair. A tile pair of S atoms each reads both tiles for S x S pairs. A row
+        // kernel (one workgroup per WG rows, all tiles) reads each tile of WG atoms once for
+        // rows x WG pairs, rows = WG atoms per thread. Unstaged, every pair reads its
+        // partner's position.
         let pair_bytes = match self.threads {
             Threads::TilePairs { atoms_per_thread } if staged => {
-                2.0 * TILE_ATOM_BYTES / (wg * atoms_per_thread as f64)
+                2.0 * ATOM_BYTES / (wg * atoms_per_thread as f64)
             }
-            Threads::HalfRows if staged => TILE_ATOM_BYTES / (2.0 * wg),
-            Threads::Atoms if staged => TILE_ATOM_BYTES / wg,
-            _ => SOA_ATOM_BYTES,
+            Threads::HalfRows if staged => ATOM_BYTES / (2.0 * wg),
+            Threads::Atoms if staged => ATOM_BYTES / wg,
+            _ => ATOM_BYTES,
         };
         let (alu_per_unit, bytes_per_unit) = match self.work {
             Work::PairTests => (PAIR_TEST_ALU, pair_bytes),
             Work::PairInteractions => (LJ_PAIR_ALU, pair_bytes),
             // The force sums of both tiles go back to global memory once per tile pair.
             Work::SymmetricPairInteractions => (LJ_SYMMETRIC_PAIR_ALU, 2.0 * pair_bytes),
-            // 4 x 4 x 256 FMAs per thread, one vec4 written.
-            Work::Fma => (1.0, TILE_ATOM_BYTES / 4096.0),
+            // 4 x 4 x 256 FMAs per thread, one vec4 of 16 bytes written.
+            Work::Fma => (1.0, 16.0 / 4096.0),
             Work::AtomSteps { .. } | Work::Bytes => return None,
         };
         Some(Roofline {
@@ -266,18 +270,18 @@ mod tests {
     #[test]
     fn roofline_models_follow_the_launch() {
         let v1 = KernelId::CollisionV1.roofline(256).unwrap();
-        assert_eq!(v1.bytes_per_unit, SOA_ATOM_BYTES);
-        assert_eq!(v1.intensity(), PAIR_TEST_ALU / SOA_ATOM_BYTES);
+        assert_eq!(v1.bytes_per_unit, ATOM_BYTES);
+        assert_eq!(v1.intensity(), PAIR_TEST_ALU / ATOM_BYTES);
         for wg in [64, 256] {
             let v3 = KernelId::CollisionV3.roofline(wg).unwrap();
-            assert_eq!(v3.intensity(), PAIR_TEST_ALU * wg as f64 / 32.0);
+            assert_eq!(v3.intensity(), PAIR_TEST_ALU * wg as f64 / 24.0);
             // Two atoms a thread: tiles twice as long, half the bytes per test.
             let x2 = KernelId::CollisionV3x2.roofline(wg).unwrap();
             assert_eq!(x2.bytes_per_unit, v3.bytes_per_unit / 2.0);
             // The ablations: v3's launch without tiles reads like v1, v1 with tiles like a tile.
             assert_eq!(KernelId::CollisionV3Untiled.roofline(wg), Some(v1));
             let tiled = KernelId::CollisionV1Tiled.roofline(wg).unwrap();
-            assert_eq!(tiled.bytes_per_unit, TILE_ATOM_BYTES / wg as f64);
+            assert_eq!(tiled.bytes_per_unit, ATOM_BYTES / wg as f64);
             let lj1 = KernelId::LjV1.roofline(wg).unwrap();
             let lj2 = KernelId::LjV2Native.roofline(wg).unwrap();
             assert_eq!(lj1.alu_per_unit, LJ_PAIR_ALU);

@@ -40,11 +40,6 @@ impl Roofs {
     pub fn vendor_attainable(&self, intensity: f64) -> Option<f64> {
         self.vendor.map(|(c, b)| c.min(b * intensity))
     }
-
-    /// The intensity where the memory roof meets the compute roof.
-    pub fn knee(&self) -> Option<f64> {
-        Some(self.compute?.0 / self.memory?.0)
-    }
 }
 
 /// Whether the model's instruction count holds for the row's scene: the LJ counts are for the
@@ -216,9 +211,12 @@ pub fn write_section(s: &mut String, report: &Report, figs: &crate::figures::Fig
                  Each kernel with a cost model (`KernelId::roofline` in `src/kernels/facts.rs`) \
                  at its fastest measured point. The model counts FP32 ALU instructions per unit \
                  of work from the WGSL (an FMA is one instruction: 7 per pair test, 16 per LJ \
-                 interaction without cutoff, 19 for the symmetric kernels) and the bytes a call \
-                 requests from global memory by its access pattern (a staged tile of S atoms \
-                 serves S rows; unstaged, each pair reads its partner's 12 bytes). The bytes are \
+                 interaction without cutoff, 22 for the symmetric kernels, whose force factor \
+                 is used twice) and the bytes a call requests from global memory by its access \
+                 pattern: a position is 12 bytes; a tile pair of S atoms reads both tiles for \
+                 S² pairs; a row kernel reads each tile of WG atoms once for its rows; the \
+                 symmetric kernels also write both tiles' force sums back (an atomic add \
+                 counted as a write); unstaged, each pair reads its partner. The bytes are \
                  counted before any cache, not read from DRAM counters, so a kernel can sit \
                  above the memory roof where its reads hit L1 or L2. LJ points count only in \
                  open scenes without cutoff, where the instruction count holds. Per-atom kernels, \
@@ -280,89 +278,104 @@ pub fn write_section(s: &mut String, report: &Report, figs: &crate::figures::Fig
     }
 }
 
-/// One sentence: which kernels the model calls memory-bound and which compute-bound, and how
-/// close each side comes to its roof.
+/// The roofs the verdict judges against: the vendor's peaks where the card is in the table
+/// (the card's limits, which a short calibration may not reach), else the measured ones.
+fn reference(roofs: &Roofs) -> Option<(f64, f64, &'static str)> {
+    if let Some((c, b)) = roofs.vendor {
+        return Some((c, b, "the vendor's peaks"));
+    }
+    Some((roofs.compute?.0, roofs.memory?.0, "the measured roofs"))
+}
+
+/// The verdict: which kernels the model puts left of the knee (bound by the bytes it counts)
+/// and which right of it, each as a fraction of the attainable rate under the reference roofs.
 pub fn verdict(marks: &[Mark], roofs: &Roofs) -> String {
-    let Some(knee) = roofs.knee() else {
-        let Some((c, _)) = roofs.compute else {
-            return "No roof is known for this machine.".into();
-        };
-        let best = marks.iter().max_by(|a, b| a.rate.total_cmp(&b.rate));
-        return best.map_or(String::new(), |b| {
-            format!(
-                "No memory roof is known, so only the compute roof applies: the fastest, {}, \
-                 reaches {} of it.",
-                b.row.point.kernel,
-                fmt_pct(b.rate / c)
-            )
-        });
-    };
     // The calibration's own mark is the reference, not a kernel to judge.
-    let (left, right): (Vec<&Mark>, Vec<&Mark>) = marks
+    let kernels: Vec<&Mark> = marks
         .iter()
         .filter(|k| {
             KernelId::from_name(&k.row.point.kernel)
                 .is_some_and(|id| id.family() != atoms_bench::kernels::Family::Calibration)
         })
-        .partition(|k| k.intensity < knee);
-    let names = |v: &[&Mark]| {
+        .collect();
+    let Some((c, b, which)) = reference(roofs) else {
+        return match (roofs.compute, roofs.memory) {
+            (Some((c, _)), None) => kernels
+                .iter()
+                .max_by(|x, y| x.rate.total_cmp(&y.rate))
+                .map_or(String::new(), |k| {
+                    format!(
+                        "No memory roof is known, so only the compute roof applies: the \
+                         fastest kernel, {}, reaches {} of it.",
+                        k.row.point.kernel,
+                        fmt_pct(k.rate / c)
+                    )
+                }),
+            (None, Some(_)) => "No compute roof is known for this machine, so the kernels \
+                                cannot be placed against a knee."
+                .into(),
+            _ => "No roof is known for this machine.".into(),
+        };
+    };
+    let knee = c / b;
+    let attainable = |k: &Mark| c.min(b * k.intensity);
+    let names = |v: &[&&Mark]| {
         v.iter()
             .map(|k| {
                 format!(
                     "{} ({})",
                     k.row.point.kernel,
-                    fmt_pct(k.rate / roofs.attainable(k.intensity).unwrap_or(f64::NAN))
+                    fmt_pct(k.rate / attainable(k))
                 )
             })
             .collect::<Vec<_>>()
             .join(", ")
     };
     let mut out = format!(
-        "Fractions of the attainable rate. The knee is at {} instructions per byte.",
+        "Against {which}, whose knee is at {} instructions per byte, as fractions of the \
+         attainable rate.",
         fmt_sig(knee, 3)
     );
+    if let (Some((v, _)), Some((measured, _))) = (roofs.vendor, roofs.compute) {
+        if measured < 0.5 * v {
+            let _ = write!(
+                out,
+                " (The calibration reached {} of the vendor's FP32 peak, so its roof is not \
+                 the card's.)",
+                fmt_pct(measured / v)
+            );
+        }
+    }
+    let (left, right): (Vec<&&Mark>, Vec<&&Mark>) =
+        kernels.iter().partition(|k| k.intensity < knee);
     if !left.is_empty() {
-        let above = left
+        let above: Vec<&&Mark> = left
             .iter()
-            .filter(|k| k.rate > roofs.attainable(k.intensity).unwrap_or(f64::INFINITY))
-            .count();
+            .copied()
+            .filter(|k| k.rate > attainable(k))
+            .collect();
         let _ = write!(
             out,
-            " Left of it, bound by memory in the model: {}{}.",
-            names(&left),
-            if above > 0 {
-                format!(
-                    "; {above} of them above the memory roof, so their partners' reads are served \
-                     by the caches and the modelled bytes overstate the traffic that limits them"
-                )
-            } else {
-                String::new()
-            }
+            " Left of the knee, bound by memory in the model: {}.",
+            names(&left)
         );
+        if !above.is_empty() {
+            let above: Vec<&str> = above.iter().map(|k| k.row.point.kernel.as_str()).collect();
+            let _ = write!(
+                out,
+                " Above the memory roof: {}; their reads are served by the caches, so the \
+                 bytes the model counts are not what limits them.",
+                above.join(", ")
+            );
+        }
     }
-    let (under, over): (Vec<&Mark>, Vec<&Mark>) = right
-        .iter()
-        .partition(|k| k.rate <= roofs.attainable(k.intensity).unwrap_or(f64::INFINITY));
-    if !under.is_empty() {
+    if !right.is_empty() {
         let _ = write!(
             out,
-            " Right of it, where the modelled reads do not limit: {}; what keeps these below \
-             the compute roof is work the count leaves out (loop control, workgroup-memory \
-             loads, barriers, atomics).",
-            names(&under)
-        );
-    }
-    if !over.is_empty() {
-        let _ = write!(
-            out,
-            " Above the compute roof: {}; the calibration did not reach this card's rate, so \
-             here its roof is a lower bound{}.",
-            names(&over),
-            if roofs.vendor.is_some() {
-                " and the vendor's column gives the fraction of the card's peak"
-            } else {
-                ""
-            }
+            " Right of the knee, where the counted bytes do not limit: {}. The model does not \
+             say what keeps a kernel below the compute roof; it leaves out loop control, \
+             workgroup-memory traffic, barriers and atomics.",
+            names(&right)
         );
     }
     out

@@ -21,10 +21,11 @@ use crate::gpu::GpuContext;
 use crate::kernels::{Family, KernelId};
 use crate::scene::{self, Response};
 
-/// FP32-pipe instructions one pair test costs at best: 3 subtractions, a multiply and two
-/// FMAs for d^2, one compare, and about two for the shared-memory read and the loop once
-/// unrolled. The pair-test ceiling is the measured FMA issue rate divided by this.
-pub const PAIR_TEST_INSTRUCTIONS: f64 = 9.0;
+/// FP32-pipe instructions one pair test costs at best: the test's own arithmetic
+/// ([`crate::kernels::PAIR_TEST_ALU`]: 3 subtractions, a multiply and two FMAs for d^2, one
+/// compare), and about two for the shared-memory read and the loop once unrolled. The
+/// pair-test ceiling is the measured FMA issue rate divided by this.
+pub const PAIR_TEST_INSTRUCTIONS: f64 = crate::kernels::PAIR_TEST_ALU + 2.0;
 
 #[derive(Clone, Debug)]
 pub struct SweepConfig {
