@@ -66,7 +66,11 @@ pub fn pages(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Frame
         let mut cal = String::new();
         crate::calibration::write_section(&mut cal, report);
         crate::roofline::write_section(&mut cal, report, figs);
-        details.extend(detail("calibration.md".into(), "Calibration and roofline", cal));
+        details.extend(detail(
+            "calibration.md".into(),
+            "Calibration and roofline",
+            cal,
+        ));
         for fam in report
             .families
             .values()
