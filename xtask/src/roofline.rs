@@ -206,12 +206,14 @@ pub fn write_section(s: &mut String, report: &Report, figs: &crate::figures::Fig
         }
         if !header {
             header = true;
-            s.push_str(
+            use atoms_bench::kernels::{LJ_PAIR_ALU, LJ_SYMMETRIC_PAIR_ALU, PAIR_TEST_ALU};
+            let _ = write!(
+                s,
                 "## Roofline\n\n\
                  Each kernel with a cost model (`KernelId::roofline` in `src/kernels/facts.rs`) \
                  at its fastest measured point. The model counts FP32 ALU instructions per unit \
-                 of work from the WGSL (an FMA is one instruction: 7 per pair test, 16 per LJ \
-                 interaction without cutoff, 22 for the symmetric kernels, whose force factor \
+                 of work from the WGSL (an FMA is one instruction: {PAIR_TEST_ALU} per pair test, {LJ_PAIR_ALU} per LJ \
+                 interaction without cutoff, {LJ_SYMMETRIC_PAIR_ALU} for the symmetric kernels, whose force factor \
                  is used twice) and the bytes a call requests from global memory by its access \
                  pattern: a position is 12 bytes; a tile pair of S atoms reads both tiles for \
                  S² pairs; a row kernel reads each tile of WG atoms once for its rows; the \
@@ -221,7 +223,7 @@ pub fn write_section(s: &mut String, report: &Report, figs: &crate::figures::Fig
                  above the memory roof where its reads hit L1 or L2. LJ points count only in \
                  open scenes without cutoff, where the instruction count holds. Per-atom kernels, \
                  the grid and the responses have no model here: the per-atom family page gives \
-                 their share of the copy bandwidth.\n\n",
+                 their share of the copy bandwidth.\n\n"
             );
         }
         let roofs = roofs(report, m);
