@@ -16,6 +16,7 @@ const LIBRARY: &[&str] = &[
 const REPORT: &[&str] = &[
     "stats",
     "repeats",
+    "peers",
     "data",
     "model",
     "figures",

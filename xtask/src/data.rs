@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use crate::peers::PEERS_DIR;
 use crate::repeats::{self, Rounds, REPEATS_DIR};
 use crate::stats::cell;
 
@@ -37,6 +38,11 @@ pub enum DataFile {
     /// A sweep of one builtin scene at its own size (in `scenes/`), for the page of what each
     /// scene needs; the families leave it out.
     Scene { file: String, doc: Box<SweepDoc> },
+    /// A peer's timings (in `peers/`), from a script of `report/peers/` run beside a sweep.
+    Peer {
+        file: String,
+        doc: Box<crate::peers::PeerDoc>,
+    },
     /// A document of another kind; listed, not drawn yet.
     Other { file: String, kind: String },
 }
@@ -122,8 +128,8 @@ pub fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// Reads and parses every `*.json` file of `dir`, sorted by file name, then the run documents
-/// of `dir/runs/` (named `runs/FILE.json`) and the per-scene sweeps of `dir/scenes/`. Other
-/// subdirectories are not read.
+/// of `dir/runs/` (named `runs/FILE.json`), the per-scene sweeps of `dir/scenes/` and the peer
+/// documents of `dir/peers/`. Other subdirectories are not read.
 pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
     let here = |e: anyhow::Error| e.context(format!("in {}", dir.display()));
     let mut out = Vec::new();
@@ -145,6 +151,13 @@ pub fn load_dir(dir: &Path) -> Result<Vec<DataFile>> {
                 dir.display()
             ),
         }
+    }
+    for (name, bytes) in documents(dir, Some(PEERS_DIR))? {
+        let doc = crate::peers::parse(&name, &bytes).map_err(here)?;
+        out.push(DataFile::Peer {
+            file: name,
+            doc: Box::new(doc),
+        });
     }
     Ok(out)
 }

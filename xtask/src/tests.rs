@@ -10,6 +10,7 @@ use crate::report;
 mod ablation;
 mod analyses;
 mod fixtures;
+mod peers;
 mod repeats;
 mod responses;
 mod roofline;

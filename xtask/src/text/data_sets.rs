@@ -134,7 +134,8 @@ fn other_files(s: &mut String, files: &[DataFile]) {
             DataFile::Sweep { .. }
             | DataFile::Study { .. }
             | DataFile::Run { .. }
-            | DataFile::Scene { .. } => None,
+            | DataFile::Scene { .. }
+            | DataFile::Peer { .. } => None,
         })
         .collect();
     let runs: Vec<&str> = files
@@ -153,6 +154,21 @@ fn other_files(s: &mut String, files: &[DataFile]) {
                 .map(|f| format!("`{f}`"))
                 .collect::<Vec<_>>()
                 .join(", ")
+        );
+    }
+    let peers: Vec<String> = files
+        .iter()
+        .filter_map(|f| match f {
+            DataFile::Peer { file, doc } => Some(format!("`{file}` ({})", cell(&doc.device))),
+            _ => None,
+        })
+        .collect();
+    if !peers.is_empty() {
+        let _ = writeln!(
+            s,
+            "Peer documents (programs outside atoms-bench, from the scripts of `report/peers/`; \
+             set against the sweep of their run on the Lennard-Jones page): {}.\n",
+            peers.join(", ")
         );
     }
     if !others.is_empty() {
@@ -179,7 +195,7 @@ pub(super) fn versions(files: &[DataFile]) -> Vec<(&str, String)> {
             }
             DataFile::Study { file, doc } => Some((file, &doc.tool)),
             DataFile::Run { file, doc } => Some((file, &doc.tool)),
-            DataFile::Other { .. } => None,
+            DataFile::Peer { .. } | DataFile::Other { .. } => None,
         })
         .chain(rounds)
         .map(|(file, tool)| {

@@ -26,9 +26,26 @@ fn analysis_for(family: &str) -> Option<Analysis> {
     match FamilyId::ALL.into_iter().find(|f| f.name() == family)? {
         FamilyId::Collision => Some(|s, r, f, _| crate::collision::write_section(s, r, f)),
         FamilyId::CollisionResponse => Some(|s, r, f, _| crate::elastic::write_section(s, r, f)),
-        FamilyId::Lj => Some(crate::lj::write_section),
+        FamilyId::Lj => Some(|s, r, f, figs| {
+            crate::lj::write_section(s, r, f, figs);
+            peers_section(s, r.files);
+        }),
         _ => None,
     }
+}
+
+/// The peers set against the sweeps of their run (`crate::peers`).
+fn peers_section(s: &mut String, files: &[DataFile]) {
+    let mut peers = Vec::new();
+    let mut sweeps = Vec::new();
+    for f in files {
+        match f {
+            DataFile::Peer { file, doc } => peers.push((file.as_str(), doc.as_ref())),
+            DataFile::Sweep { file, doc, .. } => sweeps.push((file.as_str(), doc.as_ref())),
+            _ => {}
+        }
+    }
+    crate::peers::write_section(s, &peers, &sweeps);
 }
 
 /// Families that get no generic section: calibration has its compact table, and the `auto`
