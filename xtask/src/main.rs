@@ -12,8 +12,8 @@
 //! `model` (devices, machines = files of one adapter, families, variants, rankings), `stats`
 //! (statistics and fixed-precision formatting), `peers` (programs outside atoms-bench timed in
 //! the same device call as a sweep, set against it on the LJ page), `figures` (plot
-//! descriptions and the plotters renderer), `text` (README.md), `report` (`generate`, `check`, `write`), and the analyses:
-//! `targets` (the issues' performance targets and the sweep overhead), `calibration` (one
+//! descriptions and the plotters renderer), `text` (README.md), `report` (`generate`, `check`,
+//! `write`), and the analyses: `targets` (the issues' performance targets and the sweep overhead), `calibration` (one
 //! compact table of the calibration points), `roofline` (every modelled kernel against the
 //! machine's roofs), `collision` (the v1/v2/v3 question), `elastic`
 //! (responses against detection alone), `lj` (v1 against v2, atomics, run-to-run differences,
