@@ -29,7 +29,8 @@ pub struct SweepArgs {
     /// is checked before anything runs).
     #[arg(long, default_value = "64", value_delimiter = ',', value_parser = args::workgroup)]
     pub workgroup: Vec<u32>,
-    /// Shader-check modes: checked, unchecked, or both (checked,unchecked).
+    /// Shader-check modes, a list: checked (wgpu's default: bounds checks and loop bounding),
+    /// bounds-only (bounds checks, no loop bounding), unchecked (neither).
     #[arg(long, default_value = "checked")]
     pub shader_checks: String,
     /// The results document, rewritten after every point; its folder is created. A lock file

@@ -74,19 +74,33 @@ macro_rules! shader {
 }
 pub(crate) use shader;
 
-/// Whether a shader module keeps naga's runtime checks (bounds checks, loop bounding) or is
-/// created trusted. Unchecked is only offered for kernels whose indexing the tests cover.
+/// Whether a shader module keeps naga's runtime checks or is created trusted. `Checked` (wgpu's
+/// default) keeps both the bounds checks (indices clamped) and the loop bounding (a 64-bit
+/// counter on every loop iteration, so that no loop can run forever); `BoundsOnly` keeps the
+/// bounds checks and drops the loop bounding; `Unchecked` drops both. The last two are only
+/// offered for kernels whose indexing and loop bounds the tests cover; `BoundsOnly` exists to
+/// tell the two checks' costs apart.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ShaderChecks {
     Checked,
+    BoundsOnly,
     Unchecked,
+}
+
+impl ShaderChecks {
+    /// Whether the module is created trusted (some of naga's checks dropped), which only
+    /// kernels that allow it may be.
+    pub fn is_trusted(self) -> bool {
+        self != ShaderChecks::Checked
+    }
 }
 
 impl std::fmt::Display for ShaderChecks {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             ShaderChecks::Checked => "checked",
+            ShaderChecks::BoundsOnly => "bounds-only",
             ShaderChecks::Unchecked => "unchecked",
         })
     }
@@ -97,9 +111,10 @@ impl std::str::FromStr for ShaderChecks {
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "checked" => Ok(ShaderChecks::Checked),
+            "bounds-only" => Ok(ShaderChecks::BoundsOnly),
             "unchecked" => Ok(ShaderChecks::Unchecked),
             _ => Err(format!(
-                "unknown shader-checks mode {s:?}: expected checked or unchecked"
+                "unknown shader-checks mode {s:?}: expected checked, bounds-only or unchecked"
             )),
         }
     }
@@ -189,6 +204,15 @@ pub fn build_pipeline(
         ShaderChecks::Unchecked => unsafe {
             ctx.device
                 .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
+        },
+        // SAFETY: as above; these kernels' loops are bounded by construction (counted loops
+        // over a tile or a row), so dropping the loop bounding cannot let one run forever.
+        ShaderChecks::BoundsOnly => unsafe {
+            let checks = wgpu::ShaderRuntimeChecks {
+                force_loop_bounding: false,
+                ..wgpu::ShaderRuntimeChecks::checked()
+            };
+            ctx.device.create_shader_module_trusted(desc, checks)
         },
     };
     let pipeline = ctx

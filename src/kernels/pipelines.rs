@@ -424,7 +424,7 @@ fn extent_of(
 
 fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, GpuError> {
     let kernel = key.kernel;
-    if key.checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {
+    if key.checks.is_trusted() && !kernel.allows_unchecked() {
         return Err(GpuError::Kernel {
             kernel: kernel.name().into(),
             message: "unchecked (trusted) shader modules are only allowed for kernels whose indexing the contract tests cover".into(),

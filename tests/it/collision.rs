@@ -102,7 +102,11 @@ fn pairs_across_tile_edges_are_found_by_v3() {
     assert_eq!(twin.certain, vec![(0, 129), (63, 64), (64, 65), (127, 128)]);
     for k in detectors() {
         for wg in [32, 64, 128] {
-            for checks in [ShaderChecks::Checked, ShaderChecks::Unchecked] {
+            for checks in [
+                ShaderChecks::Checked,
+                ShaderChecks::BoundsOnly,
+                ShaderChecks::Unchecked,
+            ] {
                 let Some(pairs) = detect(&pos, k, wg, checks) else {
                     return;
                 };

@@ -481,17 +481,28 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
             .max();
         let Some(n) = both else { continue };
         let (c, u) = (best(n, "checked").unwrap(), best(n, "unchecked").unwrap());
-        let ratio = c.per_s.unwrap_or(f64::NAN) / u.per_s.unwrap_or(f64::NAN);
+        let rate = |r: &Row| r.per_s.unwrap_or(f64::NAN);
+        let ratio = rate(c) / rate(u);
         let verdict = h100_verdict(m, ratio >= V3_CHECKED_RATIO_TARGET);
+        // Where the bounds checks were also timed alone, the split of the two checks' cost.
+        let split = best(n, "bounds-only").map_or(String::new(), |b| {
+            format!(
+                "; bounds-only (bounds checks, no loop bounding) / unchecked = {} ({} pair \
+                 tests/s); checked / bounds-only = {}",
+                fmt_ratio(rate(b) / rate(u)),
+                fmt_sci(rate(b)),
+                fmt_ratio(rate(c) / rate(b))
+            )
+        });
         lines.push(Line {
             target: t.clone(),
             device: m.label.clone(),
             measured: format!(
-                "checked / unchecked = {} at N = {} ({} against {} pair tests/s)",
+                "checked / unchecked = {} at N = {} ({} against {} pair tests/s){split}",
                 fmt_ratio(ratio),
                 fmt_n(n),
-                fmt_sci(c.per_s.unwrap_or(f64::NAN)),
-                fmt_sci(u.per_s.unwrap_or(f64::NAN))
+                fmt_sci(rate(c)),
+                fmt_sci(rate(u))
             ),
             verdict,
         });

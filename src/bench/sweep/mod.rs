@@ -138,7 +138,7 @@ pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
     {
         for &wg in &cfg.workgroups {
             for &checks in &cfg.checks {
-                if checks == ShaderChecks::Unchecked && !kernel.allows_unchecked() {
+                if checks.is_trusted() && !kernel.allows_unchecked() {
                     continue;
                 }
                 let responses: &[Response] = if kernel.is_detection() {

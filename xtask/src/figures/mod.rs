@@ -214,12 +214,13 @@ pub fn variant_styles(variants: &[Variant]) -> BTreeMap<Variant, SeriesStyle> {
             } else {
                 -0.35 + 0.75 * wi as f64 / (wgs.len() - 1) as f64
             };
+            // Dashed: some of naga's checks kept; hollow: all of them (the default module).
             let checked = v.checks == "checked";
             out.insert(
                 v.clone(),
                 SeriesStyle {
                     color: shade(TAB10[ki % TAB10.len()], t),
-                    dashed: checked,
+                    dashed: v.checks != "unchecked",
                     hollow: checked,
                 },
             );
