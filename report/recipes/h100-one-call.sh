@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # Every target of issue 14 in one device call of under ten minutes, most important first, for
 # a session that may get only one machine:
-#   bash report/recipes/h100-one-call.sh BIN OUT
+#   bash report/recipes/h100-one-call.sh BIN OUT [NEW]
+# NEW, where given, is a later build whose shader-check experiment (checked, bounds-only,
+# unchecked) runs beside BIN's own collision-tiles step, in the same call.
 # The documents are written to a work folder and packed into OUT/DEV-results.tar.gz after
 # every step (a device call returns at most 8 files), so a call cut short keeps what it had.
 set -u
 BIN=${1:?usage: h100-one-call.sh BIN OUT}
 OUT=${2:?usage: h100-one-call.sh BIN OUT}
+NEW=${3:-}
 HERE=$(dirname "$0")
 . "$HERE/common.sh"
 W=${WORK:-/tmp/h100-work}
@@ -31,6 +34,11 @@ step 25 "$BIN" run gas:n=4194304 --steps 200 --kernels auto --workgroup 128 --sh
   --json "$W/runs/$DEV-run-gas-4m.json"; pack
 step 75 "$BIN" sweep --kernels collision-v3,v3-x2 --atoms 2^14,2^18,2^20 --workgroup 64,256 \
   --shader-checks checked,unchecked --budget-s 0.25 --max-call-s 1.5 --out "$W/$DEV-collision-tiles.json"; pack
+# Which of naga's checks costs what: bounds checks alone against both and neither (NEW only).
+if [ -n "$NEW" ]; then
+  step 50 "$NEW" sweep --kernels collision-v3,v3-x2 --atoms 2^18,2^20 --workgroup 256 \
+    --shader-checks checked,bounds-only,unchecked --budget-s 0.25 --max-call-s 1.5 --out "$W/$DEV-collision-checks.json"; pack
+fi
 # The v3/v1 ablation (tiles without v3's launch, v3's launch without tiles) and v1's rows reversed (issue 13).
 step 45 "$BIN" sweep --kernels collision-v1,v1-reversed,v1-tiled,v3,v3-untiled --atoms 2^14,2^18 --workgroup 256 \
   "${FAST[@]}" --out "$W/$DEV-collision-ablation.json"; pack
