@@ -12,6 +12,7 @@ over repeated CUDA-event timings and the interactions per second, N(N-1) / time.
 """
 import json
 import math
+import os
 import socket
 import sys
 import time
@@ -82,6 +83,9 @@ def main():
         "peer": "cupy-lj-allpairs",
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "hostname": socket.gethostname(),
+        # The atoms-bench documents written in the same device call (the recipe sets PEER_BESIDE),
+        # which the report sets this peer against.
+        "beside": [d for d in os.environ.get("PEER_BESIDE", "").split(",") if d],
         "about": __doc__.strip().splitlines()[0],
         "device": props["name"].decode(),
         "cupy": cp.__version__,

@@ -1,28 +1,26 @@
 """A jax-md peer of atoms-bench's lj-liquid: whole velocity-Verlet NVE steps of the LAMMPS in.lj scene.
 
 Reduced units (epsilon = sigma = mass = 1), an fcc lattice at number density 0.8442 in a periodic
-cube (N = 4 k^3), initial temperature 1.44 with zero total momentum, dt = 0.005, cutoff 2.5 and a
-neighbour skin of 0.3 (jax-md's dr_threshold: the list is rebuilt, from a cell list, once an atom
-has moved more than skin / 2). The pair term is jax_md.energy.lennard_jones_neighbor_list with its
-default r_onset = 2.0: jax-md multiplies the LJ energy by a smooth switch that takes it to zero
-between r_onset and r_cutoff, where LAMMPS truncates it at 2.5 unshifted. Forces come from jax.grad
-of that energy; everything is float32 (jax's default). The neighbour list is jax-md's Dense format
-(the default of jax_md.partition.neighbor_list; JAXMD_FORMATS=Dense,Sparse,OrderedSparse times others).
+cube (N = 4 k^3), initial temperature 1.44 (rescaled exactly, zero total momentum), dt = 0.005,
+cutoff 2.5 and neighbour skin 0.3 (jax-md's dr_threshold: the list is rebuilt from a cell list once
+an atom has moved more than skin / 2). Pair term: jax_md.energy.lennard_jones_neighbor_list with its
+default r_onset = 2.0, i.e. the LJ energy times a smooth switch to zero between r_onset and r_cutoff
+(LAMMPS truncates at 2.5, unshifted); forces by jax.grad; float32 throughout (jax's default).
+Neighbour list format: Dense, jax_md.partition.neighbor_list's default (lennard_jones_neighbor_list's
+own default is OrderedSparse); JAXMD_FORMATS=Dense,Sparse,OrderedSparse times several.
 
     python3 report/peers/jaxmd_lj_liquid.py OUT.json N [N ...]     (N: 32000, 2^20, ...)
 
-Each N is rounded to the nearest 4 k^3 (2^20 is 4 * 64^3). One call is K = 100 steps in a
-jax.lax.fori_loop inside one jit, with nbrs.update(position) every step as jax-md advises. After
-a call that overflowed the neighbour or cell list, the list is reallocated (larger) and the call
-is redone from its starting state, untimed. Writes, per N, the median wall time of one call
-(block_until_ready) over >= 3 calls (more while under ~5 s), atom-steps per second, the relative
-change of total energy over the timed calls and the final kinetic temperature (jax-md's, 3N dof).
+N is rounded to the nearest 4 k^3 (2^20 = 4 * 64^3). One call is K = 100 steps in a
+jax.lax.fori_loop inside one jit, with nbrs.update(position) every step as jax-md advises; a call
+that overflowed the neighbour or cell list is redone, untimed, with a larger list. Writes, per N,
+the median wall time of one call (block_until_ready) over >= 3 calls (more until ~5 s), atom-steps
+per second, the relative total-energy change over the timed calls and the final temperature (3N dof).
 
-jax_md 0.2.29 imports jax_md.nn (neural-network potentials: NequIP, GNoME, MACE) from
-jax_md.energy, and that imports e3nn_jax, which needs sympy. Neither is used by the LJ path, so
-when e3nn_jax is not installed a fake module (any attribute is an inert placeholder class) stands
-in for e3nn_jax, e3nn_jax.legacy and e3nn_jax.utils. jraph and ml_collections, also imported at
-import time, are real wheels (.whl/). pymatgen and frozendict are not imported by `import jax_md`.
+Stubbed: e3nn_jax. `import jax_md` (0.2.29) reaches jax_md.nn (NequIP, GNoME, MACE potentials),
+which imports e3nn_jax (and that, sympy); the LJ path uses none of it, so where e3nn_jax is not
+installed a fake module whose every name is an inert placeholder class stands in for it. jraph and
+ml_collections, also imported by jax_md, come as wheels (.whl/); pymatgen is never imported.
 """
 import importlib.metadata
 import importlib.util
@@ -35,20 +33,20 @@ import time
 import types
 import warnings
 
-if importlib.util.find_spec("e3nn_jax") is None:
-    class _Inert:
+if importlib.util.find_spec("e3nn_jax") is None:  # the stub of the docstring
+    class _Inert:  # any e3nn_jax name: callable, subclassable, and every attribute another _Inert
         def __init__(self, *args, **kwargs): pass
         def __call__(self, *args, **kwargs): return _Inert()
         def __getattr__(self, name): return _Inert()
 
-    class _FakeModule(types.ModuleType):
-        def __getattr__(self, name):
-            if name.startswith("__"):
-                raise AttributeError(name)
-            return _Inert
+    def _any_name(attr):  # a module-level __getattr__ (PEP 562)
+        if attr.startswith("__"):
+            raise AttributeError(attr)
+        return _Inert
 
     for _name in ("e3nn_jax", "e3nn_jax.legacy", "e3nn_jax.utils"):
-        sys.modules[_name] = _FakeModule(_name)
+        sys.modules[_name] = types.ModuleType(_name)
+        sys.modules[_name].__getattr__ = _any_name
 
 # jax-md's high_precision_sum asks for float64, which jax (x64 off) truncates to float32 with a warning.
 warnings.filterwarnings("ignore", message="Explicitly requested dtype float64")
@@ -95,10 +93,8 @@ def run_point(k, n, fmt_name):
             return step_fn(state, neighbor=nbrs), nbrs
         return jax.lax.fori_loop(0, STEPS, body, (state, nbrs))
 
-    @jax.jit
-    def total_energy(state, nbrs):
-        return energy_fn(state.position, neighbor=nbrs) + quantity.kinetic_energy(
-            momentum=state.momentum, mass=state.mass)
+    total_energy = jax.jit(lambda state, nbrs: energy_fn(state.position, neighbor=nbrs)
+                           + quantity.kinetic_energy(momentum=state.momentum, mass=state.mass))
 
     reallocations = 0
 
@@ -144,14 +140,15 @@ def main():
         "peer": "jax-md-lj-liquid",
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "hostname": socket.gethostname(),
-        "device": str(jax.devices()[0].device_kind),
-        "platform": jax.devices()[0].platform,
+        # The atoms-bench documents written in the same device call (the recipe sets PEER_BESIDE),
+        # which the report sets this peer against.
+        "beside": [d for d in os.environ.get("PEER_BESIDE", "").split(",") if d],
+        "device": str(jax.devices()[0].device_kind), "platform": jax.devices()[0].platform,
         "about": __doc__.strip().splitlines()[0],
-        "jax": jax.__version__,
-        "jaxlib": importlib.metadata.version("jaxlib"),
+        "jax": jax.__version__, "jaxlib": importlib.metadata.version("jaxlib"),
         "jax_md": importlib.metadata.version("jax-md"),
-        "scene": {"density": DENSITY, "temperature_0": T0, "dt": DT, "r_cutoff": R_CUT,
-                  "r_onset": R_ONSET, "cutoff_style": "jax-md smooth switch of E from r_onset to r_cutoff",
+        "scene": {"density": DENSITY, "temperature_0": T0, "dt": DT, "r_cutoff": R_CUT, "r_onset": R_ONSET,
+                  "cutoff_style": "jax-md smooth switch of E from r_onset to r_cutoff (LAMMPS: truncated)",
                   "skin": SKIN, "dtype": str(jnp.zeros(()).dtype)},
         "points": [],
     }

@@ -47,6 +47,6 @@ step 40 "$BIN" sweep --kernels collision-v3 --response none,freeze,elastic-rotat
   "${FAST[@]}" --out "$W/$DEV-response.json"; pack
 step 50 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick \
   --atoms 2^20,2^24 --workgroup 256 --scene gas --budget-s 0.2 --out "$W/$DEV-per-atom.json"; pack
-PYTHONUNBUFFERED=1 step 45 python3 "$HERE/../peers/cupy_lj_allpairs.py" "$W/peers/$DEV-peers-cupy.json" 2^16 2^18; pack
+PEER_BESIDE=$DEV-lj.json PYTHONUNBUFFERED=1 step 45 python3 "$HERE/../peers/cupy_lj_allpairs.py" "$W/peers/$DEV-peers-cupy.json" 2^16 2^18; pack
 ls -la "$W" "$W/runs" | tee -a "$OUT/log.txt"
 pack

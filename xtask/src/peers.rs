@@ -1,10 +1,13 @@
 //! Peers (issue 14): programs outside atoms-bench that compute the same thing on the same card,
-//! timed in the same device call as a sweep (`report/recipes/h100-one-call.sh`). Only ratios
-//! are reported: a peer's time and the project's time at equal N, both from one machine in one
-//! run. A peer with no sweep of its run is listed, without a ratio.
+//! run in the same device call as atoms-bench. Only ratios are reported, of two times (or two
+//! rates) measured on one machine in one call: a peer document names the atoms-bench documents
+//! of its call (`beside`, set by the recipe), and the report sets it against those alone. A
+//! peer that names none, or names documents the data lacks, is listed without a ratio.
 //!
-//! A peer document (`report/data/peers/*.json`) is written by a script of `report/peers/`; its
-//! points carry N, the peer's launch and build, and the median time of one call.
+//! A peer document (`report/data/peers/*.json`) is written by a script of `report/peers/`. Its
+//! points carry N and the median time of one call, and either the launch and build of an
+//! all-pairs force call (set against the fastest all-pairs lj-v1 point of a sweep) or the steps
+//! of a call of whole steps (set against run documents at the same N).
 
 use std::fmt::Write as _;
 
@@ -19,10 +22,6 @@ use crate::stats::{cell, fmt_n, fmt_ratio, fmt_sci, fmt_time_ns};
 /// The subdirectory of the data directory that holds peer documents.
 pub const PEERS_DIR: &str = "peers";
 
-/// How long after a sweep's last write a peer may have started and still count as the same
-/// device call (one call runs at most ten minutes).
-const SAME_RUN_S: i64 = 30 * 60;
-
 /// A peer document, as `report/peers/*.py` writes it.
 #[derive(Debug, Clone, Deserialize)]
 pub struct PeerDoc {
@@ -35,18 +34,43 @@ pub struct PeerDoc {
     /// One line on what the peer computes.
     #[serde(default)]
     pub about: String,
+    /// The atoms-bench documents of the same device call, as the report names them
+    /// (`h100-lj.json`, `runs/h100-run-liquid-32k.json`).
+    #[serde(default)]
+    pub beside: Vec<String>,
     pub points: Vec<PeerPoint>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
 pub struct PeerPoint {
     pub n_atoms: u64,
-    /// Threads per block.
-    pub block: u32,
-    /// The build: `default` or the compiler flags.
-    pub flags: String,
-    pub median_s: f64,
+    /// Absent where the size failed (`error` then says why).
+    #[serde(default)]
+    pub median_s: Option<f64>,
+    #[serde(default)]
     pub calls: u64,
+    /// An all-pairs force call: threads per block, and the build (`default` or the flags).
+    #[serde(default)]
+    pub block: Option<u32>,
+    #[serde(default)]
+    pub flags: Option<String>,
+    /// A call of whole steps: how many.
+    #[serde(default)]
+    pub steps_per_call: Option<u32>,
+    #[serde(default)]
+    pub error: Option<String>,
+}
+
+impl PeerPoint {
+    /// The build or setting that tells this point apart from others at its N.
+    fn setting(&self) -> String {
+        match (&self.flags, self.block) {
+            (Some(f), Some(b)) => format!("{f}, block {b}"),
+            (Some(f), None) => f.clone(),
+            (None, Some(b)) => format!("block {b}"),
+            (None, None) => "—".into(),
+        }
+    }
 }
 
 /// Parses a peer document; `file` names it in errors.
@@ -54,100 +78,67 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<PeerDoc> {
     let doc: PeerDoc = serde_json::from_slice(bytes)
         .with_context(|| format!("{file}: does not match the peer document format"))?;
     for (i, p) in doc.points.iter().enumerate() {
-        if !(p.median_s.is_finite() && p.median_s > 0.0) || p.n_atoms < 2 {
+        let timed = p.median_s.is_some_and(|m| m.is_finite() && m > 0.0);
+        if p.n_atoms < 2 || (!timed && p.error.is_none()) {
             bail!(
-                "{file}: points[{i}] has median_s {} at n_atoms {}: a peer point needs a \
-                 positive time and at least 2 atoms",
-                p.median_s,
+                "{file}: points[{i}] (n_atoms {}) needs at least 2 atoms and a positive \
+                 `median_s`, or an `error`",
                 p.n_atoms
             );
         }
     }
-    seconds_of(&doc.created_utc).with_context(|| format!("{file}: field `created_utc`"))?;
     Ok(doc)
 }
 
-/// Seconds since 1970 of a `YYYY-MM-DDTHH:MM:SSZ` time.
-fn seconds_of(t: &str) -> Result<i64> {
-    let b = t.as_bytes();
-    let num = |r: std::ops::Range<usize>| -> Result<i64> {
-        t.get(r)
-            .and_then(|s| s.parse::<i64>().ok())
-            .with_context(|| format!("`{t}` is not a time of the form YYYY-MM-DDTHH:MM:SSZ"))
-    };
-    if b.len() != 20 || b[4] != b'-' || b[7] != b'-' || b[10] != b'T' || b[19] != b'Z' {
-        bail!("`{t}` is not a time of the form YYYY-MM-DDTHH:MM:SSZ");
-    }
-    let (y, m, d) = (num(0..4)?, num(5..7)?, num(8..10)?);
-    let (hh, mm, ss) = (num(11..13)?, num(14..16)?, num(17..19)?);
-    // Days from the civil date (proleptic Gregorian), March-based years.
-    let y = if m <= 2 { y - 1 } else { y };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let doy = (153 * ((m + 9) % 12) + 2) / 5 + d - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    let days = era * 146_097 + doe - 719_468;
-    Ok(days * 86_400 + hh * 3600 + mm * 60 + ss)
-}
+/// The kernels of atoms-bench that an all-pairs peer is set against: one thread per atom over
+/// all N(N − 1) interactions, as the peer.
+const ALL_PAIRS: [KernelId; 2] = [KernelId::LjV1, KernelId::LjV1x2];
 
-/// The sweep of the same device call: same host and card, written at most `SAME_RUN_S` before
-/// the peer started (or while it ran). The latest such sweep with `kernel` points wins.
-fn same_run<'a>(
-    sweeps: &[(&'a str, &'a SweepDoc)],
-    peer: &PeerDoc,
-    kernel: KernelId,
-) -> Option<(&'a str, &'a SweepDoc)> {
-    let t = seconds_of(&peer.created_utc).ok()?;
-    sweeps
-        .iter()
-        .copied()
-        .filter(|(_, d)| {
-            d.host.hostname == peer.hostname
-                && d.adapter.name == peer.device
-                && d.points.iter().any(|p| p.kernel == kernel.name())
-        })
-        .filter_map(|(f, d)| {
-            let start = seconds_of(&d.created_utc).ok()?;
-            let end = seconds_of(&d.updated_utc).ok()?;
-            (t >= start && t <= end + SAME_RUN_S).then_some((end, f, d))
-        })
-        .max_by_key(|(end, _, _)| *end)
-        .map(|(_, f, d)| (f, d))
-}
-
-/// The project's fastest ok `kernel` point at `n` in `doc`: (median ns, workgroup, checks).
-fn fastest(doc: &SweepDoc, kernel: KernelId, n: u64) -> Option<(f64, u32, &str)> {
+/// The fastest ok point of `ALL_PAIRS` at `n` in `doc`: (median ns, its kernel and launch).
+fn fastest(doc: &SweepDoc, n: u64) -> Option<(f64, String)> {
     doc.points
         .iter()
-        .filter(|p| p.kernel == kernel.name() && p.n_atoms == n)
-        .filter(|p| p.status == Status::Ok)
+        .filter(|p| p.n_atoms == n && p.status == Status::Ok)
+        .filter(|p| ALL_PAIRS.iter().any(|k| k.name() == p.kernel))
         .filter_map(|p| {
             let m = p.timing.as_ref()?.median_ns;
-            (m > 0.0).then_some((m, p.workgroup, p.shader_checks.as_str()))
+            let what = format!("{} wg={} {}", p.kernel, p.workgroup, p.shader_checks);
+            (m > 0.0).then_some((m, what))
         })
         .min_by(|a, b| a.0.total_cmp(&b.0))
 }
 
-/// The kernel of the project that each peer is set against.
-fn counterpart(peer: &str) -> Option<KernelId> {
-    match peer {
-        "cupy-lj-allpairs" => Some(KernelId::LjV1),
-        _ => None,
-    }
+/// A run document of atoms-bench as a peer of whole steps needs it.
+pub struct RunRate<'a> {
+    pub file: &'a str,
+    /// The adapter's name and the host's, to check that the run shared the peer's card.
+    pub device: &'a str,
+    pub hostname: &'a str,
+    pub n_atoms: u64,
+    pub atom_steps_per_s: f64,
+    pub force_kernel: &'a str,
 }
 
-/// The peers section of the LJ page, each peer set against the sweeps of its run; nothing
+/// The peers section of the LJ page, each peer set against the documents of its call; nothing
 /// when there are no peer documents.
-pub fn write_section(s: &mut String, peers: &[(&str, &PeerDoc)], sweeps: &[(&str, &SweepDoc)]) {
+pub fn write_section(
+    s: &mut String,
+    peers: &[(&str, &PeerDoc)],
+    sweeps: &[(&str, &SweepDoc)],
+    runs: &[RunRate],
+) {
     if peers.is_empty() {
         return;
     }
-    s.push_str("### Against peers, on the same card in the same run\n\n");
+    s.push_str("### Against peers, on the same card in the same call\n\n");
     s.push_str(
-        "A peer is a program outside atoms-bench that computes the same forces, timed in the \
-         same device call as a sweep. Only the ratio of the two times at equal N is given: \
-         `peer / atoms-bench` above 1 means atoms-bench is faster. Each side is at its fastest \
-         measured launch (the peer's block size, the project's workgroup and shader checks).\n\n",
+        "A peer is a program outside atoms-bench that computes the same thing, run in the same \
+         device call as the atoms-bench documents it names. Only ratios are given: \
+         `peer / atoms-bench` is the peer's time over atoms-bench's for the same work, so above \
+         1 atoms-bench is faster. An all-pairs peer is set against the fastest lj-v1 or \
+         lj-v1-x2 point at its N; a peer of whole steps against each run of its N. The peer times \
+         with its own runtime's events or clock, atoms-bench with GPU timestamps (sweeps) or the \
+         wall time of the steps (runs).\n\n",
     );
     for &(file, peer) in peers {
         let _ = writeln!(
@@ -159,64 +150,88 @@ pub fn write_section(s: &mut String, peers: &[(&str, &PeerDoc)], sweeps: &[(&str
             peer.created_utc,
             cell(&peer.about)
         );
-        let Some(kernel) = counterpart(&peer.peer) else {
-            let _ = writeln!(
-                s,
-                "No kernel of atoms-bench is set against this peer, so no ratio is given.\n"
-            );
-            continue;
-        };
-        let Some((sweep_file, sweep)) = same_run(sweeps, peer, kernel) else {
-            let _ = writeln!(
-                s,
-                "No sweep with `{}` points comes from the same run (same host and card, \
-                 written within {} minutes before the peer started), so no ratio is given.\n",
-                kernel.name(),
-                SAME_RUN_S / 60
-            );
-            continue;
-        };
-        let _ = writeln!(
-            s,
-            "Set against `{}` of `{sweep_file}`.\n\n| N | peer build | peer block | peer time | \
-             interactions/s | `{}` time | workgroup, checks | peer / atoms-bench |\n\
-             |---|---|---|---|---|---|---|---|",
-            kernel.name(),
-            kernel.name()
-        );
-        let mut keys: Vec<(u64, &str)> = peer
-            .points
+        let named: Vec<&str> = peer.beside.iter().map(String::as_str).collect();
+        let same_card = |device: &str, host: &str| device == peer.device && host == peer.hostname;
+        let sweep = sweeps
             .iter()
-            .map(|p| (p.n_atoms, p.flags.as_str()))
+            .find(|(f, d)| named.contains(f) && same_card(&d.adapter.name, &d.host.hostname));
+        let beside_runs: Vec<&RunRate> = runs
+            .iter()
+            .filter(|r| named.contains(&r.file) && same_card(r.device, r.hostname))
             .collect();
-        keys.sort();
-        keys.dedup();
-        for (n, flags) in keys {
-            let best = peer
-                .points
-                .iter()
-                .filter(|p| p.n_atoms == n && p.flags == flags)
-                .min_by(|a, b| a.median_s.total_cmp(&b.median_s))
-                .expect("a key comes from a point");
-            let peer_ns = best.median_s * 1e9;
-            let rate = (n * (n - 1)) as f64 / best.median_s;
-            let (ours, ratio) = match fastest(sweep, kernel, n) {
-                Some((m, wg, checks)) => (
-                    format!("{} | {wg}, {checks}", fmt_time_ns(m)),
-                    fmt_ratio(peer_ns / m),
-                ),
-                None => ("not measured | —".into(), "—".into()),
+        if sweep.is_none() && beside_runs.is_empty() {
+            let why = if named.is_empty() {
+                "it names no atoms-bench document of its call".to_string()
+            } else {
+                format!(
+                    "the data has none of the documents it names ({}) from its card and host",
+                    named.join(", ")
+                )
             };
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} ({} calls) | {} | {ours} | {ratio} |",
-                fmt_n(n),
-                cell(flags),
-                best.block,
+            let _ = writeln!(s, "No ratio: {why}.\n");
+            continue;
+        }
+        s.push_str(
+            "| N | peer setting | peer time per call | atoms-bench | its time per call | \
+             peer / atoms-bench |\n|---|---|---|---|---|---|\n",
+        );
+        for p in &peer.points {
+            let Some(median_s) = p.median_s else {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | failed: {} | — | — | — |",
+                    fmt_n(p.n_atoms),
+                    cell(&p.setting()),
+                    cell(p.error.as_deref().unwrap_or("no time"))
+                );
+                continue;
+            };
+            let peer_ns = median_s * 1e9;
+            let head = format!(
+                "| {} | {} | {} ({} calls) |",
+                fmt_n(p.n_atoms),
+                cell(&p.setting()),
                 fmt_time_ns(peer_ns),
-                best.calls,
-                fmt_sci(rate)
+                p.calls
             );
+            match p.steps_per_call {
+                // Whole steps: the rates of the runs at this N, per step.
+                Some(k) => {
+                    let peer_rate = (p.n_atoms * k as u64) as f64 / median_s;
+                    let mut any = false;
+                    for r in beside_runs.iter().filter(|r| r.n_atoms == p.n_atoms) {
+                        any = true;
+                        let rate = r.atom_steps_per_s;
+                        let ours_ns = (p.n_atoms * k as u64) as f64 / rate * 1e9;
+                        let _ = writeln!(
+                            s,
+                            "{head} `{}` ({}, {} atom-steps/s against {}) | {} | {} |",
+                            r.file,
+                            r.force_kernel,
+                            fmt_sci(rate),
+                            fmt_sci(peer_rate),
+                            fmt_time_ns(ours_ns),
+                            fmt_ratio(peer_ns / ours_ns)
+                        );
+                    }
+                    if !any {
+                        let _ = writeln!(s, "{head} no run of this N | — | — |");
+                    }
+                }
+                None => match sweep.and_then(|(f, d)| Some((f, fastest(d, p.n_atoms)?))) {
+                    Some((f, (m, what))) => {
+                        let _ = writeln!(
+                            s,
+                            "{head} {what} (`{f}`) | {} | {} |",
+                            fmt_time_ns(m),
+                            fmt_ratio(peer_ns / m)
+                        );
+                    }
+                    None => {
+                        let _ = writeln!(s, "{head} no lj-v1 point of this N | — | — |");
+                    }
+                },
+            }
         }
         s.push('\n');
     }
@@ -227,23 +242,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn times_are_read_as_seconds_since_1970() {
-        assert_eq!(seconds_of("1970-01-01T00:00:00Z").unwrap(), 0);
-        assert_eq!(seconds_of("2000-03-01T00:00:00Z").unwrap(), 951_868_800);
-        assert_eq!(
-            seconds_of("2026-12-14T05:49:36Z").unwrap()
-                - seconds_of("2026-12-14T05:48:27Z").unwrap(),
-            69
-        );
-        assert!(seconds_of("2026-12-14 05:49:36").is_err());
-    }
-
-    #[test]
-    fn a_peer_point_without_a_positive_time_is_refused() {
+    fn a_peer_point_without_a_time_or_an_error_is_refused() {
         let doc = br#"{"peer":"p","created_utc":"2026-12-14T05:48:27Z","hostname":"vm",
             "device":"d","points":[{"n_atoms":1024,"block":128,"flags":"default",
             "median_s":0.0,"calls":5}]}"#;
         let e = format!("{:#}", parse("peers/p.json", doc).unwrap_err());
         assert!(e.contains("peers/p.json") && e.contains("points[0]"), "{e}");
+        let failed = br#"{"peer":"p","created_utc":"t","hostname":"vm","device":"d",
+            "points":[{"n_atoms":1048576,"error":"out of memory"}]}"#;
+        assert!(parse("peers/p.json", failed).is_ok());
     }
 }

@@ -34,18 +34,31 @@ fn analysis_for(family: &str) -> Option<Analysis> {
     }
 }
 
-/// The peers set against the sweeps of their run (`crate::peers`).
+/// The peers set against the documents of their device call (`crate::peers`).
 fn peers_section(s: &mut String, files: &[DataFile]) {
     let mut peers = Vec::new();
     let mut sweeps = Vec::new();
+    let mut runs = Vec::new();
     for f in files {
         match f {
             DataFile::Peer { file, doc } => peers.push((file.as_str(), doc.as_ref())),
             DataFile::Sweep { file, doc, .. } => sweeps.push((file.as_str(), doc.as_ref())),
+            DataFile::Run { file, doc } => {
+                if let Some(rate) = crate::grid::run_rate(doc) {
+                    runs.push(crate::peers::RunRate {
+                        file,
+                        device: &doc.adapter.name,
+                        hostname: &doc.host.hostname,
+                        n_atoms: doc.scene.n_atoms as u64,
+                        atom_steps_per_s: rate,
+                        force_kernel: crate::grid::force_kernel(doc).unwrap_or("no force kernel"),
+                    });
+                }
+            }
             _ => {}
         }
     }
-    crate::peers::write_section(s, &peers, &sweeps);
+    crate::peers::write_section(s, &peers, &sweeps, &runs);
 }
 
 /// Families that get no generic section: calibration has its compact table, and the `auto`
