@@ -22,6 +22,8 @@ step 80 "$BIN" sweep --kernels lj-v1-x2,lj-cell,auto --scene lj-liquid --atoms 2
   "${FAST[@]}" --out "$W/$DEV-grid-liquid.json"; pack
 step 80 "$BIN" sweep --kernels lj-v1,v1-x2,v2-native,v2-cas --scene gas --atoms 2^16,2^18 --workgroup 128 \
   "${FAST[@]}" --out "$W/$DEV-lj.json"; pack
+# The CUDA peer of lj-v1, right after the sweep it is set against (issue 14, step 3).
+PEER_BESIDE=$DEV-lj.json PYTHONUNBUFFERED=1 step 45 python3 "$HERE/../peers/cupy_lj_allpairs.py" "$W/peers/$DEV-peers-cupy.json" 2^16 2^18; pack
 step 25 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto --workgroup 128 --shader-checks unchecked \
   --json "$W/runs/$DEV-run-liquid-1m.json"; pack
 step 20 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto --workgroup 128 --shader-checks unchecked \
@@ -47,6 +49,5 @@ step 40 "$BIN" sweep --kernels collision-v3 --response none,freeze,elastic-rotat
   "${FAST[@]}" --out "$W/$DEV-response.json"; pack
 step 50 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick \
   --atoms 2^20,2^24 --workgroup 256 --scene gas --budget-s 0.2 --out "$W/$DEV-per-atom.json"; pack
-PEER_BESIDE=$DEV-lj.json PYTHONUNBUFFERED=1 step 45 python3 "$HERE/../peers/cupy_lj_allpairs.py" "$W/peers/$DEV-peers-cupy.json" 2^16 2^18; pack
 ls -la "$W" "$W/runs" | tee -a "$OUT/log.txt"
 pack
