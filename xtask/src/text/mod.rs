@@ -14,6 +14,7 @@ use crate::stats::{
 
 mod data_sets;
 mod family;
+mod questions;
 
 use data_sets::*;
 use family::*;
@@ -157,6 +158,9 @@ pub fn pages(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Frame
     }
     if !report.devices.is_empty() {
         crate::targets::write_section(&mut s, report);
+    }
+    if !details.is_empty() {
+        questions::write_section(&mut s, &details);
     }
     crate::precision::write_section(&mut s, report, figs);
     if !report.devices.is_empty() {
