@@ -3,8 +3,11 @@
 #   bash report/recipes/h100-second-call.sh BIN OUT
 # 1. Whether Nsight Compute sees a Vulkan compute dispatch (a probe on collision-v3), and the
 #    CUDA peer of lj-v1 under ncu, so that the LJ row of the targets has counters behind it.
-# 2. The jax-md peer of the whole-step LJ liquid (report/peers/jaxmd_lj_liquid.py), where its
-#    wheels travel in .whl/.
+# 2. The jax-md peer of the whole-step LJ liquid (report/peers/jaxmd_lj_liquid.py), beside
+#    atoms-bench's runs of the same N in this call. Its wheels travel in .whl/ (git-ignored; the
+#    device has jax but not these), fetched once on the build machine with
+#      for w in jax-md==0.2.29 jraph==0.0.6.dev0 ml-collections==1.1.0; do
+#        python3 -m pip download --no-deps --only-binary=:all: --python-version 3.12 -d .whl $w; done
 # 3. Rounds 2 and 3 of the LJ and tile sweeps, with the commands of h100-one-call.sh but for
 #    --out, into repeats/, so that the verdicts on this card rest on three processes.
 # Documents go to a work folder, packed into OUT/DEV-results-2.tar.gz after every step.
