@@ -14,6 +14,7 @@ var<workgroup> tile: array<vec4<f32>, WG>;
 const UNROLL: u32 = 4u;
 
 // Tests atom a (slot i) against staged slots k .. k + UNROLL - 1 of tile tj (first atom j0).
+// Written out for UNROLL = 4: a change of UNROLL must change the four tests below with it.
 fn test_four(a: vec3<f32>, i: u32, j0: u32, k: u32, threshold2: f32) {
     let hit = vec4<bool>(is_colliding(a, tile[k].xyz, threshold2),
                          is_colliding(a, tile[k + 1u].xyz, threshold2),

@@ -3,7 +3,8 @@ one thread per atom, positions staged through shared-memory tiles, force and pai
 accumulated per atom in f32 -- the same arithmetic as shaders/lj_common.wgsl's lj_pair.
 
 It runs on the same card in the same device call as the atoms-bench sweep it is compared with
-(report/recipes/h100-peers.sh), so that only ratios are reported.
+(report/recipes/h100-one-call.sh, which names that sweep in PEER_BESIDE), so that only ratios
+are reported.
 
     python3 report/peers/cupy_lj_allpairs.py OUT.json N [N ...]
 
@@ -50,6 +51,23 @@ extern "C" __global__ void lj_allpairs(const float4* __restrict__ pos, float4* _
 """
 
 
+
+def host_name():
+    """The host's name as atoms-bench records it: /etc/hostname, else the system's."""
+    try:
+        with open("/etc/hostname") as f:
+            name = f.read().strip()
+        if name:
+            return name
+    except OSError:
+        pass
+    return socket.gethostname()
+
+
+def finite(x):
+    """x, or None where it is not a finite number (JSON has no NaN; the report refuses it)."""
+    return x if isinstance(x, (int, float)) and math.isfinite(x) else None
+
 def positions(n, density=0.8, seed=1):
     rng = cp.random.default_rng(seed)
     side = (n / density) ** (1.0 / 3.0)
@@ -82,7 +100,7 @@ def main():
     results = {
         "peer": "cupy-lj-allpairs",
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "hostname": socket.gethostname(),
+        "hostname": host_name(),
         # The atoms-bench documents written in the same device call (the recipe sets PEER_BESIDE),
         # which the report sets this peer against.
         "beside": [d for d in os.environ.get("PEER_BESIDE", "").split(",") if d],
@@ -111,7 +129,7 @@ def main():
                 })
                 print(results["points"][-1], flush=True)
     with open(out_path, "w") as f:
-        json.dump(results, f, indent=1)
+        json.dump(results, f, indent=1, allow_nan=False)
 
 
 if __name__ == "__main__":

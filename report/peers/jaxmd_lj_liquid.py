@@ -25,6 +25,7 @@ ml_collections, also imported by jax_md, come as wheels (.whl/); pymatgen is nev
 import importlib.metadata
 import importlib.util
 import json
+import math
 import os
 import socket
 import statistics
@@ -57,6 +58,23 @@ from jax_md import energy, partition, quantity, simulate, space
 
 DENSITY, T0, DT, R_CUT, R_ONSET, SKIN, STEPS, MIN_CALLS, BUDGET_S = 0.8442, 1.44, 0.005, 2.5, 2.0, 0.3, 100, 3, 5.0
 
+
+
+def host_name():
+    """The host's name as atoms-bench records it: /etc/hostname, else the system's."""
+    try:
+        with open("/etc/hostname") as f:
+            name = f.read().strip()
+        if name:
+            return name
+    except OSError:
+        pass
+    return socket.gethostname()
+
+
+def finite(x):
+    """x, or None where it is not a finite number (JSON has no NaN; the report refuses it)."""
+    return x if isinstance(x, (int, float)) and math.isfinite(x) else None
 
 def parse_size(text):
     n = int(eval(text.replace("^", "**"), {}))  # "2^20" -> 1048576
@@ -127,8 +145,9 @@ def run_point(k, n, fmt_name):
         "median_s": median_s, "calls": len(times), "atom_steps_per_s": n * STEPS / median_s,
         "neighbour_format": fmt_name, "max_occupancy": nbrs.max_occupancy,
         "reallocations": reallocations, "first_call_s": first_call_s,
-        "energy_drift": (e_end - e_start) / abs(e_start), "energy_per_atom": e_end / n,
-        "temperature": float(quantity.temperature(momentum=state.momentum, mass=state.mass)),
+        "energy_drift": finite((e_end - e_start) / abs(e_start)) if e_start else None,
+        "energy_per_atom": finite(e_end / n),
+        "temperature": finite(float(quantity.temperature(momentum=state.momentum, mass=state.mass))),
     }
 
 
@@ -139,7 +158,7 @@ def main():
     results = {
         "peer": "jax-md-lj-liquid",
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "hostname": socket.gethostname(),
+        "hostname": host_name(),
         # The atoms-bench documents written in the same device call (the recipe sets PEER_BESIDE),
         # which the report sets this peer against.
         "beside": [d for d in os.environ.get("PEER_BESIDE", "").split(",") if d],
@@ -162,7 +181,7 @@ def main():
             results["points"].append(point)
             print(json.dumps(point), flush=True)
             with open(out_path, "w") as f:  # rewritten after every point, so a kill keeps the finished ones
-                json.dump(results, f, indent=1)
+                json.dump(results, f, indent=1, allow_nan=False)
 
 
 if __name__ == "__main__":

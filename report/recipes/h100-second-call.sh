@@ -8,8 +8,10 @@
 #    device has jax but not these), fetched once on the build machine with
 #      for w in jax-md==0.2.29 jraph==0.0.6.dev0 ml-collections==1.1.0; do
 #        python3 -m pip download --no-deps --only-binary=:all: --python-version 3.12 -d .whl $w; done
-# 3. Rounds 2 and 3 of the LJ and tile sweeps, with the commands of h100-one-call.sh but for
-#    --out, into repeats/, so that the verdicts on this card rest on three processes.
+# 3. Round 2 of the LJ and tile sweeps, with the commands of h100-one-call.sh but for --out,
+#    into repeats/, so that the verdicts on this card rest on two processes (a third call can
+#    add round 3 the same way). BIN must be the binary, at the same path, that made round 1:
+#    the report refuses a round of another command or build.
 # Documents go to a work folder, packed into OUT/DEV-results-2.tar.gz after every step.
 set -u
 BIN=${1:?usage: h100-second-call.sh BIN OUT}
@@ -41,7 +43,7 @@ if [ -d .whl ] && [ -f "$HERE/../peers/jaxmd_lj_liquid.py" ]; then
     PYTHONPATH=/tmp/site PYTHONUNBUFFERED=1 step 170 python3 "$HERE/../peers/jaxmd_lj_liquid.py" \
     "$W/peers/$DEV-peers-jaxmd.json" 32000 2^20; pack
 fi
-for r in 2 3; do
+for r in 2; do
   step 80 "$BIN" sweep --kernels lj-v1,v1-x2,v2-native,v2-cas --scene gas --atoms 2^16,2^18 --workgroup 128 \
     "${FAST[@]}" --out "$W/repeats/$DEV-lj-r$r.json"; pack
   step 75 "$BIN" sweep --kernels collision-v3,v3-x2 --atoms 2^14,2^18,2^20 --workgroup 64,256 \

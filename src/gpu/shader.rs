@@ -164,9 +164,10 @@ pub struct PassTimestamps<'a> {
 /// validation error scope so that a WGSL or validation error comes back as an error naming
 /// `label`. The one place shader modules are created.
 ///
-/// `Unchecked` creates a trusted module without naga's runtime checks: callers pass it only
-/// for kernels whose indexing is bounded by construction and covered by tests at odd sizes
-/// (`KernelId::allows_unchecked`, and the grid kernels, see `src/grid/kernels.rs`).
+/// `Unchecked` and `BoundsOnly` create trusted modules without some of naga's runtime checks:
+/// callers pass them only for kernels whose indexing is bounded by construction and covered by
+/// tests at odd sizes (`KernelId::allows_unchecked`, and the grid kernels, see
+/// `src/grid/kernels.rs`), and whose loops all end (see the SAFETY note below).
 pub fn build_pipeline(
     ctx: &GpuContext,
     label: String,
@@ -199,14 +200,19 @@ pub fn build_pipeline(
     };
     let module = match checks {
         ShaderChecks::Checked => ctx.device.create_shader_module(desc),
-        // SAFETY: see the function's documentation: only kernels whose indexing is bounded by
-        // construction and covered by the tests reach here unchecked.
+        // SAFETY (both trusted modes): wgpu requires that the module indexes in bounds and has
+        // no infinite loop. Only kernels that allow it reach here (see the function's
+        // documentation): their indexing is bounded by construction and covered by the tests,
+        // and their loops end: counted loops over a tile, a row or a cell range; the bounded
+        // corrections of `triangle_coords`; the Verlet insertion loop, which counts down to 0;
+        // and lj-v2's compare-exchange retries, which end once no other invocation writes the
+        // same word, as each writes it a bounded number of times.
         ShaderChecks::Unchecked => unsafe {
             ctx.device
                 .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
         },
-        // SAFETY: as above; these kernels' loops are bounded by construction (counted loops
-        // over a tile or a row), so dropping the loop bounding cannot let one run forever.
+        // SAFETY: as above; the bounds checks stay, and the loop bounding that is dropped
+        // guards against loops that do not end, which these kernels do not have.
         ShaderChecks::BoundsOnly => unsafe {
             let checks = wgpu::ShaderRuntimeChecks {
                 force_loop_bounding: false,
@@ -316,4 +322,25 @@ pub fn compile(
         label.push_str(&format!(":opt{bits}"));
     }
     build_pipeline(ctx, label, spec.source(), bindings, checks, constants)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ShaderChecks;
+
+    #[test]
+    fn shader_modes_read_back_as_they_are_written() {
+        for c in [
+            ShaderChecks::Checked,
+            ShaderChecks::BoundsOnly,
+            ShaderChecks::Unchecked,
+        ] {
+            assert_eq!(c.to_string().parse::<ShaderChecks>(), Ok(c));
+            let json = serde_json::to_string(&c).unwrap();
+            assert_eq!(json, format!("\"{c}\""));
+            assert_eq!(serde_json::from_str::<ShaderChecks>(&json).unwrap(), c);
+        }
+        let e = "bounds".parse::<ShaderChecks>().unwrap_err();
+        assert!(e.contains("\"bounds\"") && e.contains("bounds-only"), "{e}");
+    }
 }

@@ -107,8 +107,8 @@ pub struct KernelFacts {
     pub threads: Threads,
     /// Bytes of workgroup memory per thread of a workgroup.
     pub workgroup_bytes_per_thread: u32,
-    /// Whether `unchecked` (trusted) modules may be used: only kernels whose indexing the
-    /// contract tests cover at odd sizes and tile edges.
+    /// Whether trusted modules (`unchecked`, `bounds-only`) may be used: only kernels whose
+    /// indexing the contract tests cover at odd sizes and tile edges, and whose loops all end.
     pub allows_unchecked: bool,
     /// Pipeline overrides beyond WG, as (WGSL name, bit of `PipelineKey::options`).
     pub overrides: &'static [(&'static str, u32)],

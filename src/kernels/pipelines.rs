@@ -427,7 +427,7 @@ fn compile(ctx: &GpuContext, key: PipelineKey) -> Result<wgpu::ComputePipeline, 
     if key.checks.is_trusted() && !kernel.allows_unchecked() {
         return Err(GpuError::Kernel {
             kernel: kernel.name().into(),
-            message: "unchecked (trusted) shader modules are only allowed for kernels whose indexing the contract tests cover".into(),
+            message: format!("{} (trusted) shader modules are only allowed for kernels whose indexing the contract tests cover", key.checks),
         });
     }
     if kernel == KernelId::LjV2Native && !ctx.caps.f32_atomics {

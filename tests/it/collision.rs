@@ -101,7 +101,7 @@ fn pairs_across_tile_edges_are_found_by_v3() {
     assert!(twin.ambiguous.is_empty());
     assert_eq!(twin.certain, vec![(0, 129), (63, 64), (64, 65), (127, 128)]);
     for k in detectors() {
-        for wg in [3, 32, 64, 128] {
+        for wg in [3, 30, 32, 64, 128] {
             for checks in [
                 ShaderChecks::Checked,
                 ShaderChecks::BoundsOnly,
@@ -135,7 +135,7 @@ fn random_gases_match_the_twin_for_every_variant_and_size() {
         let pos32 = soa.pos_aos();
         let twin = colliding_pairs(&pos32, 0.2f32 as f64, usize::MAX);
         for k in detectors() {
-            // 30: a workgroup that the unrolled loops of the tile kernels do not divide.
+            // 30: a workgroup that collision-v3's unrolled loop (4 tests an iteration) does not divide.
             for wg in [30, 64, 256] {
                 let Some(pairs) = detect(&pos32, k, wg, ShaderChecks::Unchecked) else {
                     return;

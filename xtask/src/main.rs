@@ -11,17 +11,18 @@
 //! Layout: `data` (serde model of the results schema, the study document and the run document),
 //! `model` (devices, machines = files of one adapter, families, variants, rankings), `stats`
 //! (statistics and fixed-precision formatting), `peers` (programs outside atoms-bench timed in the
-//! same device call as a sweep, set against it on the LJ page), `figures` (plot descriptions and
-//! the plotters renderer), `text` (README.md, with the assignment's questions answered from the
-//! detail pages), `report` (`generate`, `check`, `write`), and the analyses: `targets` (the issues'
-//! performance targets and the sweep overhead), `calibration` (one compact table of the calibration
-//! points), `roofline` (every modelled kernel against the machine's roofs), `collision` (the
-//! v1/v2/v3 question), `elastic` (responses against detection alone), `lj` (v1 against v2, atomics,
-//! run-to-run differences, error growth, speed against accuracy), `grid` (grid against all pairs,
-//! `auto`, phases, run documents), `study` (the stability studies, `kind: "study"`) and `frames`
-//! (the PNGs in `report/frames/`). A family-specific analysis is registered in
-//! `text::analysis_for`; to draw a new kind of data file (a top-level `kind` other than `sweep` and
-//! `study`, listed as "not yet drawn" for now), extend `data::DataFile` and `report::plan`.
+//! same device call as the atoms-bench documents they name, set against them on the LJ page),
+//! `figures` (plot descriptions and the plotters renderer), `text` (README.md, with the
+//! assignment's questions answered from the detail pages), `report` (`generate`, `check`, `write`),
+//! and the analyses: `targets` (the issues' performance targets and the sweep overhead),
+//! `calibration` (one compact table of the calibration points), `roofline` (every modelled kernel
+//! against the machine's roofs), `collision` (the v1/v2/v3 question), `elastic` (responses against
+//! detection alone), `lj` (v1 against v2, atomics, run-to-run differences, error growth, speed
+//! against accuracy), `grid` (grid against all pairs, `auto`, phases, run documents), `study` (the
+//! stability studies, `kind: "study"`) and `frames` (the PNGs in `report/frames/`). A
+//! family-specific analysis is registered in `text::analysis_for`; to draw a new kind of data file
+//! (a top-level `kind` other than `sweep` and `study`, listed as "not yet drawn" for now), extend
+//! `data::DataFile` and `report::plan`.
 
 mod calibration;
 mod collision;

@@ -54,9 +54,11 @@ pub struct PeerPoint {
     pub block: Option<u32>,
     #[serde(default)]
     pub flags: Option<String>,
-    /// A call of whole steps: how many.
+    /// A call of whole steps: how many, and the neighbour-list format where the peer has one.
     #[serde(default)]
     pub steps_per_call: Option<u32>,
+    #[serde(default)]
+    pub neighbour_format: Option<String>,
     #[serde(default)]
     pub error: Option<String>,
 }
@@ -64,11 +66,20 @@ pub struct PeerPoint {
 impl PeerPoint {
     /// The build or setting that tells this point apart from others at its N.
     fn setting(&self) -> String {
-        match (&self.flags, self.block) {
-            (Some(f), Some(b)) => format!("{f}, block {b}"),
-            (Some(f), None) => f.clone(),
-            (None, Some(b)) => format!("block {b}"),
-            (None, None) => "—".into(),
+        let parts: Vec<String> = [
+            self.flags.clone(),
+            self.block.map(|b| format!("block {b}")),
+            self.neighbour_format
+                .as_ref()
+                .map(|f| format!("{f} neighbour list")),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        if parts.is_empty() {
+            "—".into()
+        } else {
+            parts.join(", ")
         }
     }
 }
@@ -152,14 +163,15 @@ pub fn write_section(
         );
         let named: Vec<&str> = peer.beside.iter().map(String::as_str).collect();
         let same_card = |device: &str, host: &str| device == peer.device && host == peer.hostname;
-        let sweep = sweeps
+        let beside_sweeps: Vec<&(&str, &SweepDoc)> = sweeps
             .iter()
-            .find(|(f, d)| named.contains(f) && same_card(&d.adapter.name, &d.host.hostname));
+            .filter(|(f, d)| named.contains(f) && same_card(&d.adapter.name, &d.host.hostname))
+            .collect();
         let beside_runs: Vec<&RunRate> = runs
             .iter()
             .filter(|r| named.contains(&r.file) && same_card(r.device, r.hostname))
             .collect();
-        if sweep.is_none() && beside_runs.is_empty() {
+        if beside_sweeps.is_empty() && beside_runs.is_empty() {
             let why = if named.is_empty() {
                 "it names no atoms-bench document of its call".to_string()
             } else {
@@ -218,7 +230,11 @@ pub fn write_section(
                         let _ = writeln!(s, "{head} no run of this N | — | — |");
                     }
                 }
-                None => match sweep.and_then(|(f, d)| Some((f, fastest(d, p.n_atoms)?))) {
+                None => match beside_sweeps
+                    .iter()
+                    .filter_map(|(f, d)| Some((f, fastest(d, p.n_atoms)?)))
+                    .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
+                {
                     Some((f, (m, what))) => {
                         let _ = writeln!(
                             s,

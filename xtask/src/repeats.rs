@@ -61,11 +61,23 @@ fn command_without_out(doc: &SweepDoc) -> Vec<String> {
     out
 }
 
+/// A build as an error names it: its commit, and "(dirty)" for a modified tree.
+fn build(tool: &atoms_bench::bench::results::Tool) -> String {
+    let commit = tool.git_commit.as_deref().unwrap_or("an unrecorded commit");
+    let dirty = if tool.git_dirty == Some(true) {
+        " (dirty)"
+    } else {
+        ""
+    };
+    format!("{commit}{dirty}")
+}
+
 /// Pools the rounds (`(file, doc)`, in round order) into `base`: each point ok in every round
 /// takes the median of the process medians as its median, all processes' samples as its
 /// samples, and as its relative noise the larger of the noise within the processes and the
 /// spread between them (the standard error of a median of K values, 1.2533 sd / sqrt K, with
-/// sd the 1.4826·MAD of the log medians). A round of another adapter or command is an error that names it.
+/// sd the 1.4826·MAD of the log medians). A round of another adapter, command or build (commit
+/// and dirty state) is an error that names it.
 pub fn pool(
     base_file: &str,
     base: &mut SweepDoc,
@@ -87,6 +99,16 @@ pub fn pool(
                 "{file}: its command `{}` is not the command of {base_file} (`{}`) but for --out",
                 doc.command_line.join(" "),
                 base.command_line.join(" ")
+            );
+        }
+        if (&doc.tool.git_commit, doc.tool.git_dirty)
+            != (&base.tool.git_commit, base.tool.git_dirty)
+        {
+            bail!(
+                "{file}: built from {}, but {base_file}, whose round it is, from {}: rounds of \
+                 one sweep must come from one build",
+                build(&doc.tool),
+                build(&base.tool)
             );
         }
         out.files.push((file.clone(), doc.tool.clone()));

@@ -467,19 +467,22 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
             .into_iter()
             .filter(|r| r.ok && r.is(KernelId::CollisionV3) && r.n >= V3_TARGET_MIN_N)
             .collect();
-        let best = |n: u64, checks: &str| {
+        // The modes are compared within one sweep file (one build, one process): the file and
+        // N with both modes, preferring a file that also has bounds-only there, then larger N.
+        let best = |dev: usize, n: u64, checks: &str| {
             best_rate(
                 rows.iter()
                     .copied()
-                    .filter(|r| r.n == n && r.variant.checks == checks),
+                    .filter(|r| r.device == dev && r.n == n && r.variant.checks == checks),
             )
         };
-        let both = rows
+        let pick = rows
             .iter()
-            .map(|r| r.n)
-            .filter(|&n| best(n, "checked").is_some() && best(n, "unchecked").is_some())
-            .max();
-        let Some(n) = both else { continue };
+            .map(|r| (r.device, r.n))
+            .filter(|&(d, n)| best(d, n, "checked").is_some() && best(d, n, "unchecked").is_some())
+            .max_by_key(|&(d, n)| (best(d, n, "bounds-only").is_some(), n));
+        let Some((dev, n)) = pick else { continue };
+        let best = |n: u64, checks: &str| best(dev, n, checks);
         let (c, u) = (best(n, "checked").unwrap(), best(n, "unchecked").unwrap());
         let rate = |r: &Row| r.per_s.unwrap_or(f64::NAN);
         let ratio = rate(c) / rate(u);
@@ -498,9 +501,10 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
             target: t.clone(),
             device: m.label.clone(),
             measured: format!(
-                "checked / unchecked = {} at N = {} ({} against {} pair tests/s){split}",
+                "checked / unchecked = {} at N = {} in `{}` ({} against {} pair tests/s){split}",
                 fmt_ratio(ratio),
                 fmt_n(n),
+                report.devices[dev].file,
                 fmt_sci(rate(c)),
                 fmt_sci(rate(u))
             ),

@@ -138,7 +138,7 @@ pub(super) fn write(s: &mut String, report: &Report, fam: &Family) {
         }
         s.push('\n');
         if let Some(c) = cs.iter().max_by_key(|c| c.n) {
-            sentence(s, c);
+            sentence(s, c, &dev.label);
         }
     }
     if !any {
@@ -147,7 +147,7 @@ pub(super) fn write(s: &mut String, report: &Report, fam: &Family) {
 }
 
 /// What the largest N says: which change carries the gain, and whether the other adds to it.
-fn sentence(s: &mut String, c: &Corner) {
+fn sentence(s: &mut String, c: &Corner, device: &str) {
     let e = c.effects();
     let total = compare(c.n, c.v1, c.v3);
     let effect = |i: usize| -> String {
@@ -160,7 +160,7 @@ fn sentence(s: &mut String, c: &Corner) {
     };
     let _ = writeln!(
         s,
-        "At N = {} ({}), v1 / v3 = {}: {}; {}; {}; {}.\n",
+        "**What the ablation shows.** On {device} at N = {} ({}), v1 / v3 = {}: {}; {}; {}; {}.\n",
         fmt_n(c.n),
         c.settings,
         fmt_ratio(total.ratio),

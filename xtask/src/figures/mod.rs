@@ -190,7 +190,8 @@ fn shade(c: (u8, u8, u8), t: f64) -> RGBColor {
 }
 
 /// Consistent styles for a family's variants on every device: a hue per kernel, a shade per
-/// workgroup size, and dashed lines with hollow markers for `checked` shaders.
+/// workgroup size, and dashed lines with hollow markers for `checked` shaders (filled markers:
+/// `bounds-only`).
 pub fn variant_styles(variants: &[Variant]) -> BTreeMap<Variant, SeriesStyle> {
     let mut kernels: Vec<&str> = Vec::new();
     for v in variants {
@@ -225,6 +226,18 @@ pub fn variant_styles(variants: &[Variant]) -> BTreeMap<Variant, SeriesStyle> {
                 },
             );
         }
+    }
+    out
+}
+
+/// The legend notes for the shader modes that `series` draws dashed.
+fn checks_notes(series: &[Series]) -> Vec<String> {
+    let mut out = Vec::new();
+    if series.iter().any(|s| s.style.dashed && s.style.hollow) {
+        out.push("dashed, hollow: checked shaders".into());
+    }
+    if series.iter().any(|s| s.style.dashed && !s.style.hollow) {
+        out.push("dashed, filled: bounds-only shaders".into());
     }
     out
 }
@@ -291,9 +304,7 @@ pub fn time_plot(fam: &Family, dev: &Device, df: &DeviceFamily) -> Option<Plot> 
         "whiskers: median ± 1.4826·MAD".into(),
         "(lower end clamped at the fastest sample)".into(),
     ];
-    if series.iter().any(|s| s.style.dashed) {
-        notes.push("dashed, hollow: checked shaders".into());
-    }
+    notes.extend(checks_notes(&series));
     Some(Plot {
         title: format!("{}: time per call — {}", fam.name, shorten(&dev.label, 60)),
         x: Axis::atoms(),
@@ -330,9 +341,7 @@ pub fn throughput_plot(fam: &Family, dev: &Device, df: &DeviceFamily, unit: &str
     }
     let mut hlines = Vec::new();
     let mut notes = vec!["throughput at the median time".into()];
-    if series.iter().any(|s| s.style.dashed) {
-        notes.push("dashed, hollow: checked shaders".into());
-    }
+    notes.extend(checks_notes(&series));
     match dev.ceiling(unit) {
         Some(c) => hlines.push(HLine {
             label: format!("ceiling {}", fmt_sci(c.value)),

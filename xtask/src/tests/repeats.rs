@@ -71,7 +71,7 @@ fn a_lead_of_one_process_that_the_others_do_not_repeat_is_within_the_noise() {
 }
 
 #[test]
-fn a_round_of_another_command_or_without_its_sweep_is_refused() {
+fn a_round_of_another_command_or_build_or_without_its_sweep_is_refused() {
     let tmp = TempDir::new("repeats-bad");
     write_rounds(
         &tmp.data(),
@@ -92,6 +92,23 @@ fn a_round_of_another_command_or_without_its_sweep_is_refused() {
     let e = format!("{:#}", report::generate(&tmp.data(), &tmp.0).unwrap_err());
     assert!(
         e.contains("repeats/lavapipe-collision-r3.json") && e.contains("not the command"),
+        "{e}"
+    );
+
+    // Round 2 of the same command from another build.
+    let tmp = TempDir::new("repeats-build");
+    write_rounds(
+        &tmp.data(),
+        &[(1e-3, 1e-3), (1e-3, 1e-3), (1e-3, 1e-3)],
+        "c.json",
+    );
+    let r2 = tmp.data().join("repeats/lavapipe-collision-r2.json");
+    let mut v: Value = serde_json::from_slice(&std::fs::read(&r2).unwrap()).unwrap();
+    v["tool"]["git_commit"] = json!("def");
+    std::fs::write(&r2, v.to_string()).unwrap();
+    let e = format!("{:#}", report::generate(&tmp.data(), &tmp.0).unwrap_err());
+    assert!(
+        e.contains("repeats/lavapipe-collision-r2.json") && e.contains("built from def"),
         "{e}"
     );
 

@@ -167,7 +167,7 @@ fn other_files(s: &mut String, files: &[DataFile]) {
         let _ = writeln!(
             s,
             "Peer documents (programs outside atoms-bench, from the scripts of `report/peers/`; \
-             set against the sweep of their run on the Lennard-Jones page): {}.\n",
+             set against the atoms-bench documents of their device call on the Lennard-Jones page): {}.\n",
             peers.join(", ")
         );
     }

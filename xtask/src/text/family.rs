@@ -60,8 +60,8 @@ pub(super) fn device_section(
             "time per call",
             "Median time per call against N, log-log, one line per variant; whiskers: median \
              ± 1.4826·MAD of the samples (lower end clamped at the fastest sample). Dashed \
-             lines with hollow markers: checked shaders; dashed with filled markers: bounds-only \
-             (bounds checks without the loop bounding).",
+             lines with hollow markers: checked shaders (dashed with filled markers, where \
+             drawn: bounds-only, the bounds checks without the loop bounding).",
         );
     }
     for unit in df.units() {

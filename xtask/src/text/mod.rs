@@ -187,7 +187,8 @@ fn conventions(s: &mut String) {
          range of the process medians instead, and the noise that the verdicts test against \
          is the larger of the noise within a process and the spread between processes. Only \
          points with status `ok` are drawn and ranked. A *variant* is a kernel \
-         with its workgroup size (`wg`) and shader mode (`checked`: naga's runtime bounds \
-         checks; `unchecked`: trusted module).\n\n",
+         with its workgroup size (`wg`) and shader mode (`checked`: wgpu's default, naga's \
+         runtime bounds checks and its loop bounding; `bounds-only`: the bounds checks alone; \
+         `unchecked`: a trusted module without either).\n\n",
     );
 }

@@ -38,7 +38,10 @@ const QUESTIONS: &[Question] = &[
         ask: "How do the three versions compare with many atoms, and what does version 3's \
               workgroup memory bring?",
         page: "family-collision.md",
-        lift: &[("**v3 against v1.**", 1), ("At N = ", 1)],
+        lift: &[
+            ("**v3 against v1.**", 1),
+            ("**What the ablation shows.**", 1),
+        ],
         figures: &[
             "figures/collision-throughput-nvidia",
             "figures/collision-throughput",
@@ -48,7 +51,7 @@ const QUESTIONS: &[Question] = &[
         section: "6",
         ask: "What do elastic collisions (the rotation method) cost beside detection alone?",
         page: "family-collision-response.md",
-        lift: &[("**Summary.** At N", 1), ("**Summary.** On this device", 1)],
+        lift: &[("**Summary.** At N", 1)],
         figures: &["figures/collision-response-devices"],
     },
     Question {
@@ -58,7 +61,6 @@ const QUESTIONS: &[Question] = &[
         lift: &[
             ("- With elastic collisions the closest approach", 1),
             ("- Every sample stays", 1),
-            ("- without collisions", 1),
         ],
         figures: &["figures/study-lj-attraction"],
     },
@@ -112,14 +114,15 @@ pub(super) fn write_section(s: &mut String, details: &[(Page, String)]) {
             if in_list && !item {
                 s.push('\n');
             }
-            s.push_str(sentences(lines[at], k));
+            let lifted = sentences(lines[at], k);
+            s.push_str(lifted);
             s.push('\n');
             in_list = item;
             if !item {
                 s.push('\n');
             }
             // A paragraph that leads into a list brings the list.
-            if lines[at].ends_with(':') {
+            if lifted.ends_with(':') {
                 let rest = lines[at + 1..].iter().skip_while(|l| l.is_empty());
                 for l in rest.take_while(|l| l.starts_with("- ")) {
                     s.push_str(l);
@@ -167,6 +170,30 @@ mod tests {
         assert_eq!(sentences(line, 9), line);
     }
 
+    /// The committed pages hold every paragraph that a question lifts, so a change of a page's
+    /// wording cannot drop an answer from the summary unnoticed.
+    #[test]
+    fn the_committed_pages_hold_every_lifted_paragraph() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../report");
+        for q in QUESTIONS {
+            let text = std::fs::read_to_string(dir.join(q.page)).unwrap();
+            for (start, _) in q.lift {
+                assert!(
+                    text.lines().any(|l| l.starts_with(start)),
+                    "report/{} has no line starting {start:?} (§{})",
+                    q.page,
+                    q.section
+                );
+            }
+            assert!(
+                q.figures.iter().any(|f| text.contains(f)),
+                "report/{} has no figure for §{}",
+                q.page,
+                q.section
+            );
+        }
+    }
+
     #[test]
     fn answers_are_lifted_from_their_page_and_missing_ones_are_said() {
         let page = Page {
@@ -188,5 +215,19 @@ mod tests {
         );
         // The collision pages are absent here.
         assert_eq!(s.matches("Not measured yet").count(), 4, "{s}");
+        // A lead-in ending with ':' brings its list; a page without the answer says so.
+        let page = Page {
+            file: "family-collision.md".into(),
+            text: "**How to avoid the problem.** Balance the work:\n\n- one\n- two\n\nAfter.\n"
+                .into(),
+        };
+        let mut s = String::new();
+        write_section(&mut s, &[(page, "Family collision".into())]);
+        assert!(s.contains("Balance the work:\n\n- one\n- two\n\n"), "{s}");
+        assert!(!s.contains("After."), "{s}");
+        assert!(
+            s.contains("Not answered yet"),
+            "§4.3 has no answer on this page: {s}"
+        );
     }
 }
