@@ -7,28 +7,6 @@
 
 var<workgroup> tile: array<vec4<f32>, WG>;
 
-// Staged atoms tested per iteration of the off-diagonal loop, with one branch for all of them.
-// In the default (checked) module naga bounds every loop with a 64-bit counter, a handful of
-// instructions per iteration beside a 7-instruction pair test; one iteration of UNROLL tests
-// shares that cost, and the rare hits take the branch.
-const UNROLL: u32 = 4u;
-
-// Tests atom a (slot i) against staged slots k .. k + UNROLL - 1 of tile tj (first atom j0).
-// Written out for UNROLL = 4: a change of UNROLL must change the four tests below with it.
-fn test_four(a: vec3<f32>, i: u32, j0: u32, k: u32, threshold2: f32) {
-    let hit = vec4<bool>(is_colliding(a, tile[k].xyz, threshold2),
-                         is_colliding(a, tile[k + 1u].xyz, threshold2),
-                         is_colliding(a, tile[k + 2u].xyz, threshold2),
-                         is_colliding(a, tile[k + 3u].xyz, threshold2));
-    if (any(hit)) {
-        for (var m = 0u; m < UNROLL; m++) {
-            if (hit[m]) {
-                record_hit(i, j0 + k + m);
-            }
-        }
-    }
-}
-
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
         @builtin(local_invocation_index) local: u32) {
@@ -57,11 +35,7 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
             }
         }
     } else {
-        let whole = WG - WG % UNROLL;
-        for (var k = 0u; k < whole; k += UNROLL) {
-            test_four(a, i, j0, k, threshold2);
-        }
-        for (var k = whole; k < WG; k++) {
+        for (var k = 0u; k < WG; k++) {
             if (is_colliding(a, tile[k].xyz, threshold2)) {
                 record_hit(i, j0 + k);
             }

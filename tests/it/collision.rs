@@ -135,7 +135,7 @@ fn random_gases_match_the_twin_for_every_variant_and_size() {
         let pos32 = soa.pos_aos();
         let twin = colliding_pairs(&pos32, 0.2f32 as f64, usize::MAX);
         for k in detectors() {
-            // 30: a workgroup that collision-v3's unrolled loop (4 tests an iteration) does not divide.
+            // 30: not a power of two, so the tiles meet the atoms at odd offsets.
             for wg in [30, 64, 256] {
                 let Some(pairs) = detect(&pos32, k, wg, ShaderChecks::Unchecked) else {
                     return;
