@@ -13,12 +13,12 @@ over repeated CUDA-event timings and the interactions per second, N(N-1) / time.
 """
 import json
 import math
-import os
-import socket
 import sys
 import time
 
 import cupy as cp
+
+from peer_common import atom_count, beside, host_name
 
 SOURCE = r"""
 extern "C" __global__ void lj_allpairs(const float4* __restrict__ pos, float4* __restrict__ out,
@@ -52,22 +52,6 @@ extern "C" __global__ void lj_allpairs(const float4* __restrict__ pos, float4* _
 
 
 
-def host_name():
-    """The host's name as atoms-bench records it: /etc/hostname, else the system's."""
-    try:
-        with open("/etc/hostname") as f:
-            name = f.read().strip()
-        if name:
-            return name
-    except OSError:
-        pass
-    return socket.gethostname()
-
-
-def finite(x):
-    """x, or None where it is not a finite number (JSON has no NaN; the report refuses it)."""
-    return x if isinstance(x, (int, float)) and math.isfinite(x) else None
-
 def positions(n, density=0.8, seed=1):
     rng = cp.random.default_rng(seed)
     side = (n / density) ** (1.0 / 3.0)
@@ -94,16 +78,14 @@ def time_calls(fn, min_total_s=1.0, max_reps=200):
 
 def main():
     out_path = sys.argv[1]
-    sizes = [int(eval(a.replace("^", "**"))) for a in sys.argv[2:]] or [1 << 16, 1 << 18]
+    sizes = [atom_count(a) for a in sys.argv[2:]] or [1 << 16, 1 << 18]
     dev = cp.cuda.Device()
     props = cp.cuda.runtime.getDeviceProperties(dev.id)
     results = {
         "peer": "cupy-lj-allpairs",
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "hostname": host_name(),
-        # The atoms-bench documents written in the same device call (the recipe sets PEER_BESIDE),
-        # which the report sets this peer against.
-        "beside": [d for d in os.environ.get("PEER_BESIDE", "").split(",") if d],
+        "beside": beside(),
         "about": __doc__.strip().splitlines()[0],
         "device": props["name"].decode(),
         "cupy": cp.__version__,

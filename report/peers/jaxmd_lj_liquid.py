@@ -25,9 +25,7 @@ ml_collections, also imported by jax_md, come as wheels (.whl/); pymatgen is nev
 import importlib.metadata
 import importlib.util
 import json
-import math
 import os
-import socket
 import statistics
 import sys
 import time
@@ -56,28 +54,14 @@ import jax.numpy as jnp
 import numpy as np
 from jax_md import energy, partition, quantity, simulate, space
 
+from peer_common import atom_count, beside, finite, host_name
+
 DENSITY, T0, DT, R_CUT, R_ONSET, SKIN, STEPS, MIN_CALLS, BUDGET_S = 0.8442, 1.44, 0.005, 2.5, 2.0, 0.3, 100, 3, 5.0
 
 
 
-def host_name():
-    """The host's name as atoms-bench records it: /etc/hostname, else the system's."""
-    try:
-        with open("/etc/hostname") as f:
-            name = f.read().strip()
-        if name:
-            return name
-    except OSError:
-        pass
-    return socket.gethostname()
-
-
-def finite(x):
-    """x, or None where it is not a finite number (JSON has no NaN; the report refuses it)."""
-    return x if isinstance(x, (int, float)) and math.isfinite(x) else None
-
 def parse_size(text):
-    n = int(eval(text.replace("^", "**"), {}))  # "2^20" -> 1048576
+    n = atom_count(text)
     k = max(1, round((n / 4) ** (1 / 3)))
     return k, 4 * k ** 3
 
@@ -159,9 +143,7 @@ def main():
         "peer": "jax-md-lj-liquid",
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "hostname": host_name(),
-        # The atoms-bench documents written in the same device call (the recipe sets PEER_BESIDE),
-        # which the report sets this peer against.
-        "beside": [d for d in os.environ.get("PEER_BESIDE", "").split(",") if d],
+        "beside": beside(),
         "device": str(jax.devices()[0].device_kind), "platform": jax.devices()[0].platform,
         "about": __doc__.strip().splitlines()[0],
         "jax": jax.__version__, "jaxlib": importlib.metadata.version("jaxlib"),
