@@ -18,8 +18,8 @@ pub const REPEATS_DIR: &str = "repeats";
 pub struct Rounds {
     /// The round files (`repeats/NAME-rK.json`) and the code that measured each.
     pub files: Vec<(String, Tool)>,
-    /// Per point id: the median of each process where the point was ok in every round, the
-    /// first round's first.
+    /// Per point id: the median of each process where the point was ok (the first round and
+    /// at least one later round), the first round's first.
     pub medians: BTreeMap<String, Vec<f64>>,
     /// Per point id: the relative noise of the median within each of those processes.
     pub within: BTreeMap<String, Vec<f64>>,
@@ -72,8 +72,8 @@ fn build(tool: &atoms_bench::bench::results::Tool) -> String {
     format!("{commit}{dirty}")
 }
 
-/// Pools the rounds (`(file, doc)`, in round order) into `base`: each point ok in every round
-/// takes the median of the process medians as its median, all processes' samples as its
+/// Pools the rounds (`(file, doc)`, in round order) into `base`: each point ok in the first
+/// round and in at least one later round takes the median of its process medians as its median, all processes' samples as its
 /// samples, and as its relative noise the larger of the noise within the processes and the
 /// spread between them (the standard error of a median of K values, 1.2533 sd / sqrt K, with
 /// sd the 1.4826·MAD of the log medians). A round of another adapter, command or build (commit
@@ -127,15 +127,17 @@ pub fn pool(
                 .points
                 .iter()
                 .find(|q| q.id == p.id && q.status == Status::Ok);
+            // A round cut short (a device call that ran out) lacks its last points: those
+            // pool over the rounds that have them.
             let Some(qt) = same.and_then(|q| q.timing.as_ref()) else {
-                break;
+                continue;
             };
             medians.push(qt.median_ns);
             within.push(qt.rel_noise);
             samples.extend_from_slice(&qt.samples_ns);
             min_ns = min_ns.min(qt.min_ns);
         }
-        if medians.len() != rounds.len() + 1 || medians.len() < 2 {
+        if medians.len() < 2 {
             continue;
         }
         let k = medians.len() as f64;

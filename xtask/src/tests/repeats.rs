@@ -71,6 +71,27 @@ fn a_lead_of_one_process_that_the_others_do_not_repeat_is_within_the_noise() {
 }
 
 #[test]
+fn a_round_cut_short_pools_the_points_it_has_and_leaves_the_rest_to_the_others() {
+    let tmp = TempDir::new("repeats-short");
+    write_rounds(
+        &tmp.data(),
+        &[(10e-3, 8e-3), (8e-3, 10e-3), (10e-3, 9e-3)],
+        "c.json",
+    );
+    // Round 3 ran out after its first point: v2 has rounds 1 and 2 alone.
+    let r3 = tmp.data().join("repeats/lavapipe-collision-r3.json");
+    let mut v: Value = serde_json::from_slice(&std::fs::read(&r3).unwrap()).unwrap();
+    v["points"].as_array_mut().unwrap().truncate(1);
+    std::fs::write(&r3, v.to_string()).unwrap();
+    let text = readme_of(&report::generate(&tmp.data(), &tmp.0).unwrap());
+    // v1 over three processes (8, 10, 10 ms), v2 over two (8 and 10 ms: 9 ms).
+    let row = "| 2^12 | 10.0 ms (wg=64 checked) | 9.00 ms (wg=64 checked) | 1.11 | within noise |";
+    assert!(text.contains(row), "no {row:?} in\n{text}");
+    assert!(text.contains("3 processes: -20.0% / +0.0%"), "{text}");
+    assert!(text.contains("2 processes: -11.1% / +11.1%"), "{text}");
+}
+
+#[test]
 fn a_round_of_another_command_or_build_or_without_its_sweep_is_refused() {
     let tmp = TempDir::new("repeats-bad");
     write_rounds(
