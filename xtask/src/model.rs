@@ -31,9 +31,12 @@ impl Device<'_> {
     }
 }
 
-/// Whether a device label names an H100, the card the performance targets are set for.
-pub fn is_h100(label: &str) -> bool {
-    label.to_ascii_lowercase().contains("h100")
+/// Whether a device label names a card the performance targets are held to: the H100 they
+/// are set for, or the H200, the same chip (GH100: 132 SMs at the same clocks) with faster
+/// memory (HBM3e), which the device machines lend in its place.
+pub fn is_target_card(label: &str) -> bool {
+    let l = label.to_ascii_lowercase();
+    l.contains("h100") || l.contains("h200")
 }
 
 /// One adapter (name and backend), with every sweep file measured on it. Analyses that
@@ -48,8 +51,8 @@ pub struct Machine {
 }
 
 impl Machine {
-    pub fn is_h100(&self) -> bool {
-        is_h100(&self.label)
+    pub fn is_target_card(&self) -> bool {
+        is_target_card(&self.label)
     }
 }
 

@@ -1,7 +1,7 @@
 //! The performance targets of issues 3, 5, 7 and 14, measured against the data: one table, with
 //! the sweep's own overhead at the largest N per kernel (issue 3) below it. Throughput targets
-//! are set for the H100: other devices show their figure without a verdict, and a target with
-//! no H100 data says so.
+//! are set for the H100 and held to the H200 (the same chip): other devices show their figure
+//! without a verdict, and a target with no H100 or H200 data says so.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -51,7 +51,7 @@ impl Line {
 }
 
 fn throughput_verdict(m: &Machine, value: f64, target: f64) -> String {
-    if !m.is_h100() {
+    if !m.is_target_card() {
         "— (an H100 target)".into()
     } else if value >= target {
         format!("met ({} of the target)", fmt_pct(value / target))
@@ -62,7 +62,7 @@ fn throughput_verdict(m: &Machine, value: f64, target: f64) -> String {
 
 /// The verdict of an H100 target that is met or not; other devices get none.
 fn h100_verdict(m: &Machine, met: bool) -> String {
-    match (m.is_h100(), met) {
+    match (m.is_target_card(), met) {
         (false, _) => "— (an H100 target)".into(),
         (true, true) => "met".into(),
         (true, false) => "**missed**".into(),
@@ -74,13 +74,13 @@ fn no_h100(lines: &mut Vec<Line>, report: &Report, target: &str, from: usize, wh
         report
             .machines
             .iter()
-            .any(|m| m.is_h100() && m.label == l.device)
+            .any(|m| m.is_target_card() && m.label == l.device)
     });
     if !has_h100 {
         lines.push(Line {
             target: target.into(),
             device: "H100".into(),
-            measured: format!("not measured: no H100 data with {what} yet"),
+            measured: format!("not measured: no H100 or H200 data with {what} yet"),
             verdict: "—".into(),
         });
     }
@@ -118,7 +118,8 @@ pub fn write_section(s: &mut String, report: &Report) {
     s.push_str("## Performance targets\n\n");
     s.push_str(
         "The targets of the issues, measured in the sweeps. The throughput targets are set for \
-         the H100: other devices show what they measured, without a verdict. Comparisons use \
+         the H100 and held to the H200 too (the same chip, GH100, with faster memory): other \
+         devices show what they measured, without a verdict. Comparisons use \
          each kernel at its fastest settings and the noise test of the v2 question; the \
          pages listed above give the details.\n\n\
          | target | device | measured | verdict |\n| --- | --- | --- | --- |\n",
@@ -404,7 +405,7 @@ fn whole_steps(lines: &mut Vec<Line>, report: &Report) {
                     fmt_n(n),
                     grid::force_kernel(doc).unwrap_or("no force kernel")
                 ),
-                if !crate::model::is_h100(&label) {
+                if !crate::model::is_target_card(&label) {
                     "—".into()
                 } else if r >= target {
                     format!("met ({} of {})", fmt_pct(r / target), fmt_sci(target))

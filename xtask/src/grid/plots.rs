@@ -128,7 +128,7 @@ fn target_lines(m: &Machine, mine: &[&SceneGroup]) -> Vec<HLine> {
         .iter()
         .flat_map(|g| g.grid_kernels.iter().map(String::as_str))
         .collect();
-    if m.is_h100() {
+    if m.is_target_card() {
         if kernels.contains(KernelId::LjCell.name()) {
             hlines.push(HLine {
                 label: format!(

@@ -428,7 +428,7 @@ fn best_throughput(s: &mut String, report: &Report, g: &Group) {
                     fmt_sci(p),
                     r.variant.label(false),
                     fmt_n(r.n),
-                    if m.is_h100() {
+                    if m.is_target_card() {
                         format!(
                             ", {} of the H100 target of {} ({})",
                             fmt_pct(p / V1_TARGET_PER_S),
@@ -443,7 +443,7 @@ fn best_throughput(s: &mut String, report: &Report, g: &Group) {
                         String::new()
                     }
                 );
-            } else if m.is_h100() {
+            } else if m.is_target_card() {
                 let _ = write!(
                     s,
                     " The H100 target ({} at N ≥ {}) is not measured: no v1 point at N ≥ {} here.",

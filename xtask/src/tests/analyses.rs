@@ -516,7 +516,7 @@ fn targets_without_h100_data_say_not_measured() {
     assert_has(
         &readme,
         &[
-            "|  | H100 | not measured: no H100 data with collision-v3 unchecked at N ≥ 2^18 yet | — |",
+            "|  | H100 | not measured: no H100 or H200 data with collision-v3 unchecked at N ≥ 2^18 yet | — |",
             "| lj-v1 without cutoff ≥ 1.50e12 pair interactions/s at N ≥ 2^18 (issue 5) | H100 | not measured",
             "| collision-grid on gas at N ≥ 2^22 ≥ 2.00e9 atom-steps/s (issue 7) | H100 | not measured",
             "No frames yet",
