@@ -58,6 +58,22 @@ impl CrossoverModel {
         min_atoms: 4096,
     };
 
+    /// The model for an adapter of this `device_type` (as wgpu names it): lavapipe's for
+    /// `Cpu`, the GPU guess for the others.
+    pub fn for_device(device_type: &str) -> CrossoverModel {
+        if device_type == "Cpu" {
+            CrossoverModel::LAVAPIPE
+        } else {
+            CrossoverModel::GPU
+        }
+    }
+
+    /// The grid's cost per atom, in all-pairs pair tests: `candidate_cost · candidates +
+    /// atom_cost`. The grid wins (above `min_atoms`) where this is below N/2.
+    pub fn grid_cost_per_atom(&self, density: f64, range: f64) -> f64 {
+        self.candidate_cost * Self::candidates(density, range) + self.atom_cost
+    }
+
     /// Candidates per atom the grid tests at the default cell width.
     pub fn candidates(density: f64, range: f64) -> f64 {
         let w = range.max((density * MAX_CELLS_PER_ATOM).recip().cbrt());
@@ -68,9 +84,7 @@ impl CrossoverModel {
         if !(density.is_finite() && density > 0.0 && range.is_finite() && range > 0.0) {
             return false;
         }
-        let n = n_atoms as f64;
-        n_atoms >= self.min_atoms
-            && n / 2.0 > self.candidate_cost * Self::candidates(density, range) + self.atom_cost
+        n_atoms >= self.min_atoms && n_atoms as f64 / 2.0 > self.grid_cost_per_atom(density, range)
     }
 }
 

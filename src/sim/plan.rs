@@ -127,20 +127,24 @@ pub(super) fn needs_mesh(kernels: &[KernelId]) -> bool {
         .any(|k| matches!(k, KernelId::MoveVertices | KernelId::Eating))
 }
 
+/// What `auto` weighs for a scene: its number density (atoms per unit volume of the box), the
+/// detection range (two radii) and the LJ cutoff, if it has one.
+pub fn auto_terms(scene: &Scene) -> (f64, f64, Option<f64>) {
+    let volume: f64 = (0..3)
+        .map(|c| scene.max_ext[c] - scene.min_ext[c])
+        .product();
+    let density = scene.n_atoms() as f64 / volume.max(f64::MIN_POSITIVE);
+    let cutoff = scene.physics.lj.and_then(|l| l.cutoff);
+    (density, 2.0 * ATOM_RADIUS, cutoff)
+}
+
 /// `--kernels auto`: all pairs or the grid, by the cost model of `grid::CrossoverModel`
 /// (measured on lavapipe for CPU adapters, a first guess for GPUs that the sweep calibrates).
 /// Returns the detection kernel (collisions) or force kernel (LJ with a cutoff) and the reason.
 pub fn choose_auto(scene: &Scene, device_type: &str) -> (KernelId, KernelId, String) {
-    let model = if device_type == "Cpu" {
-        crate::grid::CrossoverModel::LAVAPIPE
-    } else {
-        crate::grid::CrossoverModel::GPU
-    };
+    let model = crate::grid::CrossoverModel::for_device(device_type);
     let n = scene.n_atoms();
-    let volume: f64 = (0..3)
-        .map(|c| scene.max_ext[c] - scene.min_ext[c])
-        .product();
-    let density = n as f64 / volume.max(f64::MIN_POSITIVE);
+    let (density, detection_range, cutoff) = auto_terms(scene);
     let pick = |range: f64, all: KernelId, grid: KernelId| {
         let cand = crate::grid::CrossoverModel::candidates(density, range);
         let g = model.recommended(n, density, range);
@@ -157,11 +161,11 @@ pub fn choose_auto(scene: &Scene, device_type: &str) -> (KernelId, KernelId, Str
         )
     };
     let (detection, why_d) = pick(
-        2.0 * ATOM_RADIUS,
+        detection_range,
         KernelId::CollisionV3,
         KernelId::CollisionGrid,
     );
-    let (force, why_f) = match scene.physics.lj.and_then(|l| l.cutoff) {
+    let (force, why_f) = match cutoff {
         Some(rc) => pick(rc, KernelId::LjV1x2, KernelId::LjCell),
         None => (
             KernelId::LjV1x2,

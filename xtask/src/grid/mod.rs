@@ -18,10 +18,12 @@ use crate::stats::{
     shorten, slugify,
 };
 
+mod model;
 mod plots;
 mod runs;
 mod section;
 
+pub use model::*;
 pub use plots::*;
 use runs::*;
 pub use section::*;

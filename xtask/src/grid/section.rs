@@ -58,15 +58,29 @@ pub fn write_section(s: &mut String, report: &Report, figs: &FigureIndex) {
                  Horizontal lines: the H100 targets, on the H100 only.",
             );
         }
-        for g in mine {
-            scene_section(s, g, figs);
+        let models: Vec<(&str, Option<SceneModel>)> = mine
+            .iter()
+            .map(|g| (g.scene.as_str(), scene_model(report, g)))
+            .collect();
+        for (g, (_, model)) in mine.iter().zip(&models) {
+            scene_section(s, g, model.as_ref(), figs);
         }
+        let fitted: Vec<(&str, &SceneModel)> = models
+            .iter()
+            .filter_map(|(k, m)| Some((*k, m.as_ref()?)))
+            .collect();
+        fit_paragraph(s, &fitted);
     }
     runs_section(s, &runs);
     verlet_section(s, &runs);
 }
 
-pub(super) fn scene_section(s: &mut String, g: &SceneGroup, figs: &FigureIndex) {
+pub(super) fn scene_section(
+    s: &mut String,
+    g: &SceneGroup,
+    model: Option<&SceneModel>,
+    figs: &FigureIndex,
+) {
     let _ = writeln!(s, "#### Scene `{}`\n", g.scene);
     let d = duels(g);
     let gb = g.grid_best();
@@ -175,6 +189,9 @@ pub(super) fn scene_section(s: &mut String, g: &SceneGroup, figs: &FigureIndex) 
             }
         }
         s.push_str("\n\n");
+        if let Some(m) = model {
+            model_paragraph(s, m);
+        }
     } else {
         s.push_str("No explicit grid points on this scene; only `auto` points.\n\n");
     }

@@ -415,6 +415,12 @@ fn assert_grid(readme: &str) {
             "| NVIDIA H100 80GB HBM3 (Vulkan) | lj-liquid:n=32000 | 32000 | 100 | 6.40e6 | 8.00e6 | 1.25× | skin 0.300: 10 rebuilds (one per 10.0 steps), ≤ 95 neighbours | `runs/h100-cell-32k.json`, `runs/h100-verlet-32k.json` |",
             "lj-verlet was more than 5% faster than lj-cell in 1, more than 5% slower in 0, and within 5% in 0 of 1 comparisons",
             "1 of 4 document(s) record no wall time",
+            // The cost model against the data: N/2 over all pairs / grid at the largest
+            // common N, 740 tests per atom on the gas (2^20), 1146 on the liquid (32000).
+            "The data imply a grid cost per atom, in all-pairs tests (N/2 over all pairs / grid), of",
+            "740 at N = 2^20.",
+            "1146 at N = 32000.",
+            "**The cost model fitted to this device**: through the largest N of each scene (where the grid's fixed cost weighs least), candidate cost 1.15 and atom cost 736 all-pairs tests, against the DiscreteGpu model's 3.00 and 100.",
         ],
     );
 }
