@@ -180,6 +180,12 @@ pub fn write_section(s: &mut String, report: &Report, fam: &Family) {
     if ablation::has_data(fam) {
         ablation::write(s, report, fam);
     }
+    if let Err(e) = crate::spirv::write_section(s) {
+        let _ = writeln!(
+            s,
+            "### What naga's checks add to the pair loops\n\nNot read: {e:#}.\n"
+        );
+    }
 }
 
 /// The assignment's question, with v3 against v1 after it.

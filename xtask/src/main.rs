@@ -40,6 +40,7 @@ mod repeats;
 mod report;
 mod roofline;
 mod scenes;
+mod spirv;
 mod stats;
 mod study;
 mod targets;

@@ -498,11 +498,21 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
                 fmt_ratio(rate(c) / rate(b))
             )
         });
+        let spirv = crate::spirv::detection_loops()
+            .ok()
+            .and_then(|all| crate::spirv::v3_pair_loop(&all))
+            .map_or(String::new(), |(c, b, u)| {
+                format!(
+                    "; its SPIR-V pair loop, {c} instructions checked, {b} bounds-only, {u} \
+                     unchecked, predicts {} if issue-bound",
+                    fmt_ratio(u as f64 / c as f64)
+                )
+            });
         lines.push(Line {
             target: t.clone(),
             device: m.label.clone(),
             measured: format!(
-                "checked / unchecked = {} at N = {} in `{}` ({} against {} pair tests/s){split}",
+                "checked / unchecked = {} at N = {} in `{}` ({} against {} pair tests/s){split}{spirv}",
                 fmt_ratio(ratio),
                 fmt_n(n),
                 report.devices[dev].file,
