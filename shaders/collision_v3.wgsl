@@ -35,7 +35,25 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
             }
         }
     } else {
-        for (var k = 0u; k < WG; k++) {
+        // Four tests per iteration, so that the checked module's loop counter (naga's loop
+        // bounding: 11 SPIR-V instructions per iteration against about 21 for a test and its
+        // loop) is paid once per four tests; the remainder loop serves WG not divisible by 4.
+        let whole = WG - WG % 4u;
+        for (var k = 0u; k < whole; k += 4u) {
+            if (is_colliding(a, tile[k].xyz, threshold2)) {
+                record_hit(i, j0 + k);
+            }
+            if (is_colliding(a, tile[k + 1u].xyz, threshold2)) {
+                record_hit(i, j0 + k + 1u);
+            }
+            if (is_colliding(a, tile[k + 2u].xyz, threshold2)) {
+                record_hit(i, j0 + k + 2u);
+            }
+            if (is_colliding(a, tile[k + 3u].xyz, threshold2)) {
+                record_hit(i, j0 + k + 3u);
+            }
+        }
+        for (var k = whole; k < WG; k++) {
             if (is_colliding(a, tile[k].xyz, threshold2)) {
                 record_hit(i, j0 + k);
             }

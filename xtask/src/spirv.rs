@@ -11,7 +11,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use crate::stats::fmt_ratio;
+use crate::stats::{fmt_ratio, fmt_sig};
 
 use anyhow::{anyhow, bail, Context, Result};
 use atoms_bench::gpu::shader::ShaderChecks;
@@ -257,6 +257,8 @@ fn labels(f: &[Block]) -> BTreeMap<u32, usize> {
 pub struct PairLoop {
     pub function: String,
     pub index: usize,
+    /// Pair tests per iteration (calls of the pair test in the loop's blocks).
+    pub tests: usize,
     pub instructions: usize,
 }
 
@@ -281,11 +283,12 @@ fn loops_of(words: &[u32]) -> Result<Vec<PairLoop>> {
                 continue; // not innermost
             }
             index += 1;
-            let tests_pairs = body
+            let tests = body
                 .iter()
                 .flat_map(|b| &b.calls)
-                .any(|c| m.names.get(c).is_some_and(|n| n == PAIR_TEST));
-            if !tests_pairs {
+                .filter(|c| m.names.get(c).is_some_and(|n| n == PAIR_TEST))
+                .count();
+            if tests == 0 {
                 continue;
             }
             let w: Vec<Option<usize>> = body
@@ -298,6 +301,7 @@ fn loops_of(words: &[u32]) -> Result<Vec<PairLoop>> {
             out.push(PairLoop {
                 function: m.names.get(id).cloned().unwrap_or_else(|| format!("%{id}")),
                 index,
+                tests,
                 instructions: n,
             });
         }
@@ -391,10 +395,14 @@ pub fn detection_loops() -> Result<Vec<KernelLoops>> {
     Ok(out)
 }
 
-/// collision-v3's off-diagonal pair loop (its last): (checked, bounds-only, unchecked).
-pub fn v3_pair_loop(all: &[KernelLoops]) -> Option<(usize, usize, usize)> {
+/// collision-v3's main off-diagonal pair loop, the one with the most tests per iteration (the
+/// last of those): (tests, checked, bounds-only, unchecked).
+pub fn v3_pair_loop(all: &[KernelLoops]) -> Option<(usize, usize, usize, usize)> {
     let k = all.iter().find(|k| k.kernel == KernelId::CollisionV3)?;
-    k.loops.last().map(|(_, c, b, u)| (*c, *b, *u))
+    k.loops
+        .iter()
+        .max_by_key(|(l, ..)| l.tests)
+        .map(|(l, c, b, u)| (l.tests, *c, *b, *u))
 }
 
 /// The collision page's subsection: what naga's checks add to each pair loop.
@@ -411,33 +419,38 @@ pub fn write_section(s: &mut String) -> Result<()> {
          inlined. These are SPIR-V instructions before the driver's compiler, which removes \
          some (the loads and stores of the loop variable among them), so they say where the \
          checks' instructions are, not how many machine instructions remain.\n\n\
-         | kernel | loop | checked | bounds-only | unchecked | the loop bounding adds | the \
-         index clamps add | unchecked / checked |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
+         | kernel | loop | tests per iteration | checked | bounds-only | unchecked | the loop \
+         bounding adds | the index clamps add | unchecked / checked |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for k in &all {
         for (l, c, b, u) in &k.loops {
             let _ = writeln!(
                 s,
-                "| {} | `{}` #{} | {c} | {b} | {u} | {} | {} | {} |",
+                "| {} | `{}` #{} | {} | {c} | {b} | {u} | {} | {} | {} |",
                 k.kernel.name(),
                 l.function,
                 l.index,
+                l.tests,
                 *c as i64 - *b as i64,
                 *b as i64 - *u as i64,
                 fmt_ratio(*u as f64 / *c as f64)
             );
         }
     }
-    if let Some((c, b, u)) = v3_pair_loop(&all) {
+    if let Some((t, c, b, u)) = v3_pair_loop(&all) {
         let _ = writeln!(
             s,
-            "\nIn collision-v3's off-diagonal loop the loop bounding adds {} instructions per \
-             test and the index clamp {}: if the loop is bound by instruction issue, the checked \
-             kernel runs at about {} of the unchecked one's rate, and the counter, not the \
-             bounds checks, is the cost.\n",
+            "\nIn collision-v3's main off-diagonal loop ({t} tests per iteration) the loop \
+             bounding adds {} instructions per iteration and the index clamps {}: if the loop \
+             is bound by instruction issue, the checked kernel runs at about {} of the \
+             unchecked one's rate, and the counter, not the bounds checks, is the larger \
+             cost. Per test, the path is {} instructions checked and {} unchecked.\n",
             c - b,
             b - u,
-            fmt_ratio(u as f64 / c as f64)
+            fmt_ratio(u as f64 / c as f64),
+            fmt_sig(c as f64 / t as f64, 3),
+            fmt_sig(u as f64 / t as f64, 3)
         );
     }
     Ok(())
@@ -449,25 +462,29 @@ mod tests {
 
     #[test]
     fn the_checks_add_instructions_to_collision_v3s_pair_loops_and_trusting_removes_them() {
-        let count = |c| -> Vec<usize> {
-            let loops = pair_loops(KernelId::CollisionV3, 256, c).unwrap();
-            assert!(loops.iter().all(|l| l.function == "main"), "{loops:?}");
-            loops.iter().map(|l| l.instructions).collect()
-        };
+        let loops = |c| pair_loops(KernelId::CollisionV3, 256, c).unwrap();
         let (checked, bounds, unchecked) = (
-            count(ShaderChecks::Checked),
-            count(ShaderChecks::BoundsOnly),
-            count(ShaderChecks::Unchecked),
+            loops(ShaderChecks::Checked),
+            loops(ShaderChecks::BoundsOnly),
+            loops(ShaderChecks::Unchecked),
         );
-        // The diagonal and the off-diagonal tile loops.
-        assert_eq!(checked.len(), 2, "{checked:?}");
-        assert_eq!(bounds.len(), 2);
-        assert_eq!(unchecked.len(), 2);
-        for i in 0..2 {
+        // The diagonal loop, the off-diagonal loop of four tests and its remainder, in `main`.
+        let tests: Vec<usize> = checked.iter().map(|l| l.tests).collect();
+        assert_eq!(tests, [1, 4, 1], "{checked:?}");
+        assert!(checked.iter().all(|l| l.function == "main"), "{checked:?}");
+        for i in 0..3 {
+            let (c, b, u) = (
+                checked[i].instructions,
+                bounds[i].instructions,
+                unchecked[i].instructions,
+            );
             assert!(
-                unchecked[i] < bounds[i] && bounds[i] < checked[i],
-                "loop {i}: unchecked {unchecked:?}, bounds-only {bounds:?}, checked {checked:?}"
+                u < b && b < c,
+                "loop {i}: {u} unchecked, {b} bounds-only, {c} checked"
             );
         }
+        // Four tests share one iteration's counter: a checked test of the unrolled loop takes
+        // fewer instructions than a test of a one-test loop without the counter.
+        assert!(checked[1].instructions < 4 * bounds[0].instructions);
     }
 }

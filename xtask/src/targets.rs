@@ -501,10 +501,10 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
         let spirv = crate::spirv::detection_loops()
             .ok()
             .and_then(|all| crate::spirv::v3_pair_loop(&all))
-            .map_or(String::new(), |(c, b, u)| {
+            .map_or(String::new(), |(t, c, b, u)| {
                 format!(
-                    "; its SPIR-V pair loop, {c} instructions checked, {b} bounds-only, {u} \
-                     unchecked, predicts {} if issue-bound",
+                    "; at HEAD its SPIR-V pair loop ({t} tests per iteration), {c} instructions \
+                     checked, {b} bounds-only, {u} unchecked, predicts {} if issue-bound",
                     fmt_ratio(u as f64 / c as f64)
                 )
             });
