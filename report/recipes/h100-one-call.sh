@@ -4,7 +4,9 @@
 # the steps that finished):
 #   bash report/recipes/h100-one-call.sh BIN OUT [NEW]
 # NEW, where given, is a later build whose shader-check experiment (checked, bounds-only,
-# unchecked) runs beside BIN's own collision-tiles step, in the same call.
+# unchecked) runs beside BIN's own collision-tiles step, in the same call. From b77b43f on,
+# NEW's collision-v3 tests four atoms per loop iteration, so the two steps also time that
+# kernel against BIN's one-test loop on the same card in one call.
 # The documents are written to a work folder and packed into OUT/DEV-results.tar.gz after
 # every step (a device call returns at most 8 files), so a call cut short keeps what it had.
 set -u
