@@ -73,7 +73,8 @@ fn build(tool: &atoms_bench::bench::results::Tool) -> String {
 }
 
 /// Pools the rounds (`(file, doc)`, in round order) into `base`: each point ok in the first
-/// round and in at least one later round takes the median of its process medians as its median, all processes' samples as its
+/// round and in every later round that has it (at least one) takes the median of its process
+/// medians as its median, all processes' samples as its
 /// samples, and as its relative noise the larger of the noise within the processes and the
 /// spread between them (the standard error of a median of K values, 1.2533 sd / sqrt K, with
 /// sd the 1.4826·MAD of the log medians). A round of another adapter, command or build (commit
@@ -122,20 +123,25 @@ pub fn pool(
         let mut within = vec![t.rel_noise];
         let mut samples = t.samples_ns.clone();
         let mut min_ns = t.min_ns;
+        let mut unsteady = false;
         for (_, doc) in &rounds {
-            let same = doc
-                .points
-                .iter()
-                .find(|q| q.id == p.id && q.status == Status::Ok);
-            // A round cut short (a device call that ran out) lacks its last points: those
-            // pool over the rounds that have them.
-            let Some(qt) = same.and_then(|q| q.timing.as_ref()) else {
+            // A round cut short (a device call that ran out) lacks its last points: those pool
+            // over the rounds that have them. A point a round has but did not measure ok there
+            // (unstable, failed) is not pooled at all, lest the quiet processes speak for it.
+            let Some(q) = doc.points.iter().find(|q| q.id == p.id) else {
                 continue;
+            };
+            let Some(qt) = q.timing.as_ref().filter(|_| q.status == Status::Ok) else {
+                unsteady = true;
+                break;
             };
             medians.push(qt.median_ns);
             within.push(qt.rel_noise);
             samples.extend_from_slice(&qt.samples_ns);
             min_ns = min_ns.min(qt.min_ns);
+        }
+        if unsteady {
+            continue;
         }
         if medians.len() < 2 {
             continue;
@@ -196,8 +202,13 @@ pub fn drift_sentence(r: &Rounds) -> Option<String> {
         return None;
     };
     let max = spreads.iter().copied().fold(0.0f64, f64::max);
+    let fewer = if r.medians.values().any(|m| m.len() < r.processes()) {
+        " (fewer for the points a round cut short lacks)"
+    } else {
+        ""
+    };
     Some(format!(
-        "over its {} processes, the medians of one point differ by {} (median over {} points; \
+        "over its {} processes{fewer}, the medians of one point differ by {} (median over {} points; \
          at most {}), against a median noise of the median of {} within one process",
         r.processes(),
         stats::fmt_pct(med),

@@ -4,9 +4,9 @@
 //! driver both offer; loops bounded unless the module is trusted). No device: this is the
 //! static half of the checked/unchecked question, beside the timings that give the other half.
 //!
-//! For every innermost loop of the entry point it counts the instructions on the shortest path
-//! through one iteration (header to back edge, the branch-free miss of a pair test), which is
-//! the path nearly every iteration of a pair loop takes.
+//! For every innermost loop that calls the pair test, in any function of the module, it counts
+//! the instructions on the shortest path through one iteration (header to back edge: a miss of
+//! every pair test, the path nearly every iteration of a pair loop takes), calls inlined.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -76,6 +76,8 @@ fn spirv_of(kernel: KernelId, wg: u32, checks: ShaderChecks) -> Result<Vec<u32>>
         zero_initialize_workgroup_memory:
             naga::back::spv::ZeroInitializeWorkgroupMemoryMode::Native,
         force_loop_bounding: checks == ShaderChecks::Checked,
+        // `ShaderRuntimeChecks::unchecked()` also drops the integer-division checks.
+        emit_int_div_checks: checks != ShaderChecks::Unchecked,
         ..Default::default()
     };
     let pipeline = naga::back::spv::PipelineOptions {
@@ -98,7 +100,7 @@ struct Block {
 }
 
 /// A module's functions by id, each as its blocks in the order naga writes them (structured:
-/// a loop's blocks lie between its header and its merge block), and the entry point's id.
+/// a loop's blocks lie between its header and its merge block), and the debug names.
 struct Module {
     funcs: BTreeMap<u32, Vec<Block>>,
     /// Debug names, by id (the writer's DEBUG flag).
@@ -398,10 +400,24 @@ pub fn detection_loops() -> Result<Vec<KernelLoops>> {
 /// collision-v3's main off-diagonal pair loop, the one with the most tests per iteration (the
 /// last of those): (tests, checked, bounds-only, unchecked).
 pub fn v3_pair_loop(all: &[KernelLoops]) -> Option<(usize, usize, usize, usize)> {
+    v3_loop(all, |a, b| a.cmp(&b))
+}
+
+/// collision-v3's last loop of one test per iteration (its remainder loop, whose code is the
+/// whole off-diagonal loop of the builds before b77b43f): (tests, checked, bounds-only,
+/// unchecked).
+pub fn v3_one_test_loop(all: &[KernelLoops]) -> Option<(usize, usize, usize, usize)> {
+    v3_loop(all, |a, b| b.cmp(&a))
+}
+
+fn v3_loop(
+    all: &[KernelLoops],
+    order: impl Fn(usize, usize) -> std::cmp::Ordering,
+) -> Option<(usize, usize, usize, usize)> {
     let k = all.iter().find(|k| k.kernel == KernelId::CollisionV3)?;
     k.loops
         .iter()
-        .max_by_key(|(l, ..)| l.tests)
+        .max_by(|x, y| order(x.0.tests, y.0.tests))
         .map(|(l, c, b, u)| (l.tests, *c, *b, *u))
 }
 
@@ -439,15 +455,19 @@ pub fn write_section(s: &mut String) -> Result<()> {
         }
     }
     if let Some((t, c, b, u)) = v3_pair_loop(&all) {
+        let (counter, clamps) = (c as i64 - b as i64, b as i64 - u as i64);
+        let larger = match counter.cmp(&clamps) {
+            std::cmp::Ordering::Greater => "the counter, not the index clamps, is the larger cost",
+            std::cmp::Ordering::Less => "the index clamps, not the counter, are the larger cost",
+            std::cmp::Ordering::Equal => "the counter and the index clamps cost alike",
+        };
         let _ = writeln!(
             s,
             "\nIn collision-v3's main off-diagonal loop ({t} tests per iteration) the loop \
-             bounding adds {} instructions per iteration and the index clamps {}: if the loop \
-             is bound by instruction issue, the checked kernel runs at about {} of the \
-             unchecked one's rate, and the counter, not the bounds checks, is the larger \
-             cost. Per test, the path is {} instructions checked and {} unchecked.\n",
-            c - b,
-            b - u,
+             bounding adds {counter} instructions per iteration and the index clamps {clamps}: if \
+             the loop is bound by instruction issue, the checked kernel runs at about {} of the \
+             unchecked one's rate, and {larger}. Per test, the path is {} instructions checked \
+             and {} unchecked.\n",
             fmt_ratio(u as f64 / c as f64),
             fmt_sig(c as f64 / t as f64, 3),
             fmt_sig(u as f64 / t as f64, 3)

@@ -13,8 +13,10 @@ use crate::lj;
 use crate::model::{standings, Machine, Report, Row, AUTO_FAMILY};
 use crate::stats::{cell, fmt_n, fmt_pct, fmt_ratio, fmt_sci};
 
+mod grid_rows;
 mod overhead;
 
+use grid_rows::*;
 use overhead::*;
 
 /// collision-v3 in a trusted (unchecked) module: about 70% of the FP32 issue ceiling of the
@@ -137,11 +139,22 @@ pub fn write_section(s: &mut String, report: &Report) {
             },
             cell(&l.device),
             cell(&l.measured),
-            cell(&l.verdict)
+            cell(&on_h200(&l.device, &l.verdict))
         );
     }
     s.push('\n');
     overhead_details(s, &overheads);
+}
+
+/// A verdict on an H200 says so: its memory (HBM3e, 4.8 TB/s against the H100's 3.35) makes
+/// the memory-bound targets easier than on the H100 they are set for.
+fn on_h200(device: &str, verdict: &str) -> String {
+    let judged = verdict.starts_with("met") || verdict.starts_with("**missed**");
+    if judged && device.to_ascii_lowercase().contains("h200") {
+        format!("{verdict}, on an H200 (the H100's target)")
+    } else {
+        verdict.to_string()
+    }
 }
 
 /// collision-v3 unchecked at N ≥ 2^18, and the targets that compare with it.
@@ -325,134 +338,6 @@ fn lj_v2(lines: &mut Vec<Line>, report: &Report) {
     }
 }
 
-/// Issue 7: lj-cell on the liquid at N ≈ 1M, collision-grid on the gas at N ≥ 4M.
-fn grid_rates(lines: &mut Vec<Line>, report: &Report) {
-    for (kernel, scene, target, what, f) in [
-        (
-            KernelId::LjCell.name(),
-            "lj-liquid",
-            grid::LJ_CELL_TARGET,
-            format!(
-                "lj-cell on lj-liquid at N ≈ {} ≥ {} atom-steps/s (issue 7)",
-                fmt_n(grid::LJ_CELL_TARGET_N),
-                fmt_sci(grid::LJ_CELL_TARGET)
-            ),
-            grid::lj_cell_target
-                as for<'r, 'a> fn(&'r Report<'a>, usize) -> Option<(f64, &'r Row<'a>)>,
-        ),
-        (
-            KernelId::CollisionGrid.name(),
-            "gas",
-            grid::GAS_TARGET,
-            format!(
-                "collision-grid on gas at N ≥ {} ≥ {} atom-steps/s (issue 7)",
-                fmt_n(grid::GAS_TARGET_MIN_N),
-                fmt_sci(grid::GAS_TARGET)
-            ),
-            grid::gas_target,
-        ),
-    ] {
-        let from = lines.len();
-        for (mi, m) in report.machines.iter().enumerate() {
-            let Some(largest) = grid::largest_n(report, mi, kernel, scene) else {
-                continue;
-            };
-            let (measured, verdict) = match f(report, mi) {
-                Some((p, r)) => (
-                    format!("{} ({})", fmt_sci(p), at(r)),
-                    throughput_verdict(m, p, target),
-                ),
-                None => (
-                    format!("not in range (largest N measured {})", fmt_n(largest)),
-                    "—".into(),
-                ),
-            };
-            lines.push(Line::new(&what, &m.label, measured, verdict));
-        }
-        no_h100(
-            lines,
-            report,
-            &what,
-            from,
-            &format!("{kernel} on {scene} in range"),
-        );
-    }
-}
-
-/// Issues 7 and 14: whole steps from run documents.
-fn whole_steps(lines: &mut Vec<Line>, report: &Report) {
-    for (file, doc) in grid::runs(report.files) {
-        let label = grid::run_label(doc);
-        let n = doc.scene.n_atoms as u64;
-        let scene = doc.scene.name.as_str();
-        let near_1m = grid::octaves_from_lj_target_n(n) <= 1.0;
-        // Only runs at the targets' sizes are lines here; the grid section lists every run.
-        let target = if scene.starts_with("lj-liquid") && near_1m {
-            grid::LJ_CELL_TARGET
-        } else if scene.starts_with("lj-liquid") && n == LIQUID_32K_N {
-            LIQUID_32K_TARGET
-        } else if scene.starts_with("gas") && n >= grid::GAS_TARGET_MIN_N {
-            grid::GAS_TARGET
-        } else {
-            continue;
-        };
-        let (measured, verdict) = match grid::run_rate(doc) {
-            Some(r) => (
-                format!(
-                    "{} atom-steps/s ({} steps of N = {}, {})",
-                    fmt_sci(r),
-                    doc.steps,
-                    fmt_n(n),
-                    grid::force_kernel(doc).unwrap_or("no force kernel")
-                ),
-                if !crate::model::is_target_card(&label) {
-                    "—".into()
-                } else if r >= target {
-                    format!("met ({} of {})", fmt_pct(r / target), fmt_sci(target))
-                } else {
-                    format!(
-                        "**missed** ({} of {})",
-                        fmt_pct(r / target),
-                        fmt_sci(target)
-                    )
-                },
-            ),
-            None => ("no wall time in the document".into(), "—".into()),
-        };
-        lines.push(Line {
-            target: format!("whole steps of `{file}` (issues 7, 14)"),
-            device: label,
-            measured,
-            verdict,
-        });
-    }
-}
-
-/// Issue 7: a crossover N.
-fn crossover(lines: &mut Vec<Line>, report: &Report) {
-    let mut groups = grid::scene_groups(report);
-    groups.retain(|g| !g.grid_kernels.is_empty());
-    groups.sort_by(|a, b| a.scene.cmp(&b.scene).then(a.machine.cmp(&b.machine)));
-    for g in &groups {
-        let c = grid::crossover(&grid::duels(g));
-        lines.push(Line {
-            target: format!(
-                "grid faster than all pairs from a crossover N, `{}` (issue 7)",
-                g.scene
-            ),
-            device: report.machines[g.machine].label.clone(),
-            measured: crate::collision::capitalize(&grid::crossover_text(&c)),
-            verdict: match c {
-                grid::Crossover::BelowSmallest { .. } | grid::Crossover::Between { .. } => {
-                    "met".into()
-                }
-                grid::Crossover::NotReached { .. } => "**not reached**".into(),
-                grid::Crossover::NoCommonN => "—".into(),
-            },
-        });
-    }
-}
-
 /// Issue 14: the checked collision-v3 at no less than 0.9 of the unchecked one, compared at
 /// the largest N ≥ 2^18 that has both (each mode at its best workgroup).
 fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
@@ -500,13 +385,26 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
         });
         let spirv = crate::spirv::detection_loops()
             .ok()
-            .and_then(|all| crate::spirv::v3_pair_loop(&all))
-            .map_or(String::new(), |(t, c, b, u)| {
-                format!(
-                    "; at HEAD its SPIR-V pair loop ({t} tests per iteration), {c} instructions \
-                     checked, {b} bounds-only, {u} unchecked, predicts {} if issue-bound",
-                    fmt_ratio(u as f64 / c as f64)
-                )
+            .map_or(String::new(), |all| {
+                let predict = |l: Option<(usize, usize, usize, usize)>| {
+                    l.map(|(_, c, b, u)| {
+                        format!(
+                            "{c}/{b}/{u} instructions, {}",
+                            fmt_ratio(u as f64 / c as f64)
+                        )
+                    })
+                };
+                match (
+                    predict(crate::spirv::v3_one_test_loop(&all)),
+                    predict(crate::spirv::v3_pair_loop(&all)),
+                ) {
+                    (Some(one), Some(four)) => format!(
+                    "; SPIR-V (checked/bounds-only/unchecked, and the issue-bound prediction): \
+                     the one-test loop of builds before b77b43f {one}, the four-test loop from \
+                     b77b43f on {four}"
+                ),
+                    _ => String::new(),
+                }
             });
         lines.push(Line {
             target: t.clone(),
@@ -600,4 +498,21 @@ fn not_reached(min_n: u64, rows: &[&Row]) -> (String, String) {
         ),
         "—".into(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::on_h200;
+
+    #[test]
+    fn a_verdict_on_an_h200_says_it_was_the_h100s_target() {
+        let h200 = "NVIDIA H200 (Vulkan)";
+        assert_eq!(
+            on_h200(h200, "**missed** (71.8% of the target)"),
+            "**missed** (71.8% of the target), on an H200 (the H100's target)"
+        );
+        assert_eq!(on_h200(h200, "met"), "met, on an H200 (the H100's target)");
+        assert_eq!(on_h200(h200, "—"), "—");
+        assert_eq!(on_h200("NVIDIA H100 80GB HBM3 (Vulkan)", "met"), "met");
+    }
 }

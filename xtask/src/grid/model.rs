@@ -37,7 +37,10 @@ pub fn scene_model(report: &Report, g: &SceneGroup) -> Option<SceneModel> {
     let first = g.grid.iter().chain(&g.reference).min_by_key(|r| r.n)?;
     let scene = atoms_bench::scene::load(&first.point.scene, first.point.seed).ok()?;
     let (density, detection, cutoff) = atoms_bench::sim::auto_terms(&scene);
-    let lj = g.grid_kernels.iter().any(|k| k == KernelId::LjCell.name());
+    let lj = g
+        .grid_kernels
+        .iter()
+        .any(|k| reference_family(k) == Some(FamilyId::Lj.name()));
     let range = if lj { cutoff? } else { detection };
     let device_type = report.devices[first.device].doc.adapter.device_type.clone();
     let model = CrossoverModel::for_device(&device_type);
@@ -168,9 +171,10 @@ pub fn fit_paragraph(s: &mut String, models: &[(&str, &SceneModel)]) {
         Fit::NotOfTheForm { slope, intercept } => {
             let _ = writeln!(
                 s,
-                "**The cost model fitted to this device**: through the largest N of each scene, \
-                 the grid's cost per atom has slope {} and intercept {} against the candidates, \
-                 which is not the model's form (both must be positive).\n",
+                "**The cost model fitted to this device**: through the scenes with the fewest and \
+                 the most candidates, each at its largest N, the grid's cost per atom has slope \
+                 {} and intercept {} against the candidates, which is not the model's form (both \
+                 must be positive).\n",
                 fmt_sig(slope, 3),
                 fmt_sig(intercept, 3)
             );
@@ -181,9 +185,12 @@ pub fn fit_paragraph(s: &mut String, models: &[(&str, &SceneModel)]) {
         } => {
             let _ = writeln!(
                 s,
-                "**The cost model fitted to this device**: through the largest N of each scene \
-                 (where the grid's fixed cost weighs least), candidate cost {} and atom cost {} \
-                 all-pairs tests, against the {} model's {} and {}. Min atoms (the model's {}) \
+                "**The cost model fitted to this device**: a line through the scenes with the \
+                 fewest and the most candidates, each at its largest N (where the grid's fixed \
+                 cost weighs least), gives candidate cost {} and atom cost {} all-pairs tests, \
+                 against the {} model's {} and {}. Where the two scenes are of different \
+                 families (detection, LJ), their all-pairs tests differ in cost, and the fitted \
+                 candidate cost takes up the difference, as `auto`'s one model for both does. Min atoms (the model's {}) \
                  stands for the grid's fixed cost, which decides the scene with the fewest \
                  candidates, `{}`: there the crossover is {}.\n",
                 fmt_sig(candidate_cost, 3),

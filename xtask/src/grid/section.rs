@@ -55,7 +55,7 @@ pub fn write_section(s: &mut String, report: &Report, figs: &FigureIndex) {
                 "atom-steps per second against N",
                 "Atom-steps/s against N, log-log: each grid kernel at its fastest settings per N, \
                  and the fastest all-pairs kernel at each N (dashed, hollow), per scene. \
-                 Horizontal lines: the H100 targets, on the H100 only.",
+                 Horizontal lines: the H100 targets, on H100 and H200 figures only.",
             );
         }
         let models: Vec<(&str, Option<SceneModel>)> = mine

@@ -420,7 +420,7 @@ fn assert_grid(readme: &str) {
             "The data imply a grid cost per atom, in all-pairs tests (N/2 over all pairs / grid), of",
             "740 at N = 2^20.",
             "1146 at N = 32000.",
-            "**The cost model fitted to this device**: through the largest N of each scene (where the grid's fixed cost weighs least), candidate cost 1.15 and atom cost 736 all-pairs tests, against the DiscreteGpu model's 3.00 and 100.",
+            "**The cost model fitted to this device**: a line through the scenes with the fewest and the most candidates, each at its largest N (where the grid's fixed cost weighs least), gives candidate cost 1.15 and atom cost 736 all-pairs tests, against the DiscreteGpu model's 3.00 and 100.",
         ],
     );
 }

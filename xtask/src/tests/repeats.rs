@@ -89,6 +89,22 @@ fn a_round_cut_short_pools_the_points_it_has_and_leaves_the_rest_to_the_others()
     assert!(text.contains(row), "no {row:?} in\n{text}");
     assert!(text.contains("3 processes: -20.0% / +0.0%"), "{text}");
     assert!(text.contains("2 processes: -11.1% / +11.1%"), "{text}");
+    assert!(
+        text.contains("(fewer for the points a round cut short lacks)"),
+        "{text}"
+    );
+
+    // Round 3 has v2, but unstable: v2 is not pooled, lest the quiet rounds speak for it.
+    let mut v: Value = serde_json::from_slice(&std::fs::read(&r3).unwrap()).unwrap();
+    let mut v2 = v["points"][0].clone();
+    v2["id"] = json!("collision-v2/gas:n=4096/wg=64/checked");
+    v2["kernel"] = json!("collision-v2");
+    v2["status"] = json!("unstable");
+    v["points"].as_array_mut().unwrap().push(v2);
+    std::fs::write(&r3, v.to_string()).unwrap();
+    let text = readme_of(&report::generate(&tmp.data(), &tmp.0).unwrap());
+    let row = "| 2^12 | 10.0 ms (wg=64 checked) | 8.00 ms (wg=64 checked) | 1.25 |";
+    assert!(text.contains(row), "no {row:?} in\n{text}");
 }
 
 #[test]
