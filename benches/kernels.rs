@@ -78,6 +78,7 @@ fn gpu_kernels(c: &mut Criterion) {
                 // Exactly `iters` GPU samples; criterion gets their summed GPU time.
                 let settings = TimingSettings {
                     warmup: 0,
+                    warmup_s: 0.0,
                     min_samples: iters as u32,
                     max_samples: iters as u32,
                     target_rel_noise: 0.0,

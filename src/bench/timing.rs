@@ -12,6 +12,12 @@ use crate::gpu::{map_and_read, GpuContext, GpuError};
 pub struct TimingSettings {
     /// Calls made and discarded before sampling (pipeline compilation, caches, clocks).
     pub warmup: u32,
+    /// After those, warm-up goes on in growing batches of calls until this much wall time has
+    /// passed: a GPU idle during the CPU-side work between points drops to its idle clock and
+    /// needs tens of milliseconds of load to ramp up again (0 for none; documents from before
+    /// it read as 0).
+    #[serde(default)]
+    pub warmup_s: f64,
     pub min_samples: u32,
     pub max_samples: u32,
     /// Sampling stops once the relative noise of the median is below this.
@@ -24,6 +30,7 @@ impl Default for TimingSettings {
     fn default() -> Self {
         Self {
             warmup: 3,
+            warmup_s: 0.0,
             min_samples: 10,
             max_samples: 2000,
             target_rel_noise: 0.005,
@@ -64,6 +71,29 @@ const MAX_BATCH: u32 = 64;
 /// Measures `encode_call`, which records one complete call into the encoder: untimed
 /// preparation first (clears), then its pass(es), writing `begin` at the start of the first
 /// timed pass and `end` at the end of the last one.
+/// Warm-up calls in batches that double (up to 1024 calls per submission) until `seconds` of
+/// wall time have passed, so that the GPU is at its loaded clock when sampling starts.
+fn warm_up_for<F>(ctx: &GpuContext, seconds: f64, encode_call: &mut F) -> Result<(), GpuError>
+where
+    F: FnMut(&mut wgpu::CommandEncoder, Option<PassTimestamps<'_>>) -> Result<(), GpuError>,
+{
+    if !(seconds > 0.0) {
+        return Ok(());
+    }
+    let until = Instant::now() + Duration::from_secs_f64(seconds);
+    let mut batch = 1u32;
+    while Instant::now() < until {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        for _ in 0..batch {
+            encode_call(&mut enc, None)?;
+        }
+        ctx.queue.submit([enc.finish()]);
+        ctx.wait()?;
+        batch = (batch * 2).min(1024);
+    }
+    Ok(())
+}
+
 pub fn measure<F>(
     ctx: &GpuContext,
     settings: &TimingSettings,
@@ -81,6 +111,7 @@ where
         ctx.queue.submit([enc.finish()]);
         ctx.wait()?;
     }
+    warm_up_for(ctx, settings.warmup_s, &mut encode_call)?;
     let budget = Duration::from_secs_f64(settings.budget_s.max(0.0));
     let start = Instant::now();
     let mut samples = Samples::default();

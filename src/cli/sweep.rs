@@ -46,6 +46,10 @@ pub struct SweepArgs {
     /// Untimed calls before sampling.
     #[arg(long, default_value_t = 3)]
     pub warmup: u32,
+    /// Then untimed calls until this many seconds have passed, so that a GPU idle between
+    /// points is back at its loaded clock [default: 0.2 on a GPU adapter, 0 on a CPU one]
+    #[arg(long, allow_negative_numbers = true, value_parser = args::non_negative)]
+    pub warmup_s: Option<f64>,
     /// Samples taken before the noise test may stop a point (at least 1).
     #[arg(long, default_value_t = 10, value_parser = args::at_least_one)]
     pub min_samples: u32,
@@ -156,12 +160,22 @@ fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(
         .collect()
 }
 
+/// The default clock warm-up of a point on a GPU adapter: on the H100 a point measured after
+/// seconds of CPU-side checking ran at up to 7x its loaded time with 3 warm-up calls alone.
+const GPU_WARMUP_S: f64 = 0.2;
+
 pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     let cfg = config(&args)?;
     let specs = sweep::expand(&cfg)?;
     crate::io::prepare_output("--out", &args.out).map_err(InputError)?;
     let _lock = crate::io::OutputLock::acquire(&args.out).map_err(InputError)?;
     let ctx = GpuContext::new(args.adapter.as_deref())?;
+    let mut cfg = cfg;
+    cfg.timing.warmup_s = args.warmup_s.unwrap_or(if ctx.record.device_type == "Cpu" {
+        0.0
+    } else {
+        GPU_WARMUP_S
+    });
     // Every point must fit the adapter before the first one runs: a limit found at the last
     // point would waste the whole sweep.
     check_fits(&ctx, &specs)?;
@@ -320,6 +334,8 @@ fn config(args: &SweepArgs) -> anyhow::Result<SweepConfig> {
         seed: args.seed,
         timing: TimingSettings {
             warmup: args.warmup,
+            // Resolved against the adapter in `sweep`.
+            warmup_s: args.warmup_s.unwrap_or(0.0),
             min_samples: args.min_samples,
             max_samples: args.max_samples,
             target_rel_noise: args.target_noise,

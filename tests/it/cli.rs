@@ -295,3 +295,34 @@ fn response_points_are_timed_kernel_by_kernel() {
         }
     }
 }
+
+/// The clock warm-up: none by default on a CPU adapter (0.2 s on a GPU), recorded in the
+/// document's settings; `--warmup-s` sets it, and every point then spends at least that long.
+#[test]
+fn the_clock_warm_up_is_recorded_and_spent() {
+    if crate::gpu().is_none() {
+        return;
+    }
+    let args = ["--kernels", "gravity", "--atoms", "4096"];
+    let doc = quick_sweep("warmup-default.json", &args);
+    let default = match doc["adapter"]["device_type"].as_str() {
+        Some("Cpu") => 0.0,
+        _ => 0.2,
+    };
+    assert_eq!(doc["settings"]["warmup_s"].as_f64(), Some(default));
+    let doc = quick_sweep(
+        "warmup-set.json",
+        &[&args[..], &["--warmup-s", "0.3"]].concat(),
+    );
+    assert_eq!(doc["settings"]["warmup_s"].as_f64(), Some(0.3));
+    let points = doc["points"].as_array().unwrap();
+    assert!(points.iter().any(|p| p["kernel"] == "gravity"));
+    for p in points.iter().filter(|p| p["kernel"] == "gravity") {
+        let wall = p["timing"]["wall_s"].as_f64().unwrap();
+        assert!(
+            wall >= 0.3,
+            "{}: {wall} s for a point with 0.3 s of warm-up",
+            p["id"]
+        );
+    }
+}

@@ -358,8 +358,11 @@ fn calibration_state(
     key: PipelineKey,
 ) -> Result<DeviceState, PointError> {
     let max_threads = (ctx.caps.max_storage_buffer_binding_size.min(64 << 20) / 16) as u32;
+    // The probe warms the clock up too, so that the size it picks takes >= 1 ms at the loaded
+    // clock, not at the idle one.
     let probe = TimingSettings {
         warmup: 1,
+        warmup_s: 0.1,
         min_samples: 3,
         max_samples: 3,
         target_rel_noise: 1.0,

@@ -91,6 +91,7 @@ fn measured_ms(
 ) -> f64 {
     let settings = TimingSettings {
         warmup: 1,
+        warmup_s: 0.0,
         min_samples: calls,
         max_samples: calls,
         target_rel_noise: 0.0,
