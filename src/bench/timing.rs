@@ -77,7 +77,7 @@ fn warm_up_for<F>(ctx: &GpuContext, seconds: f64, encode_call: &mut F) -> Result
 where
     F: FnMut(&mut wgpu::CommandEncoder, Option<PassTimestamps<'_>>) -> Result<(), GpuError>,
 {
-    if !(seconds > 0.0) {
+    if seconds.is_nan() || seconds <= 0.0 {
         return Ok(());
     }
     let until = Instant::now() + Duration::from_secs_f64(seconds);
