@@ -100,7 +100,12 @@ where
 }
 
 fn at(r: &Row) -> String {
-    format!("{} at N = {}", r.variant.label(false), fmt_n(r.n))
+    let by_auto = if r.point.id.starts_with("auto/") {
+        ", chosen by auto"
+    } else {
+        ""
+    };
+    format!("{} at N = {}{by_auto}", r.variant.label(false), fmt_n(r.n))
 }
 
 pub fn write_section(s: &mut String, report: &Report) {

@@ -233,6 +233,8 @@ pub fn atom_steps_per_s(r: &Row) -> f64 {
 }
 
 /// The best ok row of `kernel` on a scene kind, by atom-steps/s, among points that `keep`.
+/// The ok points of a grid kernel on a scene kind that `keep` keeps, its own and those of
+/// `auto` that chose it.
 fn best_grid_row<'r, 'a>(
     report: &'r Report<'a>,
     machine: usize,
@@ -240,9 +242,12 @@ fn best_grid_row<'r, 'a>(
     scene_kind: &str,
     keep: impl Fn(&Row) -> bool,
 ) -> Vec<&'r Row<'a>> {
+    // `auto` points that ran the kernel count too: the same kernel on the same scene.
+    let m = &report.machines[machine];
     report
-        .machine_rows(FAMILY, &report.machines[machine])
+        .machine_rows(FAMILY, m)
         .into_iter()
+        .chain(report.machine_rows(AUTO_FAMILY, m))
         .filter(|r| {
             r.ok && r.point.kernel == kernel && r.variant.scene_kind == scene_kind && keep(r)
         })
