@@ -3,11 +3,19 @@
 use super::*;
 use crate::gpu::stamps::time_calls;
 
-/// Whether the grid should beat all pairs for `n_atoms` atoms at number density `density`
-/// (atoms per unit volume) and interaction range `range` (2 radii, or the cutoff), by
-/// [`CrossoverModel::GPU`]. See [`CrossoverModel`] for the reasoning.
-pub fn recommended(n_atoms: usize, density: f64, range: f64) -> bool {
-    CrossoverModel::GPU.recommended(n_atoms, density, range)
+/// Whether the grid should beat all pairs on a discrete GPU for `n_atoms` atoms at number
+/// density `density` (atoms per unit volume) and interaction range `range` (2 radii, or the
+/// cutoff), for `pairs`. See [`CrossoverModel`] for the reasoning.
+pub fn recommended(pairs: Pairs, n_atoms: usize, density: f64, range: f64) -> bool {
+    CrossoverModel::for_device("DiscreteGpu", pairs).recommended(n_atoms, density, range)
+}
+
+/// What the pairs are for: the model's unit is one all-pairs test of that kind, and an LJ
+/// interaction costs two to three times a collision test.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pairs {
+    Detection,
+    Lj,
 }
 
 /// A cost model of grid against all pairs, in units of one all-pairs pair test.
@@ -49,22 +57,35 @@ impl CrossoverModel {
         min_atoms: 512,
     };
 
-    /// A first guess for discrete GPUs, to be calibrated by the sweep: candidates cost more than
-    /// a tiled test (global loads against workgroup-memory broadcasts), and the fixed cost of
-    /// about 10 dispatches (tens of microseconds) equals all pairs at a few thousand atoms.
-    pub const GPU: CrossoverModel = CrossoverModel {
+    /// Detection on a discrete GPU, calibrated on the H100 (`report/data/h100-grid-gas.json`,
+    /// the gas at 2^12 and 2^16, with the clock warmed up): the grid cost 10,481 collision-v3
+    /// tests per atom at 2^12, where its ten dispatches dominate, and 3,013 at 2^16, nearly all
+    /// of it per atom (binning and sorting), with only 3.4 candidates; the curves cross near
+    /// N = 13,000. The candidate cost stays the first guess (a global load against a tiled
+    /// broadcast), since one scene cannot tell it from the atom cost.
+    pub const GPU_DETECTION: CrossoverModel = CrossoverModel {
         candidate_cost: 3.0,
-        atom_cost: 100.0,
-        min_atoms: 4096,
+        atom_cost: 3000.0,
+        min_atoms: 13_000,
     };
 
-    /// The model for an adapter of this `device_type` (as wgpu names it): lavapipe's for
-    /// `Cpu`, the GPU guess for the others.
-    pub fn for_device(device_type: &str) -> CrossoverModel {
-        if device_type == "Cpu" {
-            CrossoverModel::LAVAPIPE
-        } else {
-            CrossoverModel::GPU
+    /// LJ forces on a discrete GPU, calibrated on the H100 (`report/data/h100-grid-liquid.json`,
+    /// the liquid at 4000, 62500 and 2^20): the grid cost 1,170 to 1,390 lj-v1-x2 interactions
+    /// per atom with 356 candidates, and was already 1.6x faster at N = 4000, so its fixed cost
+    /// is paid below that: min atoms 2048.
+    pub const GPU_LJ: CrossoverModel = CrossoverModel {
+        candidate_cost: 3.0,
+        atom_cost: 320.0,
+        min_atoms: 2048,
+    };
+
+    /// The model for an adapter of this `device_type` (as wgpu names it) and these pairs:
+    /// lavapipe's for `Cpu` (one model fits both kinds there), the H100's for the others.
+    pub fn for_device(device_type: &str, pairs: Pairs) -> CrossoverModel {
+        match (device_type, pairs) {
+            ("Cpu", _) => CrossoverModel::LAVAPIPE,
+            (_, Pairs::Detection) => CrossoverModel::GPU_DETECTION,
+            (_, Pairs::Lj) => CrossoverModel::GPU_LJ,
         }
     }
 

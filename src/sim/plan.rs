@@ -142,11 +142,12 @@ pub fn auto_terms(scene: &Scene) -> (f64, f64, Option<f64>) {
 /// (measured on lavapipe for CPU adapters, a first guess for GPUs that the sweep calibrates).
 /// Returns the detection kernel (collisions) or force kernel (LJ with a cutoff) and the reason.
 pub fn choose_auto(scene: &Scene, device_type: &str) -> (KernelId, KernelId, String) {
-    let model = crate::grid::CrossoverModel::for_device(device_type);
+    use crate::grid::{CrossoverModel, Pairs};
     let n = scene.n_atoms();
     let (density, detection_range, cutoff) = auto_terms(scene);
-    let pick = |range: f64, all: KernelId, grid: KernelId| {
-        let cand = crate::grid::CrossoverModel::candidates(density, range);
+    let pick = |pairs: Pairs, range: f64, all: KernelId, grid: KernelId| {
+        let model = CrossoverModel::for_device(device_type, pairs);
+        let cand = CrossoverModel::candidates(density, range);
         let g = model.recommended(n, density, range);
         let k = if g { grid } else { all };
         (
@@ -161,12 +162,13 @@ pub fn choose_auto(scene: &Scene, device_type: &str) -> (KernelId, KernelId, Str
         )
     };
     let (detection, why_d) = pick(
+        Pairs::Detection,
         detection_range,
         KernelId::CollisionV3,
         KernelId::CollisionGrid,
     );
     let (force, why_f) = match cutoff {
-        Some(rc) => pick(rc, KernelId::LjV1x2, KernelId::LjCell),
+        Some(rc) => pick(Pairs::Lj, rc, KernelId::LjV1x2, KernelId::LjCell),
         None => (
             KernelId::LjV1x2,
             "no cutoff: cell lists do not apply, all pairs".to_string(),

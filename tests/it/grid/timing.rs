@@ -18,19 +18,25 @@ use super::{jittered_liquid, lj_setup, scene_state, WG};
 #[test]
 fn recommendation_follows_n_density_and_range() {
     // Tiny scenes: all pairs. Large ones: the grid.
-    assert!(!grid::recommended(500, 0.8, 0.4));
-    assert!(grid::recommended(1 << 20, 0.8, 0.4));
-    assert!(!grid::recommended(1000, 0.8442, 2.5));
-    assert!(grid::recommended(1 << 20, 0.8442, 2.5));
+    use grid::Pairs::{Detection, Lj};
+    assert!(!grid::recommended(Detection, 500, 0.8, 0.4));
+    assert!(grid::recommended(Detection, 1 << 20, 0.8, 0.4));
+    assert!(!grid::recommended(Lj, 1000, 0.8442, 2.5));
+    assert!(grid::recommended(Lj, 1 << 20, 0.8442, 2.5));
+    // The H100's calibration (report/data/h100-grid-*.json): on the gas all pairs at 2^12 and
+    // the grid at 2^16; on the liquid the grid from 4000.
+    assert!(!grid::recommended(Detection, 4096, 0.8, 0.4));
+    assert!(grid::recommended(Detection, 65536, 0.8, 0.4));
+    assert!(grid::recommended(Lj, 4000, 0.8442, 2.5));
     // A longer range needs more atoms before the grid pays.
     let crossover = |range: f64| {
         (8..30)
             .map(|k| 1usize << k)
-            .find(|&n| grid::recommended(n, 0.8442, range))
+            .find(|&n| grid::recommended(Lj, n, 0.8442, range))
             .unwrap()
     };
     assert!(crossover(2.5) < crossover(5.0));
-    assert!(!grid::recommended(1 << 20, 0.0, 2.5));
+    assert!(!grid::recommended(Lj, 1 << 20, 0.0, 2.5));
     // The lavapipe calibration: the gas from 256 atoms, the liquid from about 1000.
     let lp = grid::CrossoverModel::LAVAPIPE;
     assert!(lp.recommended(1024, 0.8, 0.4) && !lp.recommended(256, 0.8, 0.4));

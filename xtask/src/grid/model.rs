@@ -4,11 +4,12 @@
 //! (issue 14, step 4).
 
 use super::*;
-use atoms_bench::grid::CrossoverModel;
+use atoms_bench::grid::{CrossoverModel, Pairs};
 
 /// The model's terms on one scene of one machine, and the data's.
 pub struct SceneModel {
     pub device_type: String,
+    pub pairs: Pairs,
     pub model: CrossoverModel,
     pub candidates: f64,
     /// Per N with ok points of both methods: the grid's cost per atom in all-pairs tests
@@ -43,7 +44,8 @@ pub fn scene_model(report: &Report, g: &SceneGroup) -> Option<SceneModel> {
         .any(|k| reference_family(k) == Some(FamilyId::Lj.name()));
     let range = if lj { cutoff? } else { detection };
     let device_type = report.devices[first.device].doc.adapter.device_type.clone();
-    let model = CrossoverModel::for_device(&device_type);
+    let pairs = if lj { Pairs::Lj } else { Pairs::Detection };
+    let model = CrossoverModel::for_device(&device_type, pairs);
     let d = duels(g);
     let at = d
         .iter()
@@ -58,6 +60,7 @@ pub fn scene_model(report: &Report, g: &SceneGroup) -> Option<SceneModel> {
         .collect();
     Some(SceneModel {
         device_type,
+        pairs,
         model,
         candidates: CrossoverModel::candidates(density, range),
         at,
@@ -100,6 +103,15 @@ pub fn model_paragraph(s: &mut String, m: &SceneModel) {
         fmt_sig(m.model_crossover(), 3),
         implied.join(", ")
     );
+    if let Some((n, c, _, _)) = m.at.last() {
+        let _ = write!(
+            s,
+            "With its candidate cost, the atom cost that matches N = {} is {} (the model's {}). ",
+            fmt_n(*n),
+            fmt_sig(c - m.model.candidate_cost * m.candidates, 3),
+            fmt_sig(m.model.atom_cost, 3)
+        );
+    }
     if wrong.is_empty() {
         s.push_str(
             "The model picks the faster method at every N measured (or one within the noise).\n\n",
@@ -115,7 +127,7 @@ pub fn model_paragraph(s: &mut String, m: &SceneModel) {
 
 /// The model's cost constants fitted to one machine's scenes: the implied cost at each scene's
 /// largest common N (where the grid's fixed cost weighs least) against its candidates, a line
-/// through two scenes whose candidates differ at least tenfold.
+/// through two scenes of one kind (detection or LJ) whose candidates differ at least tenfold.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Fit {
     /// Fewer than two such scenes.
@@ -132,6 +144,10 @@ pub enum Fit {
 }
 
 pub fn fit(models: &[(&str, &SceneModel)]) -> Fit {
+    // The unit is one all-pairs test of the scenes' own kind: scenes of two kinds do not mix.
+    if models.windows(2).any(|w| w[0].1.pairs != w[1].1.pairs) {
+        return Fit::TooFew;
+    }
     let mut pts: Vec<(f64, f64)> = models
         .iter()
         .filter_map(|(_, m)| m.at.last().map(|(_, c, _, _)| (m.candidates, *c)))
@@ -213,7 +229,8 @@ mod tests {
     fn scene(candidates: f64, implied_at_largest_n: f64) -> SceneModel {
         SceneModel {
             device_type: "DiscreteGpu".into(),
-            model: CrossoverModel::GPU,
+            pairs: Pairs::Detection,
+            model: CrossoverModel::GPU_DETECTION,
             candidates,
             at: vec![(1 << 20, implied_at_largest_n, true, Verdict::Faster)],
             crossover: Crossover::BelowSmallest { n: 1 << 20 },
@@ -236,6 +253,10 @@ mod tests {
         let near = scene(20.0, 90.0);
         assert_eq!(fit(&[("gas", &gas), ("near", &near)]), Fit::TooFew);
         // A grid that costs less per atom where it has more candidates is not the model's form.
+        // Scenes of two kinds (a collision test against an LJ interaction) do not mix.
+        let mut lj = scene(350.0, 750.0);
+        lj.pairs = Pairs::Lj;
+        assert_eq!(fit(&[("gas", &gas), ("liquid", &lj)]), Fit::TooFew);
         let odd = scene(350.0, 40.0);
         assert!(matches!(
             fit(&[("gas", &gas), ("odd", &odd)]),

@@ -420,12 +420,17 @@ fn assert_grid(readme: &str) {
             "The data imply a grid cost per atom, in all-pairs tests (N/2 over all pairs / grid), of",
             "740 at N = 2^20.",
             "1146 at N = 32000.",
-            "**The cost model fitted to this device**: a line through the scenes with the fewest and the most candidates, each at its largest N (where the grid's fixed cost weighs least), gives candidate cost 1.15 and atom cost 736 all-pairs tests, against the DiscreteGpu model's 3.00 and 100.",
+            // With the candidate cost of 3, the atom costs that match: 740 - 3 x 3.38 on the
+            // gas, 1146 - 3 x 356 on the liquid.
+            "With its candidate cost, the atom cost that matches N = 2^20 is 730 (the model's 3000).",
+            "With its candidate cost, the atom cost that matches N = 32000 is 77.4 (the model's 320).",
         ],
     );
 }
 
 fn assert_targets(readme: &str) {
+    // A collision scene and an LJ scene are of two kinds: no line is fitted through them.
+    assert!(!readme.contains("**The cost model fitted to this device**"));
     // Targets.
     assert_has(
         readme,
