@@ -161,7 +161,9 @@ fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(
 }
 
 /// The default clock warm-up of a point on a GPU adapter: on the H100 a point measured after
-/// seconds of CPU-side checking ran at up to 7x its loaded time with 3 warm-up calls alone.
+/// seconds of CPU-side checking ran at up to 9x its loaded time with 3 warm-up calls alone
+/// (lj-cell at N = 4096: 1.69 and 1.35 ms as `auto`'s point, 0.19 ms as its own, in the 0fd0388
+/// `h100-grid-liquid.json` and its round 2, since replaced).
 const GPU_WARMUP_S: f64 = 0.2;
 
 pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {

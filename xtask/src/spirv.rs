@@ -364,8 +364,18 @@ pub struct KernelLoops {
     pub loops: Vec<(PairLoop, usize, usize, usize)>,
 }
 
-/// The pair loops of every detection kernel that may be trusted, in the three modes.
-pub fn detection_loops() -> Result<Vec<KernelLoops>> {
+/// The pair loops of every detection kernel that may be trusted, in the three modes, read once
+/// per process (the collision page and the targets both use them).
+pub fn detection_loops() -> Result<&'static [KernelLoops]> {
+    static LOOPS: std::sync::OnceLock<Result<Vec<KernelLoops>, String>> =
+        std::sync::OnceLock::new();
+    LOOPS
+        .get_or_init(|| read_detection_loops().map_err(|e| format!("{e:#}")))
+        .as_deref()
+        .map_err(|e| anyhow!("{e}"))
+}
+
+fn read_detection_loops() -> Result<Vec<KernelLoops>> {
     let mut out = Vec::new();
     for k in KernelId::ALL {
         if !(k.is_detection() && k.allows_unchecked()) {
@@ -439,7 +449,7 @@ pub fn write_section(s: &mut String) -> Result<()> {
          bounding adds | the index clamps add | unchecked / checked |\n\
          | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
-    for k in &all {
+    for k in all {
         for (l, c, b, u) in &k.loops {
             let _ = writeln!(
                 s,
@@ -454,7 +464,7 @@ pub fn write_section(s: &mut String) -> Result<()> {
             );
         }
     }
-    if let Some((t, c, b, u)) = v3_pair_loop(&all) {
+    if let Some((t, c, b, u)) = v3_pair_loop(all) {
         let (counter, clamps) = (c as i64 - b as i64, b as i64 - u as i64);
         let larger = match counter.cmp(&clamps) {
             std::cmp::Ordering::Greater => "the counter, not the index clamps, is the larger cost",

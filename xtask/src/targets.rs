@@ -400,8 +400,8 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
                     })
                 };
                 match (
-                    predict(crate::spirv::v3_one_test_loop(&all)),
-                    predict(crate::spirv::v3_pair_loop(&all)),
+                    predict(crate::spirv::v3_one_test_loop(all)),
+                    predict(crate::spirv::v3_pair_loop(all)),
                 ) {
                     (Some(one), Some(four)) => format!(
                     "; SPIR-V (checked/bounds-only/unchecked, and the issue-bound prediction): \
