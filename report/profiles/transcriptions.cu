@@ -12,6 +12,8 @@
 //
 //   nvcc -O3 -arch=sm_90 -o transcriptions transcriptions.cu
 //   ./transcriptions KERNEL N [REPS]     (KERNEL: see the table in main; prints one JSON line)
+// Environment: BLOCK (threads per block of the per-atom kernels, default 256), GRAVITY (the
+// field gravity subtracts, default 1e-4; the sweep's gas scene has 0).
 
 #include <cstdio>
 #include <cstdlib>
@@ -217,7 +219,8 @@ int main(int argc, char** argv) {
   CHECK(cudaMalloc(&pairs, (size_t)pair_capacity * 8));
   float4 *ca = nullptr, *cb = nullptr;
   Box box = {{0, 0, 0}, {side, side, side}, radius};
-  const unsigned B = 256;
+  const unsigned B = getenv("BLOCK") ? (unsigned)atoi(getenv("BLOCK")) : 256u;
+  const float G = getenv("GRAVITY") ? (float)atof(getenv("GRAVITY")) : 1e-4f;
   auto blocks = [](unsigned threads, unsigned b) { return (threads + b - 1) / b; };
   // Work per launch: (unit, amount, bytes the kernel must move).
   double work = n, bytes = 0;
@@ -233,10 +236,10 @@ int main(int argc, char** argv) {
     run = [=] { calib_copy<<<blocks(n, B), B>>>(ca, cb, n); };
   } else if (k == "gravity") {
     bytes = 8.0 * n;
-    run = [=] { gravity<<<blocks(n, B), B>>>(speed, n, r, 1e-4f); };
+    run = [=] { gravity<<<blocks(n, B), B>>>(speed, n, r, G); };
   } else if (k == "gravity-x4") {
     bytes = 8.0 * n;
-    run = [=] { gravity_x4<<<blocks((n + 3) / 4, B), B>>>(speed, n, r, 1e-4f); };
+    run = [=] { gravity_x4<<<blocks((n + 3) / 4, B), B>>>(speed, n, r, G); };
   } else if (k == "update-position") {
     bytes = 36.0 * n;
     run = [=] { update_position<<<blocks(3 * r, B), B>>>(pos, speed, n, r); };
@@ -300,8 +303,8 @@ int main(int argc, char** argv) {
   double med = t[t.size() / 2];
   unsigned hits = 0;
   CHECK(cudaMemcpy(&hits, counters, 4, cudaMemcpyDeviceToHost));
-  printf("{\"kernel\": \"%s\", \"n\": %u, \"reps\": %d, \"median_us\": %.3f, \"min_us\": %.3f, "
+  printf("{\"kernel\": \"%s\", \"block\": %u, \"gravity\": %g, \"n\": %u, \"reps\": %d, \"median_us\": %.3f, \"min_us\": %.3f, "
          "\"unit\": \"%s\", \"per_s\": %.6e, \"bytes_per_call\": %.0f, \"gb_per_s\": %.3f, \"pairs_found\": %u}\n",
-         name, n, reps, med, (double)t[0], unit, work / (med * 1e-6), bytes, bytes / (med * 1e-6) / 1e9, hits);
+         name, B, (double)G, n, reps, med, (double)t[0], unit, work / (med * 1e-6), bytes, bytes / (med * 1e-6) / 1e9, hits);
   return 0;
 }

@@ -53,12 +53,13 @@ struct Generator {
 const GENERATORS: &[Generator] = &[
     Generator {
         name: "gas",
-        usage: "gas:n=N[,density=D][,layout=grid|random][,mesh=on|off][,seed=S] — N atoms at \
-                number density D (default 0.8, the default scene's) on a jittered grid with no \
-                overlap (layout=random: uniform positions, overlaps allowed, a \
+        usage: "gas:n=N[,density=D][,layout=grid|random][,gravity=G][,mesh=on|off][,seed=S] — \
+                N atoms at number density D (default 0.8, the default scene's) on a jittered \
+                grid with no overlap (layout=random: uniform positions, overlaps allowed, a \
                 snapshot with collisions for detection benchmarks), random speeds; walls, freeze; \
+                gravity G in speed units per step on vy (default 0; the assignment uses 0.005); \
                 the sphere mesh moves (move-vertices) by default only up to 20000 atoms",
-        keys: &["n", "density", "layout", "mesh", "seed"],
+        keys: &["n", "density", "layout", "gravity", "mesh", "seed"],
         build: gas,
     },
     Generator {
@@ -350,6 +351,7 @@ fn gas(params: &Params<'_>, seed: u64) -> Result<Scene, SceneError> {
     let physics = Physics {
         boundary: Boundary::Walls,
         response: Response::Freeze,
+        gravity: params.positive("gravity", 0.0, true)?,
         move_vertices: params.mesh(n)?,
         ..Physics::default()
     };
