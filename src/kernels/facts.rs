@@ -15,6 +15,9 @@ pub enum Threads {
     VertexFloats,
     /// One per vertex: vertices_per_atom * N.
     Vertices,
+    /// ceil(N / k), k atoms a thread, strided by the dispatch's thread count (gravity: 4, so
+    /// that each thread has several loads in flight).
+    AtomsPerThread(u32),
     /// ceil(N / 2), two atoms a thread: collision-v2's balanced row pairs, lj-v1-x2's
     /// register blocking.
     HalfRows,

@@ -149,7 +149,9 @@ pub const KERNELS: &[KernelFacts] = &[
     },
     KernelFacts {
         twin: Twin::Border,
-        work: Work::atoms_moving(36.0),
+        // Reads pos and speed; writes only the speeds of atoms at a wall and moving toward it,
+        // which are too few to count.
+        work: Work::atoms_moving(24.0),
         ..row(KernelId::Border, "border", Family::PerAtom,
         "bounce off the walls when near AND approaching; one thread per atom",
         shader!("border", ["common"]), &[PARAMS, POS, SPEED])
@@ -157,7 +159,8 @@ pub const KERNELS: &[KernelFacts] = &[
     KernelFacts {
         twin: Twin::Gravity,
         work: Work::atoms_moving(8.0),
-        ..row(KernelId::Gravity, "gravity", Family::PerAtom, "vy -= g; one thread per atom",
+        threads: Threads::AtomsPerThread(4),
+        ..row(KernelId::Gravity, "gravity", Family::PerAtom, "vy -= g; four atoms a thread",
         shader!("gravity", ["common"]), &[PARAMS, SPEED])
     },
     KernelFacts {
@@ -438,6 +441,7 @@ impl KernelId {
             Threads::VertexFloats => 3 * vpa as u64 * n,
             Threads::Vertices => vpa as u64 * n,
             Threads::HalfRows => n.div_ceil(2),
+            Threads::AtomsPerThread(k) => n.div_ceil(k as u64),
             Threads::TilePairs { atoms_per_thread } => {
                 let t = n.div_ceil(wg * atoms_per_thread as u64);
                 return t * (t + 1) / 2;
