@@ -11,12 +11,16 @@ OUT=${2:?usage: h100-per-atom-fix.sh BIN OUT}
 HERE=$(cd "$(dirname "$0")" && pwd)
 . "$HERE/common.sh"
 W=${WORK:-/tmp/h100-per-atom-fix}
-mkdir -p "$W/profiles" "$W/logs"
+mkdir -p "$W/profiles" "$W/logs" "$W/repeats"
 pack() { cp "$OUT/log.txt" "$W/logs/$DEV-per-atom-fix-log.txt"; tar -czf "$OUT/$DEV-results-per-atom-fix.tar.gz" -C "$W" . ; }
 nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm,clocks.mem,power.limit,pstate \
   --format=csv > "$W/logs/$DEV-per-atom-fix-nvidia-smi.csv" 2>&1
 step 45 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick \
   --atoms 2^20,2^24 --workgroup 256 --scene gas --budget-s 0.2 --out "$W/$DEV-per-atom.json"; pack
+# Round 2, a new process: points at 2^24 ran 2.7-3x slower in some sweeps than in others on
+# the same card and build, with tight samples inside each point.
+step 45 "$BIN" sweep --kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick \
+  --atoms 2^20,2^24 --workgroup 256 --scene gas --budget-s 0.2 --out "$W/repeats/$DEV-per-atom-r2.json"; pack
 step 45 "$BIN" sweep --kernels gravity --scene gas --atoms 2^24 --workgroup 64,256,1024 --budget-s 0.15 \
   --out "$W/profiles/$DEV-gravity-x4-field-0.json"; pack
 step 45 "$BIN" sweep --kernels gravity --scene gas:gravity=0.005 --atoms 2^24 --workgroup 64,256,1024 --budget-s 0.15 \
