@@ -15,6 +15,7 @@ const LIBRARY: &[&str] = &[
 /// The report generator's modules, lowest first; `main` and the tests sit above all.
 const REPORT: &[&str] = &[
     "stats",
+    "profiles",
     "spirv",
     "repeats",
     "peers",

@@ -35,6 +35,7 @@ mod lj;
 mod model;
 mod peers;
 mod precision;
+mod profiles;
 mod reliability;
 mod repeats;
 mod report;

@@ -145,8 +145,16 @@ pub fn generate(data_dir: &Path, out_dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>
         out.push((out_dir.join(format!("figures/{stem}.svg")), fig.svg));
         out.push((out_dir.join(format!("figures/{stem}.png")), fig.png));
     }
-    for page in text::pages(&report, &index, &frames) {
+    let profiles = crate::profiles::page(data_dir)?;
+    let extra: Vec<(&str, &str)> = profiles
+        .iter()
+        .map(|_| (crate::profiles::PAGE, "Counters behind the misses"))
+        .collect();
+    for page in text::pages(&report, &index, &frames, &extra) {
         out.push((out_dir.join(&page.file), page.text.into_bytes()));
+    }
+    if let Some(page) = profiles {
+        out.push((out_dir.join(crate::profiles::PAGE), page.into_bytes()));
     }
     if let Some(page) = crate::reliability::page(data_dir)? {
         out.push((out_dir.join(crate::reliability::PAGE), page.into_bytes()));

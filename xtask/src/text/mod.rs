@@ -90,8 +90,13 @@ fn detail(file: String, title: &str, body: String) -> Option<(Page, String)> {
 
 /// The report's pages: `README.md` (the index of the detail pages, the targets, how to read
 /// the numbers, the data sets) first, then one page per family, the grid, the studies and the
-/// frames.
-pub fn pages(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Frame]) -> Vec<Page> {
+/// frames. `extra` lists (file, title) of pages made elsewhere, for the index.
+pub fn pages(
+    report: &Report,
+    figs: &FigureIndex,
+    frames: &[crate::frames::Frame],
+    extra: &[(&str, &str)],
+) -> Vec<Page> {
     let mut details = Vec::new();
     if !report.devices.is_empty() {
         let mut cal = String::new();
@@ -149,10 +154,13 @@ pub fn pages(report: &Report, figs: &FigureIndex, frames: &[crate::frames::Frame
              [reliability.md](reliability.md).\n\n",
         );
     }
-    if !details.is_empty() {
+    if !details.is_empty() || !extra.is_empty() {
         s.push_str("## Pages\n\n");
         for (page, title) in &details {
             let _ = writeln!(s, "- [{}]({})", title.replace('`', ""), page.file);
+        }
+        for (file, title) in extra {
+            let _ = writeln!(s, "- [{title}]({file})");
         }
         s.push('\n');
     }

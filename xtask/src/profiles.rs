@@ -1,0 +1,341 @@
+//! `report/profiles.md` (issue 14): hardware counters behind the H100/H200 misses. Nsight
+//! Compute cannot see a Vulkan dispatch, so each missed kernel was transcribed to CUDA
+//! (`report/profiles/transcriptions.cu`) and profiled there; the recipe
+//! (`report/recipes/h100-profiles.sh`) times each transcription with CUDA events and, in the
+//! same device call, its WGSL original with `atoms-bench sweep`, so the page can show how far the
+//! two agree before it reads the counters.
+//!
+//! Inputs, all under `report/data/`: `ncu/{dev}-ncu-cuda-{kernel}.csv` (ncu `--csv`, one
+//! profiled launch), `profiles/{dev}-cuda-times.jsonl` (one line per timed transcription) and
+//! `profiles/{dev}-*-beside-cuda.json` (the sweeps of the same call).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use serde_json::Value;
+
+use crate::stats::{cell, fmt_n, fmt_sig, fmt_time_ns};
+
+/// The page's file name under `report/`.
+pub const PAGE: &str = "profiles.md";
+
+/// Issue slots busy from which a kernel counts as issue-bound, in percent.
+const ISSUE_BOUND_PCT: f64 = 80.0;
+/// DRAM throughput (of peak) from which a kernel counts as bandwidth-bound, in percent.
+const DRAM_BOUND_PCT: f64 = 60.0;
+
+/// Splits one CSV line of ncu's output (fields in double quotes, commas inside them).
+pub fn csv_fields(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            c => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// The metrics of one profiled launch: (name, value, unit) in file order, first of each name.
+pub struct Launch {
+    pub kernel_name: String,
+    metrics: Vec<(String, f64, String)>,
+}
+
+impl Launch {
+    pub fn parse(text: &str) -> Option<Launch> {
+        let mut lines = text.lines().filter(|l| l.starts_with('"'));
+        let header = csv_fields(lines.next()?);
+        let col = |name: &str| header.iter().position(|h| h == name);
+        let (kn, mn, mu, mv) = (
+            col("Kernel Name")?,
+            col("Metric Name")?,
+            col("Metric Unit")?,
+            col("Metric Value")?,
+        );
+        let mut launch = Launch {
+            kernel_name: String::new(),
+            metrics: Vec::new(),
+        };
+        for l in lines {
+            let f = csv_fields(l);
+            if f.len() <= kn.max(mn).max(mu).max(mv) {
+                continue;
+            }
+            if launch.kernel_name.is_empty() {
+                launch.kernel_name = f[kn].clone();
+            }
+            let Ok(v) = f[mv].replace(',', "").parse::<f64>() else {
+                continue;
+            };
+            if launch.get(&f[mn]).is_none() {
+                launch.metrics.push((f[mn].clone(), v, f[mu].clone()));
+            }
+        }
+        (!launch.metrics.is_empty()).then_some(launch)
+    }
+
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .map(|(_, v, _)| *v)
+    }
+}
+
+/// What binds a launch, from its counters: instruction issue, DRAM bandwidth, or (neither near
+/// its peak) the latency of too few loads in flight.
+pub fn binding_limit(l: &Launch) -> String {
+    let issue = l.get("Issue Slots Busy").unwrap_or(f64::NAN);
+    let dram = l.get("DRAM Throughput").unwrap_or(f64::NAN);
+    let eligible = l.get("Eligible Warps Per Scheduler").unwrap_or(f64::NAN);
+    if issue >= ISSUE_BOUND_PCT {
+        format!("instruction issue ({issue:.0}% of issue slots busy)")
+    } else if dram >= DRAM_BOUND_PCT {
+        format!("DRAM bandwidth ({dram:.0}% of peak)")
+    } else {
+        format!(
+            "memory latency: DRAM at {dram:.0}% of peak and issue at {issue:.0}%, with \
+             {eligible:.2} eligible warps per scheduler (too few loads in flight)"
+        )
+    }
+}
+
+/// A work unit's name in the singular, in words (`pair-tests` → `pair test`).
+fn unit_one(unit: &str) -> String {
+    let one = match unit.strip_suffix("ies") {
+        Some(stem) => format!("{stem}y"),
+        None => unit.strip_suffix('s').unwrap_or(unit).to_string(),
+    };
+    one.replace('-', " ")
+}
+
+/// One timed transcription (a line of `*-cuda-times.jsonl`).
+struct CudaTime {
+    kernel: String,
+    n: u64,
+    median_us: f64,
+    /// Work of one call (pair tests or atom steps), from the rate and the median.
+    work: f64,
+    unit: String,
+}
+
+fn cuda_times(path: &Path) -> Result<Vec<CudaTime>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+    let mut out = Vec::new();
+    for (i, line) in text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+    {
+        let v: Value = serde_json::from_str(line)
+            .with_context(|| format!("{} line {}", path.display(), i + 1))?;
+        let median_us = v["median_us"].as_f64().unwrap_or(f64::NAN);
+        out.push(CudaTime {
+            kernel: v["kernel"].as_str().unwrap_or("?").to_string(),
+            n: v["n"].as_u64().unwrap_or(0),
+            median_us,
+            work: v["per_s"].as_f64().unwrap_or(f64::NAN) * median_us * 1e-6,
+            unit: v["unit"].as_str().unwrap_or("?").to_string(),
+        });
+    }
+    Ok(out)
+}
+
+/// The median time (ns) of the WGSL point of `kernel` at `n` in the sweeps beside the
+/// transcriptions (the unchecked one where there are both), with the file that holds it.
+fn wgsl_median(sweeps: &[(String, Value)], kernel: &str, n: u64) -> Option<(f64, String)> {
+    let mut best: Option<(f64, String, bool)> = None;
+    for (file, doc) in sweeps {
+        for p in doc["points"].as_array().into_iter().flatten() {
+            if p["kernel"] != kernel || p["n_atoms"].as_u64() != Some(n) || p["status"] != "ok" {
+                continue;
+            }
+            let Some(m) = p["timing"]["median_ns"].as_f64() else {
+                continue;
+            };
+            let unchecked = p["shader_checks"] == "unchecked";
+            if best.as_ref().is_none_or(|b| unchecked && !b.2) {
+                best = Some((m, file.clone(), unchecked));
+            }
+        }
+    }
+    best.map(|(m, f, _)| (m, f))
+}
+
+fn sorted_files(dir: &Path, keep: impl Fn(&str) -> bool) -> Vec<(String, std::path::PathBuf)> {
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            keep(&name).then(|| (name, e.path()))
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// The page, or None where the data holds no transcription profile.
+pub fn page(data_dir: &Path) -> Result<Option<String>> {
+    let ncu_dir = data_dir.join("ncu");
+    let prof_dir = data_dir.join("profiles");
+    let times = sorted_files(&prof_dir, |n| n.ends_with("-cuda-times.jsonl"));
+    if times.is_empty() {
+        return Ok(None);
+    }
+    let mut s = String::from(
+        "# Counters behind the misses\n\n<!-- Generated by `cargo xtask report` from \
+         report/data/ncu/ and report/data/profiles/; do not edit by hand. -->\n\n\
+         [← the report's summary](README.md)\n\n\
+         Nsight Compute reads no counters of a Vulkan dispatch (\"No kernels were profiled\", \
+         `data/ncu/h100-ncu-collision-v3-probe.csv`). Each kernel that missed a target is \
+         therefore transcribed to CUDA line by line, with the same data layout, thread shape \
+         and memory operations (`report/profiles/transcriptions.cu`), and profiled with \
+         `ncu --clock-control none` (one launch, after 3 warm-up calls). \
+         `report/recipes/h100-profiles.sh` times each transcription with CUDA events after \
+         0.2 s of warm-up and, in the same device call, its WGSL original with \
+         `atoms-bench sweep`: the counters speak for the WGSL kernel where the two times \
+         agree. *Instructions per unit* are the executed SASS instructions of the profiled \
+         launch times 32 lanes, per pair test or atom step. *What binds*: issue slots busy \
+         ≥ 80% is instruction issue; else DRAM throughput ≥ 60% of peak is bandwidth; else \
+         the latency of too few loads in flight. Rows marked *CUDA only* are the changes the \
+         counters suggest (gravity-x4, update-position-atom-loads-first) or a variant of the \
+         compiled loop (collision-v3-unrolled: nvcc free to unroll), measured beside the \
+         original. The WGSL times of large per-atom points vary between sweeps on the same \
+         card and build, by more than the noise inside a point: \
+         [`data/probes/README.md`](data/probes/README.md) has those runs.\n\n",
+    );
+    for (name, path) in &times {
+        let dev = name.trim_end_matches("-cuda-times.jsonl");
+        let rows = cuda_times(path)?;
+        let sweeps: Vec<(String, Value)> = sorted_files(&prof_dir, |n| {
+            n.starts_with(dev) && n.ends_with("-beside-cuda.json")
+        })
+        .into_iter()
+        .filter_map(|(n, p)| {
+            let t = std::fs::read_to_string(&p).ok()?;
+            Some((n, serde_json::from_str(&t).ok()?))
+        })
+        .collect();
+        let device = sweeps
+            .first()
+            .and_then(|(_, d)| d["adapter"]["name"].as_str())
+            .unwrap_or(dev)
+            .to_string();
+        let _ = writeln!(
+            s,
+            "## {} (`data/profiles/{name}`)\n\n\
+             | kernel | N | CUDA median | WGSL median, same call | WGSL / CUDA | DRAM throughput | \
+             issue slots busy | achieved occupancy | instructions per unit | what binds |\n\
+             | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+            cell(&device)
+        );
+        // ncu profiled the smallest N of each kernel that was timed.
+        let mut profiled: Vec<&str> = Vec::new();
+        for r in &rows {
+            let smallest = rows
+                .iter()
+                .filter(|o| o.kernel == r.kernel)
+                .map(|o| o.n)
+                .min()
+                == Some(r.n);
+            let ncu = if smallest && !profiled.contains(&r.kernel.as_str()) {
+                profiled.push(&r.kernel);
+                std::fs::read_to_string(ncu_dir.join(format!("{dev}-ncu-cuda-{}.csv", r.kernel)))
+                    .ok()
+                    .and_then(|t| Launch::parse(&t))
+            } else {
+                None
+            };
+            let wgsl = wgsl_median(&sweeps, &r.kernel, r.n);
+            let pct = |m: &str| {
+                ncu.as_ref()
+                    .and_then(|l| l.get(m))
+                    .map_or("—".to_string(), |v| format!("{v:.1}%"))
+            };
+            let per_unit = ncu
+                .as_ref()
+                .and_then(|l| l.get("Executed Instructions"))
+                .map_or("—".to_string(), |i| {
+                    format!(
+                        "{} per {}",
+                        fmt_sig(i * 32.0 / r.work, 3),
+                        unit_one(&r.unit)
+                    )
+                });
+            let cuda_only = wgsl.is_none();
+            let _ = writeln!(
+                s,
+                "| {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                cell(&r.kernel),
+                if cuda_only { " (CUDA only)" } else { "" },
+                fmt_n(r.n),
+                fmt_time_ns(r.median_us * 1e3),
+                wgsl.as_ref().map_or("—".into(), |(m, _)| fmt_time_ns(*m)),
+                wgsl.as_ref().map_or("—".into(), |(m, _)| format!(
+                    "{:.2}",
+                    m / (r.median_us * 1e3)
+                )),
+                pct("DRAM Throughput"),
+                pct("Issue Slots Busy"),
+                pct("Achieved Occupancy"),
+                per_unit,
+                ncu.as_ref().map_or("—".into(), binding_limit),
+            );
+        }
+        let files: Vec<&str> = sweeps.iter().map(|(n, _)| n.as_str()).collect();
+        let _ = writeln!(
+            s,
+            "\nWGSL times from {} (same call).\n",
+            files
+                .iter()
+                .map(|f| format!("`data/profiles/{f}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(Some(s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CSV: &str = "==PROF== Connected\n\
+        \"ID\",\"Kernel Name\",\"Section Name\",\"Metric Name\",\"Metric Unit\",\"Metric Value\"\n\
+        \"0\",\"gravity(float *)\",\"SOL\",\"DRAM Throughput\",\"%\",\"46.93\"\n\
+        \"0\",\"gravity(float *)\",\"SOL\",\"Duration\",\"ns\",\"47,616\"\n\
+        \"0\",\"gravity(float *)\",\"Sched\",\"Issue Slots Busy\",\"%\",\"19.01\"\n\
+        \"0\",\"gravity(float *)\",\"Warp\",\"Eligible Warps Per Scheduler\",\"warp\",\"0.25\"\n";
+
+    #[test]
+    fn ncu_csv_values_with_thousands_separators_parse() {
+        let l = Launch::parse(CSV).unwrap();
+        assert_eq!(l.kernel_name, "gravity(float *)");
+        assert_eq!(l.get("Duration"), Some(47616.0));
+        assert_eq!(l.get("DRAM Throughput"), Some(46.93));
+        assert!(
+            binding_limit(&l).starts_with("memory latency"),
+            "{}",
+            binding_limit(&l)
+        );
+    }
+
+    #[test]
+    fn the_limit_follows_issue_then_dram() {
+        let issue = CSV.replace("\"19.01\"", "\"98.2\"");
+        assert!(binding_limit(&Launch::parse(&issue).unwrap()).starts_with("instruction issue"));
+        let dram = CSV.replace("\"46.93\"", "\"74.8\"");
+        assert!(binding_limit(&Launch::parse(&dram).unwrap()).starts_with("DRAM bandwidth"));
+        assert!(Launch::parse("no csv here").is_none());
+        assert_eq!(unit_one("pair-tests"), "pair test");
+        assert_eq!(unit_one("vec4-copies"), "vec4 copy");
+    }
+}
