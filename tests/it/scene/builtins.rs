@@ -378,7 +378,7 @@ fn generator_errors_name_the_spec_and_key() {
         &[
             "'gas:n=10,dens=1'",
             "unknown key 'dens'",
-            "n, density, layout, mesh, seed",
+            "n, density, layout, gravity, mesh, seed",
         ],
     );
     check_load_err(
