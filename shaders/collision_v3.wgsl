@@ -38,19 +38,29 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
         // Four tests per iteration, so that the checked module's loop counter (naga's loop
         // bounding: 11 SPIR-V instructions per iteration against about 21 for a test and its
         // loop) is paid once per four tests; the remainder loop serves WG not divisible by 4.
+        // The four results share one branch: an `if` per test costs the NVIDIA compiler a
+        // branch and a reconvergence barrier each (3 of the 13 SASS instructions per test of the
+        // CUDA transcription, report/profiles.md), and hits are rare. `|` on bools does not
+        // short-circuit, so all four tests run before the one branch.
         let whole = WG - WG % 4u;
         for (var k = 0u; k < whole; k += 4u) {
-            if (is_colliding(a, tile[k].xyz, threshold2)) {
-                record_hit(i, j0 + k);
-            }
-            if (is_colliding(a, tile[k + 1u].xyz, threshold2)) {
-                record_hit(i, j0 + k + 1u);
-            }
-            if (is_colliding(a, tile[k + 2u].xyz, threshold2)) {
-                record_hit(i, j0 + k + 2u);
-            }
-            if (is_colliding(a, tile[k + 3u].xyz, threshold2)) {
-                record_hit(i, j0 + k + 3u);
+            let h0 = is_colliding(a, tile[k].xyz, threshold2);
+            let h1 = is_colliding(a, tile[k + 1u].xyz, threshold2);
+            let h2 = is_colliding(a, tile[k + 2u].xyz, threshold2);
+            let h3 = is_colliding(a, tile[k + 3u].xyz, threshold2);
+            if (h0 | h1 | h2 | h3) {
+                if (h0) {
+                    record_hit(i, j0 + k);
+                }
+                if (h1) {
+                    record_hit(i, j0 + k + 1u);
+                }
+                if (h2) {
+                    record_hit(i, j0 + k + 2u);
+                }
+                if (h3) {
+                    record_hit(i, j0 + k + 3u);
+                }
             }
         }
         for (var k = whole; k < WG; k++) {

@@ -47,20 +47,27 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
             }
         }
     } else {
+        // The four tests share one branch (see collision_v3.wgsl): hits are rare.
         for (var k = 0u; k < WG; k++) {
             let b = tile_lo[k].xyz;
             let c = tile_hi[k].xyz;
-            if (is_colliding(a0, b, threshold2)) {
-                record_hit(i0, j0 + k);
-            }
-            if (is_colliding(a1, b, threshold2)) {
-                record_hit(i1, j0 + k);
-            }
-            if (is_colliding(a0, c, threshold2)) {
-                record_hit(i0, j0 + WG + k);
-            }
-            if (is_colliding(a1, c, threshold2)) {
-                record_hit(i1, j0 + WG + k);
+            let h0 = is_colliding(a0, b, threshold2);
+            let h1 = is_colliding(a1, b, threshold2);
+            let h2 = is_colliding(a0, c, threshold2);
+            let h3 = is_colliding(a1, c, threshold2);
+            if (h0 | h1 | h2 | h3) {
+                if (h0) {
+                    record_hit(i0, j0 + k);
+                }
+                if (h1) {
+                    record_hit(i1, j0 + k);
+                }
+                if (h2) {
+                    record_hit(i0, j0 + WG + k);
+                }
+                if (h3) {
+                    record_hit(i1, j0 + WG + k);
+                }
             }
         }
     }

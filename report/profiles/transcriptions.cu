@@ -182,6 +182,42 @@ __global__ void __launch_bounds__(WG) collision_v3(const float* pos, unsigned n,
   }
 }
 
+// fix: the four tests of an iteration share one branch (shaders/collision_v3.wgsl from the
+// commit after 3bcbd20): an `if` per test costs a branch and a reconvergence barrier each.
+__global__ void __launch_bounds__(WG) collision_v3_merged(const float* pos, unsigned n, unsigned round_n,
+                                                          unsigned n_tiles, float radius, unsigned* flags,
+                                                          unsigned* counters, uint2* pairs, unsigned pair_capacity) {
+  __shared__ float4 tile[WG];
+  unsigned w = blockIdx.x + blockIdx.y * gridDim.x;
+  unsigned local = threadIdx.x;
+  if (w >= n_tiles * (n_tiles + 1u) / 2u) return;
+  uint2 ab = triangle_coords(w);
+  unsigned tj = ab.x, ti = ab.y;
+  unsigned i = ti * WG + local;
+  float4 a4 = load_pos4(pos, i, n, round_n);
+  float3 a = make_float3(a4.x, a4.y, a4.z);
+  tile[local] = load_pos4(pos, tj * WG + local, n, round_n);
+  __syncthreads();
+  float d = 2.0f * radius, t2 = d * d;
+  unsigned j0 = tj * WG;
+  if (ti == tj) {
+    for (unsigned k = local + 1; k < WG; k++)
+      if (is_colliding(a, tile[k], t2)) record_hit(i, j0 + k, flags, counters, pairs, pair_capacity);
+  } else {
+#pragma unroll 1
+    for (unsigned k = 0; k < WG; k += 4) {
+      bool h0 = is_colliding(a, tile[k], t2), h1 = is_colliding(a, tile[k + 1], t2);
+      bool h2 = is_colliding(a, tile[k + 2], t2), h3 = is_colliding(a, tile[k + 3], t2);
+      if (h0 | h1 | h2 | h3) {
+        if (h0) record_hit(i, j0 + k, flags, counters, pairs, pair_capacity);
+        if (h1) record_hit(i, j0 + k + 1, flags, counters, pairs, pair_capacity);
+        if (h2) record_hit(i, j0 + k + 2, flags, counters, pairs, pair_capacity);
+        if (h3) record_hit(i, j0 + k + 3, flags, counters, pairs, pair_capacity);
+      }
+    }
+  }
+}
+
 // ---- host
 static unsigned lcg_state = 1;
 static float frand() {
@@ -252,8 +288,8 @@ int main(int argc, char** argv) {
   } else if (k == "border") {
     bytes = 24.0 * n;  // the writes are rare: only atoms at a wall, moving toward it
     run = [=] { border<<<blocks(n, B), B>>>(pos, speed, n, r, box); };
-  } else if (k == "collision-v3" || k == "collision-v3-unrolled") {
-    bool unrolled = k == "collision-v3-unrolled";
+  } else if (k == "collision-v3" || k == "collision-v3-unrolled" || k == "collision-v3-merged") {
+    bool unrolled = k == "collision-v3-unrolled", merged = k == "collision-v3-merged";
     unsigned n_tiles = (n + WG - 1) / WG;
     unsigned groups = n_tiles * (n_tiles + 1) / 2;
     dim3 grid(std::min(groups, 65535u), (groups + 65534) / 65535);
@@ -261,7 +297,9 @@ int main(int argc, char** argv) {
     unit = "pair-tests";
     run = [=] {
       CHECK(cudaMemsetAsync(counters, 0, 16));
-      if (unrolled)
+      if (merged)
+        collision_v3_merged<<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);
+      else if (unrolled)
         collision_v3<true><<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);
       else
         collision_v3<false><<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);

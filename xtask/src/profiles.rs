@@ -215,8 +215,17 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
     for (name, path) in &times {
         let dev = name.trim_end_matches("-cuda-times.jsonl");
         let rows = cuda_times(path)?;
+        // A sweep belongs to the longest call prefix it starts with (`h200-` and `h200-merged-`
+        // are two calls).
+        let owner = |file: &str| {
+            times
+                .iter()
+                .map(|(t, _)| t.trim_end_matches("-cuda-times.jsonl"))
+                .filter(|d| file.starts_with(&format!("{d}-")))
+                .max_by_key(|d| d.len())
+        };
         let sweeps: Vec<(String, Value)> = sorted_files(&prof_dir, |n| {
-            n.starts_with(dev) && n.ends_with("-beside-cuda.json")
+            n.ends_with("-beside-cuda.json") && owner(n) == Some(dev)
         })
         .into_iter()
         .filter_map(|(n, p)| {
