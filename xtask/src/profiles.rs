@@ -147,13 +147,50 @@ fn cuda_times(path: &Path) -> Result<Vec<CudaTime>> {
     Ok(out)
 }
 
-/// The median time (ns) of the WGSL point of `kernel` at `n` in the sweeps beside the
-/// transcriptions (the unchecked one where there are both), with the file that holds it.
-fn wgsl_median(sweeps: &[(String, Value)], kernel: &str, n: u64) -> Option<(f64, String)> {
+/// The median time (ns) of the WGSL point that transcription `t` stands beside at `n` (the
+/// unchecked one where there are both), with the file that holds it. A sweep named for a
+/// transcription (`{dev}-{t}-beside-cuda.json`) holds the WGSL form that `t` transcribes, under
+/// the longest kernel name that `t` starts with (`collision-v3` for `collision-v3-merged`);
+/// the other sweeps are searched for a kernel named `t`.
+fn wgsl_median(
+    sweeps: &[(String, Value)],
+    dev: &str,
+    names: &[&str],
+    t: &str,
+    n: u64,
+) -> Option<(f64, String)> {
+    let named_for = |file: &str| {
+        names
+            .iter()
+            .find(|k| file == format!("{dev}-{k}-beside-cuda.json"))
+            .copied()
+    };
+    let own = sweeps.iter().find(|(f, _)| named_for(f) == Some(t));
+    let kernel_of = |doc: &Value| -> Option<String> {
+        let kernels = doc["points"]
+            .as_array()?
+            .iter()
+            .filter_map(|p| p["kernel"].as_str());
+        kernels
+            .filter(|k| t == *k || t.starts_with(&format!("{k}-")))
+            .max_by_key(|k| k.len())
+            .map(str::to_string)
+    };
+    let candidates: Vec<(&String, &Value, String)> = match own {
+        Some((f, doc)) => kernel_of(doc).map(|k| (f, doc, k)).into_iter().collect(),
+        None => sweeps
+            .iter()
+            .filter(|(f, _)| named_for(f).is_none())
+            .map(|(f, d)| (f, d, t.to_string()))
+            .collect(),
+    };
     let mut best: Option<(f64, String, bool)> = None;
-    for (file, doc) in sweeps {
+    for (file, doc, kernel) in candidates {
         for p in doc["points"].as_array().into_iter().flatten() {
-            if p["kernel"] != kernel || p["n_atoms"].as_u64() != Some(n) || p["status"] != "ok" {
+            if p["kernel"] != kernel.as_str()
+                || p["n_atoms"].as_u64() != Some(n)
+                || p["status"] != "ok"
+            {
                 continue;
             }
             let Some(m) = p["timing"]["median_ns"].as_f64() else {
@@ -246,6 +283,7 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
              | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
             cell(&device)
         );
+        let names: Vec<&str> = rows.iter().map(|r| r.kernel.as_str()).collect();
         // ncu profiled the smallest N of each kernel that was timed.
         let mut profiled: Vec<&str> = Vec::new();
         for r in &rows {
@@ -263,7 +301,7 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
             } else {
                 None
             };
-            let wgsl = wgsl_median(&sweeps, &r.kernel, r.n);
+            let wgsl = wgsl_median(&sweeps, dev, &names, &r.kernel, r.n);
             let pct = |m: &str| {
                 ncu.as_ref()
                     .and_then(|l| l.get(m))
@@ -346,5 +384,40 @@ mod tests {
         assert!(Launch::parse("no csv here").is_none());
         assert_eq!(unit_one("pair-tests"), "pair test");
         assert_eq!(unit_one("vec4-copies"), "vec4 copy");
+    }
+
+    fn sweep(kernel: &str, median_ns: f64) -> Value {
+        serde_json::json!({"points": [{"kernel": kernel, "n_atoms": 64, "status": "ok",
+            "shader_checks": "unchecked", "timing": {"median_ns": median_ns}}]})
+    }
+
+    #[test]
+    fn a_sweep_named_for_a_transcription_stands_beside_it_alone() {
+        let sweeps = vec![
+            (
+                "d-collision-v3-beside-cuda.json".to_string(),
+                sweep("collision-v3", 1.0),
+            ),
+            (
+                "d-collision-v3-merged-beside-cuda.json".to_string(),
+                sweep("collision-v3", 2.0),
+            ),
+            (
+                "d-per-atom-beside-cuda.json".to_string(),
+                sweep("gravity", 3.0),
+            ),
+        ];
+        let names = [
+            "collision-v3",
+            "collision-v3-merged",
+            "gravity",
+            "gravity-x4",
+        ];
+        let at = |t: &str| wgsl_median(&sweeps, "d", &names, t, 64).map(|(m, _)| m);
+        assert_eq!(at("collision-v3"), Some(1.0));
+        assert_eq!(at("collision-v3-merged"), Some(2.0));
+        assert_eq!(at("gravity"), Some(3.0));
+        // A variant with no sweep of its own has no WGSL twin.
+        assert_eq!(at("gravity-x4"), None);
     }
 }
