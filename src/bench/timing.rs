@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use super::stats::Samples;
 use crate::gpu::shader::PassTimestamps;
-use crate::gpu::{map_and_read, GpuContext, GpuError};
+use crate::gpu::{map_and_read_after, GpuContext, GpuError};
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct TimingSettings {
@@ -65,33 +65,127 @@ pub struct Measured {
     pub loop_wall_s: f64,
 }
 
-/// Timestamp queries per submission: two per call.
-const MAX_BATCH: u32 = 64;
+/// Calls per submission at most (two timestamp queries each).
+const MAX_BATCH: u32 = 256;
+
+/// GPU work aimed at per submission, in seconds: enough that submitting and reading back cost
+/// little beside it.
+const BATCH_S: f64 = 0.02;
+
+/// Calls per submission for calls of about `per_call_s` each.
+fn batch_for(per_call_s: f64) -> u32 {
+    if per_call_s.is_finite() && per_call_s > 0.0 {
+        (BATCH_S / per_call_s).clamp(1.0, MAX_BATCH as f64) as u32
+    } else {
+        1
+    }
+}
 
 /// Measures `encode_call`, which records one complete call into the encoder: untimed
 /// preparation first (clears), then its pass(es), writing `begin` at the start of the first
 /// timed pass and `end` at the end of the last one.
 /// Warm-up calls in batches that double (up to 1024 calls per submission) until `seconds` of
-/// wall time have passed, so that the GPU is at its loaded clock when sampling starts.
-fn warm_up_for<F>(ctx: &GpuContext, seconds: f64, encode_call: &mut F) -> Result<(), GpuError>
+/// wall time have passed, so that the GPU is at its loaded clock when sampling starts. Returns
+/// the wall time per call of the last batch (None when it made none).
+fn warm_up_for<F>(
+    ctx: &GpuContext,
+    seconds: f64,
+    encode_call: &mut F,
+) -> Result<Option<f64>, GpuError>
 where
     F: FnMut(&mut wgpu::CommandEncoder, Option<PassTimestamps<'_>>) -> Result<(), GpuError>,
 {
     if seconds.is_nan() || seconds <= 0.0 {
-        return Ok(());
+        return Ok(None);
     }
     let until = Instant::now() + Duration::from_secs_f64(seconds);
     let mut batch = 1u32;
+    let mut per_call = None;
     while Instant::now() < until {
+        let t = Instant::now();
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for _ in 0..batch {
             encode_call(&mut enc, None)?;
         }
         ctx.queue.submit([enc.finish()]);
         ctx.wait()?;
+        per_call = Some(t.elapsed().as_secs_f64() / batch as f64);
         batch = (batch * 2).min(1024);
     }
-    Ok(())
+    Ok(per_call)
+}
+
+/// One query set with its resolve and readback buffers. Two alternate: the GPU runs one batch
+/// of calls while the host reads the stamps of the batch before, so that the GPU does not idle
+/// through each readback.
+struct StampSet {
+    query_set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    /// Calls of the batch in flight (0: none).
+    calls: u32,
+    /// The submission that copies the batch's stamps into `readback`.
+    copied: Option<wgpu::SubmissionIndex>,
+}
+
+impl StampSet {
+    fn new(ctx: &GpuContext) -> Self {
+        let bytes = 2 * MAX_BATCH as u64 * 8;
+        Self {
+            query_set: ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("atoms:timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2 * MAX_BATCH,
+            }),
+            resolve: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("atoms:timestamps:resolve"),
+                size: bytes,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            readback: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("atoms:timestamps:readback"),
+                size: bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            calls: 0,
+            copied: None,
+        }
+    }
+
+    /// Records `batch` calls writing this set's stamps and submits them, then, in a later
+    /// submission (reading them in the same one can give zeros, wgpu #6406), the copy out.
+    fn submit<F>(&mut self, ctx: &GpuContext, batch: u32, encode_call: &mut F) -> Result<(), GpuError>
+    where
+        F: FnMut(&mut wgpu::CommandEncoder, Option<PassTimestamps<'_>>) -> Result<(), GpuError>,
+    {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        for c in 0..batch {
+            let ts = PassTimestamps {
+                query_set: &self.query_set,
+                begin: Some(2 * c),
+                end: Some(2 * c + 1),
+            };
+            encode_call(&mut enc, Some(ts))?;
+        }
+        enc.resolve_query_set(&self.query_set, 0..2 * batch, &self.resolve, 0);
+        ctx.queue.submit([enc.finish()]);
+        let mut copy = ctx.device.create_command_encoder(&Default::default());
+        copy.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 2 * batch as u64 * 8);
+        self.copied = Some(ctx.queue.submit([copy.finish()]));
+        self.calls = batch;
+        Ok(())
+    }
+
+    /// Waits for the batch in flight and returns its stamps, two per call.
+    fn read(&mut self, ctx: &GpuContext) -> Result<Vec<u64>, GpuError> {
+        let mut ticks: Vec<u64> =
+            map_and_read_after(ctx, &self.readback, "timestamps", self.copied.take())?;
+        ticks.truncate(2 * self.calls as usize);
+        self.calls = 0;
+        Ok(ticks)
+    }
 }
 
 pub fn measure<F>(
@@ -105,13 +199,18 @@ where
 {
     let use_ts = ctx.caps.timestamps && !force_wall_clock;
     // Warm-up: complete calls, waited for, not recorded.
+    let mut per_call_s = f64::INFINITY;
     for _ in 0..settings.warmup {
+        let t = Instant::now();
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         encode_call(&mut enc, None)?;
         ctx.queue.submit([enc.finish()]);
         ctx.wait()?;
+        per_call_s = per_call_s.min(t.elapsed().as_secs_f64());
     }
-    warm_up_for(ctx, settings.warmup_s, &mut encode_call)?;
+    if let Some(t) = warm_up_for(ctx, settings.warmup_s, &mut encode_call)? {
+        per_call_s = t;
+    }
     let budget = Duration::from_secs_f64(settings.budget_s.max(0.0));
     let start = Instant::now();
     let mut samples = Samples::default();
@@ -151,57 +250,45 @@ where
             loop_wall_s: start.elapsed().as_secs_f64(),
         });
     }
-    let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
-        label: Some("atoms:timestamps"),
-        ty: wgpu::QueryType::Timestamp,
-        count: 2 * MAX_BATCH,
-    });
-    let bytes = 2 * MAX_BATCH as u64 * 8;
-    let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("atoms:timestamps:resolve"),
-        size: bytes,
-        usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("atoms:timestamps:readback"),
-        size: bytes,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
     let period = ctx.caps.timestamp_period_ns as f64;
-    let mut batch = 1u32;
-    while !done(&samples) {
-        let batch_start = Instant::now();
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        for c in 0..batch {
-            let ts = PassTimestamps {
-                query_set: &query_set,
-                begin: Some(2 * c),
-                end: Some(2 * c + 1),
-            };
-            encode_call(&mut enc, Some(ts))?;
+    let mut sets = [StampSet::new(ctx), StampSet::new(ctx)];
+    // The first batch is sized from the warm-up's wall time per call, an upper bound.
+    let mut batch = batch_for(per_call_s);
+    let mut cur = 0;
+    loop {
+        let more = !done(&samples) && start.elapsed() < budget * 4;
+        if more {
+            let room = settings.max_samples.saturating_sub(samples.len() as u32).max(1);
+            sets[cur].submit(ctx, batch.min(room), &mut encode_call)?;
         }
-        enc.resolve_query_set(&query_set, 0..2 * batch, &resolve, 0);
-        ctx.queue.submit([enc.finish()]);
-        // A later submission copies the resolved values out.
-        let mut copy = ctx.device.create_command_encoder(&Default::default());
-        copy.copy_buffer_to_buffer(&resolve, 0, &readback, 0, 2 * batch as u64 * 8);
-        ctx.queue.submit([copy.finish()]);
-        let ticks: Vec<u64> = map_and_read(ctx, &readback, "timestamps")?;
-        for c in 0..batch as usize {
-            let (b, e) = (ticks[2 * c], ticks[2 * c + 1]);
-            if b == 0 || e == 0 || e <= b || !samples.push((e - b) as f64 * period) {
+        // Read the older batch while the new one runs; with no new one, drain and stop.
+        let older = 1 - cur;
+        let read = if sets[older].calls > 0 {
+            older
+        } else if sets[cur].calls > 0 && !more {
+            cur
+        } else if more {
+            cur = older;
+            continue;
+        } else {
+            break;
+        };
+        let ticks = sets[read].read(ctx)?;
+        let (mut gpu_s, mut valid) = (0.0, 0usize);
+        for pair in ticks.chunks_exact(2) {
+            let (b, e) = (pair[0], pair[1]);
+            let ns = e.saturating_sub(b) as f64 * period;
+            if b == 0 || e == 0 || e <= b || !samples.push(ns) {
                 n_invalid += 1;
+            } else {
+                gpu_s += ns * 1e-9;
+                valid += 1;
             }
         }
-        // Aim for about 20 ms of GPU work per submission so that submission overhead stays small.
-        let took = batch_start.elapsed().as_secs_f64();
-        let per_call = took / batch as f64;
-        batch = ((0.02 / per_call.max(1e-9)) as u32).clamp(1, MAX_BATCH);
-        if start.elapsed() >= budget * 4 {
-            break;
+        if valid > 0 {
+            batch = batch_for(gpu_s / valid as f64);
         }
+        cur = older;
     }
     Ok(Measured {
         method: TimingMethod::GpuTimestamp,

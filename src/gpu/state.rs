@@ -515,12 +515,26 @@ pub fn map_and_read<T: Pod>(
     staging: &wgpu::Buffer,
     what: &str,
 ) -> Result<Vec<T>, GpuError> {
+    map_and_read_after(ctx, staging, what, None)
+}
+
+/// [`map_and_read`], waiting only for submission `after` (the one that last wrote `staging`)
+/// where given, so that later submissions may still run while the host reads.
+pub fn map_and_read_after<T: Pod>(
+    ctx: &GpuContext,
+    staging: &wgpu::Buffer,
+    what: &str,
+    after: Option<wgpu::SubmissionIndex>,
+) -> Result<Vec<T>, GpuError> {
     let (tx, rx) = std::sync::mpsc::channel();
     staging.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
     });
     ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
+        .poll(wgpu::PollType::Wait {
+            submission_index: after,
+            timeout: None,
+        })
         .map_err(|e| GpuError::Readback {
             what: what.into(),
             message: e.to_string(),
