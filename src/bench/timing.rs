@@ -156,7 +156,12 @@ impl StampSet {
 
     /// Records `batch` calls writing this set's stamps and submits them, then, in a later
     /// submission (reading them in the same one can give zeros, wgpu #6406), the copy out.
-    fn submit<F>(&mut self, ctx: &GpuContext, batch: u32, encode_call: &mut F) -> Result<(), GpuError>
+    fn submit<F>(
+        &mut self,
+        ctx: &GpuContext,
+        batch: u32,
+        encode_call: &mut F,
+    ) -> Result<(), GpuError>
     where
         F: FnMut(&mut wgpu::CommandEncoder, Option<PassTimestamps<'_>>) -> Result<(), GpuError>,
     {
@@ -258,7 +263,10 @@ where
     loop {
         let more = !done(&samples) && start.elapsed() < budget * 4;
         if more {
-            let room = settings.max_samples.saturating_sub(samples.len() as u32).max(1);
+            let room = settings
+                .max_samples
+                .saturating_sub(samples.len() as u32)
+                .max(1);
             sets[cur].submit(ctx, batch.min(room), &mut encode_call)?;
         }
         // Read the older batch while the new one runs; with no new one, drain and stop.

@@ -357,7 +357,15 @@ fn calibration_state(
     pipelines: &mut Pipelines,
     key: PipelineKey,
 ) -> Result<DeviceState, PointError> {
-    let max_threads = (ctx.caps.max_storage_buffer_binding_size.min(64 << 20) / 16) as u32;
+    // Up to 1 GiB a buffer: at the former 64 MiB cap calib-copy took 37 µs on an H200, whose
+    // ramp-up and drain then held it to 3.63 TB/s, below the 4.18 TB/s that
+    // update-position-atom reached in the same sweep (report/data/h200-per-atom.json).
+    let caps = &ctx.caps;
+    let max_threads = (caps
+        .max_storage_buffer_binding_size
+        .min(caps.max_buffer_size)
+        .min(1 << 30)
+        / 16) as u32;
     // The probe warms the clock up too, so that the size it picks takes >= 1 ms at the loaded
     // clock, not at the idle one.
     let probe = TimingSettings {
