@@ -261,27 +261,30 @@ where
     let mut batch = batch_for(per_call_s);
     let mut cur = 0;
     loop {
-        let more = !done(&samples) && start.elapsed() < budget * 4;
+        // sets[cur] is free here; sets[older] may hold the batch in flight, whose samples
+        // count toward max_samples, and which may run past the budget on its own: then the
+        // budget ends the point when it is read, and nothing more is submitted (a point of one
+        // long call makes one call, not two).
+        let older = 1 - cur;
+        let in_flight = sets[older].calls;
+        let n = samples.len() as u32;
+        let room = settings.max_samples.saturating_sub(n + in_flight);
+        let ends_point = in_flight > 0
+            && start.elapsed().as_secs_f64() + in_flight as f64 * per_call_s
+                >= budget.as_secs_f64();
+        let more = !done(&samples) && start.elapsed() < budget * 4 && room > 0 && !ends_point;
         if more {
-            let room = settings
-                .max_samples
-                .saturating_sub(samples.len() as u32)
-                .max(1);
             sets[cur].submit(ctx, batch.min(room), &mut encode_call)?;
         }
-        // Read the older batch while the new one runs; with no new one, drain and stop.
-        let older = 1 - cur;
-        let read = if sets[older].calls > 0 {
-            older
-        } else if sets[cur].calls > 0 && !more {
-            cur
-        } else if more {
+        // Read the older batch while the new one runs; with none, stop.
+        if in_flight == 0 {
+            if !more {
+                break;
+            }
             cur = older;
             continue;
-        } else {
-            break;
-        };
-        let ticks = sets[read].read(ctx)?;
+        }
+        let ticks = sets[older].read(ctx)?;
         let (mut gpu_s, mut valid) = (0.0, 0usize);
         for pair in ticks.chunks_exact(2) {
             let (b, e) = (pair[0], pair[1]);
@@ -294,7 +297,8 @@ where
             }
         }
         if valid > 0 {
-            batch = batch_for(gpu_s / valid as f64);
+            per_call_s = gpu_s / valid as f64;
+            batch = batch_for(per_call_s);
         }
         cur = older;
     }
