@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 
 use super::stats::Samples;
 use crate::gpu::shader::PassTimestamps;
+use crate::gpu::stamps::timestamp_queries;
 use crate::gpu::{map_and_read_after, GpuContext, GpuError};
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
@@ -130,22 +131,13 @@ struct StampSet {
 
 impl StampSet {
     fn new(ctx: &GpuContext) -> Self {
-        let bytes = 2 * MAX_BATCH as u64 * 8;
+        let (query_set, resolve) = timestamp_queries(ctx, "atoms:timestamps", 2 * MAX_BATCH);
         Self {
-            query_set: ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("atoms:timestamps"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2 * MAX_BATCH,
-            }),
-            resolve: ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("atoms:timestamps:resolve"),
-                size: bytes,
-                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            }),
+            query_set,
+            resolve,
             readback: ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("atoms:timestamps:readback"),
-                size: bytes,
+                size: 2 * MAX_BATCH as u64 * 8,
                 usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),

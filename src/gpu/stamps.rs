@@ -23,6 +23,27 @@ impl CallStamps {
     }
 }
 
+/// A query set of `count` timestamps and the buffer its values resolve into (to be copied
+/// out in a later submission).
+pub fn timestamp_queries(
+    ctx: &GpuContext,
+    label: &str,
+    count: u32,
+) -> (wgpu::QuerySet, wgpu::Buffer) {
+    let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+        label: Some(label),
+        ty: wgpu::QueryType::Timestamp,
+        count,
+    });
+    let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: 8 * count as u64,
+        usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    (query_set, resolve)
+}
+
 /// Runs `calls` calls after one warm-up call, each recorded by `encode` into a fresh encoder
 /// with the query set of `count` stamps, and returns the stamps of every timed call. `what`
 /// names the timing in errors and in the labels of the objects it makes.
@@ -45,17 +66,7 @@ where
         });
     }
     let label = format!("atoms:{what}");
-    let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
-        label: Some(&label),
-        ty: wgpu::QueryType::Timestamp,
-        count,
-    });
-    let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(&label),
-        size: 8 * count as u64,
-        usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
+    let (query_set, resolve) = timestamp_queries(ctx, &label, count);
     let period_ns = ctx.caps.timestamp_period_ns as f64;
     let mut out = Vec::with_capacity(calls as usize);
     for call in 0..=calls {

@@ -148,7 +148,7 @@ fn cuda_times(path: &Path) -> Result<Vec<CudaTime>> {
 }
 
 /// The median time (ns) of the WGSL point that transcription `t` stands beside at `n` (the
-/// unchecked one where there are both), with the file that holds it. A sweep named for a
+/// unchecked one where there are both). A sweep named for a
 /// transcription (`{dev}-{t}-beside-cuda.json`) holds the WGSL form that `t` transcribes, under
 /// the longest kernel name that `t` starts with (`collision-v3` for `collision-v3-merged`);
 /// the other sweeps are searched for a kernel named `t`.
@@ -158,7 +158,7 @@ fn wgsl_median(
     names: &[&str],
     t: &str,
     n: u64,
-) -> Option<(f64, String)> {
+) -> Option<f64> {
     let named_for = |file: &str| {
         names
             .iter()
@@ -176,16 +176,16 @@ fn wgsl_median(
             .max_by_key(|k| k.len())
             .map(str::to_string)
     };
-    let candidates: Vec<(&String, &Value, String)> = match own {
-        Some((f, doc)) => kernel_of(doc).map(|k| (f, doc, k)).into_iter().collect(),
+    let candidates: Vec<(&Value, String)> = match own {
+        Some((_, doc)) => kernel_of(doc).map(|k| (doc, k)).into_iter().collect(),
         None => sweeps
             .iter()
             .filter(|(f, _)| named_for(f).is_none())
-            .map(|(f, d)| (f, d, t.to_string()))
+            .map(|(_, d)| (d, t.to_string()))
             .collect(),
     };
-    let mut best: Option<(f64, String, bool)> = None;
-    for (file, doc, kernel) in candidates {
+    let mut best: Option<(f64, bool)> = None;
+    for (doc, kernel) in candidates {
         for p in doc["points"].as_array().into_iter().flatten() {
             if p["kernel"] != kernel.as_str()
                 || p["n_atoms"].as_u64() != Some(n)
@@ -197,12 +197,12 @@ fn wgsl_median(
                 continue;
             };
             let unchecked = p["shader_checks"] == "unchecked";
-            if best.as_ref().is_none_or(|b| unchecked && !b.2) {
-                best = Some((m, file.clone(), unchecked));
+            if best.is_none_or(|b| unchecked && !b.1) {
+                best = Some((m, unchecked));
             }
         }
     }
-    best.map(|(m, f, _)| (m, f))
+    best.map(|(m, _)| m)
 }
 
 fn sorted_files(dir: &Path, keep: impl Fn(&str) -> bool) -> Vec<(String, std::path::PathBuf)> {
@@ -285,7 +285,6 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
         );
         let names: Vec<&str> = rows.iter().map(|r| r.kernel.as_str()).collect();
         // ncu profiled the smallest N of each kernel that was timed.
-        let mut profiled: Vec<&str> = Vec::new();
         for r in &rows {
             let smallest = rows
                 .iter()
@@ -293,8 +292,7 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
                 .map(|o| o.n)
                 .min()
                 == Some(r.n);
-            let ncu = if smallest && !profiled.contains(&r.kernel.as_str()) {
-                profiled.push(&r.kernel);
+            let ncu = if smallest {
                 std::fs::read_to_string(ncu_dir.join(format!("{dev}-ncu-cuda-{}.csv", r.kernel)))
                     .ok()
                     .and_then(|t| Launch::parse(&t))
@@ -325,11 +323,8 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
                 if cuda_only { " (CUDA only)" } else { "" },
                 fmt_n(r.n),
                 fmt_time_ns(r.median_us * 1e3),
-                wgsl.as_ref().map_or("—".into(), |(m, _)| fmt_time_ns(*m)),
-                wgsl.as_ref().map_or("—".into(), |(m, _)| format!(
-                    "{:.2}",
-                    m / (r.median_us * 1e3)
-                )),
+                wgsl.map_or("—".into(), fmt_time_ns),
+                wgsl.map_or("—".into(), |m| format!("{:.2}", m / (r.median_us * 1e3))),
                 pct("DRAM Throughput"),
                 pct("Issue Slots Busy"),
                 pct("Achieved Occupancy"),
@@ -413,7 +408,7 @@ mod tests {
             "gravity",
             "gravity-x4",
         ];
-        let at = |t: &str| wgsl_median(&sweeps, "d", &names, t, 64).map(|(m, _)| m);
+        let at = |t: &str| wgsl_median(&sweeps, "d", &names, t, 64);
         assert_eq!(at("collision-v3"), Some(1.0));
         assert_eq!(at("collision-v3-merged"), Some(2.0));
         assert_eq!(at("gravity"), Some(3.0));
