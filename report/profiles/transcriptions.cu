@@ -140,7 +140,13 @@ __device__ __forceinline__ float4 load_pos4(const float* pos, unsigned i, unsign
   if (i >= n) return make_float4(1e30f, 1e30f, 1e30f, 0.0f);
   return make_float4(pos[i], pos[i + r], pos[i + 2 * r], 0.0f);
 }
-template <bool COMPILER_UNROLL>
+// FORM 0: the loop as written up to 3bcbd20 (one loop iteration per four tests, an `if` each);
+// FORM 1: the same, unrolled as far as nvcc likes (the Vulkan driver sees WG as a
+// specialization constant and may unroll it too); FORM 2: the four tests share one branch, as
+// shaders/collision_v3.wgsl does from 09280f5 on (an `if` per test costs a branch and a
+// reconvergence barrier each).
+enum { AS_WRITTEN = 0, COMPILER_UNROLL = 1, MERGED = 2 };
+template <int FORM>
 __global__ void __launch_bounds__(WG) collision_v3(const float* pos, unsigned n, unsigned round_n,
                                                    unsigned n_tiles, float radius, unsigned* flags,
                                                    unsigned* counters, uint2* pairs, unsigned pair_capacity) {
@@ -160,62 +166,38 @@ __global__ void __launch_bounds__(WG) collision_v3(const float* pos, unsigned n,
   if (ti == tj) {
     for (unsigned k = local + 1; k < WG; k++)
       if (is_colliding(a, tile[k], t2)) record_hit(i, j0 + k, flags, counters, pairs, pair_capacity);
-  } else {
-    // As written (one loop iteration per four tests), or unrolled as far as nvcc likes: the
-    // Vulkan driver sees WG as a specialization constant and may unroll it too.
-    if (COMPILER_UNROLL) {
-      for (unsigned k = 0; k < WG; k += 4) {
-        if (is_colliding(a, tile[k], t2)) record_hit(i, j0 + k, flags, counters, pairs, pair_capacity);
-        if (is_colliding(a, tile[k + 1], t2)) record_hit(i, j0 + k + 1, flags, counters, pairs, pair_capacity);
-        if (is_colliding(a, tile[k + 2], t2)) record_hit(i, j0 + k + 2, flags, counters, pairs, pair_capacity);
-        if (is_colliding(a, tile[k + 3], t2)) record_hit(i, j0 + k + 3, flags, counters, pairs, pair_capacity);
-      }
-    } else {
-#pragma unroll 1
-      for (unsigned k = 0; k < WG; k += 4) {
-        if (is_colliding(a, tile[k], t2)) record_hit(i, j0 + k, flags, counters, pairs, pair_capacity);
-        if (is_colliding(a, tile[k + 1], t2)) record_hit(i, j0 + k + 1, flags, counters, pairs, pair_capacity);
-        if (is_colliding(a, tile[k + 2], t2)) record_hit(i, j0 + k + 2, flags, counters, pairs, pair_capacity);
-        if (is_colliding(a, tile[k + 3], t2)) record_hit(i, j0 + k + 3, flags, counters, pairs, pair_capacity);
-      }
-    }
+    return;
   }
-}
-
-// fix: the four tests of an iteration share one branch (shaders/collision_v3.wgsl from the
-// commit after 3bcbd20): an `if` per test costs a branch and a reconvergence barrier each.
-__global__ void __launch_bounds__(WG) collision_v3_merged(const float* pos, unsigned n, unsigned round_n,
-                                                          unsigned n_tiles, float radius, unsigned* flags,
-                                                          unsigned* counters, uint2* pairs, unsigned pair_capacity) {
-  __shared__ float4 tile[WG];
-  unsigned w = blockIdx.x + blockIdx.y * gridDim.x;
-  unsigned local = threadIdx.x;
-  if (w >= n_tiles * (n_tiles + 1u) / 2u) return;
-  uint2 ab = triangle_coords(w);
-  unsigned tj = ab.x, ti = ab.y;
-  unsigned i = ti * WG + local;
-  float4 a4 = load_pos4(pos, i, n, round_n);
-  float3 a = make_float3(a4.x, a4.y, a4.z);
-  tile[local] = load_pos4(pos, tj * WG + local, n, round_n);
-  __syncthreads();
-  float d = 2.0f * radius, t2 = d * d;
-  unsigned j0 = tj * WG;
-  if (ti == tj) {
-    for (unsigned k = local + 1; k < WG; k++)
-      if (is_colliding(a, tile[k], t2)) record_hit(i, j0 + k, flags, counters, pairs, pair_capacity);
+#define HIT(q) record_hit(i, j0 + k + (q), flags, counters, pairs, pair_capacity)
+  if (FORM == COMPILER_UNROLL) {
+    for (unsigned k = 0; k < WG; k += 4) {
+      if (is_colliding(a, tile[k], t2)) HIT(0);
+      if (is_colliding(a, tile[k + 1], t2)) HIT(1);
+      if (is_colliding(a, tile[k + 2], t2)) HIT(2);
+      if (is_colliding(a, tile[k + 3], t2)) HIT(3);
+    }
+  } else if (FORM == AS_WRITTEN) {
+#pragma unroll 1
+    for (unsigned k = 0; k < WG; k += 4) {
+      if (is_colliding(a, tile[k], t2)) HIT(0);
+      if (is_colliding(a, tile[k + 1], t2)) HIT(1);
+      if (is_colliding(a, tile[k + 2], t2)) HIT(2);
+      if (is_colliding(a, tile[k + 3], t2)) HIT(3);
+    }
   } else {
 #pragma unroll 1
     for (unsigned k = 0; k < WG; k += 4) {
       bool h0 = is_colliding(a, tile[k], t2), h1 = is_colliding(a, tile[k + 1], t2);
       bool h2 = is_colliding(a, tile[k + 2], t2), h3 = is_colliding(a, tile[k + 3], t2);
       if (h0 | h1 | h2 | h3) {
-        if (h0) record_hit(i, j0 + k, flags, counters, pairs, pair_capacity);
-        if (h1) record_hit(i, j0 + k + 1, flags, counters, pairs, pair_capacity);
-        if (h2) record_hit(i, j0 + k + 2, flags, counters, pairs, pair_capacity);
-        if (h3) record_hit(i, j0 + k + 3, flags, counters, pairs, pair_capacity);
+        if (h0) HIT(0);
+        if (h1) HIT(1);
+        if (h2) HIT(2);
+        if (h3) HIT(3);
       }
     }
   }
+#undef HIT
 }
 
 // ---- host
@@ -298,11 +280,11 @@ int main(int argc, char** argv) {
     run = [=] {
       CHECK(cudaMemsetAsync(counters, 0, 16));
       if (merged)
-        collision_v3_merged<<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);
+        collision_v3<MERGED><<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);
       else if (unrolled)
-        collision_v3<true><<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);
+        collision_v3<COMPILER_UNROLL><<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);
       else
-        collision_v3<false><<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);
+        collision_v3<AS_WRITTEN><<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);
     };
   } else {
     fprintf(stderr, "unknown kernel %s\n", name);
