@@ -5,8 +5,12 @@
 // one). The tile count is computed here from WG (params.n_tiles counts tiles of WG atoms).
 // Slots past N hold the sentinels of common.wgsl (own_atom, staged), which never collide.
 
-var<workgroup> tile_lo: array<vec4<f32>, WG>;
-var<workgroup> tile_hi: array<vec4<f32>, WG>;
+// Each half in chunks of CHUNK positions, as in collision_v3.wgsl: the off-diagonal loop takes
+// one chunk of each half per iteration, 4 CHUNK tests behind one index clamp and one loop
+// counter of a checked module. Slots past WG hold the staged sentinel.
+const CHUNK: u32 = 4u;
+var<workgroup> tile_lo: array<array<vec4<f32>, CHUNK>, (WG + CHUNK - 1u) / CHUNK>;
+var<workgroup> tile_hi: array<array<vec4<f32>, CHUNK>, (WG + CHUNK - 1u) / CHUNK>;
 
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
@@ -27,48 +31,73 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let a0 = own_atom(i0, n).xyz;
     let a1 = own_atom(i1, n).xyz;
     let j0 = tj * span;
-    tile_lo[local] = staged(j0 + local, n);
-    tile_hi[local] = staged(j0 + WG + local, n);
+    let n_chunks = (WG + CHUNK - 1u) / CHUNK;
+    tile_lo[local / CHUNK][local % CHUNK] = staged(j0 + local, n);
+    tile_hi[local / CHUNK][local % CHUNK] = staged(j0 + WG + local, n);
+    let pad = WG + local;
+    if (pad < n_chunks * CHUNK) {
+        let far = vec4<f32>(FAR, FAR, FAR, 0.0);
+        tile_lo[pad / CHUNK][pad % CHUNK] = far;
+        tile_hi[pad / CHUNK][pad % CHUNK] = far;
+    }
     workgroupBarrier();
     let threshold2 = collision_threshold2();
     if (ti == tj) {
         // Diagonal tile: only j > i. Atom i0 is slot l of the tile, i1 slot WG + l.
         for (var k = local + 1u; k < WG; k++) {
-            if (is_colliding(a0, tile_lo[k].xyz, threshold2)) {
+            if (is_colliding(a0, tile_lo[k / CHUNK][k % CHUNK].xyz, threshold2)) {
                 record_hit(i0, j0 + k);
             }
-            if (is_colliding(a1, tile_hi[k].xyz, threshold2)) {
+            if (is_colliding(a1, tile_hi[k / CHUNK][k % CHUNK].xyz, threshold2)) {
                 record_hit(i1, j0 + WG + k);
             }
         }
         for (var k = 0u; k < WG; k++) {
-            if (is_colliding(a0, tile_hi[k].xyz, threshold2)) {
+            if (is_colliding(a0, tile_hi[k / CHUNK][k % CHUNK].xyz, threshold2)) {
                 record_hit(i0, j0 + WG + k);
             }
         }
-    } else {
-        // The four tests share one branch (see collision_v3.wgsl): hits are rare.
-        for (var k = 0u; k < WG; k++) {
-            let b = tile_lo[k].xyz;
-            let c = tile_hi[k].xyz;
-            let h0 = is_colliding(a0, b, threshold2);
-            let h1 = is_colliding(a1, b, threshold2);
-            let h2 = is_colliding(a0, c, threshold2);
-            let h3 = is_colliding(a1, c, threshold2);
-            if (h0 | h1 | h2 | h3) {
-                if (h0) {
-                    record_hit(i0, j0 + k);
-                }
-                if (h1) {
-                    record_hit(i1, j0 + k);
-                }
-                if (h2) {
-                    record_hit(i0, j0 + WG + k);
-                }
-                if (h3) {
-                    record_hit(i1, j0 + WG + k);
-                }
-            }
+        return;
+    }
+    // The tests share one branch (see collision_v3.wgsl): hits are rare.
+    for (var m = 0u; m < n_chunks; m++) {
+        let lo = tile_lo[m];
+        let hi = tile_hi[m];
+        let h0 = is_colliding(a0, lo[0].xyz, threshold2);
+        let h1 = is_colliding(a1, lo[0].xyz, threshold2);
+        let h2 = is_colliding(a0, lo[1].xyz, threshold2);
+        let h3 = is_colliding(a1, lo[1].xyz, threshold2);
+        let h4 = is_colliding(a0, lo[2].xyz, threshold2);
+        let h5 = is_colliding(a1, lo[2].xyz, threshold2);
+        let h6 = is_colliding(a0, lo[3].xyz, threshold2);
+        let h7 = is_colliding(a1, lo[3].xyz, threshold2);
+        let g0 = is_colliding(a0, hi[0].xyz, threshold2);
+        let g1 = is_colliding(a1, hi[0].xyz, threshold2);
+        let g2 = is_colliding(a0, hi[1].xyz, threshold2);
+        let g3 = is_colliding(a1, hi[1].xyz, threshold2);
+        let g4 = is_colliding(a0, hi[2].xyz, threshold2);
+        let g5 = is_colliding(a1, hi[2].xyz, threshold2);
+        let g6 = is_colliding(a0, hi[3].xyz, threshold2);
+        let g7 = is_colliding(a1, hi[3].xyz, threshold2);
+        if (h0 | h1 | h2 | h3 | h4 | h5 | h6 | h7 | g0 | g1 | g2 | g3 | g4 | g5 | g6 | g7) {
+            let j = j0 + m * CHUNK;
+            let jh = j + WG;
+            if (h0) { record_hit(i0, j); }
+            if (h1) { record_hit(i1, j); }
+            if (h2) { record_hit(i0, j + 1u); }
+            if (h3) { record_hit(i1, j + 1u); }
+            if (h4) { record_hit(i0, j + 2u); }
+            if (h5) { record_hit(i1, j + 2u); }
+            if (h6) { record_hit(i0, j + 3u); }
+            if (h7) { record_hit(i1, j + 3u); }
+            if (g0) { record_hit(i0, jh); }
+            if (g1) { record_hit(i1, jh); }
+            if (g2) { record_hit(i0, jh + 1u); }
+            if (g3) { record_hit(i1, jh + 1u); }
+            if (g4) { record_hit(i0, jh + 2u); }
+            if (g5) { record_hit(i1, jh + 2u); }
+            if (g6) { record_hit(i0, jh + 3u); }
+            if (g7) { record_hit(i1, jh + 3u); }
         }
     }
 }

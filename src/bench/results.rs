@@ -187,6 +187,16 @@ pub struct Timing {
     /// own overhead relative to the kernel time.
     #[serde(deserialize_with = "nan_if_null")]
     pub overhead_frac: f64,
+    /// Where that overhead goes. The median GPU time between consecutive calls of one
+    /// submission, from one call's end stamp to the next one's begin stamp (barriers,
+    /// timestamp writes, the next call's preparation and launch, or a GPU waiting for the
+    /// host), in ns; absent for wall-clock timing, batches of one call and older documents.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap_ns: Option<f64>,
+    /// Host time spent recording and submitting the timed calls, per call, in ns: above the
+    /// kernel time plus the gap, the host cannot keep the GPU fed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub host_ns_per_call: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -64,6 +64,11 @@ pub struct Measured {
     pub n_invalid: u32,
     /// Wall time of the sampling loop (warm-up excluded).
     pub loop_wall_s: f64,
+    /// GPU time between consecutive calls of one submission, from one call's end stamp to
+    /// the next one's begin stamp (the next call's untimed preparation included), in ns.
+    pub gaps_ns: Vec<f64>,
+    /// Host time spent recording and submitting the timed calls, per call, in ns.
+    pub host_ns_per_call: Option<f64>,
 }
 
 /// Calls per submission at most (two timestamp queries each).
@@ -148,15 +153,17 @@ impl StampSet {
 
     /// Records `batch` calls writing this set's stamps and submits them, then, in a later
     /// submission (reading them in the same one can give zeros, wgpu #6406), the copy out.
+    /// Returns the host time it took.
     fn submit<F>(
         &mut self,
         ctx: &GpuContext,
         batch: u32,
         encode_call: &mut F,
-    ) -> Result<(), GpuError>
+    ) -> Result<Duration, GpuError>
     where
         F: FnMut(&mut wgpu::CommandEncoder, Option<PassTimestamps<'_>>) -> Result<(), GpuError>,
     {
+        let t = Instant::now();
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for c in 0..batch {
             let ts = PassTimestamps {
@@ -172,7 +179,7 @@ impl StampSet {
         copy.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 2 * batch as u64 * 8);
         self.copied = Some(ctx.queue.submit([copy.finish()]));
         self.calls = batch;
-        Ok(())
+        Ok(t.elapsed())
     }
 
     /// Waits for the batch in flight and returns its stamps, two per call.
@@ -245,6 +252,8 @@ where
             samples,
             n_invalid,
             loop_wall_s: start.elapsed().as_secs_f64(),
+            gaps_ns: Vec::new(),
+            host_ns_per_call: None,
         });
     }
     let period = ctx.caps.timestamp_period_ns as f64;
@@ -252,6 +261,7 @@ where
     // The first batch is sized from the warm-up's wall time per call, an upper bound.
     let mut batch = batch_for(per_call_s);
     let mut cur = 0;
+    let (mut gaps_ns, mut host_s, mut host_calls) = (Vec::new(), 0.0, 0u32);
     loop {
         // sets[cur] is free here; sets[older] may hold the batch in flight, whose samples
         // count toward max_samples, and which may run past the budget on its own: then the
@@ -266,7 +276,11 @@ where
                 >= budget.as_secs_f64();
         let more = !done(&samples) && start.elapsed() < budget * 4 && room > 0 && !ends_point;
         if more {
-            sets[cur].submit(ctx, batch.min(room), &mut encode_call)?;
+            let calls = batch.min(room);
+            host_s += sets[cur]
+                .submit(ctx, calls, &mut encode_call)?
+                .as_secs_f64();
+            host_calls += calls;
         }
         // Read the older batch while the new one runs; with none, stop.
         if in_flight == 0 {
@@ -288,6 +302,7 @@ where
                 valid += 1;
             }
         }
+        gaps_ns.extend(call_gaps(&ticks).map(|t| t as f64 * period));
         if valid > 0 {
             per_call_s = gpu_s / valid as f64;
             batch = batch_for(per_call_s);
@@ -299,5 +314,36 @@ where
         samples,
         n_invalid,
         loop_wall_s: start.elapsed().as_secs_f64(),
+        gaps_ns,
+        host_ns_per_call: (host_calls > 0).then(|| host_s * 1e9 / host_calls as f64),
     })
+}
+
+/// The ticks between each call's end stamp and the next call's begin stamp in one batch's
+/// stamps (begin, end per call), skipping pairs with a missing or out-of-order stamp.
+fn call_gaps(ticks: &[u64]) -> impl Iterator<Item = u64> + '_ {
+    ticks
+        .chunks_exact(2)
+        .zip(ticks.chunks_exact(2).skip(1))
+        .filter_map(|(a, b)| {
+            let (end, next) = (a[1], b[0]);
+            (a[0] != 0 && end != 0 && next >= end).then(|| next - end)
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::call_gaps;
+
+    #[test]
+    fn gaps_run_from_one_calls_end_to_the_next_calls_begin() {
+        // Calls at [10, 20], [25, 40], [40, 41]; a zero stamp drops the gaps beside it.
+        let gaps: Vec<u64> = call_gaps(&[10, 20, 25, 40, 40, 41]).collect();
+        assert_eq!(gaps, [5, 0]);
+        let gaps: Vec<u64> = call_gaps(&[10, 0, 25, 40, 45, 50]).collect();
+        assert_eq!(gaps, [5]);
+        // A begin stamp before the previous end (a clock that went back) is not a gap.
+        assert_eq!(call_gaps(&[10, 20, 15, 30]).count(), 0);
+        assert_eq!(call_gaps(&[10, 20]).count(), 0);
+    }
 }

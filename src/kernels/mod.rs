@@ -50,6 +50,10 @@ use crate::cpu::elastic::Method;
 use crate::gpu::shader::options;
 use crate::gpu::shader::slot::*;
 
+/// The most slots in one chunk of a staged tile (the `CHUNK` of collision_v3.wgsl; v3-x2 uses 4,
+/// which divides it).
+pub const TILE_CHUNK: u32 = 8;
+
 const LJ_OVERRIDES: &[(&str, u32)] = &[
     ("USE_CUTOFF", options::CUTOFF),
     ("PERIODIC", options::PERIODIC),
@@ -326,7 +330,7 @@ pub const KERNELS: &[KernelFacts] = &[
     KernelFacts {
         twin: Twin::NoStateChange,
         work: Work::atoms_moving(16.0),
-        workgroup_bytes_per_thread: 16,
+        workgroup_bytes_per_thread: 8,
         ..row(KernelId::EnergyReduce, "energy-reduce", Family::Integrator,
             "per-workgroup sums of kinetic and potential energy (host adds them in f64)",
             shader!("energy_reduce", ["common"]), &[PARAMS, SPEED, EPOT, PARTIALS])
@@ -397,8 +401,12 @@ impl KernelId {
     }
 
     /// Bytes of workgroup memory one workgroup of `wg` threads uses.
+    /// Bytes of workgroup memory at workgroup size `wg`. The tiled loops stage their tiles in
+    /// chunks of up to [`TILE_CHUNK`] slots (collision-v3: 8), the last chunk padded with
+    /// sentinels, so the count rounds `wg` up to a whole chunk: an upper bound that is exact
+    /// when `TILE_CHUNK` divides `wg` (a naga test checks both against every WGSL).
     pub fn workgroup_bytes(self, wg: u32) -> u32 {
-        self.facts().workgroup_bytes_per_thread * wg
+        self.facts().workgroup_bytes_per_thread * wg.next_multiple_of(TILE_CHUNK)
     }
 
     pub fn allows_unchecked(self) -> bool {

@@ -156,3 +156,77 @@ fn every_import_is_a_known_module() {
         }
     }
 }
+
+/// The workgroup memory each row declares bounds what its WGSL allocates once WG is set, at
+/// every size: exact when the tile chunk divides WG, at most one chunk of slots over otherwise.
+#[test]
+fn every_rows_workgroup_bytes_bound_its_workgroup_variables() {
+    use atoms_bench::kernels::TILE_CHUNK;
+    fn real_bytes(name: &str, source: &str, wg: u32) -> u32 {
+        let module = crate::validate_wgsl(name, source);
+        let info = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .unwrap();
+        let mut constants = naga::back::PipelineConstants::default();
+        constants.insert("WG".into(), f64::from(wg));
+        let (module, _) = naga::back::pipeline_constants::process_overrides(
+            &module,
+            &info,
+            Some((naga::ShaderStage::Compute, "main")),
+            &constants,
+        )
+        .unwrap_or_else(|e| panic!("{name} at WG {wg}: {e}"));
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        module
+            .global_variables
+            .iter()
+            .filter(|(_, g)| g.space == naga::AddressSpace::WorkGroup)
+            .map(|(_, g)| layouter[g.ty].size)
+            .sum()
+    }
+    let kernels = KernelId::ALL.iter().map(|k| {
+        let per_thread = k.facts().workgroup_bytes_per_thread;
+        let k = *k;
+        (
+            k.name(),
+            k.shader(),
+            per_thread,
+            Box::new(move |wg| k.workgroup_bytes(wg)) as Box<dyn Fn(u32) -> u32>,
+        )
+    });
+    let passes = GridKernel::ALL.iter().map(|k| {
+        let per_thread = k.facts().workgroup_bytes_per_thread;
+        let k = *k;
+        (
+            k.name(),
+            k.shader(),
+            per_thread,
+            Box::new(move |wg| k.workgroup_bytes(wg)) as Box<dyn Fn(u32) -> u32>,
+        )
+    });
+    let mut staged = 0;
+    for (name, shader, per_thread, declared) in kernels.chain(passes) {
+        let source = shader.source();
+        for wg in [1, 3, 30, 64, 100, 256, 1000] {
+            let real = real_bytes(name, &source, wg);
+            let said = declared(wg);
+            assert!(
+                real <= said,
+                "{name} at WG {wg}: {real} B in its WGSL, {said} B declared"
+            );
+            assert!(
+                said - real <= per_thread * (TILE_CHUNK - 1),
+                "{name} at WG {wg}: {said} B declared, only {real} B in its WGSL"
+            );
+            if wg % TILE_CHUNK == 0 {
+                assert_eq!(real, said, "{name} at WG {wg}");
+            }
+        }
+        staged += usize::from(per_thread > 0);
+    }
+    assert!(staged >= 8, "only {staged} rows declare workgroup memory");
+}

@@ -410,24 +410,10 @@ fn read_detection_loops() -> Result<Vec<KernelLoops>> {
 /// collision-v3's main off-diagonal pair loop, the one with the most tests per iteration (the
 /// last of those): (tests, checked, bounds-only, unchecked).
 pub fn v3_pair_loop(all: &[KernelLoops]) -> Option<(usize, usize, usize, usize)> {
-    v3_loop(all, |a, b| a.cmp(&b))
-}
-
-/// collision-v3's last loop of one test per iteration (its remainder loop, whose code is the
-/// whole off-diagonal loop of the builds before b77b43f): (tests, checked, bounds-only,
-/// unchecked).
-pub fn v3_one_test_loop(all: &[KernelLoops]) -> Option<(usize, usize, usize, usize)> {
-    v3_loop(all, |a, b| b.cmp(&a))
-}
-
-fn v3_loop(
-    all: &[KernelLoops],
-    order: impl Fn(usize, usize) -> std::cmp::Ordering,
-) -> Option<(usize, usize, usize, usize)> {
     let k = all.iter().find(|k| k.kernel == KernelId::CollisionV3)?;
     k.loops
         .iter()
-        .max_by(|x, y| order(x.0.tests, y.0.tests))
+        .max_by_key(|x| x.0.tests)
         .map(|(l, c, b, u)| (l.tests, *c, *b, *u))
 }
 
@@ -498,11 +484,11 @@ mod tests {
             loops(ShaderChecks::BoundsOnly),
             loops(ShaderChecks::Unchecked),
         );
-        // The diagonal loop, the off-diagonal loop of four tests and its remainder, in `main`.
+        // The diagonal loop and the off-diagonal loop of one chunk of eight tests, in `main`.
         let tests: Vec<usize> = checked.iter().map(|l| l.tests).collect();
-        assert_eq!(tests, [1, 4, 1], "{checked:?}");
+        assert_eq!(tests, [1, 8], "{checked:?}");
         assert!(checked.iter().all(|l| l.function == "main"), "{checked:?}");
-        for i in 0..3 {
+        for i in 0..2 {
             let (c, b, u) = (
                 checked[i].instructions,
                 bounds[i].instructions,
@@ -513,8 +499,10 @@ mod tests {
                 "loop {i}: {u} unchecked, {b} bounds-only, {c} checked"
             );
         }
-        // Four tests share one iteration's counter: a checked test of the unrolled loop takes
-        // fewer instructions than a test of a one-test loop without the counter.
-        assert!(checked[1].instructions < 4 * bounds[0].instructions);
+        // One chunk of eight tests shares one index clamp and one iteration's counter: the
+        // checks add fewer instructions to the whole chunk than to one test of the diagonal
+        // loop, whose every read is clamped and whose every test pays the counter.
+        let added = |i: usize| checked[i].instructions - unchecked[i].instructions;
+        assert!(added(1) < added(0), "{checked:?} {unchecked:?}");
     }
 }

@@ -391,25 +391,14 @@ fn checked_against_unchecked(lines: &mut Vec<Line>, report: &Report) {
         let spirv = crate::spirv::detection_loops()
             .ok()
             .map_or(String::new(), |all| {
-                let predict = |l: Option<(usize, usize, usize, usize)>| {
-                    l.map(|(_, c, b, u)| {
-                        format!(
-                            "{c}/{b}/{u} instructions, {}",
-                            fmt_ratio(u as f64 / c as f64)
-                        )
-                    })
-                };
-                match (
-                    predict(crate::spirv::v3_one_test_loop(all)),
-                    predict(crate::spirv::v3_pair_loop(all)),
-                ) {
-                    (Some(one), Some(four)) => format!(
-                    "; SPIR-V (checked/bounds-only/unchecked, and the issue-bound prediction): \
-                     the one-test loop of builds before b77b43f {one}, the four-test loop from \
-                     b77b43f on {four}"
-                ),
-                    _ => String::new(),
-                }
+                crate::spirv::v3_pair_loop(all).map_or(String::new(), |(t, c, b, u)| {
+                    format!(
+                        "; SPIR-V of the main pair loop in this commit's WGSL ({t} tests per \
+                         iteration; checked/bounds-only/unchecked, and the issue-bound \
+                         prediction): {c}/{b}/{u} instructions, {}",
+                        fmt_ratio(u as f64 / c as f64)
+                    )
+                })
             });
         lines.push(Line {
             target: t.clone(),

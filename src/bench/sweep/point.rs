@@ -320,6 +320,8 @@ fn record(
         n_samples: sum.n,
         wall_s: 0.0,
         overhead_frac: measured.loop_wall_s / gpu_total_s.max(1e-12) - 1.0,
+        gap_ns: crate::bench::stats::summarize(&measured.gaps_ns).map(|g| g.median),
+        host_ns_per_call: measured.host_ns_per_call,
     });
     if spec.kernel.family() == Family::Calibration {
         point.n_atoms = threads;
