@@ -74,6 +74,9 @@ pub struct Measured {
 /// Calls per submission at most (two timestamp queries each).
 const MAX_BATCH: u32 = 256;
 
+/// Calls in the first batch of the sampling loop at most; each later batch at most doubles.
+const FIRST_BATCH: u32 = 4;
+
 /// GPU work aimed at per submission, in seconds: enough that submitting and reading back cost
 /// little beside it.
 const BATCH_S: f64 = 0.02;
@@ -258,8 +261,12 @@ where
     }
     let period = ctx.caps.timestamp_period_ns as f64;
     let mut sets = [StampSet::new(ctx), StampSet::new(ctx)];
-    // The first batch is sized from the warm-up's wall time per call, an upper bound.
-    let mut batch = batch_for(per_call_s);
+    // Batches start small and at most double, up to the size the last measured time per
+    // call asks for (the first from the warm-up's wall time, an upper bound): the GPU starts
+    // on a few calls while the host records the next, larger batch, instead of idling while
+    // the host records a whole batch of BATCH_S (a fixed cost that a point stopping after a
+    // few batches counted as overhead).
+    let mut batch = batch_for(per_call_s).min(FIRST_BATCH);
     let mut cur = 0;
     let (mut gaps_ns, mut host_s, mut host_calls) = (Vec::new(), 0.0, 0u32);
     loop {
@@ -305,8 +312,8 @@ where
         gaps_ns.extend(call_gaps(&ticks).map(|t| t as f64 * period));
         if valid > 0 {
             per_call_s = gpu_s / valid as f64;
-            batch = batch_for(per_call_s);
         }
+        batch = batch_for(per_call_s).min(2 * batch);
         cur = older;
     }
     Ok(Measured {
