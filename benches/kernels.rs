@@ -79,6 +79,7 @@ fn gpu_kernels(c: &mut Criterion) {
                 let settings = TimingSettings {
                     warmup: 0,
                     warmup_s: 0.0,
+                    warmup_settle_s: 0.0,
                     min_samples: iters as u32,
                     max_samples: iters as u32,
                     target_rel_noise: 0.0,

@@ -48,6 +48,7 @@ fn main() {
     let settings = TimingSettings {
         warmup: 3,
         warmup_s: 0.1,
+        warmup_settle_s: 0.0,
         min_samples: 30,
         max_samples: 30,
         target_rel_noise: 0.0,

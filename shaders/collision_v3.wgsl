@@ -32,8 +32,8 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let a = own_atom(i, n).xyz;
     let n_chunks = (WG + CHUNK - 1u) / CHUNK;
     tile[local / CHUNK][local % CHUNK] = staged(j_load, n);
-    let pad = WG + local;
-    if (pad < n_chunks * CHUNK) {
+    // Every pad slot, however small WG is (WG = 1 leaves CHUNK - 1 of them to one thread).
+    for (var pad = WG + local; pad < n_chunks * CHUNK; pad += WG) {
         tile[pad / CHUNK][pad % CHUNK] = vec4<f32>(FAR, FAR, FAR, 0.0);
     }
     workgroupBarrier();

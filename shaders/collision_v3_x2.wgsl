@@ -34,8 +34,8 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let n_chunks = (WG + CHUNK - 1u) / CHUNK;
     tile_lo[local / CHUNK][local % CHUNK] = staged(j0 + local, n);
     tile_hi[local / CHUNK][local % CHUNK] = staged(j0 + WG + local, n);
-    let pad = WG + local;
-    if (pad < n_chunks * CHUNK) {
+    // Every pad slot, however small WG is (WG = 1 leaves CHUNK - 1 of them to one thread).
+    for (var pad = WG + local; pad < n_chunks * CHUNK; pad += WG) {
         let far = vec4<f32>(FAR, FAR, FAR, 0.0);
         tile_lo[pad / CHUNK][pad % CHUNK] = far;
         tile_hi[pad / CHUNK][pad % CHUNK] = far;

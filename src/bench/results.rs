@@ -254,6 +254,11 @@ pub struct RunDocument {
     pub wall_total_s: f64,
     pub atom_steps_per_s: Option<f64>,
     pub steps_per_submit: u32,
+    /// Seconds of calib-fma run just before the steps to bring the GPU to its loaded clock
+    /// (`run --warmup-s`); absent in documents from before it, whose steps started from
+    /// whatever clock the GPU was at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clock_warmup_s: Option<f64>,
     pub verlet: Option<RunVerlet>,
     pub summary: crate::sim::Summary,
     pub energy: RunEnergy,

@@ -19,6 +19,13 @@ pub struct TimingSettings {
     /// it read as 0).
     #[serde(default)]
     pub warmup_s: f64,
+    /// And on until the wall time per warm-up call has not improved by more than
+    /// [`SETTLE_GAIN`] for this long (0: no such rule; documents from before it read as 0).
+    /// The clock of an NVIDIA H100 or H200 steps up from idle about every 200 ms under load,
+    /// and a point sampled before the last step ran 2-3x slow, kernel and launch gap alike
+    /// (report/data/probes/README.md); a fixed warm-up of 0.2 s caught some points mid-ramp.
+    #[serde(default)]
+    pub warmup_settle_s: f64,
     pub min_samples: u32,
     pub max_samples: u32,
     /// Sampling stops once the relative noise of the median is below this.
@@ -32,6 +39,7 @@ impl Default for TimingSettings {
         Self {
             warmup: 3,
             warmup_s: 0.0,
+            warmup_settle_s: 0.0,
             min_samples: 10,
             max_samples: 2000,
             target_rel_noise: 0.005,
@@ -74,8 +82,10 @@ pub struct Measured {
 /// Calls per submission at most (two timestamp queries each).
 const MAX_BATCH: u32 = 256;
 
-/// Calls in the first batch of the sampling loop at most; each later batch at most doubles.
-const FIRST_BATCH: u32 = 4;
+/// Calls in the first batch of the sampling loop at most; each later batch grows at most RAMP
+/// times.
+const FIRST_BATCH: u32 = 8;
+const RAMP: u32 = 4;
 
 /// GPU work aimed at per submission, in seconds: enough that submitting and reading back cost
 /// little beside it.
@@ -90,27 +100,38 @@ fn batch_for(per_call_s: f64) -> u32 {
     }
 }
 
-/// Measures `encode_call`, which records one complete call into the encoder: untimed
-/// preparation first (clears), then its pass(es), writing `begin` at the start of the first
-/// timed pass and `end` at the end of the last one.
-/// Warm-up calls in batches that double (up to 1024 calls per submission) until `seconds` of
-/// wall time have passed, so that the GPU is at its loaded clock when sampling starts. Returns
-/// the wall time per call of the last batch (None when it made none).
+/// A warm-up batch that improves the time per call by more than this is progress.
+pub const SETTLE_GAIN: f64 = 0.02;
+
+/// The longest warm-up, whatever the settle rule says.
+const WARMUP_MAX_S: f64 = 5.0;
+
+/// Warm-up batches stop doubling once one takes this long.
+const WARMUP_BATCH_S: f64 = 0.01;
+
+/// Warm-up calls in batches that double (up to 1024 calls, or until a batch takes
+/// WARMUP_BATCH_S) for at least `seconds` of wall time, and then until the wall time per call
+/// has not improved by more than SETTLE_GAIN for `settle_s` (at most WARMUP_MAX_S in all), so
+/// that the GPU is at its loaded clock when sampling starts. Returns the wall time per call of
+/// the last batch (None when it made none).
 fn warm_up_for<F>(
     ctx: &GpuContext,
     seconds: f64,
+    settle_s: f64,
     encode_call: &mut F,
 ) -> Result<Option<f64>, GpuError>
 where
     F: FnMut(&mut wgpu::CommandEncoder, Option<PassTimestamps<'_>>) -> Result<(), GpuError>,
 {
-    if seconds.is_nan() || seconds <= 0.0 {
+    let (seconds, settle_s) = (seconds.max(0.0), settle_s.max(0.0));
+    if !(seconds > 0.0 || settle_s > 0.0) {
         return Ok(None);
     }
-    let until = Instant::now() + Duration::from_secs_f64(seconds);
+    let start = Instant::now();
     let mut batch = 1u32;
     let mut per_call = None;
-    while Instant::now() < until {
+    let mut settle = Settle::default();
+    while !settle.done(start.elapsed().as_secs_f64(), seconds, settle_s) {
         let t = Instant::now();
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for _ in 0..batch {
@@ -118,10 +139,63 @@ where
         }
         ctx.queue.submit([enc.finish()]);
         ctx.wait()?;
-        per_call = Some(t.elapsed().as_secs_f64() / batch as f64);
-        batch = (batch * 2).min(1024);
+        let wall = t.elapsed().as_secs_f64();
+        let this = wall / batch as f64;
+        settle.record(start.elapsed().as_secs_f64(), this);
+        per_call = Some(this);
+        if wall < WARMUP_BATCH_S {
+            batch = (batch * 2).min(1024);
+        }
     }
     Ok(per_call)
+}
+
+/// Brings the GPU to its loaded clock before work that cannot warm up on itself (the steps of
+/// `run`, which change the state): calib-fma on its own scratch state, by the warm-up rule of
+/// the sweep's points (at least `min_s`, then until the time per call stops improving for
+/// `settle_s`). Returns the seconds it took.
+pub fn warm_clock(ctx: &GpuContext, min_s: f64, settle_s: f64) -> Result<f64, GpuError> {
+    use crate::gpu::shader::ShaderChecks;
+    use crate::kernels::pipelines::{DeviceState, PipelineKey, Pipelines};
+    use crate::kernels::KernelId;
+    let t = Instant::now();
+    if !(min_s > 0.0 || settle_s > 0.0) {
+        return Ok(0.0);
+    }
+    let key = PipelineKey::new(KernelId::CalibFma, 256, ShaderChecks::Checked);
+    let mut state = DeviceState::new(crate::gpu::GpuState::calibration(ctx, 1 << 20)?);
+    state.set_params(ctx, key.workgroup, 0);
+    let mut pipelines = Pipelines::new();
+    pipelines.get(ctx, key)?;
+    warm_up_for(ctx, min_s, settle_s, &mut |enc, ts| {
+        pipelines.encode(ctx, enc, &mut state, key, ts)
+    })?;
+    Ok(t.elapsed().as_secs_f64())
+}
+
+/// The warm-up's stop rule: the best time per call so far, and when it last improved by more
+/// than SETTLE_GAIN.
+#[derive(Default)]
+struct Settle {
+    best: Option<f64>,
+    progress_at: f64,
+}
+
+impl Settle {
+    fn record(&mut self, elapsed_s: f64, per_call_s: f64) {
+        match self.best {
+            Some(b) if per_call_s >= b * (1.0 - SETTLE_GAIN) => {}
+            _ => self.progress_at = elapsed_s,
+        }
+        self.best = Some(self.best.map_or(per_call_s, |b| b.min(per_call_s)));
+    }
+
+    /// Whether warm-up may stop at `elapsed_s`: at least `min_s` passed and no progress for
+    /// `settle_s`, or WARMUP_MAX_S passed.
+    fn done(&self, elapsed_s: f64, min_s: f64, settle_s: f64) -> bool {
+        elapsed_s >= WARMUP_MAX_S
+            || (elapsed_s >= min_s && elapsed_s - self.progress_at >= settle_s)
+    }
 }
 
 /// One query set with its resolve and readback buffers. Two alternate: the GPU runs one batch
@@ -215,7 +289,12 @@ where
         ctx.wait()?;
         per_call_s = per_call_s.min(t.elapsed().as_secs_f64());
     }
-    if let Some(t) = warm_up_for(ctx, settings.warmup_s, &mut encode_call)? {
+    if let Some(t) = warm_up_for(
+        ctx,
+        settings.warmup_s,
+        settings.warmup_settle_s,
+        &mut encode_call,
+    )? {
         per_call_s = t;
     }
     let budget = Duration::from_secs_f64(settings.budget_s.max(0.0));
@@ -261,11 +340,13 @@ where
     }
     let period = ctx.caps.timestamp_period_ns as f64;
     let mut sets = [StampSet::new(ctx), StampSet::new(ctx)];
-    // Batches start small and at most double, up to the size the last measured time per
-    // call asks for (the first from the warm-up's wall time, an upper bound): the GPU starts
-    // on a few calls while the host records the next, larger batch, instead of idling while
-    // the host records a whole batch of BATCH_S (a fixed cost that a point stopping after a
-    // few batches counted as overhead).
+    // Batches start small and grow at most RAMP times, up to the size the last measured time
+    // per call asks for (the first from the warm-up's wall time, an upper bound): the GPU
+    // starts on a few calls while the host records the next, larger batch, instead of idling
+    // while the host records a whole batch of BATCH_S. A ramp of 2 from 4 calls made too
+    // many small batches, whose readbacks cost more than they saved (the H200's per-atom
+    // overhead rose, 0.39 to 0.76 for gravity at 2^24, data/probes/README.md); while the host
+    // records a call in under 1/RAMP of the GPU's time per call, the GPU never waits.
     let mut batch = batch_for(per_call_s).min(FIRST_BATCH);
     let mut cur = 0;
     let (mut gaps_ns, mut host_s, mut host_calls) = (Vec::new(), 0.0, 0u32);
@@ -313,7 +394,7 @@ where
         if valid > 0 {
             per_call_s = gpu_s / valid as f64;
         }
-        batch = batch_for(per_call_s).min(2 * batch);
+        batch = batch_for(per_call_s).min(RAMP * batch);
         cur = older;
     }
     Ok(Measured {
@@ -340,7 +421,32 @@ fn call_gaps(ticks: &[u64]) -> impl Iterator<Item = u64> + '_ {
 
 #[cfg(test)]
 mod tests {
-    use super::call_gaps;
+    use super::{call_gaps, Settle, WARMUP_MAX_S};
+
+    #[test]
+    fn warm_up_goes_on_while_the_time_per_call_still_improves() {
+        let mut s = Settle::default();
+        assert!(!s.done(0.0, 0.2, 0.3), "nothing measured yet");
+        // A clock at a third of its loaded speed, then a step up at 0.4 s.
+        for (t, per_call) in [(0.05, 3.0), (0.1, 3.0), (0.2, 2.99), (0.4, 1.0)] {
+            s.record(t, per_call);
+        }
+        assert!(!s.done(0.45, 0.2, 0.3), "0.05 s after the step");
+        s.record(0.6, 0.995);
+        assert!(
+            !s.done(0.65, 0.2, 0.3),
+            "a 0.5% gain is noise, not progress"
+        );
+        assert!(s.done(0.71, 0.2, 0.3), "0.31 s without progress");
+        // Without a settle time, the minimum alone; with one, a cap.
+        assert!(!Settle::default().done(0.1, 0.2, 0.0));
+        assert!(Settle::default().done(0.2, 0.2, 0.0));
+        let mut slow = Settle::default();
+        for k in 0..100 {
+            slow.record(k as f64 * 0.1, 10.0 - k as f64 * 0.09);
+        }
+        assert!(slow.done(WARMUP_MAX_S, 0.2, 0.3), "capped");
+    }
 
     #[test]
     fn gaps_run_from_one_calls_end_to_the_next_calls_begin() {

@@ -67,6 +67,15 @@ pub struct RunArgs {
     /// Contact scheme of the elastic response: sequential or jacobi.
     #[arg(long, default_value = "sequential")]
     pub contact_scheme: crate::sim::ContactScheme,
+    /// Before the timed steps, calib-fma on a scratch state for at least this many seconds,
+    /// so that the steps start at the GPU's loaded clock [default: 0.2 on a GPU adapter, 0 on a
+    /// CPU one]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::args::non_negative)]
+    pub warmup_s: Option<f64>,
+    /// And on until its time per call has not improved by more than 2% for this many seconds
+    /// (at most 5 s in all) [default: 0.3 on a GPU adapter, 0 on a CPU one]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::args::non_negative)]
+    pub warmup_settle_s: Option<f64>,
     /// Write a frame of the start, of every --every steps and of the end into this folder (frame_STEP.png).
     #[arg(long)]
     pub frames: Option<std::path::PathBuf>,
@@ -201,6 +210,9 @@ fn execute(
     }
     // The list's builds so far (Simulation::new and the energy call build it before any step).
     let builds_before = simulation.verlet_stats()?.map_or(0, |v| v.builds);
+    // Last before the steps: an idle GPU drops its clock within a fraction of a second.
+    let (min_s, settle_s) = super::sweep::clock_warmup(ctx, args.warmup_s, args.warmup_settle_s);
+    let clock_warmup_s = crate::bench::timing::warm_clock(ctx, min_s, settle_s)?;
     let t0 = std::time::Instant::now();
     let (soa, twin_check, mut step_wall) = take_steps(
         args,
@@ -278,6 +290,7 @@ fn execute(
         wall_total_s: wall,
         atom_steps_per_s: step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
         steps_per_submit: simulation.opts.steps_per_submit,
+        clock_warmup_s: Some(clock_warmup_s),
         verlet: verlet.map(|stats| results::RunVerlet {
             skin: args.verlet_skin,
             rebuilds_during_steps: rebuilds.unwrap_or(0),
@@ -388,6 +401,9 @@ fn print_run(doc: &RunDocument) {
             st.max_cell_atoms,
             st.cell_capacity
         );
+    }
+    if let Some(w) = doc.clock_warmup_s.filter(|&w| w > 0.0) {
+        println!("warm-up    {w:.2} s of calib-fma before the steps (the GPU's loaded clock)");
     }
     if let Some(w) = doc.wall_s {
         println!(

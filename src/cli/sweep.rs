@@ -50,6 +50,11 @@ pub struct SweepArgs {
     /// points is back at its loaded clock [default: 0.2 on a GPU adapter, 0 on a CPU one]
     #[arg(long, allow_negative_numbers = true, value_parser = args::non_negative)]
     pub warmup_s: Option<f64>,
+    /// And on until the time per warm-up call has not improved by more than 2% for this many
+    /// seconds (a clock that steps up under load), at most 5 s of warm-up in all [default: 0.3
+    /// on a GPU adapter, 0 on a CPU one]
+    #[arg(long, allow_negative_numbers = true, value_parser = args::non_negative)]
+    pub warmup_settle_s: Option<f64>,
     /// Samples taken before the noise test may stop a point (at least 1).
     #[arg(long, default_value_t = 10, value_parser = args::at_least_one)]
     pub min_samples: u32,
@@ -165,6 +170,22 @@ fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(
 /// (lj-cell at N = 4096: 1.69 and 1.35 ms as `auto`'s point, 0.19 ms as its own, in the 0fd0388
 /// `h100-grid-liquid.json` and its round 2, since replaced).
 const GPU_WARMUP_S: f64 = 0.2;
+/// Longer than the 200 ms between the clock steps of an H100 or H200 under load.
+const GPU_WARMUP_SETTLE_S: f64 = 0.3;
+
+/// The clock warm-up (minimum, settle time) of `sweep` and `run`: the flags where given, else
+/// the defaults of a GPU adapter, or none on a CPU one.
+pub(crate) fn clock_warmup(
+    ctx: &GpuContext,
+    min_s: Option<f64>,
+    settle_s: Option<f64>,
+) -> (f64, f64) {
+    let gpu = ctx.record.device_type != "Cpu";
+    (
+        min_s.unwrap_or(if gpu { GPU_WARMUP_S } else { 0.0 }),
+        settle_s.unwrap_or(if gpu { GPU_WARMUP_SETTLE_S } else { 0.0 }),
+    )
+}
 
 pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     let cfg = config(&args)?;
@@ -173,11 +194,8 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     let _lock = crate::io::OutputLock::acquire(&args.out).map_err(InputError)?;
     let ctx = GpuContext::new(args.adapter.as_deref())?;
     let mut cfg = cfg;
-    cfg.timing.warmup_s = args.warmup_s.unwrap_or(if ctx.record.device_type == "Cpu" {
-        0.0
-    } else {
-        GPU_WARMUP_S
-    });
+    (cfg.timing.warmup_s, cfg.timing.warmup_settle_s) =
+        clock_warmup(&ctx, args.warmup_s, args.warmup_settle_s);
     // Every point must fit the adapter before the first one runs: a limit found at the last
     // point would waste the whole sweep.
     check_fits(&ctx, &specs)?;
@@ -338,6 +356,7 @@ fn config(args: &SweepArgs) -> anyhow::Result<SweepConfig> {
             warmup: args.warmup,
             // Resolved against the adapter in `sweep`.
             warmup_s: args.warmup_s.unwrap_or(0.0),
+            warmup_settle_s: args.warmup_settle_s.unwrap_or(0.0),
             min_samples: args.min_samples,
             max_samples: args.max_samples,
             target_rel_noise: args.target_noise,

@@ -44,6 +44,7 @@ impl ClustersParams {
             timing: Some(TimingSettings {
                 warmup: 2,
                 warmup_s: 0.0,
+                warmup_settle_s: 0.0,
                 min_samples: 5,
                 max_samples: 200,
                 target_rel_noise: 0.01,

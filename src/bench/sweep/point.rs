@@ -374,6 +374,7 @@ fn calibration_state(
     let probe = TimingSettings {
         warmup: 1,
         warmup_s: 0.1,
+        warmup_settle_s: 0.0,
         min_samples: 3,
         max_samples: 3,
         target_rel_noise: 1.0,

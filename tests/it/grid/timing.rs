@@ -98,6 +98,7 @@ fn measured_ms(
     let settings = TimingSettings {
         warmup: 1,
         warmup_s: 0.0,
+        warmup_settle_s: 0.0,
         min_samples: calls,
         max_samples: calls,
         target_rel_noise: 0.0,
