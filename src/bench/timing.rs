@@ -82,10 +82,9 @@ pub struct Measured {
 /// Calls per submission at most (two timestamp queries each).
 const MAX_BATCH: u32 = 256;
 
-/// Calls in the first batch of the sampling loop at most; each later batch grows at most RAMP
-/// times.
-const FIRST_BATCH: u32 = 8;
-const RAMP: u32 = 4;
+/// A batch goes to the GPU in submissions of this many calls, so that the GPU starts on the
+/// first calls while the host records the rest.
+const SUBMIT_CALLS: u32 = 16;
 
 /// GPU work aimed at per submission, in seconds: enough that submitting and reading back cost
 /// little beside it.
@@ -249,6 +248,13 @@ impl StampSet {
                 end: Some(2 * c + 1),
             };
             encode_call(&mut enc, Some(ts))?;
+            if (c + 1) % SUBMIT_CALLS == 0 && c + 1 < batch {
+                let full = std::mem::replace(
+                    &mut enc,
+                    ctx.device.create_command_encoder(&Default::default()),
+                );
+                ctx.queue.submit([full.finish()]);
+            }
         }
         enc.resolve_query_set(&self.query_set, 0..2 * batch, &self.resolve, 0);
         ctx.queue.submit([enc.finish()]);
@@ -340,14 +346,12 @@ where
     }
     let period = ctx.caps.timestamp_period_ns as f64;
     let mut sets = [StampSet::new(ctx), StampSet::new(ctx)];
-    // Batches start small and grow at most RAMP times, up to the size the last measured time
-    // per call asks for (the first from the warm-up's wall time, an upper bound): the GPU
-    // starts on a few calls while the host records the next, larger batch, instead of idling
-    // while the host records a whole batch of BATCH_S. A ramp of 2 from 4 calls made too
-    // many small batches, whose readbacks cost more than they saved (the H200's per-atom
-    // overhead rose, 0.39 to 0.76 for gravity at 2^24, data/probes/README.md); while the host
-    // records a call in under 1/RAMP of the GPU's time per call, the GPU never waits.
-    let mut batch = batch_for(per_call_s).min(FIRST_BATCH);
+    // The first batch is sized from the warm-up's wall time per call, an upper bound. A batch
+    // ramp (4, 8, 16, ... calls; 4ed5f5e) made many small readbacks whose fixed costs the
+    // points that stop early counted as overhead (the H200's gravity at 2^24: 0.39 -> 0.76,
+    // data/probes/README.md); submissions of SUBMIT_CALLS keep batches large without the GPU
+    // idling while the host records the first one.
+    let mut batch = batch_for(per_call_s);
     let mut cur = 0;
     let (mut gaps_ns, mut host_s, mut host_calls) = (Vec::new(), 0.0, 0u32);
     loop {
@@ -394,7 +398,7 @@ where
         if valid > 0 {
             per_call_s = gpu_s / valid as f64;
         }
-        batch = batch_for(per_call_s).min(RAMP * batch);
+        batch = batch_for(per_call_s);
         cur = older;
     }
     Ok(Measured {
