@@ -162,6 +162,8 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
     GridKernelFacts {
         overrides: LJ_OVERRIDES,
         cutoff: true,
+        // The partial sums of an atom's SPLIT threads.
+        workgroup_bytes_per_thread: 16,
         ..pass(
             GridKernel::Lj,
             "grid-lj",
@@ -316,6 +318,18 @@ pub fn compile(
     checks: ShaderChecks,
     options: u32,
 ) -> Result<wgpu::ComputePipeline, GpuError> {
+    compile_with(ctx, kernel, wg, checks, options, &[])
+}
+
+/// [`compile`] with further override values (grid-lj's SPLIT).
+pub fn compile_with(
+    ctx: &GpuContext,
+    kernel: GridKernel,
+    wg: u32,
+    checks: ShaderChecks,
+    options: u32,
+    extra: &[(&str, f64)],
+) -> Result<wgpu::ComputePipeline, GpuError> {
     // The grid kernels index only within bounds established by construction: cell
     // coordinates are clamped or wrapped into the grid, the counting sort gives every atom one
     // slot below N (cell_start is the exclusive scan of the counts it was binned with, in the
@@ -328,6 +342,7 @@ pub fn compile(
     for &(name, bit) in kernel.overrides() {
         constants.push((name, if options & bit != 0 { 1.0 } else { 0.0 }));
     }
+    constants.extend_from_slice(extra);
     let opts = (!kernel.overrides().is_empty()).then_some(options);
     crate::gpu::shader::compile(
         ctx,

@@ -37,7 +37,7 @@ use crate::gpu::shader::options;
 use crate::gpu::shader::PassTimestamps;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{read_buffer, GpuContext, GpuError, GpuState};
-use kernels::{compile, dispatch, grid_slot, GridKernel};
+use kernels::{compile, compile_with, dispatch, grid_slot, GridKernel};
 use scan::{ScanPlan, Scanner, SCAN_WG};
 
 mod model;

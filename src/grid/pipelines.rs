@@ -14,7 +14,36 @@ pub struct GridPipelines {
     scatter: wgpu::ComputePipeline,
     order: wgpu::ComputePipeline,
     collision: wgpu::ComputePipeline,
-    lj: HashMap<u32, wgpu::ComputePipeline>,
+    /// grid-lj by (option bits, threads per atom).
+    lj: HashMap<(u32, u32), wgpu::ComputePipeline>,
+    /// Threads per atom of grid-lj's search; None: [`search_split`]'s choice for the size.
+    lj_split: Option<u32>,
+}
+
+/// The threads per atom grid-lj may use: divisors of its 18 ranges (grid_lj.wgsl).
+pub const LJ_SPLITS: [u32; 3] = [1, 3, 9];
+
+/// About the threads an H100 or H200 keeps resident (132 SMs of 2048): below it, grid-lj's
+/// search shares each atom among 3 or 9 threads. With one thread an atom, lj-cell on the
+/// 32k liquid spent 160-190 µs in a search that takes 950 µs for 2^20 atoms (h200-grid-liquid,
+/// h100-grid-liquid): each thread's 356 candidates are one long chain of dependent loads.
+pub const FILL_THREADS: u64 = 1 << 18;
+
+/// grid-lj's threads per atom for `n_atoms` on this adapter: 1 on a CPU adapter (its threads
+/// are few and the reduction only costs), else the fewest of [`LJ_SPLITS`] that give
+/// [`FILL_THREADS`] threads, at most 9; never more than the workgroup holds.
+pub fn search_split(ctx: &GpuContext, n_atoms: u32, workgroup: u32) -> u32 {
+    split_rule(ctx.record.device_type == "Cpu", n_atoms, workgroup)
+}
+
+fn split_rule(cpu: bool, n_atoms: u32, workgroup: u32) -> u32 {
+    if cpu {
+        return 1;
+    }
+    let mut fits = LJ_SPLITS.iter().copied().filter(|&s| s <= workgroup);
+    let most = fits.clone().next_back().unwrap_or(1);
+    fits.find(|&s| n_atoms as u64 * s as u64 >= FILL_THREADS)
+        .unwrap_or(most)
 }
 
 /// Option bits grid-lj understands (CUTOFF is implied and accepted).
@@ -33,7 +62,31 @@ impl GridPipelines {
             order: compile(ctx, GridKernel::Order, workgroup, checks, 0)?,
             collision: compile(ctx, GridKernel::Collision, workgroup, checks, 0)?,
             lj: HashMap::new(),
+            lj_split: None,
         })
+    }
+
+    /// Fixes grid-lj's threads per atom (one of [`LJ_SPLITS`], at most the workgroup size), or
+    /// with None leaves it to [`search_split`]: the tests run every split on any adapter.
+    pub fn set_lj_split(&mut self, split: Option<u32>) -> Result<(), GpuError> {
+        if let Some(s) = split {
+            if !LJ_SPLITS.contains(&s) || s > self.workgroup {
+                return Err(GpuError::Kernel {
+                    kernel: GridKernel::Lj.name().into(),
+                    message: format!(
+                        "{s} threads per atom: grid-lj takes one of {LJ_SPLITS:?}, at most the workgroup size {}",
+                        self.workgroup
+                    ),
+                });
+            }
+        }
+        self.lj_split = split;
+        Ok(())
+    }
+
+    fn lj_split_for(&self, ctx: &GpuContext, n_atoms: u32) -> u32 {
+        self.lj_split
+            .unwrap_or_else(|| search_split(ctx, n_atoms, self.workgroup))
     }
 
     pub fn workgroup(&self) -> u32 {
@@ -44,11 +97,13 @@ impl GridPipelines {
         self.checks
     }
 
-    /// Compiles (once) the grid-lj variant for `options` and checks the bits.
+    /// Compiles (once) the grid-lj variant for `options` and `split` threads per atom, and
+    /// checks the bits.
     pub fn lj_pipeline(
         &mut self,
         ctx: &GpuContext,
         options: u32,
+        split: u32,
     ) -> Result<&wgpu::ComputePipeline, GpuError> {
         if options & !LJ_OPTIONS != 0 {
             return Err(GpuError::Kernel {
@@ -56,9 +111,17 @@ impl GridPipelines {
                 message: format!("unknown option bits {:#x} (grid-lj takes CUTOFF, PERIODIC, ENERGY, ATTRACTION_ONLY)", options & !LJ_OPTIONS),
             });
         }
-        let key = options & !options::CUTOFF;
+        let key = (options & !options::CUTOFF, split);
         if !self.lj.contains_key(&key) {
-            let p = compile(ctx, GridKernel::Lj, self.workgroup, self.checks, key)?;
+            let extra = [("SPLIT", split as f64)];
+            let p = compile_with(
+                ctx,
+                GridKernel::Lj,
+                self.workgroup,
+                self.checks,
+                key.0,
+                &extra,
+            )?;
             self.lj.insert(key, p);
         }
         Ok(&self.lj[&key])
@@ -176,7 +239,8 @@ impl GridPipelines {
         check_search(state, grid, search)?;
         if let GridSearch::Lj(options) = search {
             // Compile (and check the options) before anything is recorded.
-            self.lj_pipeline(ctx, options)?;
+            let split = self.lj_split_for(ctx, grid.n_atoms);
+            self.lj_pipeline(ctx, options, split)?;
         }
         self.encode_binning_and_sort(ctx, encoder, state, grid, writes)?;
         self.encode_search_pass(ctx, encoder, state, grid, search, writes)
@@ -238,14 +302,16 @@ impl GridPipelines {
         search: GridSearch,
         writes: Option<&Writes>,
     ) -> Result<(), GpuError> {
-        let atoms = (grid.n_atoms as u64).div_ceil(self.workgroup as u64);
-        let (kernel, pipeline) = match search {
-            GridSearch::Collision => (GridKernel::Collision, &self.collision),
+        let (kernel, pipeline, per_group) = match search {
+            GridSearch::Collision => (GridKernel::Collision, &self.collision, self.workgroup),
             GridSearch::Lj(options) => {
-                self.lj_pipeline(ctx, options)?;
-                (GridKernel::Lj, &self.lj[&(options & !options::CUTOFF)])
+                let split = self.lj_split_for(ctx, grid.n_atoms);
+                self.lj_pipeline(ctx, options, split)?;
+                let key = (options & !options::CUTOFF, split);
+                (GridKernel::Lj, &self.lj[&key], self.workgroup / split)
             }
         };
+        let atoms = (grid.n_atoms as u64).div_ceil(per_group as u64);
         let resolve = grid.resolve(state);
         let mut pass = begin_pass(encoder, Phase::Search, writes);
         dispatch(ctx, &mut pass, kernel, pipeline, &resolve, atoms)
@@ -384,4 +450,25 @@ pub(super) fn check_search(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_rule;
+
+    #[test]
+    fn small_systems_share_each_atom_among_threads_on_a_gpu_only() {
+        // 32k liquid: 9 threads an atom give 288k threads; 2^17: 3 give 393k; 2^20: one.
+        assert_eq!(split_rule(false, 32_000, 128), 9);
+        assert_eq!(split_rule(false, 1 << 17, 128), 3);
+        assert_eq!(split_rule(false, 1 << 20, 128), 1);
+        assert_eq!(split_rule(false, 100, 128), 9, "never more than 9");
+        assert_eq!(
+            split_rule(false, 32_000, 4),
+            3,
+            "never more than the workgroup"
+        );
+        assert_eq!(split_rule(false, 32_000, 2), 1);
+        assert_eq!(split_rule(true, 32_000, 128), 1, "a CPU adapter");
+    }
 }

@@ -297,6 +297,8 @@ pub const KERNELS: &[KernelFacts] = &[
         work: Work::atoms(),
         overrides: CELL_LJ_OVERRIDES,
         passes: Passes::Grid,
+        // The search's partial sums when threads share an atom (grid_lj.wgsl).
+        workgroup_bytes_per_thread: 16,
         ..lj_force(KernelId::LjCell, "lj-cell", Family::Grid,
             "Lennard-Jones within the cutoff through a uniform grid of cells >= rc (cell lists)",
             shader!("grid_lj", ["common", "lj_common", "lj_force_plain", "lj_store", "grid_common"]),

@@ -75,15 +75,28 @@ fn lj_liquid_forces_match_the_twin_and_lj_v1() {
     assert_eq!(r.options & options::PERIODIC, options::PERIODIC);
     assert_eq!(r.grid.dims(), [5, 5, 5], "L = 13.4, rc = 2.5");
     drop(r);
-    check_lj(ctx, &mut gp, &s, None, "lj-liquid n=2048");
-    // Wider cells change the neighbour ranges, not the forces.
-    check_lj(
-        ctx,
-        &mut gp,
-        &s,
-        Some(3.3),
-        "lj-liquid n=2048, 4 cells per axis",
-    );
+    // Every split of an atom's search among threads (a CPU adapter picks 1 by itself).
+    for split in atoms_bench::grid::LJ_SPLITS {
+        gp.set_lj_split(Some(split)).unwrap();
+        check_lj(
+            ctx,
+            &mut gp,
+            &s,
+            None,
+            &format!("lj-liquid n=2048, split {split}"),
+        );
+        // Wider cells change the neighbour ranges, not the forces.
+        check_lj(
+            ctx,
+            &mut gp,
+            &s,
+            Some(3.3),
+            &format!("lj-liquid n=2048, 4 cells per axis, split {split}"),
+        );
+    }
+    // A split the kernel cannot take is refused, naming the choices.
+    let err = gp.set_lj_split(Some(2)).unwrap_err().to_string();
+    assert!(err.contains("[1, 3, 9]"), "{err}");
 }
 
 #[test]
@@ -114,6 +127,15 @@ fn walled_gas_forces_with_a_cutoff_match_the_twin_and_lj_v1() {
     );
     check_lj(ctx, &mut gp, &s, None, "walled gas");
     check_lj(ctx, &mut gp, &s, Some(1.05), "walled gas, cells of rc");
+    gp.set_lj_split(Some(9)).unwrap();
+    check_lj(
+        ctx,
+        &mut gp,
+        &s,
+        Some(1.05),
+        "walled gas, cells of rc, split 9",
+    );
+    gp.set_lj_split(None).unwrap();
     // Attraction only, through the same grid.
     let mut a = s.clone();
     let mut p = a.physics;
@@ -133,6 +155,11 @@ fn lj_grid_forces_are_bitwise_reproducible() {
     let first = grid_lj(ctx, &mut gp, &r, opts);
     // Another pipeline set, another workgroup size: the sum order is the grid's, not the threads'.
     let mut gp2 = GridPipelines::new(ctx, 128, ShaderChecks::Unchecked).unwrap();
+    let split = atoms_bench::grid::search_split(ctx, r.soa.n_atoms as u32, WG);
+    assert_eq!(
+        split,
+        atoms_bench::grid::search_split(ctx, r.soa.n_atoms as u32, 128)
+    );
     for which in [0, 1, 0] {
         let g = if which == 0 { &mut gp } else { &mut gp2 };
         let again = grid_lj(ctx, g, &r, opts);
@@ -144,6 +171,22 @@ fn lj_grid_forces_are_bitwise_reproducible() {
             "energies differ between runs"
         );
     }
+    // So is a split's, at either workgroup size.
+    gp.set_lj_split(Some(9)).unwrap();
+    gp2.set_lj_split(Some(9)).unwrap();
+    let nine = grid_lj(ctx, &mut gp, &r, opts);
+    let again = grid_lj(ctx, &mut gp2, &r, opts);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(
+        bits(&nine.0),
+        bits(&again.0),
+        "split 9: forces differ between runs"
+    );
+    assert_eq!(
+        bits(&nine.1),
+        bits(&again.1),
+        "split 9: energies differ between runs"
+    );
 }
 
 #[test]
