@@ -2,7 +2,7 @@
 # lj-cell's search with 3 or 9 threads an atom below 2^18 threads (the build BIN) against the
 # build before it (OLD, one thread an atom) in one call: the grid on the liquid and whole-step
 # runs of the 32k and 1M liquid; then the per-atom sweep in two processes with the sampling
-# batches submitted 16 calls at a time.
+# batches submitted 16 calls at a time; then the 4M gas grid at 1, 2, 4 and 8 cells per atom.
 #   bash report/recipes/probe-split.sh BIN OLD OUT
 set -u
 BIN=${1:?usage: probe-split.sh BIN OLD OUT}
@@ -27,3 +27,8 @@ PER_ATOM=(--kernels update-position,update-position-atom,border,gravity,freeze,d
   --atoms 2^20,2^24 --workgroup 256 --scene gas --budget-s 0.2)
 step 90 "$BIN" sweep "${PER_ATOM[@]}" --out "$W/$DEV-per-atom.json"; pack
 step 90 "$BIN" sweep "${PER_ATOM[@]}" --out "$W/repeats/$DEV-per-atom-r2.json"; pack
+# The grid's cells per atom on the 4M gas: fewer, wider cells against the default 8.
+for c in 1 2 4 8; do
+  step 60 "$BIN" sweep --kernels collision-grid --atoms 2^22 --workgroup 256 --shader-checks unchecked \
+    --budget-s 0.25 --cells-per-atom $c --out "$W/probes/$DEV-grid-gas-4m-cells-$c.json"; pack
+done

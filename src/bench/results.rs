@@ -66,6 +66,14 @@ pub struct Settings {
     pub timing: TimingSettings,
     pub check_cap: u64,
     pub wall_clock: bool,
+    /// The most cells per atom of the grid kernels' cell lists (`--cells-per-atom`; documents
+    /// from before the flag read as the default they ran with).
+    #[serde(default = "default_cells_per_atom")]
+    pub cells_per_atom: f64,
+}
+
+fn default_cells_per_atom() -> f64 {
+    crate::grid::MAX_CELLS_PER_ATOM
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

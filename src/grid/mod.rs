@@ -191,8 +191,14 @@ impl GridState {
     /// The default cell width for N atoms in `volume` at interaction range `range`:
     /// max(range, (volume / (N · MAX_CELLS_PER_ATOM))^(1/3)).
     pub fn default_width(n_atoms: usize, volume: f64, range: f64) -> f64 {
-        let sparse = if n_atoms > 0 && volume.is_finite() && volume > 0.0 {
-            (volume / (n_atoms as f64 * MAX_CELLS_PER_ATOM)).cbrt()
+        Self::width_for(n_atoms, volume, range, MAX_CELLS_PER_ATOM)
+    }
+
+    /// The same with at most `cells_per_atom` cells per atom in place of MAX_CELLS_PER_ATOM
+    /// (`sweep --cells-per-atom`).
+    pub fn width_for(n_atoms: usize, volume: f64, range: f64, cells_per_atom: f64) -> f64 {
+        let sparse = if n_atoms > 0 && volume.is_finite() && volume > 0.0 && cells_per_atom > 0.0 {
+            (volume / (n_atoms as f64 * cells_per_atom)).cbrt()
         } else {
             0.0
         };

@@ -45,6 +45,8 @@ pub struct Pipelines {
 pub struct DeviceState {
     pub atoms: GpuState,
     verlet_skin: f64,
+    /// The most cells per atom of its cell lists (the grid's MAX_CELLS_PER_ATOM by default).
+    cells_per_atom: f64,
     grids: HashMap<GridKey, crate::grid::GridState>,
     verlets: HashMap<GridKey, crate::grid::verlet::VerletList>,
     bind_groups: HashMap<PipelineKey, wgpu::BindGroup>,
@@ -61,10 +63,17 @@ impl DeviceState {
         Self {
             atoms,
             verlet_skin,
+            cells_per_atom: crate::grid::MAX_CELLS_PER_ATOM,
             grids: HashMap::new(),
             verlets: HashMap::new(),
             bind_groups: HashMap::new(),
         }
+    }
+
+    /// At most `c` cells per atom in the cell lists made from now on (`sweep --cells-per-atom`):
+    /// fewer, wider cells cost the binning and the scan less and the search more.
+    pub fn set_cells_per_atom(&mut self, c: f64) {
+        self.cells_per_atom = c;
     }
 
     /// The counters of every Verlet list made so far (empty when lj-verlet never ran).
@@ -169,12 +178,21 @@ impl Pipelines {
         let (range, min_ext, max_ext, periodic) = extent_of(state, key)?;
         let gk = GridKey::new(state, range, min_ext, max_ext, periodic);
         if let Entry::Vacant(e) = state.grids.entry(gk) {
-            e.insert(crate::grid::GridState::new(
+            let (lo, hi) = (min_ext.map(|x| x as f64), max_ext.map(|x| x as f64));
+            let volume: f64 = (0..3).map(|c| hi[c] - lo[c]).product();
+            let width = crate::grid::GridState::width_for(
+                state.atoms.n_atoms as usize,
+                volume,
+                range as f64,
+                state.cells_per_atom,
+            );
+            e.insert(crate::grid::GridState::with_width(
                 ctx,
                 &state.atoms,
                 range as f64,
-                min_ext.map(|x| x as f64),
-                max_ext.map(|x| x as f64),
+                width,
+                lo,
+                hi,
                 periodic,
             )?);
         }

@@ -310,6 +310,8 @@ fn the_clock_warm_up_is_recorded_and_spent() {
         _ => 0.2,
     };
     assert_eq!(doc["settings"]["warmup_s"].as_f64(), Some(default));
+    let settle = if default > 0.0 { 0.3 } else { 0.0 };
+    assert_eq!(doc["settings"]["warmup_settle_s"].as_f64(), Some(settle));
     let doc = quick_sweep(
         "warmup-set.json",
         &[&args[..], &["--warmup-s", "0.3"]].concat(),
@@ -325,4 +327,42 @@ fn the_clock_warm_up_is_recorded_and_spent() {
             p["id"]
         );
     }
+}
+
+/// `--cells-per-atom` widens the grid's cells: the setting is recorded, the pairs still equal
+/// the twin's, and a value that is not positive is an input error.
+#[test]
+fn the_grids_cells_per_atom_is_recorded_and_keeps_the_pairs() {
+    if crate::gpu().is_none() {
+        return;
+    }
+    let args = ["--kernels", "collision-grid", "--atoms", "4096"];
+    for c in ["1", "8"] {
+        let doc = quick_sweep(
+            &format!("cells-per-atom-{c}.json"),
+            &[&args[..], &["--cells-per-atom", c]].concat(),
+        );
+        assert_eq!(
+            doc["settings"]["cells_per_atom"].as_f64(),
+            Some(c.parse().unwrap())
+        );
+        let grid: Vec<&serde_json::Value> = doc["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["kernel"] == "collision-grid")
+            .collect();
+        assert_eq!(grid.len(), 1);
+        assert_eq!(
+            grid[0]["correctness"]["ok"], true,
+            "{c}: {}",
+            grid[0]["correctness"]
+        );
+    }
+    let out = bin()
+        .args(["sweep", "--cells-per-atom", "-1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--cells-per-atom"));
 }

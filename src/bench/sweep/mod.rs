@@ -42,6 +42,8 @@ pub struct SweepConfig {
     /// twin, which is exhaustive at any N).
     pub check_cap: u64,
     pub wall_clock: bool,
+    /// The most cells per atom of the grid kernels' cell lists.
+    pub cells_per_atom: f64,
     /// Points whose predicted time per call exceeds this are skipped, in seconds.
     pub max_call_s: f64,
     pub out: PathBuf,
@@ -204,6 +206,7 @@ pub fn new_document(ctx: &GpuContext, cfg: &SweepConfig) -> Document {
             timing: cfg.timing.clone(),
             check_cap: cfg.check_cap,
             wall_clock: cfg.wall_clock,
+            cells_per_atom: cfg.cells_per_atom,
         },
         device_ceilings: Default::default(),
         points: Vec::new(),
