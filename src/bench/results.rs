@@ -66,8 +66,8 @@ pub struct Settings {
     pub timing: TimingSettings,
     pub check_cap: u64,
     pub wall_clock: bool,
-    /// The most cells per atom of the grid kernels' cell lists (`--cells-per-atom`; documents
-    /// from before the flag read as the default they ran with).
+    /// The most cells per atom of the grid kernels' cell lists (`--cells-per-atom`, or the
+    /// adapter's default; documents from before the flag read as the 8 they ran with).
     #[serde(default = "default_cells_per_atom")]
     pub cells_per_atom: f64,
 }

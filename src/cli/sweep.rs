@@ -79,9 +79,9 @@ pub struct SweepArgs {
     pub wall_clock: bool,
     /// The grid kernels' cells are at least (V / (N · this))^(1/3) wide as well as the
     /// interaction range: at most this many cells per atom (fewer, wider cells cost the binning
-    /// and the scan less and the search more).
-    #[arg(long, default_value_t = atoms_bench_max_cells(), allow_negative_numbers = true, value_parser = args::positive)]
-    pub cells_per_atom: f64,
+    /// and the scan less and the search more) [default: 1 on a GPU adapter, 8 on a CPU one]
+    #[arg(long, allow_negative_numbers = true, value_parser = args::positive)]
+    pub cells_per_atom: Option<f64>,
     /// The adapter: an index that `atoms-bench list` prints, or a substring of its name or
     /// backend (vulkan, gl, ...). Default: the first native adapter.
     #[arg(long)]
@@ -175,10 +175,6 @@ fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(
 /// (lj-cell at N = 4096: 1.69 and 1.35 ms as `auto`'s point, 0.19 ms as its own, in the 0fd0388
 /// `h100-grid-liquid.json` and its round 2, since replaced).
 const GPU_WARMUP_S: f64 = 0.2;
-const fn atoms_bench_max_cells() -> f64 {
-    crate::grid::MAX_CELLS_PER_ATOM
-}
-
 /// Longer than the 200 ms between the clock steps of an H100 or H200 under load.
 const GPU_WARMUP_SETTLE_S: f64 = 0.3;
 
@@ -205,6 +201,9 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     let mut cfg = cfg;
     (cfg.timing.warmup_s, cfg.timing.warmup_settle_s) =
         clock_warmup(&ctx, args.warmup_s, args.warmup_settle_s);
+    cfg.cells_per_atom = args
+        .cells_per_atom
+        .unwrap_or_else(|| crate::grid::default_cells_per_atom(&ctx.record.device_type));
     // Every point must fit the adapter before the first one runs: a limit found at the last
     // point would waste the whole sweep.
     check_fits(&ctx, &specs)?;
@@ -372,7 +371,10 @@ fn config(args: &SweepArgs) -> anyhow::Result<SweepConfig> {
             budget_s: args.budget_s,
         },
         check_cap: args.check_cap,
-        cells_per_atom: args.cells_per_atom,
+        // Resolved against the adapter in `sweep`.
+        cells_per_atom: args
+            .cells_per_atom
+            .unwrap_or(crate::grid::MAX_CELLS_PER_ATOM),
         wall_clock: args.wall_clock,
         max_call_s: args.max_call_s,
         out: args.out.clone(),

@@ -63,6 +63,10 @@ impl CrossoverModel {
     /// of it per atom (binning and sorting), with only 3.4 candidates; the curves cross near
     /// N = 13,000. The candidate cost stays the first guess (a global load against a tiled
     /// broadcast), since one scene cannot tell it from the atom cost.
+    /// Those data, and this model's candidates, are at MAX_CELLS_PER_ATOM (8). A GPU now builds
+    /// at most GPU_CELLS_PER_ATOM (1) cells an atom, 27 candidates on the gas, which this model
+    /// does not see: its crossover there stays the `min_atoms` bound (3 · 27 + 3000 tests an
+    /// atom cross at N = 6,162).
     pub const GPU_DETECTION: CrossoverModel = CrossoverModel {
         candidate_cost: 3.0,
         atom_cost: 3000.0,

@@ -45,8 +45,9 @@ pub struct Pipelines {
 pub struct DeviceState {
     pub atoms: GpuState,
     verlet_skin: f64,
-    /// The most cells per atom of its cell lists (the grid's MAX_CELLS_PER_ATOM by default).
-    cells_per_atom: f64,
+    /// The most cells per atom of its cell lists (None: the adapter's default,
+    /// `grid::default_cells_per_atom`).
+    cells_per_atom: Option<f64>,
     grids: HashMap<GridKey, crate::grid::GridState>,
     verlets: HashMap<GridKey, crate::grid::verlet::VerletList>,
     bind_groups: HashMap<PipelineKey, wgpu::BindGroup>,
@@ -63,7 +64,7 @@ impl DeviceState {
         Self {
             atoms,
             verlet_skin,
-            cells_per_atom: crate::grid::MAX_CELLS_PER_ATOM,
+            cells_per_atom: None,
             grids: HashMap::new(),
             verlets: HashMap::new(),
             bind_groups: HashMap::new(),
@@ -72,7 +73,7 @@ impl DeviceState {
 
     /// At most `c` cells per atom in the cell lists made from now on (`sweep --cells-per-atom`):
     /// fewer, wider cells cost the binning and the scan less and the search more.
-    pub fn set_cells_per_atom(&mut self, c: f64) {
+    pub fn set_cells_per_atom(&mut self, c: Option<f64>) {
         self.cells_per_atom = c;
     }
 
@@ -184,7 +185,9 @@ impl Pipelines {
                 state.atoms.n_atoms as usize,
                 volume,
                 range as f64,
-                state.cells_per_atom,
+                state.cells_per_atom.unwrap_or_else(|| {
+                    crate::grid::default_cells_per_atom(&ctx.record.device_type)
+                }),
             );
             e.insert(crate::grid::GridState::with_width(
                 ctx,

@@ -337,6 +337,12 @@ fn the_grids_cells_per_atom_is_recorded_and_keeps_the_pairs() {
         return;
     }
     let args = ["--kernels", "collision-grid", "--atoms", "4096"];
+    let doc = quick_sweep("cells-per-atom-default.json", &args);
+    let default = match doc["adapter"]["device_type"].as_str() {
+        Some("Cpu") => 8.0,
+        _ => 1.0,
+    };
+    assert_eq!(doc["settings"]["cells_per_atom"].as_f64(), Some(default));
     for c in ["1", "8"] {
         let doc = quick_sweep(
             &format!("cells-per-atom-{c}.json"),

@@ -247,7 +247,7 @@ fn scene_state(
         scratch_bytes: 0,
     };
     let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc)?);
-    state.set_cells_per_atom(cfg.cells_per_atom);
+    state.set_cells_per_atom(Some(cfg.cells_per_atom));
     let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
     let bits = if matches!(
         spec.response,

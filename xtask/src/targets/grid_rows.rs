@@ -36,10 +36,20 @@ pub(super) fn grid_rates(lines: &mut Vec<Line>, report: &Report) {
                 continue;
             };
             let (measured, verdict) = match f(report, mi) {
-                Some((p, r)) => (
-                    format!("{} ({})", fmt_sci(p), at(r)),
-                    throughput_verdict(m, p, target),
-                ),
+                Some((p, r)) => {
+                    // The cell lists' setting, where it is not the one default of older builds.
+                    let c = report.devices[r.device].doc.settings.cells_per_atom;
+                    let cells = if c == atoms_bench::grid::MAX_CELLS_PER_ATOM {
+                        String::new()
+                    } else {
+                        let unit = if c == 1.0 { "cell" } else { "cells" };
+                        format!(", at most {c} {unit} per atom")
+                    };
+                    (
+                        format!("{} ({}{cells})", fmt_sci(p), at(r)),
+                        throughput_verdict(m, p, target),
+                    )
+                }
                 None => (
                     format!("not in range (largest N measured {})", fmt_n(largest)),
                     "—".into(),
