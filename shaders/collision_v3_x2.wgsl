@@ -6,8 +6,8 @@
 // Slots past N hold the sentinels of common.wgsl (own_atom, staged), which never collide.
 
 // Each half in chunks of CHUNK positions, as in collision_v3.wgsl: the off-diagonal loop takes
-// one chunk of each half per iteration, 4 CHUNK tests behind one index clamp and one loop
-// counter of a checked module. Slots past WG hold the staged sentinel.
+// one chunk of each half per iteration, 4 CHUNK tests behind one loop counter and two index
+// clamps (one per half, of the same index) of a checked module. Slots past WG hold the staged sentinel.
 const CHUNK: u32 = 4u;
 var<workgroup> tile_lo: array<array<vec4<f32>, CHUNK>, (WG + CHUNK - 1u) / CHUNK>;
 var<workgroup> tile_hi: array<array<vec4<f32>, CHUNK>, (WG + CHUNK - 1u) / CHUNK>;

@@ -66,8 +66,9 @@ pub struct Settings {
     pub timing: TimingSettings,
     pub check_cap: u64,
     pub wall_clock: bool,
-    /// The most cells per atom of the grid kernels' cell lists (`--cells-per-atom`, or the
-    /// adapter's default; documents from before the flag read as the 8 they ran with).
+    /// The most cells per atom of collision-grid's and lj-cell's cell lists (`--cells-per-atom`,
+    /// or the adapter's default; lj-verlet keeps 8; documents from before the flag read as the
+    /// 8 they ran with).
     #[serde(default = "default_cells_per_atom")]
     pub cells_per_atom: f64,
 }
@@ -262,9 +263,9 @@ pub struct RunDocument {
     pub wall_total_s: f64,
     pub atom_steps_per_s: Option<f64>,
     pub steps_per_submit: u32,
-    /// Seconds of calib-fma run just before the steps to bring the GPU to its loaded clock
-    /// (`run --warmup-s`); absent in documents from before it, whose steps started from
-    /// whatever clock the GPU was at.
+    /// Seconds spent just before the steps bringing the GPU to its loaded clock (`run
+    /// --warmup-s`): calib-fma's calls, with its scratch state and pipeline made first; absent
+    /// in documents from before it, whose steps started from whatever clock the GPU was at.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clock_warmup_s: Option<f64>,
     pub verlet: Option<RunVerlet>,

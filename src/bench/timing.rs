@@ -102,7 +102,7 @@ fn batch_for(per_call_s: f64) -> u32 {
 /// A warm-up batch that improves the time per call by more than this is progress.
 pub const SETTLE_GAIN: f64 = 0.02;
 
-/// The longest warm-up, whatever the settle rule says.
+/// The longest the settle rule may run past the minimum warm-up.
 const WARMUP_MAX_S: f64 = 5.0;
 
 /// Warm-up batches stop doubling once one takes this long.
@@ -172,28 +172,32 @@ pub fn warm_clock(ctx: &GpuContext, min_s: f64, settle_s: f64) -> Result<f64, Gp
     Ok(t.elapsed().as_secs_f64())
 }
 
-/// The warm-up's stop rule: the best time per call so far, and when it last improved by more
-/// than SETTLE_GAIN.
+/// The warm-up's stop rule: the time per call at the last progress, and when that was. A time
+/// more than SETTLE_GAIN below the reference is progress and becomes the reference, so a clock
+/// that speeds up by 1% a batch still counts once its gains add up to SETTLE_GAIN.
 #[derive(Default)]
 struct Settle {
-    best: Option<f64>,
+    reference: Option<f64>,
     progress_at: f64,
 }
 
 impl Settle {
     fn record(&mut self, elapsed_s: f64, per_call_s: f64) {
-        match self.best {
-            Some(b) if per_call_s >= b * (1.0 - SETTLE_GAIN) => {}
-            _ => self.progress_at = elapsed_s,
+        match self.reference {
+            Some(r) if per_call_s >= r * (1.0 - SETTLE_GAIN) => {}
+            _ => {
+                self.reference = Some(per_call_s);
+                self.progress_at = elapsed_s;
+            }
         }
-        self.best = Some(self.best.map_or(per_call_s, |b| b.min(per_call_s)));
     }
 
     /// Whether warm-up may stop at `elapsed_s`: at least `min_s` passed and no progress for
-    /// `settle_s`, or WARMUP_MAX_S passed.
+    /// `settle_s`; or the settle rule has run WARMUP_MAX_S past `min_s` (the cap bounds the
+    /// settling, never the minimum a caller asked for).
     fn done(&self, elapsed_s: f64, min_s: f64, settle_s: f64) -> bool {
-        elapsed_s >= WARMUP_MAX_S
-            || (elapsed_s >= min_s && elapsed_s - self.progress_at >= settle_s)
+        elapsed_s >= min_s
+            && (elapsed_s - self.progress_at >= settle_s || elapsed_s >= min_s + WARMUP_MAX_S)
     }
 }
 
@@ -394,7 +398,7 @@ where
                 valid += 1;
             }
         }
-        gaps_ns.extend(call_gaps(&ticks).map(|t| t as f64 * period));
+        gaps_ns.extend(call_gaps(&ticks, SUBMIT_CALLS).map(|t| t as f64 * period));
         if valid > 0 {
             per_call_s = gpu_s / valid as f64;
         }
@@ -412,12 +416,17 @@ where
 }
 
 /// The ticks between each call's end stamp and the next call's begin stamp in one batch's
-/// stamps (begin, end per call), skipping pairs with a missing or out-of-order stamp.
-fn call_gaps(ticks: &[u64]) -> impl Iterator<Item = u64> + '_ {
+/// stamps (begin, end per call) whose calls went to the GPU `per_submission` at a time: only
+/// pairs within one submission (a pair across two holds the submission's own latency), and
+/// none with a missing or out-of-order stamp.
+fn call_gaps(ticks: &[u64], per_submission: u32) -> impl Iterator<Item = u64> + '_ {
+    let per = per_submission.max(1) as usize;
     ticks
         .chunks_exact(2)
         .zip(ticks.chunks_exact(2).skip(1))
-        .filter_map(|(a, b)| {
+        .enumerate()
+        .filter(move |(c, _)| (c + 1) % per != 0)
+        .filter_map(|(_, (a, b))| {
             let (end, next) = (a[1], b[0]);
             (a[0] != 0 && end != 0 && next >= end).then(|| next - end)
         })
@@ -449,18 +458,36 @@ mod tests {
         for k in 0..100 {
             slow.record(k as f64 * 0.1, 10.0 - k as f64 * 0.09);
         }
-        assert!(slow.done(WARMUP_MAX_S, 0.2, 0.3), "capped");
+        assert!(slow.done(0.2 + WARMUP_MAX_S, 0.2, 0.3), "capped");
+        assert!(
+            !slow.done(WARMUP_MAX_S, 0.2, 0.3),
+            "the cap counts from the minimum"
+        );
+        // A longer minimum than the cap is kept.
+        assert!(!Settle::default().done(WARMUP_MAX_S + 1.0, WARMUP_MAX_S + 2.0, 0.0));
+        // Gains of 1% a batch are progress once they add up to 2%.
+        let mut creep = Settle::default();
+        for k in 0..10 {
+            creep.record(0.1 * k as f64, 0.99f64.powi(k));
+        }
+        assert!(!creep.done(0.95, 0.2, 0.3), "still creeping at 0.8 s");
+        assert!(creep.done(1.25, 0.2, 0.3));
     }
 
     #[test]
     fn gaps_run_from_one_calls_end_to_the_next_calls_begin() {
         // Calls at [10, 20], [25, 40], [40, 41]; a zero stamp drops the gaps beside it.
-        let gaps: Vec<u64> = call_gaps(&[10, 20, 25, 40, 40, 41]).collect();
+        let gaps: Vec<u64> = call_gaps(&[10, 20, 25, 40, 40, 41], 16).collect();
         assert_eq!(gaps, [5, 0]);
-        let gaps: Vec<u64> = call_gaps(&[10, 0, 25, 40, 45, 50]).collect();
+        let gaps: Vec<u64> = call_gaps(&[10, 0, 25, 40, 45, 50], 16).collect();
         assert_eq!(gaps, [5]);
         // A begin stamp before the previous end (a clock that went back) is not a gap.
-        assert_eq!(call_gaps(&[10, 20, 15, 30]).count(), 0);
-        assert_eq!(call_gaps(&[10, 20]).count(), 0);
+        assert_eq!(call_gaps(&[10, 20, 15, 30], 16).count(), 0);
+        assert_eq!(call_gaps(&[10, 20], 16).count(), 0);
+        // Two calls a submission: the pair across submissions (110 -> 112) is left out.
+        let gaps: Vec<u64> = call_gaps(&[10, 20, 100, 110, 112, 120], 2).collect();
+        assert_eq!(gaps, [80]);
+        let gaps: Vec<u64> = call_gaps(&[10, 20, 22, 30, 100, 110, 113, 120], 2).collect();
+        assert_eq!(gaps, [2, 3]);
     }
 }

@@ -77,9 +77,10 @@ pub struct SweepArgs {
     /// Time with the host clock even when the adapter has timestamps.
     #[arg(long)]
     pub wall_clock: bool,
-    /// The grid kernels' cells are at least (V / (N · this))^(1/3) wide as well as the
-    /// interaction range: at most this many cells per atom (fewer, wider cells cost the binning
-    /// and the scan less and the search more) [default: 1 on a GPU adapter, 8 on a CPU one]
+    /// The cells of collision-grid and lj-cell are at least (V / (N · this))^(1/3) wide as well
+    /// as the interaction range: at most this many cells per atom (fewer, wider cells cost the
+    /// binning and the scan less and the search more; lj-verlet's list keeps 8) [default: 1 on
+    /// a GPU adapter, 8 on a CPU one]
     #[arg(long, allow_negative_numbers = true, value_parser = args::positive)]
     pub cells_per_atom: Option<f64>,
     /// The adapter: an index that `atoms-bench list` prints, or a substring of its name or

@@ -70,18 +70,23 @@ impl GridPipelines {
     /// with None leaves it to [`search_split`]: the tests run every split on any adapter.
     pub fn set_lj_split(&mut self, split: Option<u32>) -> Result<(), GpuError> {
         if let Some(s) = split {
-            if !LJ_SPLITS.contains(&s) || s > self.workgroup {
-                return Err(GpuError::Kernel {
-                    kernel: GridKernel::Lj.name().into(),
-                    message: format!(
-                        "{s} threads per atom: grid-lj takes one of {LJ_SPLITS:?}, at most the workgroup size {}",
-                        self.workgroup
-                    ),
-                });
-            }
+            self.check_split(s)?;
         }
         self.lj_split = split;
         Ok(())
+    }
+
+    fn check_split(&self, s: u32) -> Result<(), GpuError> {
+        if LJ_SPLITS.contains(&s) && s <= self.workgroup {
+            return Ok(());
+        }
+        Err(GpuError::Kernel {
+            kernel: GridKernel::Lj.name().into(),
+            message: format!(
+                "{s} threads per atom: grid-lj takes one of {LJ_SPLITS:?}, at most the workgroup size {}",
+                self.workgroup
+            ),
+        })
     }
 
     fn lj_split_for(&self, ctx: &GpuContext, n_atoms: u32) -> u32 {
@@ -97,8 +102,8 @@ impl GridPipelines {
         self.checks
     }
 
-    /// Compiles (once) the grid-lj variant for `options` and `split` threads per atom, and
-    /// checks the bits.
+    /// Compiles (once) the grid-lj variant for `options` and `split` threads per atom (one of
+    /// [`LJ_SPLITS`]), and checks both.
     pub fn lj_pipeline(
         &mut self,
         ctx: &GpuContext,
@@ -111,6 +116,7 @@ impl GridPipelines {
                 message: format!("unknown option bits {:#x} (grid-lj takes CUTOFF, PERIODIC, ENERGY, ATTRACTION_ONLY)", options & !LJ_OPTIONS),
             });
         }
+        self.check_split(split)?;
         let key = (options & !options::CUTOFF, split);
         if !self.lj.contains_key(&key) {
             let extra = [("SPLIT", split as f64)];

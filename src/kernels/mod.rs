@@ -402,7 +402,6 @@ impl KernelId {
         self.facts().roofline(wg)
     }
 
-    /// Bytes of workgroup memory one workgroup of `wg` threads uses.
     /// Bytes of workgroup memory at workgroup size `wg`. The tiled loops stage their tiles in
     /// chunks of up to [`TILE_CHUNK`] slots (collision-v3: 8), the last chunk padded with
     /// sentinels, so the count rounds `wg` up to a whole chunk: an upper bound that is exact

@@ -71,9 +71,15 @@ impl DeviceState {
         }
     }
 
-    /// At most `c` cells per atom in the cell lists made from now on (`sweep --cells-per-atom`):
-    /// fewer, wider cells cost the binning and the scan less and the search more.
+    /// At most `c` cells per atom in the cell lists of collision-grid and lj-cell (`sweep
+    /// --cells-per-atom`; None: the adapter's default). Fewer, wider cells cost the binning and
+    /// the scan less and the search more. lj-verlet's list keeps MAX_CELLS_PER_ATOM, which the
+    /// liquid's cells of rc + skin never reach.
+    /// The cell lists already made are dropped when the setting changes.
     pub fn set_cells_per_atom(&mut self, c: Option<f64>) {
+        if c != self.cells_per_atom {
+            self.grids.clear();
+        }
         self.cells_per_atom = c;
     }
 

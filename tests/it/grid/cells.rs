@@ -457,3 +457,32 @@ fn elastic_rotation_on_grid_contacts_gives_the_speeds_of_collision_v3() {
         "speeds after the elastic response differ in {differing} components"
     );
 }
+
+/// The cells-per-atom setting reaches the cell lists a kernel builds: fewer, wider cells at 1
+/// than at 8, each within its bound; changing it drops the lists already made.
+#[test]
+fn the_cells_per_atom_setting_sizes_the_cell_lists() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let s = scene::load("gas:n=5000,layout=random", 1).unwrap();
+    let (mut state, _) = scene_state(ctx, &s);
+    let mut pipelines = Pipelines::new();
+    let key = PipelineKey::new(KernelId::CollisionGrid, WG, ShaderChecks::Checked);
+    let mut cells = |state: &mut DeviceState, c: Option<f64>| {
+        state.set_cells_per_atom(c);
+        let (_, _, grid) = pipelines.grid_for(ctx, state, key).unwrap();
+        grid.dims()
+    };
+    let eight = cells(&mut state, Some(8.0));
+    let one = cells(&mut state, Some(1.0));
+    let count = |d: [u32; 3]| d.iter().map(|&x| x as u64).product::<u64>();
+    assert!(count(one) <= 5000, "{one:?}");
+    assert!(count(eight) <= 8 * 5000, "{eight:?}");
+    assert!(
+        one.iter().zip(eight).all(|(a, b)| *a < b),
+        "{one:?} against {eight:?}"
+    );
+    let default = cells(&mut state, None);
+    let expected = atoms_bench::grid::default_cells_per_atom(&ctx.record.device_type);
+    assert_eq!(default, if expected == 1.0 { one } else { eight });
+}
