@@ -91,6 +91,28 @@ pub fn at_least_one(s: &str) -> Result<u32, String> {
     Ok(v)
 }
 
+/// The default clock warm-up of a point on a GPU adapter: on the H100 a point measured after
+/// seconds of CPU-side checking ran at up to 9x its loaded time with 3 warm-up calls alone
+/// (lj-cell at N = 4096: 1.69 and 1.35 ms as `auto`'s point, 0.19 ms as its own, in the 0fd0388
+/// `h100-grid-liquid.json` and its round 2, since replaced).
+const GPU_WARMUP_S: f64 = 0.2;
+/// Longer than the 200 ms between the clock steps of an H100 or H200 under load.
+const GPU_WARMUP_SETTLE_S: f64 = 0.3;
+
+/// The clock warm-up (minimum, settle time) of `sweep` and `run`: the flags where given, else
+/// the defaults of a GPU adapter, or none on a CPU one.
+pub(crate) fn clock_warmup(
+    ctx: &crate::gpu::GpuContext,
+    min_s: Option<f64>,
+    settle_s: Option<f64>,
+) -> (f64, f64) {
+    let gpu = ctx.record.device_type != "Cpu";
+    (
+        min_s.unwrap_or(if gpu { GPU_WARMUP_S } else { 0.0 }),
+        settle_s.unwrap_or(if gpu { GPU_WARMUP_SETTLE_S } else { 0.0 }),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

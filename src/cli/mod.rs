@@ -7,6 +7,7 @@ mod render;
 mod run;
 mod study;
 mod sweep;
+mod table;
 
 use clap::{Parser, Subcommand};
 

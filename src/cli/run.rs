@@ -211,7 +211,7 @@ fn execute(
     // The list's builds so far (Simulation::new and the energy call build it before any step).
     let builds_before = simulation.verlet_stats()?.map_or(0, |v| v.builds);
     // Last before the steps: an idle GPU drops its clock within a fraction of a second.
-    let (min_s, settle_s) = super::sweep::clock_warmup(ctx, args.warmup_s, args.warmup_settle_s);
+    let (min_s, settle_s) = super::args::clock_warmup(ctx, args.warmup_s, args.warmup_settle_s);
     let clock_warmup_s = crate::bench::timing::warm_clock(ctx, min_s, settle_s)?;
     let t0 = std::time::Instant::now();
     let (soa, twin_check, mut step_wall) = take_steps(

@@ -171,28 +171,6 @@ fn parse_list<T: std::str::FromStr<Err = E>, E: std::fmt::Display>(
         .collect()
 }
 
-/// The default clock warm-up of a point on a GPU adapter: on the H100 a point measured after
-/// seconds of CPU-side checking ran at up to 9x its loaded time with 3 warm-up calls alone
-/// (lj-cell at N = 4096: 1.69 and 1.35 ms as `auto`'s point, 0.19 ms as its own, in the 0fd0388
-/// `h100-grid-liquid.json` and its round 2, since replaced).
-const GPU_WARMUP_S: f64 = 0.2;
-/// Longer than the 200 ms between the clock steps of an H100 or H200 under load.
-const GPU_WARMUP_SETTLE_S: f64 = 0.3;
-
-/// The clock warm-up (minimum, settle time) of `sweep` and `run`: the flags where given, else
-/// the defaults of a GPU adapter, or none on a CPU one.
-pub(crate) fn clock_warmup(
-    ctx: &GpuContext,
-    min_s: Option<f64>,
-    settle_s: Option<f64>,
-) -> (f64, f64) {
-    let gpu = ctx.record.device_type != "Cpu";
-    (
-        min_s.unwrap_or(if gpu { GPU_WARMUP_S } else { 0.0 }),
-        settle_s.unwrap_or(if gpu { GPU_WARMUP_SETTLE_S } else { 0.0 }),
-    )
-}
-
 pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     let cfg = config(&args)?;
     let specs = sweep::expand(&cfg)?;
@@ -201,7 +179,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     let ctx = GpuContext::new(args.adapter.as_deref())?;
     let mut cfg = cfg;
     (cfg.timing.warmup_s, cfg.timing.warmup_settle_s) =
-        clock_warmup(&ctx, args.warmup_s, args.warmup_settle_s);
+        args::clock_warmup(&ctx, args.warmup_s, args.warmup_settle_s);
     cfg.cells_per_atom = args
         .cells_per_atom
         .unwrap_or_else(|| crate::grid::default_cells_per_atom(&ctx.record.device_type));
@@ -293,7 +271,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         }
     }
     bar.finish_and_clear();
-    println!("{}", markdown_table(&doc));
+    println!("{}", super::table::markdown_table(&doc));
     if let Some(why) = ctx.lost_reason() {
         return Err(anyhow::anyhow!(
             "the device was lost ({why}); the points after it are marked failed in {}; rerun with --resume to measure them",
@@ -517,74 +495,6 @@ fn predict_from_done(doc: &Document, spec: &PointSpec) -> Option<f64> {
             .max_by_key(|p| p.n_atoms)
             .and_then(|p| sweep::predict(p, spec.kernel, n))
     })
-}
-
-pub fn markdown_table(doc: &Document) -> String {
-    let mut s = format!(
-        "Device: {} ({}, {})\n\n",
-        doc.adapter.name, doc.adapter.backend, doc.adapter.driver_info
-    );
-    s.push_str("| kernel | N | wg | checks | median | ±MAD | samples | throughput | correctness | status |\n");
-    s.push_str("| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | --- | --- |\n");
-    for p in &doc.points {
-        let (med, mad, n) = p
-            .timing
-            .as_ref()
-            .map(|t| {
-                (
-                    fmt_time(t.median_ns),
-                    fmt_time(1.4826 * t.mad_ns),
-                    t.n_samples.to_string(),
-                )
-            })
-            .unwrap_or(("-".into(), "-".into(), "-".into()));
-        let thr = p
-            .work
-            .as_ref()
-            .map(|w| format!("{:.3e} {}/s", w.per_s, w.unit))
-            .unwrap_or("-".into());
-        let corr = p
-            .correctness
-            .as_ref()
-            .map(|c| {
-                if c.metric == "pair-set" {
-                    format!(
-                        "{} (ambiguous {})",
-                        if c.ok { "pairs equal" } else { "PAIRS DIFFER" },
-                        c.ambiguous.unwrap_or(0)
-                    )
-                } else {
-                    format!(
-                        "{} {:.1e}",
-                        if c.ok { "ok" } else { "FAIL" },
-                        c.value.unwrap_or(f64::NAN)
-                    )
-                }
-            })
-            .unwrap_or("-".into());
-        let status = match (&p.status, &p.reason) {
-            (Status::Ok, _) => "ok".to_string(),
-            (st, Some(r)) => format!("{st:?}: {r}"),
-            (st, None) => format!("{st:?}"),
-        };
-        s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            p.kernel, p.n_atoms, p.workgroup, p.shader_checks, med, mad, n, thr, corr, status
-        ));
-    }
-    s
-}
-
-fn fmt_time(ns: f64) -> String {
-    if ns >= 1e9 {
-        format!("{:.3} s", ns * 1e-9)
-    } else if ns >= 1e6 {
-        format!("{:.3} ms", ns * 1e-6)
-    } else if ns >= 1e3 {
-        format!("{:.2} µs", ns * 1e-3)
-    } else {
-        format!("{ns:.0} ns")
-    }
 }
 
 #[cfg(test)]
