@@ -110,7 +110,7 @@ const WARMUP_BATCH_S: f64 = 0.01;
 
 /// Warm-up calls in batches that double (up to 1024 calls, or until a batch takes
 /// WARMUP_BATCH_S) for at least `seconds` of wall time, and then until the wall time per call
-/// has not improved by more than SETTLE_GAIN for `settle_s` (at most WARMUP_MAX_S in all), so
+/// has not improved by more than SETTLE_GAIN for `settle_s` (at most WARMUP_MAX_S longer), so
 /// that the GPU is at its loaded clock when sampling starts. Returns the wall time per call of
 /// the last batch (None when it made none).
 fn warm_up_for<F>(

@@ -73,7 +73,7 @@ pub struct RunArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = super::args::non_negative)]
     pub warmup_s: Option<f64>,
     /// And on until its time per call has not improved by more than 2% for this many seconds
-    /// (at most 5 s in all) [default: 0.3 on a GPU adapter, 0 on a CPU one]
+    /// (at most 5 s past --warmup-s) [default: 0.3 on a GPU adapter, 0 on a CPU one]
     #[arg(long, allow_negative_numbers = true, value_parser = super::args::non_negative)]
     pub warmup_settle_s: Option<f64>,
     /// Write a frame of the start, of every --every steps and of the end into this folder (frame_STEP.png).

@@ -51,7 +51,7 @@ pub struct SweepArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = args::non_negative)]
     pub warmup_s: Option<f64>,
     /// And on until the time per warm-up call has not improved by more than 2% for this many
-    /// seconds (a clock that steps up under load), at most 5 s of warm-up in all [default: 0.3
+    /// seconds (a clock that steps up under load), at most 5 s past --warmup-s [default: 0.3
     /// on a GPU adapter, 0 on a CPU one]
     #[arg(long, allow_negative_numbers = true, value_parser = args::non_negative)]
     pub warmup_settle_s: Option<f64>,

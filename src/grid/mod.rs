@@ -199,8 +199,30 @@ impl GridState {
         max_ext: [f64; 3],
         periodic: bool,
     ) -> Result<Self, GpuError> {
+        Self::with_cells_per_atom(
+            ctx,
+            state,
+            range,
+            MAX_CELLS_PER_ATOM,
+            min_ext,
+            max_ext,
+            periodic,
+        )
+    }
+
+    /// The same grid with at most `cells_per_atom` cells per atom in place of
+    /// MAX_CELLS_PER_ATOM (cells at least [`GridState::width_for`] wide).
+    pub fn with_cells_per_atom(
+        ctx: &GpuContext,
+        state: &GpuState,
+        range: f64,
+        cells_per_atom: f64,
+        min_ext: [f64; 3],
+        max_ext: [f64; 3],
+        periodic: bool,
+    ) -> Result<Self, GpuError> {
         let volume: f64 = (0..3).map(|c| max_ext[c] - min_ext[c]).product();
-        let width = Self::default_width(state.n_atoms as usize, volume, range);
+        let width = Self::width_for(state.n_atoms as usize, volume, range, cells_per_atom);
         Self::with_width(ctx, state, range, width, min_ext, max_ext, periodic)
     }
 

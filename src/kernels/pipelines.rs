@@ -74,8 +74,8 @@ impl DeviceState {
     /// At most `c` cells per atom in the cell lists of collision-grid and lj-cell (`sweep
     /// --cells-per-atom`; None: the adapter's default). Fewer, wider cells cost the binning and
     /// the scan less and the search more. lj-verlet's list keeps MAX_CELLS_PER_ATOM, which the
-    /// liquid's cells of rc + skin never reach.
-    /// The cell lists already made are dropped when the setting changes.
+    /// liquid's cells of rc + skin never reach. The cell lists already made are dropped when the
+    /// setting changes.
     pub fn set_cells_per_atom(&mut self, c: Option<f64>) {
         if c != self.cells_per_atom {
             self.grids.clear();
@@ -185,23 +185,16 @@ impl Pipelines {
         let (range, min_ext, max_ext, periodic) = extent_of(state, key)?;
         let gk = GridKey::new(state, range, min_ext, max_ext, periodic);
         if let Entry::Vacant(e) = state.grids.entry(gk) {
-            let (lo, hi) = (min_ext.map(|x| x as f64), max_ext.map(|x| x as f64));
-            let volume: f64 = (0..3).map(|c| hi[c] - lo[c]).product();
-            let width = crate::grid::GridState::width_for(
-                state.atoms.n_atoms as usize,
-                volume,
-                range as f64,
-                state.cells_per_atom.unwrap_or_else(|| {
-                    crate::grid::default_cells_per_atom(&ctx.record.device_type)
-                }),
-            );
-            e.insert(crate::grid::GridState::with_width(
+            let cells = state
+                .cells_per_atom
+                .unwrap_or_else(|| crate::grid::default_cells_per_atom(&ctx.record.device_type));
+            e.insert(crate::grid::GridState::with_cells_per_atom(
                 ctx,
                 &state.atoms,
                 range as f64,
-                width,
-                lo,
-                hi,
+                cells,
+                min_ext.map(|x| x as f64),
+                max_ext.map(|x| x as f64),
                 periodic,
             )?);
         }

@@ -163,7 +163,7 @@ fn every_import_is_a_known_module() {
 fn every_rows_workgroup_bytes_bound_its_workgroup_variables() {
     use atoms_bench::kernels::TILE_CHUNK;
     fn real_bytes(name: &str, source: &str, wg: u32) -> u32 {
-        let module = crate::validate_wgsl(name, source);
+        let module = crate::parse_wgsl(name, source);
         let info = naga::valid::Validator::new(
             naga::valid::ValidationFlags::all(),
             naga::valid::Capabilities::all(),
@@ -188,32 +188,23 @@ fn every_rows_workgroup_bytes_bound_its_workgroup_variables() {
             .map(|(_, g)| layouter[g.ty].size)
             .sum()
     }
-    let kernels = KernelId::ALL.iter().map(|k| {
+    const SIZES: [u32; 7] = [1, 3, 30, 64, 100, 256, 1000];
+    // (name, WGSL, bytes per thread, the bytes declared at each of SIZES), both registries.
+    let kernels = KernelId::ALL.iter().map(|&k| {
+        let declared = SIZES.map(|wg| k.workgroup_bytes(wg));
         let per_thread = k.facts().workgroup_bytes_per_thread;
-        let k = *k;
-        (
-            k.name(),
-            k.shader(),
-            per_thread,
-            Box::new(move |wg| k.workgroup_bytes(wg)) as Box<dyn Fn(u32) -> u32>,
-        )
+        (k.name(), k.shader(), per_thread, declared)
     });
-    let passes = GridKernel::ALL.iter().map(|k| {
+    let passes = GridKernel::ALL.iter().map(|&k| {
+        let declared = SIZES.map(|wg| k.workgroup_bytes(wg));
         let per_thread = k.facts().workgroup_bytes_per_thread;
-        let k = *k;
-        (
-            k.name(),
-            k.shader(),
-            per_thread,
-            Box::new(move |wg| k.workgroup_bytes(wg)) as Box<dyn Fn(u32) -> u32>,
-        )
+        (k.name(), k.shader(), per_thread, declared)
     });
     let mut staged = 0;
     for (name, shader, per_thread, declared) in kernels.chain(passes) {
         let source = shader.source();
-        for wg in [1, 3, 30, 64, 100, 256, 1000] {
+        for (wg, said) in SIZES.into_iter().zip(declared) {
             let real = real_bytes(name, &source, wg);
-            let said = declared(wg);
             assert!(
                 real <= said,
                 "{name} at WG {wg}: {real} B in its WGSL, {said} B declared"
