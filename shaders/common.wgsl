@@ -46,6 +46,12 @@ struct Params {
 // Workgroup size (and tile size for tiled kernels), set per pipeline by the host.
 override WG: u32 = 64u;
 
+// Coordinate p on axis c folded into the periodic box [min_ext, min_ext + box_len).
+fn wrap_into_box(p: f32, c: u32) -> f32 {
+    let l = params.box_len[c];
+    return p - l * floor((p - params.min_ext[c]) / l);
+}
+
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> pos: array<f32>;
 @group(0) @binding(2) var<storage, read_write> speed: array<f32>;

@@ -14,9 +14,7 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     for (var c = 0u; c < 3u; c++) {
         var p = pos[i + c * r] + speed[i + c * r] * params.dt;
         if (PERIODIC) {
-            let l = params.box_len[c];
-            let lo = params.min_ext[c];
-            p = p - l * floor((p - lo) / l);
+            p = wrap_into_box(p, c);
         }
         pos[i + c * r] = p;
     }

@@ -17,6 +17,34 @@
 // workgroup holds WG / SPLIT atoms; its last WG % SPLIT threads only join the barrier.
 override SPLIT: u32 = 1u;
 
+// KICK_DRIFT, for whole velocity-Verlet steps (`run`): after storing its atom's force, the
+// atom's thread ends this step and starts the next, doing on its atom what lj-kick, lj-kick
+// and drift would do next, in that order and with the same arithmetic: two half kicks with
+// the force just stored, then the drift. This is safe inside the search because every thread
+// reads the sorted copy of the positions, never pos. The host ends a run with an unfused step.
+override KICK_DRIFT: bool = false;
+
+fn finish_atom(s: u32, acc: vec4<f32>) {
+    let i = sorted_index[s];
+    store_force(i, acc);
+    if (!KICK_DRIFT) {
+        return;
+    }
+    let f = params.lj_eps24 * acc.xyz;
+    let r = params.round_n;
+    for (var c = 0u; c < 3u; c++) {
+        let k = i + c * r;
+        var v = speed[k] + f[c] * params.kick;
+        v = v + f[c] * params.kick;
+        speed[k] = v;
+        var p = pos[k] + v * params.dt;
+        if (PERIODIC) {
+            p = wrap_into_box(p, c);
+        }
+        pos[k] = p;
+    }
+}
+
 var<workgroup> partial: array<vec4<f32>, WG>;
 
 @compute @workgroup_size(WG)
@@ -46,7 +74,7 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     }
     if (SPLIT == 1u) {
         if (live) {
-            store_force(sorted_index[s], acc);
+            finish_atom(s, acc);
         }
         return;
     }
@@ -57,6 +85,6 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
         for (var p = 1u; p < SPLIT; p++) {
             sum = sum + partial[local + p];
         }
-        store_force(sorted_index[s], sum);
+        finish_atom(s, sum);
     }
 }

@@ -25,7 +25,13 @@ RUN=(--workgroup 128 --shader-checks unchecked)
 
 # 1. Whole steps: the three throughput targets, and the Verlet list at 1M.
 step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-liquid-32k.json"; pack
+# The same steps with the plan's kernels one by one: what fusing the step into lj-cell gains.
+mkdir -p "$W/probes"
+step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" --unfused \
+  --json "$W/probes/$DEV-run-liquid-32k-unfused.json"; pack
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-liquid-1m.json"; pack
+step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --unfused \
+  --json "$W/probes/$DEV-run-liquid-1m-unfused.json"; pack
 step 60 "$BIN" run gas:n=4194304 --steps 200 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-gas-4m.json"; pack
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --lj-kernel lj-verlet "${RUN[@]}" \
   --json "$W/runs/$DEV-run-liquid-1m-verlet.json"; pack

@@ -268,6 +268,12 @@ pub struct RunDocument {
     /// in documents from before it, whose steps started from whatever clock the GPU was at.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clock_warmup_s: Option<f64>,
+    /// The force kernel that also ended each step and started the next (`Simulation::
+    /// fused_force`: one pass a step in place of the plan's four), or null where the steps ran
+    /// the plan's kernels one by one (`run --unfused`, a plan that cannot fuse, one step per
+    /// call as with --check, and documents from before the fusion).
+    #[serde(default)]
+    pub fused_step: Option<String>,
     pub verlet: Option<RunVerlet>,
     pub summary: crate::sim::Summary,
     pub energy: RunEnergy,

@@ -64,6 +64,12 @@ pub struct RunArgs {
     /// rc + skin and is rebuilt when an atom has moved more than skin / 2.
     #[arg(long, default_value_t = crate::grid::verlet::DEFAULT_SKIN, allow_negative_numbers = true, value_parser = super::args::non_negative)]
     pub verlet_skin: f64,
+    /// Run each velocity-Verlet step as the plan's kernels one by one. By default lj-cell's
+    /// search also ends each step and starts the next (two half kicks and the drift of its
+    /// atom), one pass a step in place of four; the run document names the kernel in
+    /// `fused_step`.
+    #[arg(long)]
+    pub unfused: bool,
     /// Contact scheme of the elastic response: sequential or jacobi.
     #[arg(long, default_value = "sequential")]
     pub contact_scheme: crate::sim::ContactScheme,
@@ -180,6 +186,7 @@ fn configure(
         lj_kernel,
         contact_scheme: args.contact_scheme,
         verlet_skin: args.verlet_skin,
+        fuse_steps: !args.unfused,
         ..SimOptions::default()
     };
     Ok((ctx, scene, opts, auto_reason))
@@ -291,6 +298,10 @@ fn execute(
         atom_steps_per_s: step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
         steps_per_submit: simulation.opts.steps_per_submit,
         clock_warmup_s: Some(clock_warmup_s),
+        fused_step: simulation
+            .fused_force()
+            .filter(|_| simulation.fused_steps > 0)
+            .map(|k| k.name().to_string()),
         verlet: verlet.map(|stats| results::RunVerlet {
             skin: args.verlet_skin,
             rebuilds_during_steps: rebuilds.unwrap_or(0),
@@ -401,6 +412,9 @@ fn print_run(doc: &RunDocument) {
             st.max_cell_atoms,
             st.cell_capacity
         );
+    }
+    if let Some(k) = &doc.fused_step {
+        println!("fused      {k} also ends each step and starts the next (one pass a step; --unfused runs the plan's kernels)");
     }
     if let Some(w) = doc.clock_warmup_s.filter(|&w| w > 0.0) {
         println!("warm-up    {w:.2} s of calib-fma before the steps (the GPU's loaded clock)");

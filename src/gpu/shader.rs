@@ -149,6 +149,9 @@ pub mod options {
     pub const ATTRACTION_ONLY: u32 = 8;
     /// Detection fills the per-atom contact lists (needed by the elastic responses only).
     pub const CONTACTS: u32 = 16;
+    /// lj-cell's search also ends the step and starts the next: two half kicks and the drift
+    /// of its atom (whole velocity-Verlet steps in `run`; grid_lj.wgsl).
+    pub const KICK_DRIFT: u32 = 32;
 }
 
 /// Timestamp queries to write at the start and end of a pass.

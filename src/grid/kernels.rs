@@ -92,6 +92,12 @@ const LJ_OVERRIDES: &[(&str, u32)] = &[
     ("WITH_ENERGY", options::ENERGY),
     ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
 ];
+const GRID_LJ_OVERRIDES: &[(&str, u32)] = &[
+    ("PERIODIC", options::PERIODIC),
+    ("WITH_ENERGY", options::ENERGY),
+    ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+    ("KICK_DRIFT", options::KICK_DRIFT),
+];
 
 /// One row per grid pass, in [`GridKernel`] order (a test checks the order).
 pub const GRID_KERNELS: &[GridKernelFacts] = &[
@@ -160,7 +166,7 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
         ],
     ),
     GridKernelFacts {
-        overrides: LJ_OVERRIDES,
+        overrides: GRID_LJ_OVERRIDES,
         cutoff: true,
         // The partial sums of an atom's SPLIT threads.
         workgroup_bytes_per_thread: 16,
@@ -179,6 +185,8 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
             ),
             &[
                 PARAMS,
+                POS,
+                SPEED,
                 FORCE,
                 EPOT,
                 GRID,

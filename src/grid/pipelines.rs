@@ -49,8 +49,11 @@ fn split_rule(cpu: bool, n_atoms: u32, workgroup: u32) -> u32 {
 }
 
 /// Option bits grid-lj understands (CUTOFF is implied and accepted).
-pub(super) const LJ_OPTIONS: u32 =
-    options::CUTOFF | options::PERIODIC | options::ENERGY | options::ATTRACTION_ONLY;
+pub(super) const LJ_OPTIONS: u32 = options::CUTOFF
+    | options::PERIODIC
+    | options::ENERGY
+    | options::ATTRACTION_ONLY
+    | options::KICK_DRIFT;
 
 impl GridPipelines {
     pub fn new(ctx: &GpuContext, workgroup: u32, checks: ShaderChecks) -> Result<Self, GpuError> {
@@ -115,7 +118,7 @@ impl GridPipelines {
         if options & !LJ_OPTIONS != 0 {
             return Err(GpuError::Kernel {
                 kernel: GridKernel::Lj.name().into(),
-                message: format!("unknown option bits {:#x} (grid-lj takes CUTOFF, PERIODIC, ENERGY, ATTRACTION_ONLY)", options & !LJ_OPTIONS),
+                message: format!("unknown option bits {:#x} (grid-lj takes CUTOFF, PERIODIC, ENERGY, ATTRACTION_ONLY, KICK_DRIFT)", options & !LJ_OPTIONS),
             });
         }
         self.check_split(split)?;

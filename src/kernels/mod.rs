@@ -60,10 +60,16 @@ const LJ_OVERRIDES: &[(&str, u32)] = &[
     ("WITH_ENERGY", options::ENERGY),
     ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
 ];
+const VERLET_LJ_OVERRIDES: &[(&str, u32)] = &[
+    ("PERIODIC", options::PERIODIC),
+    ("WITH_ENERGY", options::ENERGY),
+    ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+];
 const CELL_LJ_OVERRIDES: &[(&str, u32)] = &[
     ("PERIODIC", options::PERIODIC),
     ("WITH_ENERGY", options::ENERGY),
     ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+    ("KICK_DRIFT", options::KICK_DRIFT),
 ];
 const DETECTION_BINDINGS: &[u32] = &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS];
 const LJ_BINDINGS: &[u32] = &[PARAMS, POS, FORCE, EPOT];
@@ -306,7 +312,7 @@ pub const KERNELS: &[KernelFacts] = &[
     },
     KernelFacts {
         work: Work::atoms(),
-        overrides: CELL_LJ_OVERRIDES,
+        overrides: VERLET_LJ_OVERRIDES,
         passes: Passes::Verlet,
         ..lj_force(KernelId::LjVerlet, "lj-verlet", Family::Grid,
             "Lennard-Jones within the cutoff over a Verlet neighbour list (rc + skin), rebuilt on the GPU when an atom has moved skin/2",

@@ -65,6 +65,9 @@ pub struct SimOptions {
     pub lj_kernel: KernelId,
     /// The skin of lj-verlet's neighbour list, in length units.
     pub verlet_skin: f64,
+    /// Fuse the end of each velocity-Verlet step with the start of the next into the force
+    /// kernel where it can (lj-cell: see [`Simulation::fused_force`]).
+    pub fuse_steps: bool,
 }
 
 impl Default for SimOptions {
@@ -79,6 +82,7 @@ impl Default for SimOptions {
             approach_test: true,
             lj_kernel: KernelId::LjV1,
             verlet_skin: crate::grid::verlet::DEFAULT_SKIN,
+            fuse_steps: true,
         }
     }
 }
@@ -116,6 +120,8 @@ pub struct Simulation<'a> {
     pub step: u32,
     /// `kernels::options` bits for the LJ kernels and the drift (cutoff, periodic, ...).
     pub lj_options: u32,
+    /// Steps that `run` has taken as one fused pass (see [`Simulation::fused_force`]).
+    pub fused_steps: u64,
     physics: Physics,
 }
 
@@ -221,6 +227,7 @@ impl<'a> Simulation<'a> {
             opts,
             step: 0,
             lj_options,
+            fused_steps: 0,
             physics: scene.physics,
         };
         // Compile everything up front so that errors surface before the first step.
@@ -325,6 +332,43 @@ impl<'a> Simulation<'a> {
         Ok(())
     }
 
+    /// The force kernel of a velocity-Verlet step that `run` fuses, if any: the plan must be
+    /// [lj-kick, drift, F, lj-kick] with an F that takes KICK_DRIFT (lj-cell). Then every step
+    /// of a `run` call but the last is the one pass F + KICK_DRIFT, which ends the step with
+    /// the second half kick and starts the next with its half kick and drift; the call opens
+    /// with lj-kick and drift and closes with F and lj-kick, so the state between calls is
+    /// that of the unfused plan, with the same arithmetic on every atom.
+    pub fn fused_force(&self) -> Option<KernelId> {
+        use crate::gpu::shader::options::KICK_DRIFT;
+        match *self.kernels.as_slice() {
+            [KernelId::LjKick, KernelId::Drift, f, KernelId::LjKick]
+                if self.opts.fuse_steps && f.overrides().iter().any(|&(_, b)| b == KICK_DRIFT) =>
+            {
+                Some(f)
+            }
+            _ => None,
+        }
+    }
+
+    /// The kernels of step `i` of a `run` call of `steps` steps: the plan, or its fused form.
+    fn step_keys(&self, fused: Option<KernelId>, i: u32, steps: u32) -> Vec<PipelineKey> {
+        let Some(f) = fused else {
+            return self.kernels.iter().map(|&k| self.key(k)).collect();
+        };
+        let mut keys = Vec::with_capacity(4);
+        if i == 0 {
+            keys.extend([self.key(KernelId::LjKick), self.key(KernelId::Drift)]);
+        }
+        let mut force = self.key(f);
+        if i + 1 == steps {
+            keys.extend([force, self.key(KernelId::LjKick)]);
+        } else {
+            force.options |= crate::gpu::shader::options::KICK_DRIFT;
+            keys.push(force);
+        }
+        keys
+    }
+
     /// Advances `steps` steps on the GPU.
     pub fn run(&mut self, steps: u32) -> Result<(), SimError> {
         let needs_step = self.kernels.contains(&KernelId::Eating);
@@ -333,7 +377,7 @@ impl<'a> Simulation<'a> {
         } else {
             self.opts.steps_per_submit.max(1)
         };
-        let plan = self.kernels.clone();
+        let fused = self.fused_force();
         let mut done = 0;
         while done < steps {
             let this = batch.min(steps - done);
@@ -345,8 +389,11 @@ impl<'a> Simulation<'a> {
                     .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                         label: Some("atoms:steps"),
                     });
-            for _ in 0..this {
-                self.encode_kernels(&mut encoder, &plan)?;
+            for i in done..done + this {
+                let keys = self.step_keys(fused, i, steps);
+                self.pipelines
+                    .encode_plan(self.ctx, &mut encoder, &mut self.state, &keys, None)?;
+                self.fused_steps += (fused.is_some() && i + 1 < steps) as u64;
             }
             self.ctx.queue.submit([encoder.finish()]);
             done += this;

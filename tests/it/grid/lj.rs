@@ -214,3 +214,62 @@ fn lj_through_a_walled_grid_is_refused_for_a_periodic_box_or_a_short_range() {
         .unwrap_err();
     assert!(matches!(e, GpuError::Kernel { .. }), "{e}");
 }
+
+/// lj-cell's search with KICK_DRIFT does on every atom what lj-kick, lj-kick and drift would do
+/// after it, with the same arithmetic: the same forces, positions and speeds bit for bit, at
+/// every split, in a periodic liquid (the drift wraps) and in a walled gas (it does not).
+#[test]
+fn kick_drift_in_the_search_equals_the_kernels_it_replaces() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let mut gp = GridPipelines::new(ctx, WG, ShaderChecks::Checked).unwrap();
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for (s, what) in [
+        (jittered_liquid("lj-liquid:n=1024", 5), "liquid"),
+        (walled_lj_gas(1500, 6), "walled gas"),
+    ] {
+        for split in [1, 3, 9] {
+            gp.set_lj_split(Some(split)).unwrap();
+            let mut apart = lj_setup(ctx, &s, None);
+            let before = apart.state.read_soa(ctx).unwrap();
+            let (force, _) = grid_lj(ctx, &mut gp, &apart, apart.options);
+            let mut p = Pipelines::new();
+            for k in [KernelId::LjKick, KernelId::LjKick, KernelId::Drift] {
+                let mut key = PipelineKey::new(k, WG, ShaderChecks::Checked);
+                key.options = apart.options & k.overrides().iter().fold(0, |m, (_, b)| m | b);
+                dispatch_once(ctx, &mut p, &mut apart.state, key).unwrap();
+            }
+            let expected = apart.state.read_soa(ctx).unwrap();
+            let fused = lj_setup(ctx, &s, None);
+            let (fused_force, _) =
+                grid_lj(ctx, &mut gp, &fused, fused.options | options::KICK_DRIFT);
+            let got = fused.state.read_soa(ctx).unwrap();
+            assert_eq!(
+                bits(&force),
+                bits(&fused_force),
+                "{what}, split {split}: forces"
+            );
+            assert_eq!(
+                bits(&expected.speed),
+                bits(&got.speed),
+                "{what}, split {split}: speeds"
+            );
+            assert_eq!(
+                bits(&expected.pos),
+                bits(&got.pos),
+                "{what}, split {split}: positions"
+            );
+            assert_ne!(
+                bits(&before.pos),
+                bits(&got.pos),
+                "{what}: the atoms must move"
+            );
+            assert_ne!(
+                bits(&before.speed),
+                bits(&got.speed),
+                "{what}: the kicks must count"
+            );
+        }
+    }
+    gp.set_lj_split(None).unwrap();
+}
