@@ -6,12 +6,23 @@
 // atomic. The count costs one pass over the cell per atom, O(k^2) per cell of k atoms, which is
 // cheaper than the 27-cell search that follows (it touches 27 cells of about k atoms each).
 
+// CLEAR_COUNTS (grids sorted by grid-scatter-scan, whose counts have a buffer of their own):
+// the threads also zero every cell's count, ready for the next binning, in place of a clear pass.
+override CLEAR_COUNTS: bool = false;
+
+@group(0) @binding(21) var<storage, read_write> cell_count: array<u32>;
+
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
         @builtin(local_invocation_index) local: u32) {
     let s = linear_id(wg_id, n_wg, local);
     if (s >= grid.n_atoms) {
         return;
+    }
+    if (CLEAR_COUNTS) {
+        for (var k = s; k <= grid.dims.w; k += grid.n_atoms) {
+            cell_count[k] = 0u;
+        }
     }
     let i = unsorted[s];
     let c = cell_of[i];

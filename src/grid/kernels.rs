@@ -32,6 +32,11 @@ pub mod grid_slot {
 }
 use grid_slot::*;
 
+/// The most entries of `cell_start` (cells + 1) that grid-scatter-scan scans in one
+/// workgroup's memory (`SCATTER_SCAN_CELLS` in its WGSL; a naga test checks the bytes): 12 KiB,
+/// which with 4 bytes a thread fits WebGPU's 16 KiB at every workgroup size up to 1024.
+pub const SCATTER_SCAN_CELLS: u32 = 3072;
+
 /// Every grid kernel, in the order one call runs them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum GridKernel {
@@ -40,6 +45,7 @@ pub enum GridKernel {
     Scan,
     ScanAdd,
     Scatter,
+    ScatterScan,
     Order,
     Collision,
     Lj,
@@ -60,6 +66,8 @@ pub struct GridKernelFacts {
     /// The binding slots its entry point uses (its explicit layout has exactly these).
     pub bindings: &'static [u32],
     pub workgroup_bytes_per_thread: u32,
+    /// Workgroup memory besides the per-thread bytes (grid-scatter-scan's counts).
+    pub workgroup_bytes_fixed: u32,
     /// Pipeline overrides besides WG, as (WGSL name, bit of `gpu::shader::options`).
     pub overrides: &'static [(&'static str, u32)],
     /// Compiled with the cutoff on (`USE_CUTOFF = 1`): the LJ searches.
@@ -81,6 +89,7 @@ const fn pass(
         shader,
         bindings,
         workgroup_bytes_per_thread: 0,
+        workgroup_bytes_fixed: 0,
         overrides: &[],
         cutoff: false,
         verlet: false,
@@ -134,6 +143,16 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
         shader!("grid_scatter", ["common", "grid_common"]),
         &[GRID, CELL_START, CELL_OF, RANK, UNSORTED],
     ),
+    GridKernelFacts {
+        workgroup_bytes_per_thread: 4,
+        workgroup_bytes_fixed: SCATTER_SCAN_CELLS * 4,
+        ..pass(
+            GridKernel::ScatterScan,
+            "grid-scatter-scan",
+            shader!("grid_scatter_scan", ["common", "grid_common"]),
+            &[GRID, CELL_START, CELL_COUNT, CELL_OF, RANK, UNSORTED],
+        )
+    },
     pass(
         GridKernel::Order,
         "grid-order",
@@ -143,6 +162,7 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
             POS,
             GRID,
             CELL_START,
+            CELL_COUNT,
             CELL_OF,
             UNSORTED,
             SORTED_INDEX,
@@ -308,7 +328,7 @@ impl GridKernel {
 
     /// Bytes of workgroup memory one workgroup of `wg` threads uses.
     pub fn workgroup_bytes(self, wg: u32) -> u32 {
-        self.facts().workgroup_bytes_per_thread * wg
+        self.facts().workgroup_bytes_per_thread * wg + self.facts().workgroup_bytes_fixed
     }
 
     pub fn overrides(self) -> &'static [(&'static str, u32)] {

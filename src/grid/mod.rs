@@ -10,7 +10,11 @@
 //!    the counts into the first slot of every cell (`cell_start`, whose last entry is N), the
 //!    scatter gives every atom a slot of its cell, and grid-order sorts each cell's atoms by
 //!    index, which makes the order deterministic, while copying positions into cell order
-//!    (`sorted_pos`) so that the search reads neighbouring memory.
+//!    (`sorted_pos`) so that the search reads neighbouring memory. A grid of at most
+//!    [`kernels::SCATTER_SCAN_CELLS`] entries counts into a buffer of its own and sorts in two
+//!    passes (`grid_scatter_scan.wgsl`: every workgroup scans the counts itself; grid-order then
+//!    zeroes them for the next call), without the clear and the scan: on a GPU each pass costs
+//!    several microseconds whatever its work.
 //! 3. **Search** (`grid_collision.wgsl` or `grid_lj.wgsl`): one thread per sorted atom visits
 //!    the distinct cells of the 3×3×3 block around its cell, as 9 contiguous ranges of sorted
 //!    atoms. Walls drop the cells outside the grid; a periodic grid wraps, and an axis of fewer
@@ -168,6 +172,12 @@ pub struct GridState {
     params: GridParams,
     params_buf: wgpu::Buffer,
     cell_start: wgpu::Buffer,
+    /// The atoms counted into each cell, apart from `cell_start`, for a grid small enough for
+    /// grid-scatter-scan (at most [`kernels::SCATTER_SCAN_CELLS`] entries); None for the
+    /// others, which count into `cell_start` and scan it in place.
+    cell_count: Option<wgpu::Buffer>,
+    /// Sort with grid-scatter-scan (only with `cell_count`; tests turn it off to compare).
+    scan_in_scatter: bool,
     cell_of: wgpu::Buffer,
     rank: wgpu::Buffer,
     unsorted: wgpu::Buffer,
@@ -300,6 +310,9 @@ impl GridState {
             params,
             params_buf,
             cell_start: storage("atoms:grid:cell-start", (n_cells as u64 + 1) * 4),
+            cell_count: (n_cells < kernels::SCATTER_SCAN_CELLS)
+                .then(|| storage("atoms:grid:cell-count", (n_cells as u64 + 1) * 4)),
+            scan_in_scatter: n_cells < kernels::SCATTER_SCAN_CELLS,
             cell_of: storage("atoms:grid:cell-of", n.max(1) * 4),
             rank: storage("atoms:grid:rank", n.max(1) * 4),
             unsorted: storage("atoms:grid:unsorted", n.max(1) * 4),
@@ -307,6 +320,19 @@ impl GridState {
             sorted_pos: storage("atoms:grid:sorted-pos", n.max(1) * 16),
             scan,
         })
+    }
+
+    /// Whether a call sorts with grid-scatter-scan: a grid of at most
+    /// [`kernels::SCATTER_SCAN_CELLS`] entries skips the clear and the scan passes.
+    pub fn scans_in_scatter(&self) -> bool {
+        self.scan_in_scatter
+    }
+
+    /// Turns grid-scatter-scan off (or back on, where the grid is small enough), so that tests
+    /// can compare both sorts on one grid. Returns whether it is on.
+    pub fn set_scan_in_scatter(&mut self, on: bool) -> bool {
+        self.scan_in_scatter = on && self.cell_count.is_some();
+        self.scan_in_scatter
     }
 
     /// Cells per axis.
@@ -378,7 +404,11 @@ impl GridState {
     fn resolve<'b>(&'b self, state: &'b GpuState) -> impl Fn(u32) -> &'b wgpu::Buffer {
         move |slot| match slot {
             grid_slot::GRID => &self.params_buf,
-            grid_slot::CELL_START | grid_slot::CELL_COUNT => &self.cell_start,
+            grid_slot::CELL_START => &self.cell_start,
+            grid_slot::CELL_COUNT => match (&self.cell_count, self.scan_in_scatter) {
+                (Some(counts), true) => counts,
+                _ => &self.cell_start,
+            },
             grid_slot::CELL_OF => &self.cell_of,
             grid_slot::RANK => &self.rank,
             grid_slot::UNSORTED => &self.unsorted,

@@ -12,7 +12,10 @@ pub struct GridPipelines {
     clear: wgpu::ComputePipeline,
     bin: wgpu::ComputePipeline,
     scatter: wgpu::ComputePipeline,
+    scatter_scan: wgpu::ComputePipeline,
     order: wgpu::ComputePipeline,
+    /// grid-order with CLEAR_COUNTS, after grid-scatter-scan.
+    order_clearing: wgpu::ComputePipeline,
     collision: wgpu::ComputePipeline,
     /// grid-lj by (option bits, threads per atom).
     lj: HashMap<(u32, u32), wgpu::ComputePipeline>,
@@ -64,7 +67,16 @@ impl GridPipelines {
             clear: compile(ctx, GridKernel::Clear, workgroup, checks, 0)?,
             bin: compile(ctx, GridKernel::Bin, workgroup, checks, 0)?,
             scatter: compile(ctx, GridKernel::Scatter, workgroup, checks, 0)?,
+            scatter_scan: compile(ctx, GridKernel::ScatterScan, workgroup, checks, 0)?,
             order: compile(ctx, GridKernel::Order, workgroup, checks, 0)?,
+            order_clearing: compile_with(
+                ctx,
+                GridKernel::Order,
+                workgroup,
+                checks,
+                0,
+                &[("CLEAR_COUNTS", 1.0)],
+            )?,
             collision: compile(ctx, GridKernel::Collision, workgroup, checks, 0)?,
             lj: HashMap::new(),
             lj_split: None,
@@ -268,39 +280,39 @@ impl GridPipelines {
         let wg = self.workgroup as u64;
         let atoms = (grid.n_atoms as u64).div_ceil(wg);
         let resolve = grid.resolve(state);
+        // A small grid's counts have their own buffer, zero here: grid-order of the last call
+        // (or the allocation) cleared them, and one pass scans and scatters.
+        let small = grid.scans_in_scatter();
         {
             let mut pass = begin_pass(encoder, Phase::Binning, writes);
-            dispatch(
-                ctx,
-                &mut pass,
-                GridKernel::Clear,
-                &self.clear,
-                &resolve,
-                (grid.n_cells as u64 + 1).div_ceil(wg),
-            )?;
+            if !small {
+                let cells = (grid.n_cells as u64 + 1).div_ceil(wg);
+                dispatch(
+                    ctx,
+                    &mut pass,
+                    GridKernel::Clear,
+                    &self.clear,
+                    &resolve,
+                    cells,
+                )?;
+            }
             dispatch(ctx, &mut pass, GridKernel::Bin, &self.bin, &resolve, atoms)?;
         }
-        {
-            let mut pass = begin_pass(encoder, Phase::Sort, writes);
+        let mut pass = begin_pass(encoder, Phase::Sort, writes);
+        let (scatter, order) = if small {
+            (GridKernel::ScatterScan, &self.order_clearing)
+        } else {
             self.scanner
                 .encode(ctx, &mut pass, &grid.scan, &grid.cell_start)?;
-            dispatch(
-                ctx,
-                &mut pass,
-                GridKernel::Scatter,
-                &self.scatter,
-                &resolve,
-                atoms,
-            )?;
-            dispatch(
-                ctx,
-                &mut pass,
-                GridKernel::Order,
-                &self.order,
-                &resolve,
-                atoms,
-            )?;
-        }
+            (GridKernel::Scatter, &self.order)
+        };
+        let scatter_pipeline = if small {
+            &self.scatter_scan
+        } else {
+            &self.scatter
+        };
+        dispatch(ctx, &mut pass, scatter, scatter_pipeline, &resolve, atoms)?;
+        dispatch(ctx, &mut pass, GridKernel::Order, order, &resolve, atoms)?;
         Ok(())
     }
 

@@ -139,6 +139,56 @@ fn check_collisions(
 
 // ---- the scan ----
 
+/// A grid of at most SCATTER_SCAN_CELLS entries sorts in one pass (grid-scatter-scan, its counts
+/// in their own buffer, cleared by grid-order): the same cell lists and pairs as the clear, scan
+/// and scatter passes, call after call, with more cells than atoms, at the limit and past it.
+#[test]
+fn the_one_pass_sort_of_small_grids_gives_the_cell_lists_of_the_scan() {
+    use atoms_bench::grid::kernels::SCATTER_SCAN_CELLS;
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let w = 0.4;
+    for checks in [ShaderChecks::Checked, ShaderChecks::Unchecked] {
+        let mut gp = GridPipelines::new(ctx, 64, checks).unwrap();
+        // (cells per axis, atoms): far more cells than atoms; the largest small grid; one more.
+        for (dims, n) in [
+            ([20, 15, 10], 300),
+            ([37, 83, 1], 4000),
+            ([64, 48, 1], 4000),
+        ] {
+            let ext = dims.map(|d| d as f64 * w * 1.0015);
+            let mut rng = SplitMix64::new(7 + n as u64);
+            let pos: Vec<[f64; 3]> = (0..n)
+                .map(|_| [0, 1, 2].map(|c| rng.uniform(0.0, ext[c])))
+                .collect();
+            let (mut state, soa) = state_of(ctx, &pos, &vec![[0.0; 3]; n], [0.0; 3], ext);
+            let mut grid = GridState::with_width(ctx, &state, w, w, [0.0; 3], ext, false).unwrap();
+            assert_eq!(grid.dims(), dims);
+            let small = grid.n_cells() < SCATTER_SCAN_CELLS;
+            assert_eq!(grid.scans_in_scatter(), small, "{dims:?}");
+            assert_eq!(
+                small,
+                dims != [64, 48, 1],
+                "{dims:?}: the cases straddle the limit"
+            );
+            let what = format!("{dims:?} {checks}");
+            let first = check_collisions(ctx, &mut gp, &mut state, &soa, &grid, &what);
+            check_sorted(ctx, &grid, &soa);
+            let lists = grid.read_cells(ctx).unwrap();
+            for on in [true, false, true] {
+                assert_eq!(grid.set_scan_in_scatter(on), on && small);
+                let again = check_collisions(ctx, &mut gp, &mut state, &soa, &grid, &what);
+                assert_eq!(again, first, "{what}, one-pass sort {on}: pairs");
+                assert_eq!(
+                    grid.read_cells(ctx).unwrap(),
+                    lists,
+                    "{what}, one-pass sort {on}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn scan_matches_a_cpu_exclusive_scan_at_awkward_lengths() {
     let Some(ctx) = gpu() else { return };
