@@ -4,11 +4,14 @@
 # jax-md peers beside the runs they are set against, and the card's clocks every 100 ms.
 # Most important first; documents go to a work folder packed into OUT/DEV-results-refresh.tar.gz
 # after every step, so a call cut short keeps the steps that finished.
-#   bash report/recipes/refresh.sh BIN OUT
+#   bash report/recipes/refresh.sh BIN OUT [OLD]
+# OLD, where given, is an earlier build whose 32k run and small lj-cell points are timed right
+# after BIN's, into probes/, for the gain of the changes between them on the same card.
 # The jax-md peer needs its wheels in .whl/ (see h100-second-call.sh); without them it is skipped.
 set -u
 BIN=${1:?usage: refresh.sh BIN OUT}
-OUT=${2:?usage: refresh.sh BIN OUT}
+OUT=${2:?usage: refresh.sh BIN OUT [OLD]}
+OLD=${3:-}
 HERE=$(cd "$(dirname "$0")" && pwd)
 PEERS=$HERE/../peers
 . "$HERE/common.sh"
@@ -29,6 +32,14 @@ step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" --j
 mkdir -p "$W/probes"
 step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" --unfused \
   --json "$W/probes/$DEV-run-liquid-32k-unfused.json"; pack
+if [ -n "$OLD" ]; then
+  step 60 "$OLD" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" \
+    --json "$W/probes/$DEV-run-liquid-32k-old.json"; pack
+  step 60 "$BIN" sweep --kernels lj-cell --scene lj-liquid --atoms 2^12,32000 --workgroup 128 \
+    "${FAST[@]}" --out "$W/probes/$DEV-lj-cell-small.json"; pack
+  step 60 "$OLD" sweep --kernels lj-cell --scene lj-liquid --atoms 2^12,32000 --workgroup 128 \
+    "${FAST[@]}" --out "$W/probes/$DEV-lj-cell-small-old.json"; pack
+fi
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-liquid-1m.json"; pack
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --unfused \
   --json "$W/probes/$DEV-run-liquid-1m-unfused.json"; pack
