@@ -65,12 +65,17 @@ const SCAN_ITEMS: u32 = 16u;
 // integer arithmetic keeps any result (even of a NaN position) inside the grid.
 fn cell_coord(p: vec3<f32>) -> vec3<u32> {
     let n = vec3<i32>(grid.dims.xyz);
-    let f = floor((p - grid.origin.xyz) * grid.inv_width.xyz);
-    let c = vec3<i32>(clamp(f, vec3<f32>(-1.0e9), vec3<f32>(1.0e9)));
+    let c = unwrapped_cell(p);
     if (grid.periodic != 0u) {
         return vec3<u32>(((c % n) + n) % n);
     }
     return vec3<u32>(clamp(c, vec3<i32>(0), n - 1));
+}
+
+// The cell coordinates of a position before the wrap or the clamp.
+fn unwrapped_cell(p: vec3<f32>) -> vec3<i32> {
+    let f = floor((p - grid.origin.xyz) * grid.inv_width.xyz);
+    return vec3<i32>(clamp(f, vec3<f32>(-1.0e9), vec3<f32>(1.0e9)));
 }
 
 fn cell_index(c: vec3<u32>) -> u32 {
@@ -126,9 +131,18 @@ struct Block {
 }
 
 fn block_of(p: vec3<f32>) -> Block {
+    return block_at(cell_coord(p));
+}
+
+fn block_at(c: vec3<u32>) -> Block {
     let dims = grid.dims.xyz;
-    let c = cell_coord(p);
     return Block(x_runs(c.x, dims.x), axis_cells(c.y, dims.y), axis_cells(c.z, dims.z));
+}
+
+// The coordinates of cell index i (cell_index's inverse).
+fn cell_coord_of(i: u32) -> vec3<u32> {
+    let d = grid.dims;
+    return vec3<u32>(i % d.x, (i / d.x) % d.y, i / (d.x * d.y));
 }
 
 const BLOCK_RANGES: u32 = 18u;

@@ -24,6 +24,27 @@ override SPLIT: u32 = 1u;
 // reads the sorted copy of the positions, never pos. The host ends a run with an unfused step.
 override KICK_DRIFT: bool = false;
 
+// The shift of range k of the block around cell c, in length units, on a periodic grid of at
+// least 3 cells an axis (x_runs and axis_cells give the ranges): the cells the block wraps to
+// across a face of the box lie one box length away, so their atoms' images are at sorted_pos
+// + shift (grid-order folded each atom into its cell's image). One subtraction a pair replaces
+// the minimum image's division and rounding; the cells are at least rc wide, so every pair
+// within the cutoff is the same pair either way.
+fn image_shift(c: vec3<u32>, k: u32) -> vec3<f32> {
+    let last = grid.dims.xyz - 1u;
+    let l = params.box_len.xyz;
+    let run = k % 2u;
+    let ky = (k / 2u) % 3u;
+    let kz = k / 6u;
+    var shift = vec3<f32>(0.0);
+    // x: run 0 is the last cell alone when c is the first, run 1 the first alone when c is
+    // the last; y and z: offset -1 (k = 0) from the first cell, +1 (k = 2) from the last.
+    shift.x = select(0.0, -l.x, run == 0u && c.x == 0u) + select(0.0, l.x, run == 1u && c.x == last.x);
+    shift.y = select(0.0, -l.y, ky == 0u && c.y == 0u) + select(0.0, l.y, ky == 2u && c.y == last.y);
+    shift.z = select(0.0, -l.z, kz == 0u && c.z == 0u) + select(0.0, l.z, kz == 2u && c.z == last.z);
+    return shift;
+}
+
 fn finish_atom(s: u32, acc: vec4<f32>) {
     let i = sorted_index[s];
     store_force(i, acc);
@@ -58,15 +79,24 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     var acc = vec4<f32>(0.0);
     if (live) {
         let pi = sorted_pos[s].xyz;
-        let b = block_of(pi);
+        let c = cell_coord_of(cell_of[sorted_index[s]]);
+        let b = block_at(c);
+        let shifted = PERIODIC && all(grid.dims.xyz >= vec3<u32>(3u));
         let k1 = (q + 1u) * BLOCK_RANGES / SPLIT;
         for (var k = q * BLOCK_RANGES / SPLIT; k < k1; k++) {
             let r = block_range(b, k);
+            var pk = pi;
+            if (shifted) {
+                pk = pi - image_shift(c, k);
+            }
             for (var t = r.x; t < r.y; t++) {
                 if (t == s) {
                     continue;
                 }
-                let d = minimum_image(pi - sorted_pos[t].xyz);
+                var d = pk - sorted_pos[t].xyz;
+                if (!shifted) {
+                    d = minimum_image(d);
+                }
                 let fe = lj_pair(dot(d, d));
                 acc = acc + vec4<f32>(fe.x * d, fe.y);
             }

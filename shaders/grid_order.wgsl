@@ -9,6 +9,11 @@
 // CLEAR_COUNTS (grids sorted by grid-scatter-scan, whose counts have a buffer of their own):
 // the threads also zero every cell's count, ready for the next binning, in place of a clear pass.
 override CLEAR_COUNTS: bool = false;
+// FOLD_IMAGES (periodic Lennard-Jones): sorted_pos holds each atom's image in the cell it was
+// binned in, moved by whole box lengths (cell_coord wraps the integer coordinate, so an atom at
+// or past the box's upper face is binned in the first cell): the search then finds every
+// neighbour's image with one shift per range, within rounding of the cells it assumes.
+override FOLD_IMAGES: bool = false;
 
 @group(0) @binding(21) var<storage, read_write> cell_count: array<u32>;
 
@@ -34,5 +39,12 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     }
     let slot = first + before;
     sorted_index[slot] = i;
-    sorted_pos[slot] = vec4<f32>(load_pos(i), 1.0);
+    var p = load_pos(i);
+    if (FOLD_IMAGES) {
+        let n = vec3<i32>(grid.dims.xyz);
+        let raw = unwrapped_cell(p);
+        let wraps = (raw - ((raw % n) + n) % n) / n;
+        p = p - vec3<f32>(wraps) * params.box_len.xyz;
+    }
+    sorted_pos[slot] = vec4<f32>(p, 1.0);
 }

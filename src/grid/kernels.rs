@@ -211,6 +211,7 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
                 EPOT,
                 GRID,
                 CELL_START,
+                CELL_OF,
                 SORTED_INDEX,
                 SORTED_POS,
             ],

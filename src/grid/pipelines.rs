@@ -13,9 +13,9 @@ pub struct GridPipelines {
     bin: wgpu::ComputePipeline,
     scatter: wgpu::ComputePipeline,
     scatter_scan: wgpu::ComputePipeline,
-    order: wgpu::ComputePipeline,
-    /// grid-order with CLEAR_COUNTS, after grid-scatter-scan.
-    order_clearing: wgpu::ComputePipeline,
+    /// grid-order, indexed by CLEAR_COUNTS + 2 FOLD_IMAGES: with CLEAR_COUNTS after
+    /// grid-scatter-scan, with FOLD_IMAGES for periodic Lennard-Jones.
+    order: [wgpu::ComputePipeline; 4],
     collision: wgpu::ComputePipeline,
     /// grid-lj by (option bits, threads per atom).
     lj: HashMap<(u32, u32), wgpu::ComputePipeline>,
@@ -68,15 +68,14 @@ impl GridPipelines {
             bin: compile(ctx, GridKernel::Bin, workgroup, checks, 0)?,
             scatter: compile(ctx, GridKernel::Scatter, workgroup, checks, 0)?,
             scatter_scan: compile(ctx, GridKernel::ScatterScan, workgroup, checks, 0)?,
-            order: compile(ctx, GridKernel::Order, workgroup, checks, 0)?,
-            order_clearing: compile_with(
-                ctx,
-                GridKernel::Order,
-                workgroup,
-                checks,
-                0,
-                &[("CLEAR_COUNTS", 1.0)],
-            )?,
+            order: {
+                let variant = |v: usize| {
+                    let flags = [("CLEAR_COUNTS", v & 1), ("FOLD_IMAGES", v >> 1)];
+                    let flags = flags.map(|(name, on)| (name, on as f64));
+                    compile_with(ctx, GridKernel::Order, workgroup, checks, 0, &flags)
+                };
+                [variant(0)?, variant(1)?, variant(2)?, variant(3)?]
+            },
             collision: compile(ctx, GridKernel::Collision, workgroup, checks, 0)?,
             lj: HashMap::new(),
             lj_split: None,
@@ -217,38 +216,6 @@ impl GridPipelines {
         self.encode_call(ctx, encoder, state, grid, search, writes.as_ref())
     }
 
-    /// Only the binning and the sort: the cell lists and sorted positions of the current
-    /// positions, for callers that run several searches on one sort (see `encode_search`).
-    pub fn encode_build(
-        &mut self,
-        ctx: &GpuContext,
-        encoder: &mut wgpu::CommandEncoder,
-        state: &GpuState,
-        grid: &GridState,
-        timestamps: Option<&PhaseTimestamps>,
-    ) -> Result<(), GpuError> {
-        check_state(state, grid)?;
-        let writes = timestamps.map(Writes::phases);
-        self.encode_binning_and_sort(ctx, encoder, state, grid, writes.as_ref())
-    }
-
-    /// Only the search, on the cell lists of the last build of `grid` (whose positions must not
-    /// have moved since).
-    pub fn encode_search(
-        &mut self,
-        ctx: &GpuContext,
-        encoder: &mut wgpu::CommandEncoder,
-        state: &GpuState,
-        grid: &GridState,
-        search: GridSearch,
-        timestamps: Option<&PhaseTimestamps>,
-    ) -> Result<(), GpuError> {
-        check_state(state, grid)?;
-        check_search(state, grid, search)?;
-        let writes = timestamps.map(Writes::phases);
-        self.encode_search_pass(ctx, encoder, state, grid, search, writes.as_ref())
-    }
-
     pub(super) fn encode_call(
         &mut self,
         ctx: &GpuContext,
@@ -265,7 +232,10 @@ impl GridPipelines {
             let split = self.lj_split_for(ctx, grid.n_atoms);
             self.lj_pipeline(ctx, options, split)?;
         }
-        self.encode_binning_and_sort(ctx, encoder, state, grid, writes)?;
+        // Periodic forces search with a shift per range, for which grid-order folds every atom
+        // into the image of the cell it was binned in (grid_lj.wgsl).
+        let fold = matches!(search, GridSearch::Lj(o) if o & options::PERIODIC != 0);
+        self.encode_binning_and_sort(ctx, encoder, state, grid, fold, writes)?;
         self.encode_search_pass(ctx, encoder, state, grid, search, writes)
     }
 
@@ -275,6 +245,7 @@ impl GridPipelines {
         encoder: &mut wgpu::CommandEncoder,
         state: &GpuState,
         grid: &GridState,
+        fold: bool,
         writes: Option<&Writes>,
     ) -> Result<(), GpuError> {
         let wg = self.workgroup as u64;
@@ -299,19 +270,15 @@ impl GridPipelines {
             dispatch(ctx, &mut pass, GridKernel::Bin, &self.bin, &resolve, atoms)?;
         }
         let mut pass = begin_pass(encoder, Phase::Sort, writes);
-        let (scatter, order) = if small {
-            (GridKernel::ScatterScan, &self.order_clearing)
+        let (scatter, scatter_pipeline) = if small {
+            (GridKernel::ScatterScan, &self.scatter_scan)
         } else {
             self.scanner
                 .encode(ctx, &mut pass, &grid.scan, &grid.cell_start)?;
-            (GridKernel::Scatter, &self.order)
-        };
-        let scatter_pipeline = if small {
-            &self.scatter_scan
-        } else {
-            &self.scatter
+            (GridKernel::Scatter, &self.scatter)
         };
         dispatch(ctx, &mut pass, scatter, scatter_pipeline, &resolve, atoms)?;
+        let order = &self.order[usize::from(small) | usize::from(fold) << 1];
         dispatch(ctx, &mut pass, GridKernel::Order, order, &resolve, atoms)?;
         Ok(())
     }

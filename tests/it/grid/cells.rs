@@ -173,7 +173,7 @@ fn the_one_pass_sort_of_small_grids_gives_the_cell_lists_of_the_scan() {
             );
             let what = format!("{dims:?} {checks}");
             let first = check_collisions(ctx, &mut gp, &mut state, &soa, &grid, &what);
-            check_sorted(ctx, &grid, &soa);
+            check_sorted(ctx, &grid, &soa, None);
             let lists = grid.read_cells(ctx).unwrap();
             for on in [true, false, true] {
                 assert_eq!(grid.set_scan_in_scatter(on), on && small);
@@ -302,7 +302,7 @@ fn random_gases_give_the_pairs_of_the_twin_and_of_collision_v3() {
                 &grid,
                 &format!("{spec} width {width:?}"),
             );
-            check_sorted(ctx, &grid, &soa);
+            check_sorted(ctx, &grid, &soa, None);
             total += pairs;
         }
         // A periodic grid over the same box finds the same (unwrapped) pairs.
@@ -356,7 +356,7 @@ fn tiny_grids_and_atoms_outside_the_box_give_the_same_pairs() {
                     &format!("box {ext:?} periodic {periodic} {checks}"),
                 );
                 assert!(pairs > 100);
-                check_sorted(ctx, &grid, &soa);
+                check_sorted(ctx, &grid, &soa, None);
             }
         }
     }
@@ -402,7 +402,7 @@ fn atoms_on_cell_boundaries_are_found_across_them() {
     let grid = GridState::with_width(ctx, &state, 0.4, 0.4, [0.0; 3], ext, false).unwrap();
     let pairs = check_collisions(ctx, &mut gp, &mut state, &soa, &grid, "atoms on cell faces");
     assert!(pairs > 200, "{pairs}");
-    check_sorted(ctx, &grid, &soa);
+    check_sorted(ctx, &grid, &soa, None);
 }
 
 #[test]

@@ -62,7 +62,8 @@ fn check_lj(ctx: &GpuContext, gp: &mut GridPipelines, s: &Scene, width: Option<f
         rel_e1 < 1e-5,
         "{what}: energies vs lj-v1 rel L2 {rel_e1:.3e}"
     );
-    check_sorted(ctx, &r.grid, &r.soa);
+    let folded = (opts & options::PERIODIC != 0).then_some(r.state.params.box_len);
+    check_sorted(ctx, &r.grid, &r.soa, folded);
 }
 
 #[test]
@@ -97,6 +98,50 @@ fn lj_liquid_forces_match_the_twin_and_lj_v1() {
     // A split the kernel cannot take is refused, naming the choices.
     let err = gp.set_lj_split(Some(2)).unwrap_err().to_string();
     assert!(err.contains("[1, 3, 9]"), "{err}");
+}
+
+/// Periodic forces search each range with one image shift, on positions that grid-order folds
+/// into the image of their cell: atoms whole box lengths away, on the upper face and on the
+/// lower one feel the forces of the twin and of lj-v1 (both minimum image), at every split.
+#[test]
+fn atoms_outside_the_periodic_box_feel_the_forces_of_their_image() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let mut gp = GridPipelines::new(ctx, WG, ShaderChecks::Checked).unwrap();
+    let mut s = jittered_liquid("lj-liquid:n=2048", 9);
+    let len = [0, 1, 2].map(|c| s.max_ext[c] - s.min_ext[c]);
+    for (k, p) in s.pos.iter_mut().enumerate().filter(|(k, _)| k % 7 == 0) {
+        let c = k % 3;
+        match (k / 7) % 6 {
+            0 => p[c] = s.max_ext[c],
+            1 => p[c] = s.min_ext[c],
+            m => p[c] += [-2.0, -1.0, 1.0, 2.0][m - 2] * len[c],
+        }
+    }
+    let outside = s
+        .pos
+        .iter()
+        .filter(|p| (0..3).any(|c| p[c] < s.min_ext[c] || p[c] >= s.max_ext[c]))
+        .count();
+    assert!(outside > 200, "{outside} atoms outside the box");
+    for split in atoms_bench::grid::LJ_SPLITS {
+        gp.set_lj_split(Some(split)).unwrap();
+        check_lj(
+            ctx,
+            &mut gp,
+            &s,
+            None,
+            &format!("atoms outside, split {split}"),
+        );
+        check_lj(
+            ctx,
+            &mut gp,
+            &s,
+            Some(3.3),
+            &format!("atoms outside, 4 cells, split {split}"),
+        );
+    }
+    gp.set_lj_split(None).unwrap();
 }
 
 #[test]

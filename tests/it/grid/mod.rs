@@ -57,8 +57,14 @@ pub(super) fn scene_state(ctx: &GpuContext, s: &Scene) -> (DeviceState, SoaState
 
 /// The checks the counting sort must pass: cell_start is the exclusive scan of the cell sizes
 /// (last entry N), sorted_index is a permutation, atoms are grouped by cell in increasing
-/// index, and sorted_pos holds their positions.
-pub(super) fn check_sorted(ctx: &GpuContext, grid: &GridState, soa: &SoaState) {
+/// index, and sorted_pos holds their positions, or with `folded_by` (the periodic box lengths
+/// of a Lennard-Jones search) their images in their cells, computed as grid-order does.
+pub(super) fn check_sorted(
+    ctx: &GpuContext,
+    grid: &GridState,
+    soa: &SoaState,
+    folded_by: Option<[f32; 4]>,
+) {
     let n = soa.n_atoms;
     let lists = grid.read_cells(ctx).unwrap();
     let (start, cell_of, sorted) = (lists.cell_start, lists.cell_of, lists.sorted_index);
@@ -80,8 +86,19 @@ pub(super) fn check_sorted(ctx: &GpuContext, grid: &GridState, soa: &SoaState) {
     }
     assert!(seen.iter().all(|&s| s));
     let sp = grid.read_sorted_pos(ctx).unwrap();
+    let g = grid.params();
+    let image = |p: [f32; 3]| match folded_by {
+        None => p,
+        Some(l) => [0, 1, 2].map(|c| {
+            let f = ((p[c] - g.origin[c]) * g.inv_width[c])
+                .floor()
+                .clamp(-1e9, 1e9);
+            let wraps = (f as i32).div_euclid(g.dims[c] as i32);
+            p[c] - wraps as f32 * l[c]
+        }),
+    };
     for (s, &i) in sorted.iter().enumerate() {
-        let p = soa.pos_of(i as usize);
+        let p = image(soa.pos_of(i as usize));
         assert_eq!(
             [sp[s][0], sp[s][1], sp[s][2]],
             p,
