@@ -104,13 +104,25 @@ pub fn model_paragraph(s: &mut String, m: &SceneModel) {
         implied.join(", ")
     );
     if let Some((n, c, _, _)) = m.at.last() {
-        let _ = write!(
-            s,
-            "With its candidate cost, the atom cost that matches N = {} is {} (the model's {}). ",
-            fmt_n(*n),
-            fmt_sig(c - m.model.candidate_cost * m.candidates, 3),
-            fmt_sig(m.model.atom_cost, 3)
-        );
+        let atom_cost = c - m.model.candidate_cost * m.candidates;
+        if atom_cost >= 0.0 {
+            let _ = write!(
+                s,
+                "With its candidate cost, the atom cost that matches N = {} is {} (the model's {}). ",
+                fmt_n(*n),
+                fmt_sig(atom_cost, 3),
+                fmt_sig(m.model.atom_cost, 3)
+            );
+        } else {
+            let _ = write!(
+                s,
+                "At N = {} the grid cost less than its candidates alone at the model's candidate \
+                 cost ({} tests): no atom cost fits, and the candidate cost is at most {}. ",
+                fmt_n(*n),
+                fmt_sig(m.model.candidate_cost * m.candidates, 3),
+                fmt_sig(c / m.candidates, 3)
+            );
+        }
     }
     if wrong.is_empty() {
         s.push_str(

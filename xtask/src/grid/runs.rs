@@ -188,7 +188,9 @@ pub(super) fn runs_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
     }
     s.push_str(
         "Whole simulation steps (`atoms-bench run --json`): atom-steps/s = N · steps / wall \
-         time, where the document records a wall time.\n\n\
+         time, where the document records a wall time. Where lj-cell is fused, every step of \
+         the run but the last was one pass of its search, which also kicked and drifted its \
+         atom (`run --unfused` runs the plan's kernels one by one).\n\n\
          | file | device | scene | N | steps | kernels | auto | Verlet list | wall time | atom-steps / s | energy drift |\n\
          | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
@@ -204,6 +206,8 @@ pub(super) fn runs_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
             doc.steps,
             cell(&if doc.kernels.is_empty() {
                 "—".to_string()
+            } else if let Some(k) = &doc.fused_step {
+                format!("{}, one pass a step ({k} fused)", doc.kernels.join(" → "))
             } else {
                 doc.kernels.join(" → ")
             }),
