@@ -4,7 +4,8 @@
 // arrival order in its cell, is kept in rank: the scatter uses it to give every atom its own
 // slot. Arrival order depends on scheduling; grid-order removes that dependence later.
 
-// The same buffer as cell_start, declared atomic for the histogram.
+// The per-cell counts, atomic for the histogram: cell_start's buffer (scanned in place
+// afterwards), or on a small grid a buffer of their own (grid-scatter-scan reads it).
 @group(0) @binding(21) var<storage, read_write> cell_count: array<atomic<u32>>;
 
 @compute @workgroup_size(WG)

@@ -42,9 +42,9 @@ const SCAN_ITEMS: u32 = 16u;
 // The array one scan level works on, in place, and the per-block totals it writes.
 @group(0) @binding(18) var<storage, read_write> scan_data: array<u32>;
 @group(0) @binding(19) var<storage, read_write> scan_sums: array<u32>;
-// dims.w + 1 entries: first the per-cell atom counts, then (after the exclusive scan, in place)
-// the first slot of each cell; the last entry is then N. grid_bin.wgsl declares the same buffer
-// atomic at binding 21.
+// dims.w + 1 entries: the first slot of each cell, then N. On a grid scanned in place it first
+// holds the per-cell atom counts (grid_bin.wgsl declares it atomic at binding 21); a small grid
+// counts into a buffer of its own and grid-scatter-scan writes the starts here.
 @group(0) @binding(20) var<storage, read_write> cell_start: array<u32>;
 // Per atom (original index): its cell, and its arrival order in that cell during binning.
 @group(0) @binding(22) var<storage, read_write> cell_of: array<u32>;

@@ -4,8 +4,9 @@
 // For each sorted slot, its thread (or SPLIT threads, below) sums, over the distinct cells of
 // the 3 x 3 x 3 block around its atom's cell (periodic grids wrap and visit each cell once,
 // however few cells an axis has; walls drop the cells outside), the pair force of every other
-// atom, with the minimum image when PERIODIC. The cells are at least rc wide, so every atom within the cutoff is in the
-// block; the others would add exactly 0 in lj-v1. The sum runs in a fixed order: cells by z,
+// atom: when PERIODIC, its image shifted by whole box lengths per range (image_shift, below), or
+// on an axis of fewer than 3 cells the minimum image. The cells are at least rc wide, so every
+// atom within the cutoff is in the block; the others would add exactly 0 in lj-v1. The sum runs in a fixed order: cells by z,
 // then y, then x offset (-1, 0, +1), atoms within a cell by increasing index. The forces are
 // therefore bitwise reproducible from run to run (not bitwise equal to lj-v1, which adds the
 // same terms in index order). Each atom's force is written by one thread: no atomics.

@@ -1,5 +1,5 @@
-// grid-scatter-scan: the scan and the scatter of the counting sort in one pass, for grids of at
-// most SCATTER_SCAN_CELLS cells + 1 (the host's choice, see GridState): it saves the clear and
+// grid-scatter-scan: the scan and the scatter of the counting sort in one pass, for grids whose
+// cells + 1 entries of cell_start are at most SCATTER_SCAN_CELLS (the host's choice, GridState): it saves the clear and
 // the scan passes of a small grid, whose cost is the passes' fixed cost, not their work.
 // grid-bin has counted the atoms of every cell into cell_count (a buffer of its own here, zero
 // before the binning: grid-order zeroes it again after this pass has read it). Every workgroup

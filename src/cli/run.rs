@@ -64,10 +64,12 @@ pub struct RunArgs {
     /// rc + skin and is rebuilt when an atom has moved more than skin / 2.
     #[arg(long, default_value_t = crate::grid::verlet::DEFAULT_SKIN, allow_negative_numbers = true, value_parser = super::args::non_negative)]
     pub verlet_skin: f64,
-    /// Run each velocity-Verlet step as the plan's kernels one by one. By default lj-cell's
+    /// Run each velocity-Verlet step as the plan's kernels one by one. By default, where the
+    /// plan is lj-kick, drift, lj-cell, lj-kick (velocity Verlet in a periodic box), lj-cell's
     /// search also ends each step and starts the next (two half kicks and the drift of its
-    /// atom), one pass a step in place of four; the run document names the kernel in
-    /// `fused_step`.
+    /// atom): every step of a run call is then one pass, but for the call's first, which opens
+    /// with lj-kick and drift, and its last, which closes with lj-kick. The run document names
+    /// the kernel in `fused_step`.
     #[arg(long)]
     pub unfused: bool,
     /// Contact scheme of the elastic response: sequential or jacobi.

@@ -14,7 +14,8 @@ pub mod grid_slot {
     pub const SCAN_DATA: u32 = 18;
     pub const SCAN_SUMS: u32 = 19;
     pub const CELL_START: u32 = 20;
-    /// The same buffer as CELL_START, declared atomic by grid-bin.
+    /// The per-cell atom counts, declared atomic by grid-bin: CELL_START's buffer, or a buffer
+    /// of their own on a grid small enough for grid-scatter-scan.
     pub const CELL_COUNT: u32 = 21;
     pub const CELL_OF: u32 = 22;
     pub const RANK: u32 = 23;

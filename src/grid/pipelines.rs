@@ -105,6 +105,18 @@ impl GridPipelines {
         })
     }
 
+    /// Compiles (once) the grid-lj pipeline a call on `n_atoms` atoms with `options` would
+    /// use, so that its compile time and errors come before anything is timed.
+    pub fn prepare_lj(
+        &mut self,
+        ctx: &GpuContext,
+        options: u32,
+        n_atoms: u32,
+    ) -> Result<(), GpuError> {
+        let split = self.lj_split_for(ctx, n_atoms);
+        self.lj_pipeline(ctx, options, split).map(|_| ())
+    }
+
     fn lj_split_for(&self, ctx: &GpuContext, n_atoms: u32) -> u32 {
         self.lj_split
             .unwrap_or_else(|| search_split(ctx, n_atoms, self.workgroup))
@@ -175,8 +187,9 @@ impl GridPipelines {
 
     /// Lennard-Jones forces with the cutoff through the grid, writing `state.force` (SoA, lj-v1's
     /// layout and units, 24 eps folded in) and, with ENERGY, `state.epot`, for every atom at its
-    /// original index. `options` are `kernels::options` bits (PERIODIC, ENERGY, ATTRACTION_ONLY;
-    /// CUTOFF is implied). Uses the uploaded `state.params` (lj_sigma2, lj_eps24, lj_eps4,
+    /// original index. `options` are `kernels::options` bits (PERIODIC, ENERGY, ATTRACTION_ONLY,
+    /// and KICK_DRIFT, which also kicks twice and drifts every atom's `speed` and `pos`; CUTOFF
+    /// is implied). Uses the uploaded `state.params` (lj_sigma2, lj_eps24, lj_eps4,
     /// lj_rc2, box_len); the grid's range must be at least the cutoff, and PERIODIC needs a
     /// periodic grid over the box of `params.box_len`. The sum order is fixed, so the forces are
     /// bitwise reproducible.

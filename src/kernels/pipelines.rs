@@ -159,7 +159,12 @@ impl Pipelines {
         key: PipelineKey,
     ) -> Result<(), GpuError> {
         if key.kernel.is_grid() {
-            self.grid_for(ctx, state, key).map(|_| ())
+            let (pipelines, atoms, _) = self.grid_for(ctx, state, key)?;
+            if key.kernel == KernelId::CollisionGrid {
+                return Ok(());
+            }
+            let options = key.options & !crate::gpu::shader::options::CUTOFF;
+            pipelines.prepare_lj(ctx, options, atoms.n_atoms)
         } else if key.kernel.is_verlet() {
             let (pipelines, _, _) = self.verlet_for(ctx, state, key)?;
             pipelines.prepare(ctx, key.options)

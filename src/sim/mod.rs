@@ -235,6 +235,11 @@ impl<'a> Simulation<'a> {
             let key = sim.key(k);
             sim.pipelines.prepare(ctx, &mut sim.state, key)?;
         }
+        if let Some(f) = sim.fused_force() {
+            let mut key = sim.key(f);
+            key.options |= crate::gpu::shader::options::KICK_DRIFT;
+            sim.pipelines.prepare(ctx, &mut sim.state, key)?;
+        }
         // Velocity Verlet starts with a half kick, which needs the forces of the initial state.
         if scene.physics.lj.is_some() && scene.physics.integrator == Integrator::VelocityVerlet {
             sim.run_kernels(&[sim.opts.lj_kernel])?;

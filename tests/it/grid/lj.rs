@@ -144,6 +144,41 @@ fn atoms_outside_the_periodic_box_feel_the_forces_of_their_image() {
     gp.set_lj_split(None).unwrap();
 }
 
+/// Both sorts fold the periodic images alike: the scan path (grid-order's FOLD_IMAGES without
+/// CLEAR_COUNTS) gives the one-pass sort's cell lists, sorted positions and forces, bit for bit,
+/// with atoms outside the box, at every split, and switching back leaves nothing behind.
+#[test]
+fn periodic_forces_are_the_same_through_either_sort() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let mut gp = GridPipelines::new(ctx, WG, ShaderChecks::Checked).unwrap();
+    let mut s = jittered_liquid("lj-liquid:n=2048", 11);
+    let len = s.max_ext[0] - s.min_ext[0];
+    for p in s.pos.iter_mut().step_by(5) {
+        p[1] += len;
+    }
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for split in atoms_bench::grid::LJ_SPLITS {
+        gp.set_lj_split(Some(split)).unwrap();
+        let mut r = lj_setup(ctx, &s, None);
+        let opts = r.options | options::ENERGY;
+        let mut seen = Vec::new();
+        for one_pass in [true, false, true] {
+            assert_eq!(r.grid.set_scan_in_scatter(one_pass), one_pass);
+            let (f, e) = grid_lj(ctx, &mut gp, &r, opts);
+            let sorted = r.grid.read_sorted_pos(ctx).unwrap();
+            let sorted: Vec<u32> = sorted.iter().flatten().map(|x| x.to_bits()).collect();
+            seen.push((bits(&f), bits(&e), r.grid.read_cells(ctx).unwrap(), sorted));
+        }
+        assert!(seen[0] == seen[1], "split {split}: the scan path differs");
+        assert!(
+            seen[0] == seen[2],
+            "split {split}: the one-pass sort after the scan differs"
+        );
+    }
+    gp.set_lj_split(None).unwrap();
+}
+
 #[test]
 fn tiny_periodic_boxes_visit_each_cell_once() {
     let Some(ctx) = gpu() else { return };
