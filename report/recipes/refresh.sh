@@ -8,6 +8,8 @@
 # OLD, where given, is an earlier build whose 32k run and small lj-cell points are timed right
 # after BIN's, into probes/, for the gain of the changes between them on the same card.
 # The jax-md peer needs its wheels in .whl/ (see h100-second-call.sh); without them it is skipped.
+# PARTS=targets keeps parts 1 to 3 (the whole-step runs, the per-atom and the grid sweeps), for
+# a call that has time for the targets only.
 set -u
 BIN=${1:?usage: refresh.sh BIN OUT}
 OUT=${2:?usage: refresh.sh BIN OUT [OLD]}
@@ -56,6 +58,11 @@ step 120 "$BIN" sweep --kernels lj-v1-x2,lj-cell,auto --scene lj-liquid --atoms 
   "${FAST[@]}" --out "$W/$DEV-grid-liquid.json"; pack
 step 120 "$BIN" sweep --kernels collision-v3,collision-grid,auto --atoms 2^12,2^16,2^22 --workgroup 256 \
   "${FAST[@]}" --out "$W/$DEV-grid-gas.json"; pack
+if [ "${PARTS:-all}" = targets ]; then
+  kill $SMI
+  pack
+  exit 0
+fi
 # 4. Lennard-Jones all pairs, v1 against v2's atomics, and the CUDA peer right after it.
 LJ=(--kernels lj-v1,v1-x2,v2-native,v2-cas --scene gas --atoms 2^16,2^18 --workgroup 128 "${FAST[@]}")
 step 90 "$BIN" sweep "${LJ[@]}" --out "$W/$DEV-lj.json"; pack
