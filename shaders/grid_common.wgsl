@@ -49,9 +49,11 @@ const SCAN_ITEMS: u32 = 16u;
 // Per atom (original index): its cell, and its arrival order in that cell during binning.
 @group(0) @binding(22) var<storage, read_write> cell_of: array<u32>;
 @group(0) @binding(23) var<storage, read_write> rank: array<u32>;
-// Per slot: the atom index after the counting sort's scatter, whose order inside a cell depends
-// on thread scheduling; grid_order.wgsl turns it into the deterministic sorted_index.
-@group(0) @binding(24) var<storage, read_write> unsorted: array<u32>;
+// Per slot, after the counting sort's scatter: the atom's position (the bits of xyz) and index
+// (w), in an order inside a cell that depends on thread scheduling; grid_order.wgsl turns it
+// into the deterministic sorted_index and sorted_pos. The scatter carries the position so that
+// grid-order reads its slot's atom in order instead of gathering it.
+@group(0) @binding(24) var<storage, read_write> unsorted: array<vec4<u32>>;
 // Per slot: the atom's original index, and its position (xyz; w is 1), sorted by cell and,
 // within a cell, by atom index. The search kernels read only these, so neighbouring threads
 // read neighbouring memory.

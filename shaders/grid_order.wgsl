@@ -1,5 +1,5 @@
 // grid-order: makes the sorted order deterministic and reorders positions by cell. One thread
-// per slot s takes the atom i that the scatter put there, and counts the atoms of i's cell with
+// per slot s takes the atom i (and its position) that the scatter put there, and counts the atoms of i's cell with
 // a smaller index: that count is i's place in its cell when the cell is sorted by index, so
 // slot cell_start[cell] + count gets atom i in sorted_index, and its position (length units,
 // w = 1) in sorted_pos. The result depends only on the positions, not on which thread won an
@@ -29,17 +29,19 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
             cell_count[k] = 0u;
         }
     }
-    let i = unsorted[s];
-    let c = cell_of[i];
+    let atom = unsorted[s];
+    let i = atom.w;
+    var p = bitcast<vec3<f32>>(atom.xyz);
+    // grid-bin's cell of the atom: the same function of the same position.
+    let c = cell_index(cell_coord(p));
     let first = cell_start[c];
     let end = cell_start[c + 1u];
     var before = 0u;
     for (var t = first; t < end; t++) {
-        before = before + select(0u, 1u, unsorted[t] < i);
+        before = before + select(0u, 1u, unsorted[t].w < i);
     }
     let slot = first + before;
     sorted_index[slot] = i;
-    var p = load_pos(i);
     if (FOLD_IMAGES) {
         let n = vec3<i32>(grid.dims.xyz);
         let raw = unwrapped_cell(p);

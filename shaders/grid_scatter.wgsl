@@ -10,5 +10,5 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     if (i >= grid.n_atoms) {
         return;
     }
-    unsorted[cell_start[cell_of[i]] + rank[i]] = i;
+    unsorted[cell_start[cell_of[i]] + rank[i]] = vec4<u32>(bitcast<vec3<u32>>(load_pos(i)), i);
 }

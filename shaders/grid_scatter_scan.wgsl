@@ -56,6 +56,6 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     workgroupBarrier();
     let i = linear_id(wg_id, n_wg, local);
     if (i < grid.n_atoms) {
-        unsorted[starts[cell_of[i]] + rank[i]] = i;
+        unsorted[starts[cell_of[i]] + rank[i]] = vec4<u32>(bitcast<vec3<u32>>(load_pos(i)), i);
     }
 }

@@ -5,8 +5,8 @@
 # Most important first; documents go to a work folder packed into OUT/DEV-results-refresh.tar.gz
 # after every step, so a call cut short keeps the steps that finished.
 #   bash report/recipes/refresh.sh BIN OUT [OLD]
-# OLD, where given, is an earlier build whose 32k run and small lj-cell points are timed right
-# after BIN's, into probes/, for the gain of the changes between them on the same card.
+# OLD, where given, is an earlier build whose 32k run, small lj-cell points and 4M gas grid are
+# timed right after BIN's, into probes/, for the gain of the changes between them on the card.
 # The jax-md peer needs its wheels in .whl/ (see h100-second-call.sh); without them it is skipped.
 # PARTS=targets keeps parts 1 to 3 (the whole-step runs, the per-atom and the grid sweeps), for
 # a call that has time for the targets only.
@@ -41,6 +41,10 @@ if [ -n "$OLD" ]; then
     "${FAST[@]}" --out "$W/probes/$DEV-lj-cell-small.json"; pack
   step 60 "$OLD" sweep --kernels lj-cell --scene lj-liquid --atoms 2^12,32000 --workgroup 128 \
     "${FAST[@]}" --out "$W/probes/$DEV-lj-cell-small-old.json"; pack
+  step 60 "$BIN" sweep --kernels collision-grid --atoms 2^22 --workgroup 256 \
+    "${FAST[@]}" --out "$W/probes/$DEV-grid-gas-4m.json"; pack
+  step 60 "$OLD" sweep --kernels collision-grid --atoms 2^22 --workgroup 256 \
+    "${FAST[@]}" --out "$W/probes/$DEV-grid-gas-4m-old.json"; pack
 fi
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-liquid-1m.json"; pack
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --unfused \

@@ -142,7 +142,7 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
         GridKernel::Scatter,
         "grid-scatter",
         shader!("grid_scatter", ["common", "grid_common"]),
-        &[GRID, CELL_START, CELL_OF, RANK, UNSORTED],
+        &[PARAMS, POS, GRID, CELL_START, CELL_OF, RANK, UNSORTED],
     ),
     GridKernelFacts {
         workgroup_bytes_per_thread: 4,
@@ -151,7 +151,9 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
             GridKernel::ScatterScan,
             "grid-scatter-scan",
             shader!("grid_scatter_scan", ["common", "grid_common"]),
-            &[GRID, CELL_START, CELL_COUNT, CELL_OF, RANK, UNSORTED],
+            &[
+                PARAMS, POS, GRID, CELL_START, CELL_COUNT, CELL_OF, RANK, UNSORTED,
+            ],
         )
     },
     pass(
@@ -160,11 +162,9 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
         shader!("grid_order", ["common", "grid_common"]),
         &[
             PARAMS,
-            POS,
             GRID,
             CELL_START,
             CELL_COUNT,
-            CELL_OF,
             UNSORTED,
             SORTED_INDEX,
             SORTED_POS,

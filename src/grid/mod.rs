@@ -272,7 +272,7 @@ impl GridState {
             (n_cells as u64 + 1) * 4,
         )?;
         ctx.check_storage_binding(
-            &format!("cell-sorted positions of {n} atoms"),
+            &format!("cell-sorted positions (and the scatter's staged atoms) of {n} atoms"),
             n.max(1) * 16,
         )?;
         ctx.check_storage_binding(&format!("cell indices of {n} atoms"), n.max(1) * 4)?;
@@ -315,7 +315,7 @@ impl GridState {
             scan_in_scatter: n_cells < kernels::SCATTER_SCAN_CELLS,
             cell_of: storage("atoms:grid:cell-of", n.max(1) * 4),
             rank: storage("atoms:grid:rank", n.max(1) * 4),
-            unsorted: storage("atoms:grid:unsorted", n.max(1) * 4),
+            unsorted: storage("atoms:grid:unsorted", n.max(1) * 16),
             sorted_index: storage("atoms:grid:sorted-index", n.max(1) * 4),
             sorted_pos: storage("atoms:grid:sorted-pos", n.max(1) * 16),
             scan,
