@@ -9,7 +9,7 @@
 # timed right after BIN's, into probes/, for the gain of the changes between them on the card.
 # The jax-md peer needs its wheels in .whl/ (see h100-second-call.sh); without them it is skipped.
 # PARTS=targets keeps parts 1 to 3 (the whole-step runs, the per-atom and the grid sweeps), for
-# a call that has time for the targets only.
+# a call that has time for the targets only; PARTS=grid also leaves out the per-atom sweeps.
 set -u
 BIN=${1:?usage: refresh.sh BIN OUT}
 OUT=${2:?usage: refresh.sh BIN OUT [OLD]}
@@ -55,14 +55,16 @@ step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --lj-kernel lj-verlet "${RUN
 # 2. Per-atom kernels against the copy bandwidth, in two processes.
 PER_ATOM=(--kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick
   --atoms 2^20,2^24 --workgroup 256 --scene gas --budget-s 0.2)
-step 90 "$BIN" sweep "${PER_ATOM[@]}" --out "$W/$DEV-per-atom.json"; pack
-step 90 "$BIN" sweep "${PER_ATOM[@]}" --out "$W/repeats/$DEV-per-atom-r2.json"; pack
+if [ "${PARTS:-all}" != grid ]; then
+  step 90 "$BIN" sweep "${PER_ATOM[@]}" --out "$W/$DEV-per-atom.json"; pack
+  step 90 "$BIN" sweep "${PER_ATOM[@]}" --out "$W/repeats/$DEV-per-atom-r2.json"; pack
+fi
 # 3. The grid against all pairs, and auto, on the liquid and the gas.
 step 120 "$BIN" sweep --kernels lj-v1-x2,lj-cell,auto --scene lj-liquid --atoms 2^12,2^15,2^16,2^20 --workgroup 128 \
   "${FAST[@]}" --out "$W/$DEV-grid-liquid.json"; pack
 step 120 "$BIN" sweep --kernels collision-v3,collision-grid,auto --atoms 2^12,2^16,2^22 --workgroup 256 \
   "${FAST[@]}" --out "$W/$DEV-grid-gas.json"; pack
-if [ "${PARTS:-all}" = targets ]; then
+if [ "${PARTS:-all}" != all ]; then
   kill $SMI
   pack
   exit 0
