@@ -9,7 +9,8 @@
 # timed right after BIN's, into probes/, for the gain of the changes between them on the card.
 # The jax-md peer needs its wheels in .whl/ (see h100-second-call.sh); without them it is skipped.
 # PARTS=targets keeps parts 1 to 3 (the whole-step runs, the per-atom and the grid sweeps), for
-# a call that has time for the targets only; PARTS=grid also leaves out the per-atom sweeps.
+# a call that has time for the targets only; PARTS=grid also leaves out the per-atom sweeps,
+# and PARTS=runs keeps part 1 (with OLD's comparisons) alone.
 set -u
 BIN=${1:?usage: refresh.sh BIN OUT}
 OUT=${2:?usage: refresh.sh BIN OUT [OLD]}
@@ -52,6 +53,11 @@ step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" -
 step 60 "$BIN" run gas:n=4194304 --steps 200 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-gas-4m.json"; pack
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --lj-kernel lj-verlet "${RUN[@]}" \
   --json "$W/runs/$DEV-run-liquid-1m-verlet.json"; pack
+if [ "${PARTS:-all}" = runs ]; then
+  kill $SMI
+  pack
+  exit 0
+fi
 # 2. Per-atom kernels against the copy bandwidth, in two processes.
 PER_ATOM=(--kernels update-position,update-position-atom,border,gravity,freeze,drift,lj-kick
   --atoms 2^20,2^24 --workgroup 256 --scene gas --budget-s 0.2)
