@@ -35,6 +35,12 @@ step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" --j
 mkdir -p "$W/probes"
 step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" --unfused \
   --json "$W/probes/$DEV-run-liquid-32k-unfused.json"; pack
+step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-liquid-1m.json"; pack
+step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --unfused \
+  --json "$W/probes/$DEV-run-liquid-1m-unfused.json"; pack
+step 60 "$BIN" run gas:n=4194304 --steps 200 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-gas-4m.json"; pack
+step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --lj-kernel lj-verlet "${RUN[@]}" \
+  --json "$W/runs/$DEV-run-liquid-1m-verlet.json"; pack
 if [ -n "$OLD" ]; then
   step 60 "$OLD" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" \
     --json "$W/probes/$DEV-run-liquid-32k-old.json"; pack
@@ -47,12 +53,6 @@ if [ -n "$OLD" ]; then
   step 60 "$OLD" sweep --kernels collision-grid --atoms 2^22 --workgroup 256 \
     "${FAST[@]}" --out "$W/probes/$DEV-grid-gas-4m-old.json"; pack
 fi
-step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-liquid-1m.json"; pack
-step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --unfused \
-  --json "$W/probes/$DEV-run-liquid-1m-unfused.json"; pack
-step 60 "$BIN" run gas:n=4194304 --steps 200 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-gas-4m.json"; pack
-step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --lj-kernel lj-verlet "${RUN[@]}" \
-  --json "$W/runs/$DEV-run-liquid-1m-verlet.json"; pack
 if [ "${PARTS:-all}" = runs ]; then
   kill $SMI
   pack
