@@ -1,8 +1,8 @@
 // grid-order: makes the sorted order deterministic and reorders positions by cell. One thread
-// per slot s takes the atom i (and its position) that the scatter put there, and counts the atoms of i's cell with
-// a smaller index: that count is i's place in its cell when the cell is sorted by index, so
-// slot cell_start[cell] + count gets atom i in sorted_index, and its position (length units,
-// w = 1) in sorted_pos. The result depends only on the positions, not on which thread won an
+// per slot s takes the atom i (with its position) that the scatter put there, and counts the
+// atoms of i's cell with a smaller index: that count is i's place in its cell when the cell is
+// sorted by index, so slot cell_start[cell] + count gets atom i in sorted_index, and its
+// position (length units, w = 1) in sorted_pos. The result depends only on the positions, not on which thread won an
 // atomic. The count costs one pass over the cell per atom, O(k^2) per cell of k atoms, which is
 // cheaper than the 27-cell search that follows (it touches 27 cells of about k atoms each).
 

@@ -1,5 +1,5 @@
 // grid-scatter: the scatter of the counting sort. After the exclusive scan, cell_start[c] is
-// the first slot of cell c; one thread per atom writes its index to slot
+// the first slot of cell c; one thread per atom writes its position and index to slot
 // cell_start[cell] + rank, the rank grid-bin gave it. Every slot gets exactly one atom, but the
 // order inside a cell is the binning's arrival order, which depends on scheduling.
 

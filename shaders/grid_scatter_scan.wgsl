@@ -6,8 +6,8 @@
 // scans all the counts itself, in workgroup memory (each thread adds up its run of consecutive
 // counts serially, then the workgroup scans the thread totals, Hillis-Steele, as grid-scan
 // does), so that no pass has to wait for a scan. Workgroup 0 writes the exclusive scan to
-// cell_start (the first slot of every cell, then N), and every thread writes its atom's index
-// to slot start[cell] + rank, as grid-scatter does.
+// cell_start (the first slot of every cell, then N), and every thread writes its atom's position
+// and index to slot start[cell] + rank, as grid-scatter does.
 
 const SCATTER_SCAN_CELLS: u32 = 3072u;
 
