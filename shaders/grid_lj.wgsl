@@ -46,6 +46,25 @@ fn image_shift(c: vec3<u32>, k: u32) -> vec3<f32> {
     return shift;
 }
 
+// acc plus the pair terms of atom s at pk with every other atom of the sorted range r (the
+// minimum image of each separation where `image`; a constant at each call, so that the loop
+// compiles without the test).
+fn range_sum(acc0: vec4<f32>, pk: vec3<f32>, r: vec2<u32>, s: u32, image: bool) -> vec4<f32> {
+    var acc = acc0;
+    for (var t = r.x; t < r.y; t++) {
+        if (t == s) {
+            continue;
+        }
+        var d = pk - sorted_pos[t].xyz;
+        if (image) {
+            d = minimum_image(d);
+        }
+        let fe = lj_pair(dot(d, d));
+        acc = acc + vec4<f32>(fe.x * d, fe.y);
+    }
+    return acc;
+}
+
 fn finish_atom(s: u32, acc: vec4<f32>) {
     let i = sorted_index[s];
     store_force(i, acc);
@@ -90,16 +109,10 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
             if (shifted) {
                 pk = pi - image_shift(c, k);
             }
-            for (var t = r.x; t < r.y; t++) {
-                if (t == s) {
-                    continue;
-                }
-                var d = pk - sorted_pos[t].xyz;
-                if (!shifted) {
-                    d = minimum_image(d);
-                }
-                let fe = lj_pair(dot(d, d));
-                acc = acc + vec4<f32>(fe.x * d, fe.y);
+            if (shifted) {
+                acc = range_sum(acc, pk, r, s, false);
+            } else {
+                acc = range_sum(acc, pk, r, s, true);
             }
         }
     }
