@@ -64,7 +64,9 @@ const SCAN_ITEMS: u32 = 16u;
 // edge cell, which keeps the search complete (clamping never moves two atoms further apart
 // than one cell). Periodic: coordinates wrap modulo the cell count, in integers so that the
 // wrap is exact. The float is clamped before the conversion so that it cannot overflow, and the
-// integer arithmetic keeps any result (even of a NaN position) inside the grid.
+// integer arithmetic keeps any result inside the grid. A coordinate that is not finite goes to
+// cell coordinate 0, decided on its bits: a compiler may assume floats are finite, and grid-bin
+// and grid-order, compiled apart, must give an atom the same cell.
 fn cell_coord(p: vec3<f32>) -> vec3<u32> {
     let n = vec3<i32>(grid.dims.xyz);
     let c = unwrapped_cell(p);
@@ -76,7 +78,9 @@ fn cell_coord(p: vec3<f32>) -> vec3<u32> {
 
 // The cell coordinates of a position before the wrap or the clamp.
 fn unwrapped_cell(p: vec3<f32>) -> vec3<i32> {
-    let f = floor((p - grid.origin.xyz) * grid.inv_width.xyz);
+    let x = (p - grid.origin.xyz) * grid.inv_width.xyz;
+    let exponent = bitcast<vec3<u32>>(x) & vec3<u32>(0x7f800000u);
+    let f = select(vec3<f32>(0.0), floor(x), exponent != vec3<u32>(0x7f800000u));
     return vec3<i32>(clamp(f, vec3<f32>(-1.0e9), vec3<f32>(1.0e9)));
 }
 

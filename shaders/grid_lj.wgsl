@@ -6,10 +6,10 @@
 // however few cells an axis has; walls drop the cells outside), the pair force of every other
 // atom: when PERIODIC, its image shifted by whole box lengths per range (image_shift, below), or
 // on an axis of fewer than 3 cells the minimum image. The cells are at least rc wide, so every
-// atom within the cutoff is in the block; the others would add exactly 0 in lj-v1. The sum runs in a fixed order: cells by z,
-// then y, then x offset (-1, 0, +1), atoms within a cell by increasing index. The forces are
-// therefore bitwise reproducible from run to run (not bitwise equal to lj-v1, which adds the
-// same terms in index order). Each atom's force is written by one thread: no atomics.
+// atom within the cutoff is in the block; the others would add exactly 0 in lj-v1. The sum
+// runs in a fixed order: cells by z, then y, then x offset (-1, 0, +1), atoms within a cell by
+// increasing index. The forces are therefore bitwise reproducible from run to run (not bitwise
+// equal to lj-v1, which adds the same terms in index order). Each atom's force is written by one thread: no atomics.
 //
 // SPLIT threads share an atom when the atoms alone are too few to fill the GPU (the host picks
 // 1, 3 or 9, a divisor of BLOCK_RANGES): thread q of an atom sums the ranges
@@ -37,13 +37,11 @@ fn image_shift(c: vec3<u32>, k: u32) -> vec3<f32> {
     let run = k % 2u;
     let ky = (k / 2u) % 3u;
     let kz = k / 6u;
-    var shift = vec3<f32>(0.0);
     // x: run 0 is the last cell alone when c is the first, run 1 the first alone when c is
     // the last; y and z: offset -1 (k = 0) from the first cell, +1 (k = 2) from the last.
-    shift.x = select(0.0, -l.x, run == 0u && c.x == 0u) + select(0.0, l.x, run == 1u && c.x == last.x);
-    shift.y = select(0.0, -l.y, ky == 0u && c.y == 0u) + select(0.0, l.y, ky == 2u && c.y == last.y);
-    shift.z = select(0.0, -l.z, kz == 0u && c.z == 0u) + select(0.0, l.z, kz == 2u && c.z == last.z);
-    return shift;
+    let lo = vec3<bool>(run == 0u, ky == 0u, kz == 0u) & (c == vec3<u32>(0u));
+    let hi = vec3<bool>(run == 1u, ky == 2u, kz == 2u) & (c == last);
+    return select(vec3<f32>(0.0), -l, lo) + select(vec3<f32>(0.0), l, hi);
 }
 
 // acc plus the pair terms of atom s at pk with every other atom of the sorted range r (the

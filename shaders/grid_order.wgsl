@@ -2,9 +2,10 @@
 // per slot s takes the atom i (with its position) that the scatter put there, and counts the
 // atoms of i's cell with a smaller index: that count is i's place in its cell when the cell is
 // sorted by index, so slot cell_start[cell] + count gets atom i in sorted_index, and its
-// position (length units, w = 1) in sorted_pos. The result depends only on the positions, not on which thread won an
-// atomic. The count costs one pass over the cell per atom, O(k^2) per cell of k atoms, which is
-// cheaper than the 27-cell search that follows (it touches 27 cells of about k atoms each).
+// position (length units, w = 1) in sorted_pos. The result depends only on the positions, not
+// on which thread won an atomic. The count costs one pass over the cell per atom, O(k^2) per
+// cell of k atoms, which is cheaper than the 27-cell search that follows (it touches 27 cells
+// of about k atoms each).
 
 // CLEAR_COUNTS (grids sorted by grid-scatter-scan, whose counts have a buffer of their own):
 // the threads also zero every cell's count, ready for the next binning, in place of a clear pass.
@@ -32,7 +33,8 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let atom = unsorted[s];
     let i = atom.w;
     var p = bitcast<vec3<f32>>(atom.xyz);
-    // grid-bin's cell of the atom: the same function of the same position.
+    // grid-bin's cell of the atom: the same function of the same bits (cell_coord decides a
+    // coordinate that is not finite on its bits, which no compiler may assume away).
     let c = cell_index(cell_coord(p));
     let first = cell_start[c];
     let end = cell_start[c + 1u];

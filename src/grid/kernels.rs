@@ -361,8 +361,9 @@ pub fn compile_with(
     extra: &[(&str, f64)],
 ) -> Result<wgpu::ComputePipeline, GpuError> {
     // The grid kernels index only within bounds established by construction: cell
-    // coordinates are clamped or wrapped into the grid, the counting sort gives every atom one
-    // slot below N (cell_start is the exclusive scan of the counts it was binned with, in the
+    // coordinates are clamped or wrapped into the grid (grid-order recomputes grid-bin's cell
+    // from the same position bits; non-finite coordinates are decided on their bits, so the
+    // two agree), the counting sort gives every atom one slot below N (cell_start is the exclusive scan of the counts it was binned with, in the
     // same call), and scan indices are tested against the level's length. tests/it/grid.rs
     // runs them unchecked at odd sizes, tiny grids and atoms outside the box.
     let mut constants = vec![("WG", wg as f64)];

@@ -139,6 +139,64 @@ fn check_collisions(
 
 // ---- the scan ----
 
+/// Atoms at NaN, infinite and huge coordinates still get one slot each in a cell of the grid,
+/// the cell grid-bin gave them (grid-order recomputes it from the same bits), on walls and
+/// periodic grids, through both sorts and both check modes.
+#[test]
+fn non_finite_positions_keep_the_sort_a_permutation() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let odd = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1e30,
+        -1e30,
+        3e9,
+        -3e9,
+    ];
+    let ext = [2.0, 2.0, 2.0];
+    let mut rng = SplitMix64::new(21);
+    let n = 600;
+    let pos: Vec<[f64; 3]> = (0..n)
+        .map(|k| {
+            let mut p = [0, 1, 2].map(|c| rng.uniform(0.0, ext[c]));
+            if k % 5 == 0 {
+                p[k % 3] = odd[(k / 5) % odd.len()];
+            }
+            p
+        })
+        .collect();
+    for checks in [ShaderChecks::Checked, ShaderChecks::Unchecked] {
+        let mut gp = GridPipelines::new(ctx, 64, checks).unwrap();
+        for periodic in [false, true] {
+            let (mut state, _) = state_of(ctx, &pos, &vec![[0.0; 3]; n], [0.0; 3], ext);
+            let mut grid =
+                GridState::with_width(ctx, &state, 0.4, 0.4, [0.0; 3], ext, periodic).unwrap();
+            for one_pass in [true, false] {
+                assert_eq!(grid.set_scan_in_scatter(one_pass), one_pass);
+                grid_pairs(ctx, &mut gp, &mut state, &grid);
+                let lists = grid.read_cells(ctx).unwrap();
+                let what = format!("periodic {periodic}, one-pass {one_pass}, {checks}");
+                assert_eq!(*lists.cell_start.last().unwrap() as usize, n, "{what}");
+                let mut seen = vec![false; n];
+                for c in 0..grid.n_cells() as usize {
+                    let (a, b) = (
+                        lists.cell_start[c] as usize,
+                        lists.cell_start[c + 1] as usize,
+                    );
+                    for &i in &lists.sorted_index[a..b] {
+                        assert!(!seen[i as usize], "{what}: atom {i} sorted twice");
+                        seen[i as usize] = true;
+                        assert_eq!(lists.cell_of[i as usize] as usize, c, "{what}: atom {i}");
+                    }
+                }
+                assert!(seen.iter().all(|&s| s), "{what}: an atom lost its slot");
+            }
+        }
+    }
+}
+
 /// A grid of at most SCATTER_SCAN_CELLS entries sorts in one pass (grid-scatter-scan, its counts
 /// in their own buffer, cleared by grid-order): the same cell lists and pairs as the clear, scan
 /// and scatter passes, call after call, with more cells than atoms, at the limit and past it.
