@@ -170,12 +170,12 @@ fn non_finite_positions_keep_the_sort_a_permutation() {
     for checks in [ShaderChecks::Checked, ShaderChecks::Unchecked] {
         let mut gp = GridPipelines::new(ctx, 64, checks).unwrap();
         for periodic in [false, true] {
-            let (mut state, _) = state_of(ctx, &pos, &vec![[0.0; 3]; n], [0.0; 3], ext);
+            let (state, _) = state_of(ctx, &pos, &vec![[0.0; 3]; n], [0.0; 3], ext);
             let mut grid =
                 GridState::with_width(ctx, &state, 0.4, 0.4, [0.0; 3], ext, periodic).unwrap();
             for one_pass in [true, false] {
                 assert_eq!(grid.set_scan_in_scatter(one_pass), one_pass);
-                grid_pairs(ctx, &mut gp, &mut state, &grid);
+                grid_pairs(ctx, &mut gp, &state, &grid);
                 let lists = grid.read_cells(ctx).unwrap();
                 let what = format!("periodic {periodic}, one-pass {one_pass}, {checks}");
                 assert_eq!(*lists.cell_start.last().unwrap() as usize, n, "{what}");
