@@ -8,9 +8,11 @@
 //! 2. **Sort** (`grid_scan.wgsl`, `grid_scan_add.wgsl`, `grid_scatter.wgsl`, `grid_order.wgsl`):
 //!    a counting sort of the atoms by cell. Our own exclusive prefix scan (see [`scan`]) turns
 //!    the counts into the first slot of every cell (`cell_start`, whose last entry is N), the
-//!    scatter gives every atom a slot of its cell, and grid-order sorts each cell's atoms by
-//!    index, which makes the order deterministic, while copying positions into cell order
-//!    (`sorted_pos`) so that the search reads neighbouring memory. A grid of at most
+//!    scatter gives every atom a slot of its cell (writing its position with its index, so that
+//!    the next pass reads in slot order), and grid-order sorts each cell's atoms by index, which
+//!    makes the order deterministic, while copying positions into cell order (`sorted_pos`; for
+//!    periodic forces, folded into the image of their cell) so that the search reads
+//!    neighbouring memory. A grid of at most
 //!    [`kernels::SCATTER_SCAN_CELLS`] entries counts into a buffer of its own and sorts in two
 //!    passes (`grid_scatter_scan.wgsl`: every workgroup scans the counts itself; grid-order then
 //!    zeroes them for the next call), without the clear and the scan: on a GPU each pass costs
