@@ -4,13 +4,11 @@
 // workgroup per block. Thread l owns the SCAN_ITEMS consecutive elements starting at
 // (block * WG + l) * SCAN_ITEMS: it adds them up serially, keeping each element's exclusive
 // prefix within the thread; the workgroup then scans the WG thread totals in workgroup memory
-// (Hillis-Steele: log2(WG) rounds, correct for any WG, power of two or not); each element gets
+// (threads_before, workgroup_scan.wgsl); each element gets
 // its thread's prefix added and is written back in place. The block's total goes to
 // scan_sums[block]. The host scans scan_sums the same way (recursively, until one block is
 // left) and grid-scan-add adds the scanned block sums back, so any length works. Elements past
 // scan.len read as 0 and are not written.
-
-var<workgroup> partial: array<u32, WG>;
 
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,
@@ -32,19 +30,7 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
         prefix[k] = total;
         total = total + x;
     }
-    partial[local] = total;
-    for (var off = 1u; off < WG; off = off * 2u) {
-        workgroupBarrier();
-        var v = partial[local];
-        if (local >= off) {
-            v = v + partial[local - off];
-        }
-        workgroupBarrier();
-        partial[local] = v;
-    }
-    workgroupBarrier();
-    // partial[local] is now the inclusive scan of the thread totals.
-    let before = partial[local] - total;
+    let before = threads_before(local, total);
     for (var k = 0u; k < SCAN_ITEMS; k++) {
         let idx = base + k;
         if (idx < scan.len) {
@@ -52,6 +38,6 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
         }
     }
     if (local == WG - 1u) {
-        scan_sums[block] = partial[local];
+        scan_sums[block] = before + total;
     }
 }

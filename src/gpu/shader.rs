@@ -30,6 +30,10 @@ pub const MODULES: &[(&str, &str)] = &[
         include_str!("../../shaders/grid_common.wgsl"),
     ),
     (
+        "workgroup_scan",
+        include_str!("../../shaders/workgroup_scan.wgsl"),
+    ),
+    (
         "verlet_common",
         include_str!("../../shaders/verlet_common.wgsl"),
     ),

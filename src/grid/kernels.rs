@@ -128,7 +128,7 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
         ..pass(
             GridKernel::Scan,
             "grid-scan",
-            shader!("grid_scan", ["common", "grid_common"]),
+            shader!("grid_scan", ["common", "grid_common", "workgroup_scan"]),
             &[SCAN, SCAN_DATA, SCAN_SUMS],
         )
     },
@@ -150,7 +150,10 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
         ..pass(
             GridKernel::ScatterScan,
             "grid-scatter-scan",
-            shader!("grid_scatter_scan", ["common", "grid_common"]),
+            shader!(
+                "grid_scatter_scan",
+                ["common", "grid_common", "workgroup_scan"]
+            ),
             &[
                 PARAMS, POS, GRID, CELL_START, CELL_COUNT, CELL_OF, RANK, UNSORTED,
             ],
