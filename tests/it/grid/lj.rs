@@ -324,21 +324,13 @@ fn kick_drift_in_the_search_equals_the_kernels_it_replaces() {
             let (fused_force, _) =
                 grid_lj(ctx, &mut gp, &fused, fused.options | options::KICK_DRIFT);
             let got = fused.state.read_soa(ctx).unwrap();
-            assert_eq!(
-                bits(&force),
-                bits(&fused_force),
-                "{what}, split {split}: forces"
-            );
-            assert_eq!(
-                bits(&expected.speed),
-                bits(&got.speed),
-                "{what}, split {split}: speeds"
-            );
-            assert_eq!(
-                bits(&expected.pos),
-                bits(&got.pos),
-                "{what}, split {split}: positions"
-            );
+            for (name, want, have) in [
+                ("forces", &force, &fused_force),
+                ("speeds", &expected.speed, &got.speed),
+                ("positions", &expected.pos, &got.pos),
+            ] {
+                assert_eq!(bits(want), bits(have), "{what}, split {split}: {name}");
+            }
             assert_ne!(
                 bits(&before.pos),
                 bits(&got.pos),
