@@ -35,7 +35,8 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     var p = bitcast<vec3<f32>>(atom.xyz);
     // grid-bin's cell of the atom: the same function of the same bits (cell_coord decides a
     // coordinate that is not finite on its bits, which no compiler may assume away).
-    let c = cell_index(cell_coord(p));
+    let cell = cell_coord(p);
+    let c = cell_index(cell);
     let first = cell_start[c];
     let end = cell_start[c + 1u];
     var before = 0u;
@@ -45,9 +46,8 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let slot = first + before;
     sorted_index[slot] = i;
     if (FOLD_IMAGES) {
-        let n = vec3<i32>(grid.dims.xyz);
-        let raw = unwrapped_cell(p);
-        let wraps = (raw - ((raw % n) + n) % n) / n;
+        // A periodic grid's cell_coord is the unwrapped coordinate less whole box lengths.
+        let wraps = (unwrapped_cell(p) - vec3<i32>(cell)) / vec3<i32>(grid.dims.xyz);
         p = p - vec3<f32>(wraps) * params.box_len.xyz;
     }
     sorted_pos[slot] = vec4<f32>(p, 1.0);
