@@ -30,7 +30,8 @@ pub struct SweepArgs {
     #[arg(long, default_value = "64", value_delimiter = ',', value_parser = args::workgroup)]
     pub workgroup: Vec<u32>,
     /// Shader-check modes, a list: checked (wgpu's default: bounds checks and loop bounding),
-    /// bounds-only (bounds checks, no loop bounding), unchecked (neither).
+    /// bounds-only (bounds checks, no loop bounding), unchecked (neither). The trusted modes
+    /// apply to the detection and LJ force kernels; the rest run checked only.
     #[arg(long, default_value = "checked")]
     pub shader_checks: String,
     /// The results document, rewritten after every point; its folder is created. A lock file
@@ -325,6 +326,7 @@ fn config(args: &SweepArgs) -> anyhow::Result<SweepConfig> {
     };
     let workgroups = args.workgroup.clone();
     let checks: Vec<ShaderChecks> = parse_list("shader-checks", &args.shader_checks)?;
+    refuse_checked_only(&kernels, &checks, &args.shader_checks)?;
     if args.max_samples < args.min_samples {
         return Err(InputError(format!(
             "--max-samples {} is below --min-samples {}",
@@ -362,6 +364,33 @@ fn config(args: &SweepArgs) -> anyhow::Result<SweepConfig> {
         responses: parse_list("response", &args.response)?,
         auto,
     })
+}
+
+/// Kernels that allow no trusted module run checked whatever the list says; a list of trusted
+/// modes alone would leave them without a single point, so it is refused, not run without them.
+fn refuse_checked_only(
+    kernels: &[KernelId],
+    checks: &[ShaderChecks],
+    list: &str,
+) -> anyhow::Result<()> {
+    if checks.iter().any(|c| !c.is_trusted()) {
+        return Ok(());
+    }
+    let checked_only: Vec<&str> = kernels
+        .iter()
+        .filter(|k| k.family() != Family::Calibration && !k.allows_unchecked())
+        .map(|k| k.name())
+        .collect();
+    if checked_only.is_empty() {
+        return Ok(());
+    }
+    Err(InputError(format!(
+        "--shader-checks {list}: {} run only as checked modules, so none of their points would \
+         run; add checked to the list (--shader-checks checked,{list}) or leave them out of \
+         --kernels",
+        checked_only.join(", ")
+    ))
+    .into())
 }
 
 /// Kernels the sweep cannot check on their own: refused here, not failed point by point.
