@@ -1,8 +1,8 @@
 // lj-verlet: Lennard-Jones forces with the cutoff over the Verlet neighbour list, writing what
 // lj-cell writes: the force on every atom (SoA, 24 eps folded in) and, WITH_ENERGY, half of each
-// pair's energy to each atom. One thread per atom sums over its list, by increasing neighbour
-// index (the order of lj-v1), from the current positions; pairs between rc and rc + skin add
-// exactly 0. No atomics: the forces are bitwise reproducible from run to run.
+// pair's energy to each atom. One thread per atom sums over its list, in the list's order (a
+// function of the positions at the build), from the current positions; pairs between rc and
+// rc + skin add exactly 0. No atomics: the forces are bitwise reproducible from run to run.
 
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: vec3<u32>,

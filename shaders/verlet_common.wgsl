@@ -3,8 +3,9 @@
 // own cells (at least rc + skin wide) and whose cell_coord / axis_cells they use.
 //
 // One call: the host clears ctl[CTL_REBUILD]; verlet-check sets it when any atom has moved more
-// than skin / 2 since the last build (or no list was built yet); verlet-clear, verlet-bin and
-// verlet-build do their work only when it is set (a whole dispatch then returns at once); and
+// than skin / 2 since the last build (or no list was built yet); verlet-clear, verlet-bin,
+// verlet-sort and verlet-build do their work only when it is set (their threads find it clear
+// and do nothing); and
 // lj-verlet sums the forces over the list. Two atoms that have each moved less than skin / 2
 // are less than rc + skin apart at the build if they are less than rc apart now, so the list
 // holds every pair within the cutoff until the next rebuild.
@@ -43,12 +44,15 @@ const CTL_MAX_CELL: u32 = 6u;
 
 @group(0) @binding(27) var<uniform> verlet: VerletParams;
 @group(0) @binding(28) var<storage, read_write> ctl: array<atomic<u32>>;
-// Per cell of the list's grid: its atom count, and its atoms (cell_capacity slots each, in
-// arrival order, which depends on scheduling; verlet-build sorts what it gathers).
+// Per cell of the list's grid: its atom count, and its atoms (cell_capacity slots each), each
+// as its position's bits and its index (w): in arrival order after verlet-bin, which depends on
+// scheduling, and by index after verlet-sort. verlet-build reads the candidates' positions from
+// here, a cell's atoms side by side, instead of gathering them by index.
 @group(0) @binding(29) var<storage, read_write> vcell_count: array<atomic<u32>>;
-@group(0) @binding(30) var<storage, read_write> vcell_atoms: array<u32>;
-// Per atom: its neighbours by increasing index (column-major, see stride), their count, and
-// its position at the last build (xyz; w unused).
+@group(0) @binding(30) var<storage, read_write> vcell_atoms: array<vec4<u32>>;
+// Per atom: its neighbours (column-major, see stride) in the order verlet-build visits them, a
+// function of the positions alone; their count; and its position at the last build (xyz; w
+// unused).
 @group(0) @binding(31) var<storage, read_write> nbr: array<u32>;
 @group(0) @binding(32) var<storage, read_write> nbr_count: array<u32>;
 @group(0) @binding(33) var<storage, read_write> ref_pos: array<vec4<f32>>;

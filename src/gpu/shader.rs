@@ -37,6 +37,7 @@ pub const MODULES: &[(&str, &str)] = &[
         "verlet_common",
         include_str!("../../shaders/verlet_common.wgsl"),
     ),
+    ("verlet_max", include_str!("../../shaders/verlet_max.wgsl")),
 ];
 
 /// One kernel's WGSL: the shared modules it imports, then its own file.

@@ -53,6 +53,7 @@ pub enum GridKernel {
     VerletCheck,
     VerletClear,
     VerletBin,
+    VerletSort,
     VerletBuild,
     VerletLj,
 }
@@ -108,6 +109,9 @@ const GRID_LJ_OVERRIDES: &[(&str, u32)] = &[
     ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
     ("KICK_DRIFT", options::KICK_DRIFT),
 ];
+
+/// verlet_max.wgsl's `wg_max`, the one workgroup word of verlet-sort and verlet-build.
+const VERLET_MAX_BYTES: u32 = 4;
 
 /// One row per grid pass, in [`GridKernel`] order (a test checks the order).
 pub const GRID_KERNELS: &[GridKernelFacts] = &[
@@ -253,14 +257,34 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
         )
     },
     GridKernelFacts {
+        verlet: true,
+        workgroup_bytes_fixed: VERLET_MAX_BYTES,
+        ..pass(
+            GridKernel::VerletSort,
+            "verlet-sort",
+            shader!(
+                "verlet_sort",
+                ["common", "grid_common", "verlet_common", "verlet_max"]
+            ),
+            &[GRID, VERLET, CTL, VCELL_COUNT, VCELL_ATOMS],
+        )
+    },
+    GridKernelFacts {
         overrides: &[("PERIODIC", options::PERIODIC)],
         verlet: true,
+        workgroup_bytes_fixed: VERLET_MAX_BYTES,
         ..pass(
             GridKernel::VerletBuild,
             "verlet-build",
             shader!(
                 "verlet_build",
-                ["common", "lj_common", "grid_common", "verlet_common"]
+                [
+                    "common",
+                    "lj_common",
+                    "grid_common",
+                    "verlet_common",
+                    "verlet_max"
+                ]
             ),
             &[
                 PARAMS,

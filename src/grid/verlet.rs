@@ -2,13 +2,14 @@
 //! of each atom's neighbours within rc + skin, rebuilt only when some atom has moved more than
 //! skin / 2 since the last build.
 //!
-//! Everything stays on the GPU: one call is one compute pass of five dispatches.
+//! Everything stays on the GPU: one call is one compute pass of six dispatches.
 //!
 //! 1. `verlet-check` sets a flag when any atom has moved more than skin / 2 (or no list exists).
-//! 2. `verlet-clear`, `verlet-bin` and `verlet-build` run only when the flag is set: every one of
-//!    their threads reads it first and returns. They bin the atoms into cells of a fixed
-//!    capacity (at least rc + skin wide, on the geometry of [`super::cell_geometry`]), then give
-//!    every atom its neighbours, sorted by index, and record the positions of the build.
+//! 2. `verlet-clear`, `verlet-bin`, `verlet-sort` and `verlet-build` work only when the flag is
+//!    set: every one of their threads reads it first. They bin the atoms, with their positions,
+//!    into cells of a fixed capacity (at least rc + skin wide, on the geometry of
+//!    [`super::cell_geometry`]), sort each cell by index, then give every atom its neighbours
+//!    from the cells around it, read side by side, and record the positions of the build.
 //! 3. `lj-verlet` sums the pair forces over the list from the current positions.
 //!
 //! A full cell or a full list loses pairs; both are counted on the GPU and [`VerletList::stats`]
@@ -34,6 +35,9 @@ pub const NBR_CAPACITY: u32 = 128;
 
 /// The default skin, in length units (LAMMPS's `in.lj` uses 0.3 σ).
 pub const DEFAULT_SKIN: f64 = 0.3;
+
+/// Bytes of one slot of a cell: the atom's position bits and its index (`vec4<u32>`).
+const CELL_SLOT_BYTES: u64 = 16;
 
 /// Words of the control buffer (`CTL_*` in `shaders/verlet_common.wgsl`, 7 used).
 const CTL_WORDS: u64 = 8;
@@ -133,8 +137,8 @@ impl VerletList {
         let mean = state.n_atoms as f64 / n_cells as f64;
         let cell_capacity = ((3.0 * mean + 16.0).ceil() as u32).next_multiple_of(8);
         ctx.check_storage_binding(
-            &format!("Verlet cells: {n_cells} cells x {cell_capacity} atoms"),
-            n_cells as u64 * cell_capacity as u64 * 4,
+            &format!("Verlet cells: {n_cells} cells x {cell_capacity} atoms x 16 bytes"),
+            n_cells as u64 * cell_capacity as u64 * CELL_SLOT_BYTES,
         )?;
         ctx.check_storage_binding(
             &format!("Verlet list: {n} atoms x {NBR_CAPACITY} neighbours"),
@@ -182,7 +186,7 @@ impl VerletList {
             cell_count: storage("atoms:verlet:cell-count", n_cells as u64 * 4),
             cell_atoms: storage(
                 "atoms:verlet:cell-atoms",
-                n_cells as u64 * cell_capacity as u64 * 4,
+                n_cells as u64 * cell_capacity as u64 * CELL_SLOT_BYTES,
             ),
             nbr: storage("atoms:verlet:nbr", n * NBR_CAPACITY as u64 * 4),
             nbr_count: storage("atoms:verlet:nbr-count", n * 4),
@@ -203,7 +207,7 @@ impl VerletList {
         })
     }
 
-    /// The neighbour lists of the last build, sorted by index (for tests).
+    /// The neighbour lists of the last build, in the list's order (for tests).
     pub fn read_lists(&self, ctx: &GpuContext) -> Result<Vec<Vec<u32>>, GpuError> {
         let nbr = read_buffer::<u32>(ctx, &self.nbr, "Verlet neighbours")?;
         let count = read_buffer::<u32>(ctx, &self.nbr_count, "Verlet neighbour counts")?;
@@ -236,11 +240,12 @@ impl VerletList {
 const OPTIONS: u32 =
     options::CUTOFF | options::PERIODIC | options::ENERGY | options::ATTRACTION_ONLY;
 
-/// The five pipelines of one option set.
+/// The six pipelines of one option set.
 struct Set {
     check: wgpu::ComputePipeline,
     clear: wgpu::ComputePipeline,
     bin: wgpu::ComputePipeline,
+    sort: wgpu::ComputePipeline,
     build: wgpu::ComputePipeline,
     force: wgpu::ComputePipeline,
 }
@@ -281,6 +286,7 @@ impl VerletPipelines {
                 check: compile(ctx, GridKernel::VerletCheck, wg, checks, periodic)?,
                 clear: compile(ctx, GridKernel::VerletClear, wg, checks, 0)?,
                 bin: compile(ctx, GridKernel::VerletBin, wg, checks, 0)?,
+                sort: compile(ctx, GridKernel::VerletSort, wg, checks, 0)?,
                 build: compile(ctx, GridKernel::VerletBuild, wg, checks, periodic)?,
                 force: compile(ctx, GridKernel::VerletLj, wg, checks, key)?,
             };
@@ -335,6 +341,7 @@ impl VerletPipelines {
             (GridKernel::VerletCheck, &set.check, atoms),
             (GridKernel::VerletClear, &set.clear, cells),
             (GridKernel::VerletBin, &set.bin, atoms),
+            (GridKernel::VerletSort, &set.sort, cells),
             (GridKernel::VerletBuild, &set.build, atoms),
             (GridKernel::VerletLj, &set.force, atoms),
         ];

@@ -124,9 +124,13 @@ fn verlet_lists_hold_every_pair_within_rc_plus_skin_and_give_the_forces_of_the_t
         let dist = |i: usize, j: usize| image_dist(&spec_scene, &pos, i, j, periodic);
         let range = r.rc + skin;
         for i in 0..want.len() {
-            assert!(
-                got[i].windows(2).all(|w| w[0] < w[1]),
-                "{what}: list of {i} is sorted"
+            let mut sorted = got[i].clone();
+            sorted.sort_unstable();
+            sorted.dedup();
+            assert_eq!(
+                sorted.len(),
+                got[i].len(),
+                "{what}: list of {i} repeats an atom"
             );
             let only_got = got[i].iter().filter(|j| !want[i].contains(j));
             let only_want = want[i].iter().filter(|j| !got[i].contains(j));
@@ -144,6 +148,42 @@ fn verlet_lists_hold_every_pair_within_rc_plus_skin_and_give_the_forces_of_the_t
             "{what}: max neighbour count"
         );
     }
+}
+
+/// The lists, and so the forces' summation order, are a function of the positions: two lists
+/// built on copies of one state, at workgroup sizes that schedule the binning's atomics
+/// differently, hold the same neighbours in the same order and give bitwise the same forces.
+#[test]
+fn verlet_lists_do_not_depend_on_scheduling() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let s = jittered_liquid("lj-liquid:n=2048", 5);
+    let build = |wg: u32| {
+        let mut r = lj_setup(ctx, &s, None);
+        let mut p = Pipelines::new();
+        let mut key = PipelineKey::new(KernelId::LjVerlet, wg, ShaderChecks::Checked);
+        key.options = r.options | options::CUTOFF;
+        dispatch_once(ctx, &mut p, &mut r.state, key).unwrap();
+        let force = r.state.read_force(ctx).unwrap();
+        let (_, _, list) = p.verlet_for(ctx, &mut r.state, key).unwrap();
+        (list.read_lists(ctx).unwrap(), force)
+    };
+    let (lists_a, force_a) = build(32);
+    let (lists_b, force_b) = build(256);
+    assert!(
+        lists_a.iter().all(|l| l.len() > 20),
+        "a liquid's lists are full"
+    );
+    let first_diff = (0..lists_a.len()).find(|&i| lists_a[i] != lists_b[i]);
+    assert_eq!(
+        first_diff, None,
+        "lists built at workgroups 32 and 256 differ"
+    );
+    let bits = |f: &[f32]| f.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert!(
+        bits(&force_a) == bits(&force_b),
+        "forces differ between the two builds"
+    );
 }
 
 #[test]

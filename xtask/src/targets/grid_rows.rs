@@ -95,6 +95,11 @@ pub(super) fn whole_steps(lines: &mut Vec<Line>, report: &Report) {
                 ),
                 if !crate::model::is_target_card(&label) {
                     "—".into()
+                } else if target == grid::LJ_CELL_TARGET
+                    && grid::force_kernel(doc) != Some("lj-cell")
+                {
+                    // The 1M target is lj-cell's; the Verlet table compares the others with it.
+                    "— (the target is lj-cell's)".into()
                 } else if r >= target {
                     format!("met ({} of {})", fmt_pct(r / target), fmt_sci(target))
                 } else {

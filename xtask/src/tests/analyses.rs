@@ -288,6 +288,17 @@ fn write_analyses_sample(root: &Path) {
             "summary": {}, "energy": {"relative_drift": 0.0}
         }),
     );
+    write_doc(
+        &data.join("runs/h100-verlet-1m.json"),
+        json!({
+            "scene": {"name": "lj-liquid:n=1048576", "n_atoms": 1048576},
+            "adapter": {"name": h100, "backend": "Vulkan"},
+            "kernels": ["lj-kick", "drift", "lj-verlet", "lj-kick"], "steps": 200,
+            "wall_s": 0.5,
+            "verlet": {"skin": 0.3, "rebuilds_during_steps": 20, "stats": {"builds": 21, "max_neighbours": 95}},
+            "summary": {}, "energy": {"relative_drift": -1e-4}
+        }),
+    );
     for (file, kernel, wall, verlet) in [
         ("runs/h100-cell-32k.json", "lj-cell", 0.5, json!(null)),
         (
@@ -336,7 +347,11 @@ fn analyses_are_computed_from_the_data() {
     // The 1e9 whole-step target is for N near 1M; a 32k liquid run meets the in.lj-size one.
     assert_has(
         &readme,
-        &["| whole steps of `runs/h100-verlet-32k.json` (issues 7, 14) | NVIDIA H100 80GB HBM3 (Vulkan) | 8.00e6 atom-steps/s (100 steps of N = 32000, lj-verlet) | **missed** (2.7% of 3.00e8) |"],
+        &[
+            "| whole steps of `runs/h100-verlet-32k.json` (issues 7, 14) | NVIDIA H100 80GB HBM3 (Vulkan) | 8.00e6 atom-steps/s (100 steps of N = 32000, lj-verlet) | **missed** (2.7% of 3.00e8) |",
+            // The 1M target is lj-cell's: another force kernel near 1M gets no verdict.
+            "| whole steps of `runs/h100-verlet-1m.json` (issues 7, 14) | NVIDIA H100 80GB HBM3 (Vulkan) | 4.19e8 atom-steps/s (200 steps of N = 2^20, lj-verlet) | — (the target is lj-cell's) |",
+        ],
     );
     let names = names_of(&files, &tmp.0);
     assert_calibration_and_runs(&readme, &names);
@@ -372,7 +387,7 @@ fn assert_calibration_and_runs(readme: &str, names: &[String]) {
     );
     assert_has(
         readme,
-        &["Run documents (`atoms-bench run --json`, whole simulation steps; listed with the grid): `runs/h100-cell-32k.json`, `runs/h100-run-gas-4m.json`, `runs/h100-run-liquid-1m.json`, `runs/h100-verlet-32k.json`."],
+        &["Run documents (`atoms-bench run --json`, whole simulation steps; listed with the grid): `runs/h100-cell-32k.json`, `runs/h100-run-gas-4m.json`, `runs/h100-run-liquid-1m.json`, `runs/h100-verlet-1m.json`, `runs/h100-verlet-32k.json`."],
     );
 }
 
@@ -414,7 +429,7 @@ fn assert_grid(readme: &str) {
             // lj-verlet against lj-cell over the same steps: 0.4 s against 0.5 s is 1.25x.
             "| NVIDIA H100 80GB HBM3 (Vulkan) | lj-liquid:n=32000 | 32000 | 100 | 6.40e6 | 8.00e6 | 1.25× | skin 0.300: 10 rebuilds (one per 10.0 steps), ≤ 95 neighbours | `runs/h100-cell-32k.json`, `runs/h100-verlet-32k.json` |",
             "lj-verlet was more than 5% faster than lj-cell in 1, more than 5% slower in 0, and within 5% in 0 of 1 comparisons",
-            "1 of 4 document(s) record no wall time",
+            "1 of 5 document(s) record no wall time",
             // The cost model against the data: N/2 over all pairs / grid at the largest
             // common N, 740 tests per atom on the gas (2^20), 1146 on the liquid (32000).
             "The data imply a grid cost per atom, in all-pairs tests (N/2 over all pairs / grid), of",
