@@ -4,8 +4,8 @@
 //
 // One call: the host clears ctl[CTL_REBUILD]; verlet-check sets it when any atom has moved more
 // than skin / 2 since the last build (or no list was built yet); verlet-clear, verlet-bin,
-// verlet-sort and verlet-build do their work only when it is set (their threads find it clear
-// and do nothing); and
+// verlet-sort and verlet-build do their work only when it is set (otherwise their threads do
+// none, but for the barriers of verlet-sort's and verlet-build's workgroup maximum); and
 // lj-verlet sums the forces over the list. Two atoms that have each moved less than skin / 2
 // are less than rc + skin apart at the build if they are less than rc apart now, so the list
 // holds every pair within the cutoff until the next rebuild.

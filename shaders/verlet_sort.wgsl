@@ -14,8 +14,9 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
         let count = min(received, verlet.cell_capacity);
         for (var a = 1u; a < count; a++) {
             let e = vcell_atoms[base + a];
-            // Written as loop/break, like the insertion of verlet-build before it: a `while`
-            // with a compound condition miscompiled on llvmpipe through wgpu's GL backend.
+            // Written as loop/break, as the old per-atom insertion of verlet-build was: a
+            // `while` with a compound condition miscompiled on llvmpipe through wgpu's GL
+            // backend.
             var s = a;
             loop {
                 if (s == 0u) {

@@ -62,13 +62,14 @@ pub enum GridKernel {
 pub struct GridKernelFacts {
     pub kernel: GridKernel,
     pub name: &'static str,
-    /// `common`, its shared modules, `grid_common` (and `verlet_common` for the Verlet passes),
-    /// then its own file.
+    /// `common`, its shared modules, `grid_common` (and `verlet_common` for the Verlet passes,
+    /// then `verlet_max` for verlet-sort and verlet-build), then its own file.
     pub shader: ShaderSpec,
     /// The binding slots its entry point uses (its explicit layout has exactly these).
     pub bindings: &'static [u32],
     pub workgroup_bytes_per_thread: u32,
-    /// Workgroup memory besides the per-thread bytes (grid-scatter-scan's counts).
+    /// Workgroup memory besides the per-thread bytes (grid-scatter-scan's counts, the word of
+    /// verlet_max).
     pub workgroup_bytes_fixed: u32,
     /// Pipeline overrides besides WG, as (WGSL name, bit of `gpu::shader::options`).
     pub overrides: &'static [(&'static str, u32)],

@@ -73,14 +73,17 @@ impl CrossoverModel {
         min_atoms: 13_000,
     };
 
-    /// LJ forces on a discrete GPU, calibrated on the H100 (`report/data/h100-grid-liquid.json`,
-    /// the liquid at 4000, 62500 and 2^20): the grid cost 1,170 to 1,390 lj-v1-x2 interactions
-    /// per atom with 356 candidates, and was already 1.6x faster at N = 4000, so its fixed cost
-    /// is paid below that: min atoms 2048.
+    /// LJ forces on a discrete GPU, calibrated on the H100 (`report/data/h100-grid-liquid.json`
+    /// and `h100-grid-liquid-small.json`, the liquid from 256 to 2^20 atoms): lj-cell was
+    /// faster than lj-v1-x2 at every N measured, 1.11x at 256 and 1.82x at 864, where both are
+    /// mostly their fixed costs. The model is fitted to that decision. At 256 atoms all pairs
+    /// costs N/2 = 128 tests per atom, so the grid's cost must stay below that: 0.3 x 356
+    /// candidates = 107. At 2^20 the grid cost 284 tests per atom, which bounds the candidate
+    /// cost by 0.80. Below 256 nothing is measured, so `min_atoms` stops there.
     pub const GPU_LJ: CrossoverModel = CrossoverModel {
-        candidate_cost: 3.0,
-        atom_cost: 320.0,
-        min_atoms: 2048,
+        candidate_cost: 0.3,
+        atom_cost: 0.0,
+        min_atoms: 256,
     };
 
     /// The model for an adapter of this `device_type` (as wgpu names it) and these pairs:

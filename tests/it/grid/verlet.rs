@@ -153,23 +153,24 @@ fn verlet_lists_hold_every_pair_within_rc_plus_skin_and_give_the_forces_of_the_t
 /// The lists, and so the forces' summation order, are a function of the positions: two lists
 /// built on copies of one state, at workgroup sizes that schedule the binning's atomics
 /// differently, hold the same neighbours in the same order and give bitwise the same forces.
+/// The second is built from trusted (unchecked) modules, which the recipes time.
 #[test]
 fn verlet_lists_do_not_depend_on_scheduling() {
     let Some(ctx) = gpu() else { return };
     let _g = gpu_lock();
     let s = jittered_liquid("lj-liquid:n=2048", 5);
-    let build = |wg: u32| {
+    let build = |wg: u32, checks: ShaderChecks| {
         let mut r = lj_setup(ctx, &s, None);
         let mut p = Pipelines::new();
-        let mut key = PipelineKey::new(KernelId::LjVerlet, wg, ShaderChecks::Checked);
+        let mut key = PipelineKey::new(KernelId::LjVerlet, wg, checks);
         key.options = r.options | options::CUTOFF;
         dispatch_once(ctx, &mut p, &mut r.state, key).unwrap();
         let force = r.state.read_force(ctx).unwrap();
         let (_, _, list) = p.verlet_for(ctx, &mut r.state, key).unwrap();
         (list.read_lists(ctx).unwrap(), force)
     };
-    let (lists_a, force_a) = build(32);
-    let (lists_b, force_b) = build(256);
+    let (lists_a, force_a) = build(32, ShaderChecks::Checked);
+    let (lists_b, force_b) = build(256, ShaderChecks::Unchecked);
     assert!(
         lists_a.iter().all(|l| l.len() > 20),
         "a liquid's lists are full"
@@ -314,6 +315,18 @@ fn a_verlet_list_that_loses_pairs_is_an_error() {
         stats.list_overflow > 0 && stats.cell_overflow == 0,
         "{stats:?}"
     );
+    // The largest count is the one before truncation: the f64 count of the fullest atom, but
+    // for pairs within rounding of rc + skin.
+    let periodic = r.options & options::PERIODIC != 0;
+    let range = r.rc + atoms_bench::grid::verlet::DEFAULT_SKIN;
+    let want = pairs_within(&s, &r.soa.pos_aos(), range, periodic);
+    let most = want.iter().map(Vec::len).max().unwrap() as i64;
+    assert!(
+        stats.max_neighbours > atoms_bench::grid::verlet::NBR_CAPACITY
+            && (stats.max_neighbours as i64 - most).abs() <= 2,
+        "max neighbours {} against {most} in f64",
+        stats.max_neighbours
+    );
     let err = stats.check().unwrap_err().to_string();
     assert!(
         err.contains("lj-verlet") && err.contains("NBR_CAPACITY") && err.contains("128"),
@@ -330,6 +343,10 @@ fn a_verlet_list_that_loses_pairs_is_an_error() {
     let _ = verlet_lj(ctx, &mut p, &mut r.state, r.options);
     let stats = only_list(&r.state, ctx);
     assert!(stats.cell_overflow > 0, "{stats:?}");
+    assert!(
+        stats.max_cell_atoms > stats.cell_capacity,
+        "the fullest cell is counted before truncation: {stats:?}"
+    );
     let err = stats.check().unwrap_err().to_string();
     assert!(err.contains("cell of the list's grid full"), "{err}");
 }

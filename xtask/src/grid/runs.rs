@@ -129,7 +129,7 @@ pub(super) fn verlet_section(s: &mut String, runs: &[(&str, &RunDoc)]) {
     }
     s.push_str(
         "lj-verlet sums the forces over a list of the pairs within rc + skin and rebuilds it \
-         (binning and a 27-cell gather) only when an atom has moved skin / 2; lj-cell bins, \
+         (binning, a sort of each cell by index and a 27-cell search) only when an atom has moved skin / 2; lj-cell bins, \
          sorts and searches 27 cells every step. Both runs below are whole velocity Verlet \
          steps, timed by the wall clock from encoding the first batch to the GPU going idle.\n\n\
          | device | scene | N | steps | lj-cell atom-steps/s | lj-verlet atom-steps/s | verlet / cell | list | files |\n\

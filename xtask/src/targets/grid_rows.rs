@@ -75,12 +75,13 @@ pub(super) fn whole_steps(lines: &mut Vec<Line>, report: &Report) {
         let scene = doc.scene.name.as_str();
         let near_1m = grid::octaves_from_lj_target_n(n) <= 1.0;
         // Only runs at the targets' sizes are lines here; the grid section lists every run.
-        let target = if scene.starts_with("lj-liquid") && near_1m {
-            grid::LJ_CELL_TARGET
+        // The 1M target is lj-cell's; the 32k and the gas ones hold for any kernel.
+        let (target, lj_cell_only) = if scene.starts_with("lj-liquid") && near_1m {
+            (grid::LJ_CELL_TARGET, true)
         } else if scene.starts_with("lj-liquid") && n == LIQUID_32K_N {
-            LIQUID_32K_TARGET
+            (LIQUID_32K_TARGET, false)
         } else if scene.starts_with("gas") && n >= grid::GAS_TARGET_MIN_N {
-            grid::GAS_TARGET
+            (grid::GAS_TARGET, false)
         } else {
             continue;
         };
@@ -95,10 +96,8 @@ pub(super) fn whole_steps(lines: &mut Vec<Line>, report: &Report) {
                 ),
                 if !crate::model::is_target_card(&label) {
                     "—".into()
-                } else if target == grid::LJ_CELL_TARGET
-                    && grid::force_kernel(doc) != Some("lj-cell")
-                {
-                    // The 1M target is lj-cell's; the Verlet table compares the others with it.
+                } else if lj_cell_only && grid::force_kernel(doc) != Some("lj-cell") {
+                    // The Verlet table compares the other kernels with lj-cell.
                     "— (the target is lj-cell's)".into()
                 } else if r >= target {
                     format!("met ({} of {})", fmt_pct(r / target), fmt_sci(target))
