@@ -10,7 +10,9 @@
 # The jax-md peer needs its wheels in .whl/ (see h100-second-call.sh); without them it is skipped.
 # PARTS=targets keeps parts 1 to 3 (the whole-step runs, the per-atom and the grid sweeps), for
 # a call that has time for the targets only; PARTS=grid also leaves out the per-atom sweeps,
-# and PARTS=runs keeps part 1 (with OLD's comparisons) alone.
+# and PARTS=runs keeps part 1 (with OLD's comparisons) alone. PARTS=rest runs parts 4 to 7 only:
+# the whole recipe takes about 13 minutes on an H100, more than one call, so a refresh is
+# PARTS=targets in one call and PARTS=rest in the next, at the same BIN.
 set -u
 BIN=${1:?usage: refresh.sh BIN OUT}
 OUT=${2:?usage: refresh.sh BIN OUT [OLD]}
@@ -29,6 +31,7 @@ SMI=$!
 FAST=(--shader-checks unchecked --budget-s 0.25 --max-call-s 1.5)
 RUN=(--workgroup 128 --shader-checks unchecked)
 
+if [ "${PARTS:-all}" != rest ]; then
 # 1. Whole steps: the three throughput targets, and the Verlet list at 1M.
 step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-liquid-32k.json"; pack
 # The same steps with the plan's kernels one by one: what fusing the step into lj-cell gains.
@@ -38,9 +41,18 @@ step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" --u
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-liquid-1m.json"; pack
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --kernels auto "${RUN[@]}" --unfused \
   --json "$W/probes/$DEV-run-liquid-1m-unfused.json"; pack
-step 60 "$BIN" run gas:n=4194304 --steps 200 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-gas-4m.json"; pack
+# The gas at workgroup 256, collision-grid's fastest in the sweeps, and at the LJ runs' 128.
+step 60 "$BIN" run gas:n=4194304 --steps 200 --kernels auto --workgroup 256 --shader-checks unchecked \
+  --json "$W/runs/$DEV-run-gas-4m.json"; pack
+step 60 "$BIN" run gas:n=4194304 --steps 200 --kernels auto "${RUN[@]}" --json "$W/runs/$DEV-run-gas-4m-wg128.json"; pack
 step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --lj-kernel lj-verlet "${RUN[@]}" \
   --json "$W/runs/$DEV-run-liquid-1m-verlet.json"; pack
+for s in 0.1 0.2 0.5; do
+  step 60 "$BIN" run lj-liquid:n=1048576 --steps 1000 --lj-kernel lj-verlet --verlet-skin $s "${RUN[@]}" \
+    --json "$W/runs/$DEV-run-liquid-1m-verlet-skin$s.json"; pack
+done
+step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --lj-kernel lj-verlet "${RUN[@]}" \
+  --json "$W/runs/$DEV-run-liquid-32k-verlet.json"; pack
 if [ -n "$OLD" ]; then
   step 60 "$OLD" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" \
     --json "$W/probes/$DEV-run-liquid-32k-old.json"; pack
@@ -70,10 +82,14 @@ step 120 "$BIN" sweep --kernels lj-v1-x2,lj-cell,auto --scene lj-liquid --atoms 
   "${FAST[@]}" --out "$W/$DEV-grid-liquid.json"; pack
 step 120 "$BIN" sweep --kernels collision-v3,collision-grid,auto --atoms 2^12,2^16,2^22 --workgroup 256 \
   "${FAST[@]}" --out "$W/$DEV-grid-gas.json"; pack
+# The liquid's crossover, below the 4000 atoms above.
+step 120 "$BIN" sweep --kernels lj-v1-x2,lj-cell,auto --scene lj-liquid --atoms 2^8,864,2^11,4000 --workgroup 128 \
+  "${FAST[@]}" --out "$W/$DEV-grid-liquid-small.json"; pack
 if [ "${PARTS:-all}" != all ]; then
   kill $SMI
   pack
   exit 0
+fi
 fi
 # 4. Lennard-Jones all pairs, v1 against v2's atomics, and the CUDA peer right after it.
 LJ=(--kernels lj-v1,v1-x2,v2-native,v2-cas --scene gas --atoms 2^16,2^18 --workgroup 128 "${FAST[@]}")
@@ -85,6 +101,9 @@ TILES=(--kernels collision-v3,v3-x2 --atoms 2^14,2^18,2^20 --workgroup 64,256 --
   --budget-s 0.25 --max-call-s 1.5)
 CHECKS=(--kernels collision-v3,v3-x2 --atoms 2^18,2^20 --workgroup 256 --shader-checks checked,bounds-only,unchecked
   --budget-s 0.25 --max-call-s 1.5)
+# The assignment's sweep, v1 against v2 and v3 over N, both check modes.
+step 240 "$BIN" sweep --kernels collision-v1,v2,v3 --atoms 2^10..2^20 --workgroup 64,256 \
+  --shader-checks checked,unchecked --budget-s 0.25 --max-call-s 1.5 --out "$W/$DEV-collision.json"; pack
 step 90 "$BIN" sweep "${TILES[@]}" --out "$W/$DEV-collision-tiles.json"; pack
 step 60 "$BIN" sweep "${CHECKS[@]}" --out "$W/$DEV-collision-checks.json"; pack
 step 60 "$BIN" sweep --kernels collision-v1,v1-reversed,v1-tiled,v3,v3-untiled --atoms 2^14,2^18 --workgroup 256 \
