@@ -21,13 +21,15 @@ fn recommendation_follows_n_density_and_range() {
     use grid::Pairs::{Detection, Lj};
     assert!(!grid::recommended(Detection, 500, 0.8, 0.4));
     assert!(grid::recommended(Detection, 1 << 20, 0.8, 0.4));
-    assert!(!grid::recommended(Lj, 1000, 0.8442, 2.5));
+    assert!(!grid::recommended(Lj, 100, 0.8442, 2.5));
     assert!(grid::recommended(Lj, 1 << 20, 0.8442, 2.5));
     // The H100's calibration (report/data/h100-grid-*.json): on the gas all pairs at 2^12 and
-    // the grid at 2^16; on the liquid the grid from 4000.
+    // the grid at 2^16; on the liquid the grid at every N measured, from 256 (1.11x there).
     assert!(!grid::recommended(Detection, 4096, 0.8, 0.4));
     assert!(grid::recommended(Detection, 65536, 0.8, 0.4));
-    assert!(grid::recommended(Lj, 4000, 0.8442, 2.5));
+    for n in [256, 864, 2048, 4000] {
+        assert!(grid::recommended(Lj, n, 0.8442, 2.5), "the liquid at {n}");
+    }
     // A longer range needs more atoms before the grid pays.
     let crossover = |range: f64| {
         (8..30)

@@ -435,10 +435,10 @@ fn assert_grid(readme: &str) {
             "The data imply a grid cost per atom, in all-pairs tests (N/2 over all pairs / grid), of",
             "740 at N = 2^20.",
             "1146 at N = 32000.",
-            // With the candidate cost of 3, the atom costs that match: 740 - 3 x 3.38 on the
-            // gas, 1146 - 3 x 356 on the liquid.
+            // With the models' candidate costs, the atom costs that match: 740 - 3 x 3.38 on the
+            // gas (candidate cost 3), 1146 - 0.3 x 356 on the liquid (candidate cost 0.3).
             "With its candidate cost, the atom cost that matches N = 2^20 is 730 (the model's 3000).",
-            "With its candidate cost, the atom cost that matches N = 32000 is 77.4 (the model's 320).",
+            "With its candidate cost, the atom cost that matches N = 32000 is 1039 (the model's 0).",
         ],
     );
 }
