@@ -1,3 +1,7 @@
+// KICK_DRIFT (whole steps in `run`): the thread first finishes the previous step and starts
+// this one for its atom, so that a velocity-Verlet step is this call alone.
+override KICK_DRIFT: bool = false;
+
 // verlet-check: one thread per atom compares the atom's position with its position at the last
 // build (minimum image when PERIODIC) and asks for a rebuild when it has moved more than
 // skin / 2, or when no list has been built yet. A NaN position never asks: the NaN forces that
@@ -9,6 +13,23 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     let i = linear_id(wg_id, n_wg, local);
     if (i >= params.n_atoms) {
         return;
+    }
+    if (KICK_DRIFT) {
+        // The previous step's closing half kick and this step's opening one, from the force
+        // the previous call left, then this step's drift: the plan's lj-kick, lj-kick and drift
+        // on this thread's atom, with their arithmetic.
+        let r = params.round_n;
+        for (var c = 0u; c < 3u; c++) {
+            let k = i + c * r;
+            var v = speed[k] + force[k] * params.kick;
+            v = v + force[k] * params.kick;
+            speed[k] = v;
+            var p = pos[k] + v * params.dt;
+            if (PERIODIC) {
+                p = wrap_into_box(p, c);
+            }
+            pos[k] = p;
+        }
     }
     let d = minimum_image(load_pos(i) - ref_pos[i].xyz);
     let moved = dot(d, d) > verlet.half_skin2;

@@ -65,11 +65,11 @@ pub struct RunArgs {
     #[arg(long, default_value_t = crate::grid::verlet::DEFAULT_SKIN, allow_negative_numbers = true, value_parser = super::args::non_negative)]
     pub verlet_skin: f64,
     /// Run each velocity-Verlet step as the plan's kernels one by one. By default, where the
-    /// plan is lj-kick, drift, lj-cell, lj-kick (velocity Verlet in a periodic box), lj-cell's
-    /// search also ends each step and starts the next (two half kicks and the drift of its
-    /// atom): every step of a run call is then one pass, but for the call's first, which opens
-    /// with lj-kick and drift, and its last, which closes with lj-kick. The run document names
-    /// the kernel in `fused_step`.
+    /// plan is lj-kick, drift, F, lj-kick (velocity Verlet) with F lj-cell or lj-verlet, F also
+    /// does the two half kicks and the drift of each atom between one step's forces and the
+    /// next's: lj-cell's search after its forces, lj-verlet's check pass before them. Every
+    /// step of a run call but one is then F alone; the call opens with lj-kick and drift and
+    /// closes with lj-kick. The run document names the kernel in `fused_step`.
     #[arg(long)]
     pub unfused: bool,
     /// Contact scheme of the elastic response: sequential or jacobi.

@@ -154,8 +154,10 @@ pub mod options {
     pub const ATTRACTION_ONLY: u32 = 8;
     /// Detection fills the per-atom contact lists (needed by the elastic responses only).
     pub const CONTACTS: u32 = 16;
-    /// lj-cell's search also ends the step and starts the next: two half kicks and the drift
-    /// of its atom (whole velocity-Verlet steps in `run`; grid_lj.wgsl).
+    /// Whole velocity-Verlet steps in `run`: two half kicks and the drift of each atom fused
+    /// into the force kernel. lj-cell's search does them after the forces, ending the step and
+    /// starting the next (grid_lj.wgsl); lj-verlet's check does them before, from the forces
+    /// of the previous call (verlet_check.wgsl).
     pub const KICK_DRIFT: u32 = 32;
 }
 

@@ -227,16 +227,25 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
         )
     },
     GridKernelFacts {
-        overrides: &[("PERIODIC", options::PERIODIC)],
+        overrides: &[
+            ("PERIODIC", options::PERIODIC),
+            ("KICK_DRIFT", options::KICK_DRIFT),
+        ],
         verlet: true,
         ..pass(
             GridKernel::VerletCheck,
             "verlet-check",
             shader!(
                 "verlet_check",
-                ["common", "lj_common", "grid_common", "verlet_common"]
+                [
+                    "common",
+                    "lj_common",
+                    "lj_force_plain",
+                    "grid_common",
+                    "verlet_common"
+                ]
             ),
-            &[PARAMS, POS, VERLET, CTL, REF_POS],
+            &[PARAMS, POS, SPEED, FORCE, VERLET, CTL, REF_POS],
         )
     },
     GridKernelFacts {

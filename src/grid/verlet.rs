@@ -237,8 +237,11 @@ impl VerletList {
 }
 
 /// Option bits lj-verlet understands (CUTOFF is implied and accepted).
-const OPTIONS: u32 =
-    options::CUTOFF | options::PERIODIC | options::ENERGY | options::ATTRACTION_ONLY;
+const OPTIONS: u32 = options::CUTOFF
+    | options::PERIODIC
+    | options::ENERGY
+    | options::ATTRACTION_ONLY
+    | options::KICK_DRIFT;
 
 /// The six pipelines of one option set.
 struct Set {
@@ -273,7 +276,7 @@ impl VerletPipelines {
             return Err(GpuError::Kernel {
                 kernel: GridKernel::VerletLj.name().into(),
                 message: format!(
-                    "unknown option bits {:#x} (lj-verlet takes CUTOFF, PERIODIC, ENERGY, ATTRACTION_ONLY)",
+                    "unknown option bits {:#x} (lj-verlet takes CUTOFF, PERIODIC, ENERGY, ATTRACTION_ONLY, KICK_DRIFT)",
                     options & !OPTIONS
                 ),
             });
@@ -283,7 +286,13 @@ impl VerletPipelines {
             let (wg, checks) = (self.workgroup, self.checks);
             let periodic = key & options::PERIODIC;
             let set = Set {
-                check: compile(ctx, GridKernel::VerletCheck, wg, checks, periodic)?,
+                check: compile(
+                    ctx,
+                    GridKernel::VerletCheck,
+                    wg,
+                    checks,
+                    periodic | (key & options::KICK_DRIFT),
+                )?,
                 clear: compile(ctx, GridKernel::VerletClear, wg, checks, 0)?,
                 bin: compile(ctx, GridKernel::VerletBin, wg, checks, 0)?,
                 sort: compile(ctx, GridKernel::VerletSort, wg, checks, 0)?,

@@ -64,6 +64,8 @@ const VERLET_LJ_OVERRIDES: &[(&str, u32)] = &[
     ("PERIODIC", options::PERIODIC),
     ("WITH_ENERGY", options::ENERGY),
     ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+    // Taken by verlet-check (verlet_check.wgsl), not by the force pass.
+    ("KICK_DRIFT", options::KICK_DRIFT),
 ];
 const CELL_LJ_OVERRIDES: &[(&str, u32)] = &[
     ("PERIODIC", options::PERIODIC),

@@ -338,11 +338,16 @@ impl<'a> Simulation<'a> {
     }
 
     /// The force kernel of a velocity-Verlet step that `run` fuses, if any: the plan must be
-    /// [lj-kick, drift, F, lj-kick] with an F that takes KICK_DRIFT (lj-cell). Then every step
-    /// of a `run` call but the last is the one pass F + KICK_DRIFT, which ends the step with
-    /// the second half kick and starts the next with its half kick and drift; the call opens
-    /// with lj-kick and drift and closes with F and lj-kick, so the state between calls is
-    /// that of the unfused plan, with the same arithmetic on every atom.
+    /// [lj-kick, drift, F, lj-kick] with an F that takes KICK_DRIFT (lj-cell, lj-verlet).
+    /// - lj-cell: every step of a `run` call but the last is the one pass F + KICK_DRIFT, which
+    ///   ends the step with the second half kick and starts the next with its half kick and
+    ///   drift; the call opens with lj-kick and drift and closes with F and lj-kick.
+    /// - lj-verlet reads the positions it would move, so its check pass does the kicks and the
+    ///   drift before the forces: the call opens with lj-kick, drift and F, every later step is
+    ///   F + KICK_DRIFT alone, and the call closes with lj-kick.
+    ///
+    /// Either way the state between calls is that of the unfused plan, with the same arithmetic
+    /// on every atom, and all steps of a call but one are fused.
     pub fn fused_force(&self) -> Option<KernelId> {
         use crate::gpu::shader::options::KICK_DRIFT;
         match *self.kernels.as_slice() {
@@ -361,10 +366,22 @@ impl<'a> Simulation<'a> {
             return self.kernels.iter().map(|&k| self.key(k)).collect();
         };
         let mut keys = Vec::with_capacity(4);
+        let mut force = self.key(f);
+        if f.is_verlet() {
+            if i == 0 {
+                keys.extend([self.key(KernelId::LjKick), self.key(KernelId::Drift)]);
+            } else {
+                force.options |= crate::gpu::shader::options::KICK_DRIFT;
+            }
+            keys.push(force);
+            if i + 1 == steps {
+                keys.push(self.key(KernelId::LjKick));
+            }
+            return keys;
+        }
         if i == 0 {
             keys.extend([self.key(KernelId::LjKick), self.key(KernelId::Drift)]);
         }
-        let mut force = self.key(f);
         if i + 1 == steps {
             keys.extend([force, self.key(KernelId::LjKick)]);
         } else {
@@ -398,6 +415,7 @@ impl<'a> Simulation<'a> {
                 let keys = self.step_keys(fused, i, steps);
                 self.pipelines
                     .encode_plan(self.ctx, &mut encoder, &mut self.state, &keys, None)?;
+                // One step of each call is unfused: lj-cell's last, lj-verlet's first.
                 self.fused_steps += (fused.is_some() && i + 1 < steps) as u64;
             }
             self.ctx.queue.submit([encoder.finish()]);

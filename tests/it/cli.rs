@@ -373,33 +373,44 @@ fn the_grids_cells_per_atom_is_recorded_and_keeps_the_pairs() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--cells-per-atom"));
 }
 
-/// `run` fuses lj-cell's steps by default and says so in the document; `--unfused` does not,
-/// and ends in the same state; a plan that cannot fuse (lj-verlet) records null.
+/// `run` fuses the steps of lj-cell and of lj-verlet by default and says so in the document
+/// and on stdout; `--unfused` does not, records null, and ends in the same state.
 #[test]
 fn fused_steps_are_recorded_and_end_where_unfused_ones_do() {
     if crate::gpu().is_none() {
         return;
     }
-    let mut docs = Vec::new();
-    for (name, extra) in [
-        ("fused.json", &["--lj-kernel", "lj-cell"][..]),
-        ("unfused.json", &["--lj-kernel", "lj-cell", "--unfused"][..]),
-        ("verlet-unfused.json", &["--lj-kernel", "lj-verlet"][..]),
-    ] {
-        let json = write(name, "");
-        let out = bin()
-            .args(["run", "lj-liquid:n=500", "--steps", "12"])
-            .args(extra)
-            .args(["--json", json.to_str().unwrap()])
-            .output()
-            .unwrap();
-        let doc = document_of(&out, &json);
-        let printed = String::from_utf8_lossy(&out.stdout).contains("fused      lj-cell");
-        assert_eq!(printed, name == "fused.json", "{name}: the fused line");
-        docs.push(doc);
+    for kernel in ["lj-cell", "lj-verlet"] {
+        let mut docs = Vec::new();
+        for unfused in [false, true] {
+            let json = write(&format!("{kernel}-unfused-{unfused}.json"), "");
+            let mut cmd = bin();
+            cmd.args([
+                "run",
+                "lj-liquid:n=500",
+                "--steps",
+                "12",
+                "--lj-kernel",
+                kernel,
+            ]);
+            if unfused {
+                cmd.arg("--unfused");
+            }
+            let out = cmd
+                .args(["--json", json.to_str().unwrap()])
+                .output()
+                .unwrap();
+            let doc = document_of(&out, &json);
+            let printed = String::from_utf8_lossy(&out.stdout)
+                .contains(&format!("fused      {kernel} also ends each step"));
+            assert_eq!(
+                printed, !unfused,
+                "{kernel}, unfused {unfused}: the fused line"
+            );
+            docs.push(doc);
+        }
+        assert_eq!(docs[0]["fused_step"], kernel);
+        assert!(docs[1]["fused_step"].is_null(), "{kernel}");
+        assert_eq!(docs[0]["summary"], docs[1]["summary"], "{kernel}");
     }
-    assert_eq!(docs[0]["fused_step"], "lj-cell");
-    assert!(docs[1]["fused_step"].is_null());
-    assert!(docs[2]["fused_step"].is_null());
-    assert_eq!(docs[0]["summary"], docs[1]["summary"]);
 }

@@ -221,44 +221,49 @@ fn velocity_verlet_conserves_energy_on_the_benchmark_liquid() {
     );
 }
 
-/// `run` fuses lj-cell's steps (each step but a call's last is the one pass lj-cell +
-/// KICK_DRIFT) and leaves the state between calls that of the plan run kernel by kernel, bit
-/// for bit; lj-verlet, whose search reads the positions it would move, is not fused.
+/// `run` fuses the steps of lj-cell (each step but a call's last is the one pass lj-cell +
+/// KICK_DRIFT) and of lj-verlet (each step but a call's first is lj-verlet alone, its check
+/// pass doing the kicks and the drift) and leaves the state between calls that of the plan run
+/// kernel by kernel, bit for bit. The liquid's list is rebuilt within the calls (skin 0.1).
 #[test]
 fn fused_steps_leave_the_state_of_the_unfused_plan() {
     let Some(ctx) = gpu() else { return };
     let _g = gpu_lock();
     let s = scene::load("lj-liquid:n=500", 2).unwrap();
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    let mut ends = Vec::new();
-    for fuse_steps in [true, false] {
-        let opts = SimOptions {
-            lj_kernel: KernelId::LjCell,
-            fuse_steps,
-            ..SimOptions::default()
-        };
-        let mut simulation = Simulation::new(ctx, &s, opts).unwrap();
-        assert_eq!(
-            simulation.fused_force(),
-            fuse_steps.then_some(KernelId::LjCell)
-        );
-        let mut energies = Vec::new();
-        for steps in [1, 7, 40] {
-            simulation.run(steps).unwrap();
-            energies.push(simulation.energy().unwrap());
+    for kernel in [KernelId::LjCell, KernelId::LjVerlet] {
+        let mut ends = Vec::new();
+        for fuse_steps in [true, false] {
+            let opts = SimOptions {
+                lj_kernel: kernel,
+                fuse_steps,
+                verlet_skin: 0.1,
+                ..SimOptions::default()
+            };
+            let mut simulation = Simulation::new(ctx, &s, opts).unwrap();
+            assert_eq!(simulation.fused_force(), fuse_steps.then_some(kernel));
+            let mut energies = Vec::new();
+            for steps in [1, 7, 40] {
+                simulation.run(steps).unwrap();
+                energies.push(simulation.energy().unwrap());
+            }
+            let fused = if fuse_steps { 6 + 39 } else { 0 };
+            assert_eq!(
+                simulation.fused_steps, fused,
+                "{kernel:?}, fuse_steps {fuse_steps}"
+            );
+            if kernel == KernelId::LjVerlet {
+                let stats = simulation.state.verlet_stats(ctx).unwrap();
+                assert!(stats[0].builds > 3, "the list is rebuilt: {stats:?}");
+            }
+            let soa = simulation.state.read_soa(ctx).unwrap();
+            ends.push((bits(&soa.pos), bits(&soa.speed), energies));
         }
-        let fused = if fuse_steps { 6 + 39 } else { 0 };
-        assert_eq!(simulation.fused_steps, fused, "fuse_steps {fuse_steps}");
-        let soa = simulation.state.read_soa(ctx).unwrap();
-        ends.push((bits(&soa.pos), bits(&soa.speed), energies));
+        assert_eq!(ends[0].0, ends[1].0, "{kernel:?}: positions after 48 steps");
+        assert_eq!(ends[0].1, ends[1].1, "{kernel:?}: speeds after 48 steps");
+        assert_eq!(
+            ends[0].2, ends[1].2,
+            "{kernel:?}: energies between the calls"
+        );
     }
-    assert_eq!(ends[0].0, ends[1].0, "positions after 48 steps");
-    assert_eq!(ends[0].1, ends[1].1, "speeds after 48 steps");
-    assert_eq!(ends[0].2, ends[1].2, "energies between the calls");
-    let verlet = SimOptions {
-        lj_kernel: KernelId::LjVerlet,
-        ..SimOptions::default()
-    };
-    let simulation = Simulation::new(ctx, &s, verlet).unwrap();
-    assert_eq!(simulation.fused_force(), None);
 }
