@@ -129,6 +129,9 @@ pub fn expand(cfg: &SweepConfig) -> Result<Vec<PointSpec>, scene::SceneError> {
         out.push(calib(KernelId::CalibCopy));
     }
     let sizes: Vec<Option<u64>> = if cfg.atoms.is_empty() {
+        // A fixed scene (`--atoms scene`) is loaded once here, so that a missing file or a bad
+        // line is refused before anything runs, not reported as a failed point.
+        scene::load(&cfg.scene, cfg.seed)?;
         vec![None]
     } else {
         cfg.atoms.iter().map(|&n| Some(n)).collect()
