@@ -27,8 +27,12 @@ fn push_contact(a: u32, partner: u32) {
 // lavapipe (collision-v3, N = 2048: 7-12 ms without, 21 ms with), even though hits are rare.
 override RECORD_CONTACTS: bool = true;
 
+// Whether hits skip the pair list and its counter, which only a check or a study reads: a run
+// sets it, since every hit would otherwise take an atomic on the one counter word.
+override SKIP_PAIRS: bool = false;
+
 // Records a hit: both atoms get the other in their contact list (their count is the flag)
-// and the pair is appended for verification. Only the rare hits pay for atomics; the response
+// and, unless SKIP_PAIRS, the pair is appended for verification. Only the rare hits pay for atomics; the response
 // runs in a later pass, so the outcome does not depend on which thread found the pair first.
 fn record_hit(i: u32, j: u32) {
     if (RECORD_CONTACTS) {
@@ -37,6 +41,9 @@ fn record_hit(i: u32, j: u32) {
     } else {
         atomicOr(&flags[i], 1u);
         atomicOr(&flags[j], 1u);
+    }
+    if (SKIP_PAIRS) {
+        return;
     }
     let slot = atomicAdd(&counters[0], 1u);
     if (slot < params.pair_capacity) {

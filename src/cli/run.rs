@@ -189,6 +189,8 @@ fn configure(
         contact_scheme: args.contact_scheme,
         verlet_skin: args.verlet_skin,
         fuse_steps: !args.unfused,
+        // Nothing in a run reads the detected pairs.
+        pair_list: false,
         ..SimOptions::default()
     };
     Ok((ctx, scene, opts, auto_reason))

@@ -159,6 +159,10 @@ pub mod options {
     /// starting the next (grid_lj.wgsl); lj-verlet's check does them before, from the forces
     /// of the previous call (verlet_check.wgsl).
     pub const KICK_DRIFT: u32 = 32;
+    /// Detection neither counts nor lists its pairs (the flags and contact lists are
+    /// unchanged): `run` sets it, since nothing in a run reads them; sweeps and studies check
+    /// and count the pairs, so they leave it off.
+    pub const NO_PAIR_LIST: u32 = 64;
 }
 
 /// Timestamp queries to write at the start and end of a pass.

@@ -178,22 +178,28 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
             SORTED_POS,
         ],
     ),
-    pass(
-        GridKernel::Collision,
-        "grid-collision",
-        shader!("grid_collision", ["common", "pair_test", "grid_common"]),
-        &[
-            PARAMS,
-            FLAGS,
-            PAIRS,
-            COUNTERS,
-            CONTACTS,
-            GRID,
-            CELL_START,
-            SORTED_INDEX,
-            SORTED_POS,
+    GridKernelFacts {
+        overrides: &[
+            ("RECORD_CONTACTS", options::CONTACTS),
+            ("SKIP_PAIRS", options::NO_PAIR_LIST),
         ],
-    ),
+        ..pass(
+            GridKernel::Collision,
+            "grid-collision",
+            shader!("grid_collision", ["common", "pair_test", "grid_common"]),
+            &[
+                PARAMS,
+                FLAGS,
+                PAIRS,
+                COUNTERS,
+                CONTACTS,
+                GRID,
+                CELL_START,
+                SORTED_INDEX,
+                SORTED_POS,
+            ],
+        )
+    },
     GridKernelFacts {
         overrides: GRID_LJ_OVERRIDES,
         cutoff: true,

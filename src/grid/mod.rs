@@ -435,7 +435,8 @@ pub struct CellLists {
 /// The search a call ends with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GridSearch {
-    Collision,
+    /// Collision detection with these `kernels::options` bits (CONTACTS, NO_PAIR_LIST).
+    Collision(u32),
     /// Lennard-Jones with these `kernels::options` bits.
     Lj(u32),
 }

@@ -144,7 +144,7 @@ pub fn measure_phases(
         6,
         calls,
         |enc, query_set| {
-            if search == GridSearch::Collision {
+            if matches!(search, GridSearch::Collision(_)) {
                 state.encode_clear_detection(enc);
             }
             let ts = PhaseTimestamps {

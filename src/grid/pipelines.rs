@@ -16,7 +16,8 @@ pub struct GridPipelines {
     /// grid-order, indexed by CLEAR_COUNTS + 2 FOLD_IMAGES: with CLEAR_COUNTS after
     /// grid-scatter-scan, with FOLD_IMAGES for periodic Lennard-Jones.
     order: [wgpu::ComputePipeline; 4],
-    collision: wgpu::ComputePipeline,
+    /// grid-collision by its option bits (CONTACTS, NO_PAIR_LIST), compiled on first use.
+    collision: HashMap<u32, wgpu::ComputePipeline>,
     /// grid-lj by (option bits, threads per atom).
     lj: HashMap<(u32, u32), wgpu::ComputePipeline>,
     /// Threads per atom of grid-lj's search; None: [`search_split`]'s choice for the size.
@@ -51,6 +52,9 @@ fn split_rule(cpu: bool, n_atoms: u32, workgroup: u32) -> u32 {
         .unwrap_or(most)
 }
 
+/// Option bits grid-collision understands.
+const COLLISION_OPTIONS: u32 = options::CONTACTS | options::NO_PAIR_LIST;
+
 /// Option bits grid-lj understands (CUTOFF is implied and accepted).
 pub(super) const LJ_OPTIONS: u32 = options::CUTOFF
     | options::PERIODIC
@@ -76,7 +80,7 @@ impl GridPipelines {
                 };
                 [variant(0)?, variant(1)?, variant(2)?, variant(3)?]
             },
-            collision: compile(ctx, GridKernel::Collision, workgroup, checks, 0)?,
+            collision: HashMap::new(),
             lj: HashMap::new(),
             lj_split: None,
         })
@@ -161,9 +165,20 @@ impl GridPipelines {
         Ok(&self.lj[&key])
     }
 
-    /// Collision detection through the grid, writing exactly what collision-v1/v2/v3 write:
-    /// `record_hit(i, j)` for every pair i < j closer than 2 radii (flags, contact lists, pair
-    /// list, counters), so the freeze and elastic responses run unchanged after it. The caller
+    /// Compiles (once) grid-collision for these option bits; other bits are ignored.
+    pub fn prepare_collision(&mut self, ctx: &GpuContext, options: u32) -> Result<(), GpuError> {
+        let key = options & COLLISION_OPTIONS;
+        if !self.collision.contains_key(&key) {
+            let p = compile(ctx, GridKernel::Collision, self.workgroup, self.checks, key)?;
+            self.collision.insert(key, p);
+        }
+        Ok(())
+    }
+
+    /// Collision detection through the grid, writing exactly what collision-v1/v2/v3 write
+    /// with contact lists on: `record_hit(i, j)` for every pair i < j closer than 2 radii
+    /// (flags, contact lists, pair list, counters), so the freeze and elastic responses run
+    /// unchanged after it. The caller
     /// clears counters and flags first (`GpuState::encode_clear_detection`) and has uploaded
     /// `state.params`. The grid's range must be at least 2 · params.radius.
     pub fn encode_collision(
@@ -180,7 +195,7 @@ impl GridPipelines {
             encoder,
             state,
             grid,
-            GridSearch::Collision,
+            GridSearch::Collision(options::CONTACTS),
             writes.as_ref(),
         )
     }
@@ -306,7 +321,11 @@ impl GridPipelines {
         writes: Option<&Writes>,
     ) -> Result<(), GpuError> {
         let (kernel, pipeline, per_group) = match search {
-            GridSearch::Collision => (GridKernel::Collision, &self.collision, self.workgroup),
+            GridSearch::Collision(options) => {
+                self.prepare_collision(ctx, options)?;
+                let key = options & COLLISION_OPTIONS;
+                (GridKernel::Collision, &self.collision[&key], self.workgroup)
+            }
             GridSearch::Lj(options) => {
                 let split = self.lj_split_for(ctx, grid.n_atoms);
                 self.lj_pipeline(ctx, options, split)?;
@@ -425,7 +444,7 @@ pub(super) fn check_search(
     let p = &state.params;
     let slack = 1.0 + 1e-6;
     match search {
-        GridSearch::Collision => {
+        GridSearch::Collision(_) => {
             let reach = 2.0 * p.radius as f64;
             if reach.is_nan() || reach > grid.range * slack {
                 return Err(grid_error(format!("collisions act within 2 radii = {reach}, beyond the grid's range {}: build the grid with range >= 2 * radius", grid.range)));

@@ -73,6 +73,10 @@ const CELL_LJ_OVERRIDES: &[(&str, u32)] = &[
     ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
     ("KICK_DRIFT", options::KICK_DRIFT),
 ];
+const DETECTION_OVERRIDES: &[(&str, u32)] = &[
+    ("RECORD_CONTACTS", options::CONTACTS),
+    ("SKIP_PAIRS", options::NO_PAIR_LIST),
+];
 const DETECTION_BINDINGS: &[u32] = &[PARAMS, POS, FLAGS, PAIRS, COUNTERS, CONTACTS];
 const LJ_BINDINGS: &[u32] = &[PARAMS, POS, FORCE, EPOT];
 
@@ -117,7 +121,7 @@ const fn detection(
         twin: Twin::PairSet,
         work: Work::PairTests,
         allows_unchecked: true,
-        overrides: &[("RECORD_CONTACTS", options::CONTACTS)],
+        overrides: DETECTION_OVERRIDES,
         role: Role::Detection,
         ..row(id, name, family, description, shader, DETECTION_BINDINGS)
     }
@@ -238,7 +242,6 @@ pub const KERNELS: &[KernelFacts] = &[
     },
     KernelFacts {
         work: Work::atoms(),
-        overrides: &[],
         passes: Passes::Grid,
         ..detection(KernelId::CollisionGrid, "collision-grid", Family::Grid,
             "detection through a uniform grid of cells >= 2r (counting sort on an own prefix scan, 27-cell search)",

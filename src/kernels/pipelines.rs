@@ -161,7 +161,7 @@ impl Pipelines {
         if key.kernel.is_grid() {
             let (pipelines, atoms, _) = self.grid_for(ctx, state, key)?;
             if key.kernel == KernelId::CollisionGrid {
-                return Ok(());
+                return pipelines.prepare_collision(ctx, key.options);
             }
             let options = key.options & !crate::gpu::shader::options::CUTOFF;
             pipelines.prepare_lj(ctx, options, atoms.n_atoms)
@@ -331,7 +331,7 @@ impl Pipelines {
     ) -> Result<(), GpuError> {
         if key.kernel.is_grid() {
             let search = match key.kernel {
-                KernelId::CollisionGrid => crate::grid::GridSearch::Collision,
+                KernelId::CollisionGrid => crate::grid::GridSearch::Collision(key.options),
                 _ => {
                     crate::grid::GridSearch::Lj(key.options & !crate::gpu::shader::options::CUTOFF)
                 }

@@ -68,6 +68,9 @@ pub struct SimOptions {
     /// Fuse the end of each velocity-Verlet step with the start of the next into the force
     /// kernel where it can (lj-cell: see [`Simulation::fused_force`]).
     pub fuse_steps: bool,
+    /// Detection counts and lists its pairs (`GpuState::read_pairs`), as the studies need;
+    /// `run`, which never reads them, turns it off (NO_PAIR_LIST).
+    pub pair_list: bool,
 }
 
 impl Default for SimOptions {
@@ -83,6 +86,7 @@ impl Default for SimOptions {
             lj_kernel: KernelId::LjV1,
             verlet_skin: crate::grid::verlet::DEFAULT_SKIN,
             fuse_steps: true,
+            pair_list: true,
         }
     }
 }
@@ -218,6 +222,9 @@ impl<'a> Simulation<'a> {
             .any(|k| matches!(k, KernelId::ElasticRotation | KernelId::ElasticProjection))
         {
             lj_options |= crate::gpu::shader::options::CONTACTS;
+        }
+        if !opts.pair_list {
+            lj_options |= crate::gpu::shader::options::NO_PAIR_LIST;
         }
         let mut sim = Self {
             ctx,

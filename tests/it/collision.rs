@@ -152,3 +152,45 @@ fn random_gases_match_the_twin_for_every_variant_and_size() {
         }
     }
 }
+
+/// A run that does not keep the pair list (`pair_list: false`, what `atoms-bench run` sets)
+/// ends bitwise where one that keeps it does, for the all-pairs kernels and the grid, with the
+/// freeze and the elastic responses: the list feeds nothing but the checks. Without it the
+/// GPU's list stays empty; with it the last step's pairs are there.
+#[test]
+fn runs_without_the_pair_list_end_where_runs_with_it_do() {
+    use atoms_bench::scene;
+    use atoms_bench::sim::{SimOptions, Simulation};
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for response in ["freeze", "elastic-rotation"] {
+        let mut s = scene::load("gas:n=3000,layout=random", 4).unwrap();
+        s.physics.response = response.parse().unwrap();
+        for detection in [KernelId::CollisionV3, KernelId::CollisionGrid] {
+            let mut ends = Vec::new();
+            for pair_list in [true, false] {
+                let opts = SimOptions {
+                    detection,
+                    pair_list,
+                    ..SimOptions::default()
+                };
+                let mut simulation = Simulation::new(ctx, &s, opts).unwrap();
+                simulation.run(20).unwrap();
+                let pairs = simulation.state.read_pairs(ctx).unwrap().unwrap();
+                assert_eq!(
+                    pairs.is_empty(),
+                    !pair_list,
+                    "{detection:?}, {response}: {} pairs with pair_list {pair_list}",
+                    pairs.len()
+                );
+                let soa = simulation.state.read_soa(ctx).unwrap();
+                ends.push((bits(&soa.pos), bits(&soa.speed)));
+            }
+            assert!(
+                ends[0] == ends[1],
+                "{detection:?}, {response}: the states differ"
+            );
+        }
+    }
+}

@@ -153,7 +153,7 @@ fn run_point_inner(
     }
     if spec.kernel.is_grid() {
         let search = if spec.kernel == KernelId::CollisionGrid {
-            crate::grid::GridSearch::Collision
+            crate::grid::GridSearch::Collision(key.options)
         } else {
             crate::grid::GridSearch::Lj(key.options & !crate::gpu::shader::options::CUTOFF)
         };

@@ -59,7 +59,7 @@ fn phase_timestamps_cover_the_call() {
     let (state, _) = scene_state(ctx, &s);
     let grid = GridState::new(ctx, &state, 0.4, s.min_ext, s.max_ext, false).unwrap();
     let mut gp = GridPipelines::new(ctx, WG, ShaderChecks::Checked).unwrap();
-    let t = grid::measure_phases(ctx, &mut gp, &state, &grid, GridSearch::Collision, 3).unwrap();
+    let t = grid::measure_phases(ctx, &mut gp, &state, &grid, GridSearch::Collision(0), 3).unwrap();
     assert!(
         t.binning_ns > 0.0 && t.sort_ns > 0.0 && t.search_ns > 0.0,
         "{t:?}"
@@ -149,8 +149,9 @@ fn grid_phase_timings() {
             } else {
                 GridState::with_width(ctx, &state, 0.4, width, s.min_ext, s.max_ext, false).unwrap()
             };
-            let t = grid::measure_phases(ctx, &mut gp, &state, &grid, GridSearch::Collision, calls)
-                .unwrap();
+            let t =
+                grid::measure_phases(ctx, &mut gp, &state, &grid, GridSearch::Collision(0), calls)
+                    .unwrap();
             eprintln!(
                 "gas n={n} collision grid {:?} width {:.3} ({:.2} cells/atom): binning {:.3} ms, sort {:.3} ms, search {:.3} ms, total {:.3} ms",
                 grid.dims(),
@@ -166,7 +167,7 @@ fn grid_phase_timings() {
             let grid = GridState::new(ctx, &state, 0.4, s.min_ext, s.max_ext, false).unwrap();
             let g = measured_ms(ctx, calls, |enc, ts| {
                 state.encode_clear_detection(enc);
-                gp.encode_spanned(ctx, enc, &state, &grid, GridSearch::Collision, ts)
+                gp.encode_spanned(ctx, enc, &state, &grid, GridSearch::Collision(0), ts)
             });
             let key = PipelineKey::new(KernelId::CollisionV3, 64, ShaderChecks::Unchecked);
             let v3 = measured_ms(ctx, calls, |enc, ts| {
