@@ -5,8 +5,9 @@
 # Most important first; documents go to a work folder packed into OUT/DEV-results-refresh.tar.gz
 # after every step, so a call cut short keeps the steps that finished.
 #   bash report/recipes/refresh.sh BIN OUT [OLD]
-# OLD, where given, is an earlier build whose 32k run, small lj-cell points and 4M gas grid are
-# timed right after BIN's, into probes/, for the gain of the changes between them on the card.
+# OLD, where given, is an earlier build whose 32k runs (lj-cell and lj-verlet), 4M gas run,
+# small lj-cell points and 4M gas grid are timed right after BIN's, into probes/, for the gain
+# of the changes between them on the card.
 # The jax-md peer needs its wheels in .whl/ (see h100-second-call.sh); without them it is skipped.
 # PARTS=targets keeps parts 1 to 3 (the whole-step runs, the per-atom and the grid sweeps), for
 # a call that has time for the targets only; PARTS=grid also leaves out the per-atom sweeps,
@@ -56,6 +57,10 @@ step 60 "$BIN" run lj-liquid:n=32000 --steps 1000 --lj-kernel lj-verlet "${RUN[@
 if [ -n "$OLD" ]; then
   step 60 "$OLD" run lj-liquid:n=32000 --steps 1000 --kernels auto "${RUN[@]}" \
     --json "$W/probes/$DEV-run-liquid-32k-old.json"; pack
+  step 60 "$OLD" run gas:n=4194304 --steps 200 --kernels auto --workgroup 256 --shader-checks unchecked \
+    --json "$W/probes/$DEV-run-gas-4m-old.json"; pack
+  step 60 "$OLD" run lj-liquid:n=32000 --steps 1000 --lj-kernel lj-verlet "${RUN[@]}" \
+    --json "$W/probes/$DEV-run-liquid-32k-verlet-old.json"; pack
   step 60 "$BIN" sweep --kernels lj-cell --scene lj-liquid --atoms 2^12,32000 --workgroup 128 \
     "${FAST[@]}" --out "$W/probes/$DEV-lj-cell-small.json"; pack
   step 60 "$OLD" sweep --kernels lj-cell --scene lj-liquid --atoms 2^12,32000 --workgroup 128 \
