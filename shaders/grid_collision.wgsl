@@ -4,7 +4,8 @@
 // (walls: those inside the grid; periodic grids: wrapped, each once), as 9 contiguous ranges of
 // sorted atoms (block_range). Every atom j > i found there is tested with the shared pair test (centres
 // closer than 2 radii, the same f32 arithmetic as the all-pairs kernels, with the lower index
-// first), and a hit is recorded with record_hit (flags, contact lists, pair list, counters), so
+// first), and a hit is recorded with record_hit (flags; contact lists with RECORD_CONTACTS; the
+// pair list and its counter unless SKIP_PAIRS), so
 // each colliding pair is recorded exactly once and the responses run unchanged afterwards. The
 // cells are at least 2 radii wide, so no colliding pair lies outside the block. The test does
 // not wrap positions: like the all-pairs kernels, collisions act only through direct distance.

@@ -16,8 +16,9 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
     }
     if (KICK_DRIFT) {
         // The previous step's closing half kick and this step's opening one, from the force
-        // the previous call left, then this step's drift: the plan's lj-kick, lj-kick and drift
-        // on this thread's atom, with their arithmetic.
+        // that the previous step's lj-verlet left in this run call (a call's first step is
+        // never fused), then this step's drift: the plan's lj-kick, lj-kick and drift on this
+        // thread's atom, with their arithmetic.
         let r = params.round_n;
         for (var c = 0u; c < 3u; c++) {
             let k = i + c * r;

@@ -65,7 +65,8 @@ pub struct RunArgs {
     #[arg(long, default_value_t = crate::grid::verlet::DEFAULT_SKIN, allow_negative_numbers = true, value_parser = super::args::non_negative)]
     pub verlet_skin: f64,
     /// Run each velocity-Verlet step as the plan's kernels one by one. By default, where the
-    /// plan is lj-kick, drift, F, lj-kick (velocity Verlet) with F lj-cell or lj-verlet, F also
+    /// plan is lj-kick, drift, F, lj-kick (velocity Verlet in a periodic box; walls add border
+    /// and run unfused) with F lj-cell or lj-verlet, F also
     /// does the two half kicks and the drift of each atom between one step's forces and the
     /// next's: lj-cell's search after its forces, lj-verlet's check pass before them. Every
     /// step of a run call but one is then F alone; the call opens with lj-kick and drift and

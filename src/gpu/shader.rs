@@ -157,7 +157,7 @@ pub mod options {
     /// Whole velocity-Verlet steps in `run`: two half kicks and the drift of each atom fused
     /// into the force kernel. lj-cell's search does them after the forces, ending the step and
     /// starting the next (grid_lj.wgsl); lj-verlet's check does them before, from the forces
-    /// of the previous call (verlet_check.wgsl).
+    /// that the previous step left in the same `run` call (verlet_check.wgsl).
     pub const KICK_DRIFT: u32 = 32;
     /// Detection neither counts nor lists its pairs (the flags and contact lists are
     /// unchanged): `run` sets it, since nothing in a run reads them; sweeps and studies check

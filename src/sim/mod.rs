@@ -66,7 +66,8 @@ pub struct SimOptions {
     /// The skin of lj-verlet's neighbour list, in length units.
     pub verlet_skin: f64,
     /// Fuse the end of each velocity-Verlet step with the start of the next into the force
-    /// kernel where it can (lj-cell: see [`Simulation::fused_force`]).
+    /// kernel where it can (lj-cell and lj-verlet in a periodic box: see
+    /// [`Simulation::fused_force`]).
     pub fuse_steps: bool,
     /// Detection counts and lists its pairs (`GpuState::read_pairs`), as the studies need;
     /// `run`, which never reads them, turns it off (NO_PAIR_LIST).
