@@ -69,19 +69,7 @@ fn finish_atom(s: u32, acc: vec4<f32>) {
     if (!KICK_DRIFT) {
         return;
     }
-    let f = params.lj_eps24 * acc.xyz;
-    let r = params.round_n;
-    for (var c = 0u; c < 3u; c++) {
-        let k = i + c * r;
-        var v = speed[k] + f[c] * params.kick;
-        v = v + f[c] * params.kick;
-        speed[k] = v;
-        var p = pos[k] + v * params.dt;
-        if (PERIODIC) {
-            p = wrap_into_box(p, c);
-        }
-        pos[k] = p;
-    }
+    kick_kick_drift(i, params.lj_eps24 * acc.xyz);
 }
 
 var<workgroup> partial: array<vec4<f32>, WG>;

@@ -58,3 +58,20 @@ fn pair_force(pi: vec4<f32>, pj: vec4<f32>) -> vec4<f32> {
     return vec4<f32>(fe.x * d, fe.y);
 }
 
+// The fused velocity-Verlet step of atom i (run's KICK_DRIFT): two half kicks with the force f
+// (24 eps folded in, what the force buffer holds), then the drift, wrapped when PERIODIC. The
+// arithmetic of lj-kick, lj-kick and drift, so that a fused run ends where the plan does.
+fn kick_kick_drift(i: u32, f: vec3<f32>) {
+    let r = params.round_n;
+    for (var c = 0u; c < 3u; c++) {
+        let k = i + c * r;
+        var v = speed[k] + f[c] * params.kick;
+        v = v + f[c] * params.kick;
+        speed[k] = v;
+        var p = pos[k] + v * params.dt;
+        if (PERIODIC) {
+            p = wrap_into_box(p, c);
+        }
+        pos[k] = p;
+    }
+}

@@ -19,18 +19,7 @@ fn main(@builtin(workgroup_id) wg_id: vec3<u32>, @builtin(num_workgroups) n_wg: 
         // that the previous step's lj-verlet left in this run call (a call's first step is
         // never fused), then this step's drift: the plan's lj-kick, lj-kick and drift on this
         // thread's atom, with their arithmetic.
-        let r = params.round_n;
-        for (var c = 0u; c < 3u; c++) {
-            let k = i + c * r;
-            var v = speed[k] + force[k] * params.kick;
-            v = v + force[k] * params.kick;
-            speed[k] = v;
-            var p = pos[k] + v * params.dt;
-            if (PERIODIC) {
-                p = wrap_into_box(p, c);
-            }
-            pos[k] = p;
-        }
+        kick_kick_drift(i, load_force(i));
     }
     let d = minimum_image(load_pos(i) - ref_pos[i].xyz);
     let moved = dot(d, d) > verlet.half_skin2;
