@@ -427,20 +427,21 @@ fn check_fits(ctx: &GpuContext, specs: &[PointSpec]) -> anyhow::Result<()> {
     for spec in specs {
         ctx.check_workgroup(&spec.kernel_name(), spec.workgroup, 0)?;
         if let Some(n) = spec.n_atoms {
-            crate::gpu::check_atoms_fit(ctx, n, false).map_err(|e| match e {
-                crate::gpu::GpuError::Limit {
-                    what,
-                    limit,
-                    needed,
-                    available,
-                } => crate::gpu::GpuError::Limit {
-                    what: format!("sweep point {}: {what}", spec.id()),
-                    limit,
-                    needed,
-                    available,
-                },
-                other => other,
-            })?;
+            crate::gpu::check_atoms_fit(ctx, n, spec.needs_mesh(), spec.needs_contact_lists())
+                .map_err(|e| match e {
+                    crate::gpu::GpuError::Limit {
+                        what,
+                        limit,
+                        needed,
+                        available,
+                    } => crate::gpu::GpuError::Limit {
+                        what: format!("sweep point {}: {what}", spec.id()),
+                        limit,
+                        needed,
+                        available,
+                    },
+                    other => other,
+                })?;
         }
     }
     Ok(())

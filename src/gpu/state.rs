@@ -165,6 +165,10 @@ pub struct StateDesc {
     pub gravity: f64,
     /// Whether to allocate the sphere-mesh vertex buffer (212 vertices per atom).
     pub with_mesh: bool,
+    /// Whether to allocate the per-atom contact lists (CONTACT_CAPACITY u32 per atom) that
+    /// detection fills for the elastic responses; without them the buffer is a stub, and a
+    /// kernel that would fill or read the lists is refused when it is recorded.
+    pub contact_lists: bool,
     pub pair_capacity: u32,
     pub eating_amplitude: f64,
     pub eating_period: u32,
@@ -174,7 +178,8 @@ pub struct StateDesc {
 
 impl StateDesc {
     /// A box of atoms of `radius` with room for `pair_capacity` detected pairs, and nothing
-    /// else: no gravity, no sphere mesh, no eating demo, no calibration scratch.
+    /// else: no gravity, no sphere mesh, no contact lists, no eating demo, no calibration
+    /// scratch.
     pub fn plain(min_ext: [f64; 3], max_ext: [f64; 3], radius: f64, pair_capacity: u32) -> Self {
         StateDesc {
             min_ext,
@@ -182,6 +187,7 @@ impl StateDesc {
             radius,
             gravity: 0.0,
             with_mesh: false,
+            contact_lists: false,
             pair_capacity,
             eating_amplitude: 0.0,
             eating_period: 1,
@@ -190,16 +196,24 @@ impl StateDesc {
     }
 }
 
-/// Checks the per-atom storage bindings that a state of `n` atoms needs (positions, contact
-/// lists, the sphere mesh if asked) against the adapter's limits, without allocating: a sweep
-/// calls it for every point before it runs any, and `GpuState::new` before its first buffer.
-pub fn check_atoms_fit(ctx: &GpuContext, n: u64, with_mesh: bool) -> Result<(), GpuError> {
+/// Checks the per-atom storage bindings that a state of `n` atoms needs (positions, and the
+/// contact lists and sphere mesh if asked) against the adapter's limits, without allocating: a
+/// sweep calls it for every point before it runs any, and `GpuState::new` before its first
+/// buffer.
+pub fn check_atoms_fit(
+    ctx: &GpuContext,
+    n: u64,
+    with_mesh: bool,
+    contact_lists: bool,
+) -> Result<(), GpuError> {
     let r = round_n(n as usize) as u64;
     ctx.check_storage_binding(&format!("positions of {n} atoms (3 x {r} f32)"), 3 * r * 4)?;
-    ctx.check_storage_binding(
-        &format!("contact lists of {n} atoms x {CONTACT_CAPACITY}"),
-        n.max(1) * CONTACT_CAPACITY as u64 * 4,
-    )?;
+    if contact_lists {
+        ctx.check_storage_binding(
+            &format!("contact lists of {n} atoms x {CONTACT_CAPACITY}"),
+            contact_list_bytes(n),
+        )?;
+    }
     if with_mesh {
         let vpa = crate::mesh::VERTICES_PER_ATOM as u64;
         ctx.check_storage_binding(
@@ -208,6 +222,10 @@ pub fn check_atoms_fit(ctx: &GpuContext, n: u64, with_mesh: bool) -> Result<(), 
         )?;
     }
     Ok(())
+}
+
+fn contact_list_bytes(n: u64) -> u64 {
+    n.max(1) * CONTACT_CAPACITY as u64 * 4
 }
 
 pub struct GpuState {
@@ -227,7 +245,10 @@ pub struct GpuState {
     pub scratch_a: wgpu::Buffer,
     pub scratch_b: wgpu::Buffer,
     pub speed_prev: wgpu::Buffer,
+    /// The per-atom contact lists; 16 bytes, unused, when the state was made without them.
     pub contacts: wgpu::Buffer,
+    /// Whether `contacts` holds the lists (StateDesc::contact_lists).
+    pub contact_lists: bool,
     pub choice: wgpu::Buffer,
     /// Forces in the SoA layout (f32), written by the LJ kernels.
     pub force: wgpu::Buffer,
@@ -257,7 +278,7 @@ impl GpuState {
         let r = round_n(n);
         let vpa = crate::mesh::VERTICES_PER_ATOM;
         let soa_bytes = (3 * r * 4) as u64;
-        check_atoms_fit(ctx, n as u64, desc.with_mesh)?;
+        check_atoms_fit(ctx, n as u64, desc.with_mesh, desc.contact_lists)?;
         let pair_bytes = desc.pair_capacity.max(1) as u64 * 8;
         ctx.check_storage_binding(
             &format!("pair list of {} pairs", desc.pair_capacity),
@@ -311,7 +332,11 @@ impl GpuState {
         let scratch_bytes = desc.scratch_bytes.max(16).next_multiple_of(16);
         ctx.check_storage_binding("calibration scratch buffer", scratch_bytes)?;
         let scratch = |label| buffer(ctx, label, scratch_bytes, wgpu::BufferUsages::STORAGE);
-        let contact_bytes = (n.max(1) as u64) * CONTACT_CAPACITY as u64 * 4;
+        let contact_bytes = if desc.contact_lists {
+            contact_list_bytes(n as u64)
+        } else {
+            16
+        };
         let contacts = buffer(
             ctx,
             "atoms:contacts",
@@ -358,6 +383,7 @@ impl GpuState {
             scratch_b,
             speed_prev,
             contacts,
+            contact_lists: desc.contact_lists,
             choice,
             force,
             epot,

@@ -444,7 +444,10 @@ pub(super) fn check_search(
     let p = &state.params;
     let slack = 1.0 + 1e-6;
     match search {
-        GridSearch::Collision(_) => {
+        GridSearch::Collision(options) => {
+            if options & options::CONTACTS != 0 && !state.contact_lists {
+                return Err(grid_error("recording contacts needs a state with contact lists (StateDesc::contact_lists)".into()));
+            }
             let reach = 2.0 * p.radius as f64;
             if reach.is_nan() || reach > grid.range * slack {
                 return Err(grid_error(format!("collisions act within 2 radii = {reach}, beyond the grid's range {}: build the grid with range >= 2 * radius", grid.range)));

@@ -443,6 +443,12 @@ impl KernelId {
         self.facts().role == Role::Detection
     }
 
+    /// Whether it reads the per-atom contact lists (the elastic responses and their contact
+    /// selection). Detection binds them too, but fills them only with `options::CONTACTS`.
+    pub fn reads_contact_lists(self) -> bool {
+        !self.is_detection() && self.bindings().contains(&CONTACTS)
+    }
+
     pub fn is_lj_force(self) -> bool {
         self.facts().role == Role::LjForce
     }

@@ -26,6 +26,12 @@ impl PipelineKey {
             options: 0,
         }
     }
+
+    /// Whether the call fills or reads the per-atom contact lists (`StateDesc::contact_lists`).
+    pub fn needs_contact_lists(&self) -> bool {
+        self.options & crate::gpu::shader::options::CONTACTS != 0
+            || self.kernel.reads_contact_lists()
+    }
 }
 
 /// The compiled pipelines, and nothing derived from a state: one cache serves every state.
@@ -329,6 +335,14 @@ impl Pipelines {
         key: PipelineKey,
         timestamps: Option<PassTimestamps<'_>>,
     ) -> Result<(), GpuError> {
+        if key.needs_contact_lists() && !state.atoms.contact_lists {
+            return Err(GpuError::Kernel {
+                kernel: key.kernel.name().to_string(),
+                message: "needs the per-atom contact lists, but the state was made without them \
+                    (StateDesc::contact_lists)"
+                    .into(),
+            });
+        }
         if key.kernel.is_grid() {
             let search = match key.kernel {
                 KernelId::CollisionGrid => crate::grid::GridSearch::Collision(key.options),

@@ -192,6 +192,7 @@ impl<'a> Simulation<'a> {
         let kernels = plan_with(&scene.physics, &opts, &scene.name)?;
         let (soa, _) = initial_states(scene, false);
         let n = scene.n_atoms();
+        let contact_lists = kernels.iter().any(|k| k.reads_contact_lists());
         let state = GpuState::new(
             ctx,
             &soa,
@@ -201,6 +202,7 @@ impl<'a> Simulation<'a> {
                 radius: ATOM_RADIUS,
                 gravity: scene.physics.gravity,
                 with_mesh: needs_mesh(&kernels),
+                contact_lists,
                 pair_capacity: (4 * n).max(1024) as u32,
                 eating_amplitude: EATING_AMPLITUDE,
                 eating_period: EATING_PERIOD,
@@ -218,10 +220,7 @@ impl<'a> Simulation<'a> {
         let wrong = crate::fault::lj_epsilon_factor();
         state.params.lj_eps24 *= wrong;
         state.params.lj_eps4 *= wrong;
-        if kernels
-            .iter()
-            .any(|k| matches!(k, KernelId::ElasticRotation | KernelId::ElasticProjection))
-        {
+        if contact_lists {
             lj_options |= crate::gpu::shader::options::CONTACTS;
         }
         if !opts.pair_list {

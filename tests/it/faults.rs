@@ -300,3 +300,81 @@ fn check_passes_the_liquid_and_catches_a_wrong_force_kernel() {
         assert!(text(&bad).contains("DISAGREES"), "{}", text(&bad));
     }
 }
+
+/// The contact lists (16 u32 an atom) are the largest per-atom binding, and only the elastic
+/// responses use them: a state without a response needs positions' room only, and an elastic
+/// sweep point too large for its lists is refused by name before anything runs.
+#[test]
+fn only_elastic_states_need_room_for_contact_lists() {
+    let Some(ctx) = crate::gpu() else { return };
+    let limit = ctx
+        .caps
+        .max_storage_buffer_binding_size
+        .min(ctx.caps.max_buffer_size);
+    let capacity = atoms_bench::gpu::CONTACT_CAPACITY as u64;
+    // The smallest power of two whose contact lists exceed the binding; its positions fit.
+    let e = (limit / (4 * capacity) + 1)
+        .next_power_of_two()
+        .trailing_zeros();
+    let n = 1u64 << e;
+    assert!(
+        12 * n <= limit,
+        "positions of 2^{e} atoms fit in {limit} bytes"
+    );
+    atoms_bench::gpu::check_atoms_fit(ctx, n, false, false).unwrap();
+    let err = atoms_bench::gpu::check_atoms_fit(ctx, n, false, true).unwrap_err();
+    assert!(err.to_string().contains("contact lists"), "{err}");
+
+    let out = dir("contacts").join("sweep.json");
+    let o = bin()
+        .args([
+            "sweep",
+            "--kernels",
+            "collision-v3",
+            "--response",
+            "elastic-rotation",
+        ])
+        .args(["--atoms", &format!("2^{e}"), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let want = format!("contact lists of {n} atoms");
+    assert!(text(&o).contains(&want), "lacks {want:?}: {}", text(&o));
+    assert!(!out.exists());
+}
+
+/// A state made without contact lists refuses, by kernel name, the calls that would fill or
+/// read them, rather than writing past its stub buffer.
+#[test]
+fn a_state_without_contact_lists_refuses_the_elastic_kernels() {
+    use atoms_bench::gpu::shader::ShaderChecks;
+    use atoms_bench::gpu::{GpuState, SoaState, StateDesc};
+    use atoms_bench::kernels::pipelines::{dispatch_once, DeviceState, PipelineKey, Pipelines};
+    use atoms_bench::kernels::KernelId;
+    let _g = crate::gpu_lock();
+    let Some(ctx) = crate::gpu() else { return };
+    let soa = SoaState::from_aos(&[[1.0; 3], [1.3; 3]], &[[0.0; 3]; 2]);
+    let desc = StateDesc::plain([0.0; 3], [4.0; 3], 0.25, 64);
+    let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc).unwrap());
+    let mut p = Pipelines::new();
+    let detect = PipelineKey::new(KernelId::CollisionV3, 64, ShaderChecks::Checked);
+    dispatch_once(ctx, &mut p, &mut state, detect).unwrap();
+    let recording = PipelineKey {
+        options: atoms_bench::gpu::shader::options::CONTACTS,
+        ..detect
+    };
+    for key in [
+        recording,
+        PipelineKey::new(KernelId::ContactSelect, 64, ShaderChecks::Checked),
+        PipelineKey::new(KernelId::ElasticRotation, 64, ShaderChecks::Checked),
+    ] {
+        let err = dispatch_once(ctx, &mut p, &mut state, key)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(key.kernel.name()) && err.contains("contact lists"),
+            "{err}"
+        );
+    }
+}

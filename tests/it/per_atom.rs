@@ -15,6 +15,7 @@ fn desc(with_mesh: bool) -> StateDesc {
         radius: 0.25,
         gravity: 0.125,
         with_mesh,
+        contact_lists: false,
         pair_capacity: 64,
         eating_amplitude: 0.0625,
         eating_period: 9,

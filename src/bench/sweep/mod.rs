@@ -79,6 +79,20 @@ impl PointSpec {
         }
     }
 
+    /// Whether its state needs the per-atom contact lists: an elastic response, timed with the
+    /// detection or alone.
+    pub fn needs_contact_lists(&self) -> bool {
+        matches!(
+            self.response,
+            Response::ElasticRotation | Response::ElasticProjection
+        ) || self.kernel.reads_contact_lists()
+    }
+
+    /// Whether its state needs the sphere mesh (the vertex kernels).
+    pub fn needs_mesh(&self) -> bool {
+        matches!(self.kernel, KernelId::MoveVertices | KernelId::Eating)
+    }
+
     pub fn family(&self) -> Family {
         match self.response {
             Response::None => self.kernel.family(),

@@ -11,7 +11,7 @@ use crate::gpu::shader::ShaderChecks;
 use crate::gpu::{GpuContext, GpuError, GpuState, StateDesc};
 use crate::kernels::pipelines::{DeviceState, PipelineKey, Pipelines};
 use crate::kernels::{Family, KernelId};
-use crate::scene::{self, Response, ATOM_RADIUS};
+use crate::scene::{self, ATOM_RADIUS};
 
 /// The record of a point that could not run, with why.
 pub fn failed_point(cfg: &SweepConfig, spec: &PointSpec, reason: String) -> Point {
@@ -227,10 +227,7 @@ fn scene_state(
         });
         sc.set_physics(p);
     }
-    let (soa, twin) = crate::sim::initial_states(
-        &sc,
-        matches!(spec.kernel, KernelId::MoveVertices | KernelId::Eating),
-    );
+    let (soa, twin) = crate::sim::initial_states(&sc, spec.needs_mesh());
     let desc = StateDesc {
         min_ext: sc.min_ext,
         max_ext: sc.max_ext,
@@ -241,6 +238,7 @@ fn scene_state(
             0.005
         },
         with_mesh: !twin.vbo.is_empty(),
+        contact_lists: spec.needs_contact_lists(),
         pair_capacity: (4 * sc.n_atoms()).max(1024) as u32,
         eating_amplitude: crate::sim::EATING_AMPLITUDE,
         eating_period: crate::sim::EATING_PERIOD,
@@ -249,10 +247,7 @@ fn scene_state(
     let mut state = DeviceState::new(GpuState::new(ctx, &soa, &desc)?);
     state.set_cells_per_atom(Some(cfg.cells_per_atom));
     let bits = crate::sim::apply_lj_params(&mut state.params, &sc);
-    let bits = if matches!(
-        spec.response,
-        Response::ElasticRotation | Response::ElasticProjection
-    ) {
+    let bits = if spec.needs_contact_lists() {
         bits | crate::gpu::shader::options::CONTACTS
     } else {
         bits

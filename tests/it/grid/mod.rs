@@ -33,7 +33,10 @@ pub(super) fn parse(kernel: GridKernel) -> naga::Module {
 fn desc_for(min_ext: [f64; 3], max_ext: [f64; 3], n: usize) -> StateDesc {
     // Every pair of a small dense test fits; larger ones have at most 8 pairs per atom.
     let pairs = if n <= 1000 { n * n / 2 } else { 8 * n }.max(1024);
-    StateDesc::plain(min_ext, max_ext, ATOM_RADIUS, pairs as u32)
+    StateDesc {
+        contact_lists: true,
+        ..StateDesc::plain(min_ext, max_ext, ATOM_RADIUS, pairs as u32)
+    }
 }
 
 /// A state of f32 positions (and speeds) with the given box; params uploaded for WG.
