@@ -243,22 +243,28 @@ const OPTIONS: u32 = options::CUTOFF
     | options::ATTRACTION_ONLY
     | options::KICK_DRIFT;
 
-/// The six pipelines of one option set.
-struct Set {
-    check: wgpu::ComputePipeline,
-    clear: wgpu::ComputePipeline,
-    bin: wgpu::ComputePipeline,
-    sort: wgpu::ComputePipeline,
-    build: wgpu::ComputePipeline,
-    force: wgpu::ComputePipeline,
-}
+/// The six passes of one call, in order.
+const PASSES: [GridKernel; 6] = [
+    GridKernel::VerletCheck,
+    GridKernel::VerletClear,
+    GridKernel::VerletBin,
+    GridKernel::VerletSort,
+    GridKernel::VerletBuild,
+    GridKernel::VerletLj,
+];
 
-/// The Verlet kernels at one workgroup size and shader-checks mode, compiled once per option
-/// set on first use.
+/// The Verlet kernels at one workgroup size and shader-checks mode, each compiled once per
+/// value of the option bits it reads (its overrides), on first use: options that only the
+/// force pass reads share the other five pipelines.
 pub struct VerletPipelines {
     workgroup: u32,
     checks: ShaderChecks,
-    sets: HashMap<u32, Set>,
+    pipelines: HashMap<(GridKernel, u32), wgpu::ComputePipeline>,
+}
+
+/// The bits of `options` that `kernel`'s overrides read.
+fn bits_for(kernel: GridKernel, options: u32) -> u32 {
+    options & kernel.overrides().iter().fold(0, |m, &(_, bit)| m | bit)
 }
 
 impl VerletPipelines {
@@ -266,7 +272,7 @@ impl VerletPipelines {
         Self {
             workgroup,
             checks,
-            sets: HashMap::new(),
+            pipelines: HashMap::new(),
         }
     }
 
@@ -281,25 +287,12 @@ impl VerletPipelines {
                 ),
             });
         }
-        let key = options & !options::CUTOFF;
-        if !self.sets.contains_key(&key) {
-            let (wg, checks) = (self.workgroup, self.checks);
-            let periodic = key & options::PERIODIC;
-            let set = Set {
-                check: compile(
-                    ctx,
-                    GridKernel::VerletCheck,
-                    wg,
-                    checks,
-                    periodic | (key & options::KICK_DRIFT),
-                )?,
-                clear: compile(ctx, GridKernel::VerletClear, wg, checks, 0)?,
-                bin: compile(ctx, GridKernel::VerletBin, wg, checks, 0)?,
-                sort: compile(ctx, GridKernel::VerletSort, wg, checks, 0)?,
-                build: compile(ctx, GridKernel::VerletBuild, wg, checks, periodic)?,
-                force: compile(ctx, GridKernel::VerletLj, wg, checks, key)?,
-            };
-            self.sets.insert(key, set);
+        for kernel in PASSES {
+            let key = (kernel, bits_for(kernel, options));
+            if !self.pipelines.contains_key(&key) {
+                let p = compile(ctx, kernel, self.workgroup, self.checks, key.1)?;
+                self.pipelines.insert(key, p);
+            }
         }
         Ok(())
     }
@@ -331,7 +324,6 @@ impl VerletPipelines {
             )));
         }
         self.prepare(ctx, options)?;
-        let set = &self.sets[&(options & !options::CUTOFF)];
         let wg = self.workgroup as u64;
         let atoms = (list.n_atoms as u64).div_ceil(wg);
         let cells = (list.n_cells as u64).div_ceil(wg);
@@ -346,15 +338,12 @@ impl VerletPipelines {
             label: Some("atoms:pass:lj-verlet"),
             timestamp_writes,
         });
-        let steps = [
-            (GridKernel::VerletCheck, &set.check, atoms),
-            (GridKernel::VerletClear, &set.clear, cells),
-            (GridKernel::VerletBin, &set.bin, atoms),
-            (GridKernel::VerletSort, &set.sort, cells),
-            (GridKernel::VerletBuild, &set.build, atoms),
-            (GridKernel::VerletLj, &set.force, atoms),
-        ];
-        for (kernel, pipeline, groups) in steps {
+        for kernel in PASSES {
+            let groups = match kernel {
+                GridKernel::VerletClear | GridKernel::VerletSort => cells,
+                _ => atoms,
+            };
+            let pipeline = &self.pipelines[&(kernel, bits_for(kernel, options))];
             dispatch(ctx, &mut pass, kernel, pipeline, &resolve, groups)?;
         }
         Ok(())
