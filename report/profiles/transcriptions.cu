@@ -200,6 +200,127 @@ __global__ void __launch_bounds__(WG) collision_v3(const float* pos, unsigned n,
 #undef HIT
 }
 
+
+// ---- Lennard-Jones all pairs as the sweep times them on the gas (shaders/lj_v1.wgsl,
+// lj_v2_common.wgsl, lj_v2_native.wgsl, lj_common.wgsl, common.wgsl's sentinels): WG 128, no
+// cutoff, no energy, walls (no minimum image), sigma 0.42, 24 eps folded in at the store.
+// The WGSL `1.0 / r2` has Vulkan's 2.5-ulp division; __frcp_rn is the nearest CUDA form.
+#define LJ_WG 128
+#define LJ_FAR 3.0e18f
+__device__ __forceinline__ float4 lj_staged(const float* pos, unsigned j, unsigned n, unsigned r) {
+  if (j < n) return make_float4(pos[j], pos[j + r], pos[j + 2 * r], 1.0f);
+  return make_float4(LJ_FAR, LJ_FAR, LJ_FAR, 0.0f);
+}
+__device__ __forceinline__ float4 lj_own(const float* pos, unsigned i, unsigned n, unsigned r) {
+  if (i < n) return make_float4(pos[i], pos[i + r], pos[i + 2 * r], 1.0f);
+  return make_float4(-LJ_FAR, -LJ_FAR, -LJ_FAR, 0.0f);
+}
+// lj_common.wgsl's pair_force: the force factor times the separation (xyz), the energy (w).
+__device__ __forceinline__ float4 lj_pair_force(float4 pi, float4 pj, float sigma2) {
+  float dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
+  float r2 = dx * dx + dy * dy + dz * dz;
+  float inv = __frcp_rn(r2);
+  float s2 = sigma2 * inv, s6 = s2 * s2 * s2;
+  float f = s6 * (2.0f * s6 - 1.0f) * inv, e = s6 * (s6 - 1.0f);
+  return make_float4(f * dx, f * dy, f * dz, e);
+}
+__device__ __forceinline__ void add4(float4& a, float4 b) {
+  a.x += b.x; a.y += b.y; a.z += b.z; a.w += b.w;
+}
+
+// lj-v1: one thread per atom, every tile staged in turn, the self pair skipped in its own tile.
+__global__ void __launch_bounds__(LJ_WG) lj_v1(const float* pos, unsigned n, unsigned r, unsigned n_tiles,
+                                               float sigma2, float eps24, float* force) {
+  __shared__ float4 tile[LJ_WG];
+  unsigned ti = blockIdx.x + blockIdx.y * gridDim.x, local = threadIdx.x;
+  unsigned i = ti * LJ_WG + local;
+  float4 pi = lj_own(pos, i, n, r), acc = make_float4(0, 0, 0, 0);
+  for (unsigned t = 0; t < n_tiles; t++) {
+    __syncthreads();
+    tile[local] = lj_staged(pos, t * LJ_WG + local, n, r);
+    __syncthreads();
+    if (t == ti) {
+      for (unsigned k = 0; k < LJ_WG; k++)
+        if (k != local) add4(acc, lj_pair_force(pi, tile[k], sigma2));
+    } else {
+      for (unsigned k = 0; k < LJ_WG; k++) add4(acc, lj_pair_force(pi, tile[k], sigma2));
+    }
+  }
+  if (i >= n) return;
+  force[i] = eps24 * acc.x;
+  force[i + r] = eps24 * acc.y;
+  force[i + 2 * r] = eps24 * acc.z;
+}
+
+// lj-v2-native: tile pairs (ti <= tj) of the upper triangle; each pair's force is added to i in
+// registers and, negated, to slot m of tile tj in workgroup memory, then each workgroup adds its
+// sums to the global forces with f32 atomicAdd. J_SUMS says how the slot sums are made:
+// CAS_LOOP as written (WGSL has integer atomics only in workgroup memory, so a compare-exchange
+// loop on the u32 bits); SHARED_ADD ("fix"): CUDA's f32 atomicAdd on shared memory, which WGSL
+// cannot express; NONE: no slot sums at all (wrong forces on j, the cost of the rest).
+enum { CAS_LOOP = 0, SHARED_ADD = 1, NONE = 2 };
+template <int J_SUMS>
+__device__ __forceinline__ void lj_slot_add(unsigned* slot, float v) {
+  if (J_SUMS == CAS_LOOP) {
+    unsigned old = *(volatile unsigned*)slot;
+    while (true) {
+      unsigned seen = atomicCAS(slot, old, __float_as_uint(__uint_as_float(old) + v));
+      if (seen == old) break;
+      old = seen;
+    }
+  } else if (J_SUMS == SHARED_ADD) {
+    atomicAdd((float*)slot, v);
+  }
+}
+template <int J_SUMS>
+__global__ void __launch_bounds__(LJ_WG) lj_v2(const float* pos, unsigned n, unsigned r, unsigned n_tiles,
+                                               float sigma2, float eps24, float* force) {
+  __shared__ float4 tile[LJ_WG];
+  __shared__ unsigned acc_j[4 * LJ_WG];
+  unsigned w = blockIdx.x + blockIdx.y * gridDim.x, local = threadIdx.x;
+  if (w >= n_tiles * (n_tiles + 1u) / 2u) return;
+  uint2 ab = triangle_coords(w);
+  unsigned tj = ab.x, ti = ab.y;
+  unsigned i = ti * LJ_WG + local, j_load = tj * LJ_WG + local;
+  float4 pi = lj_own(pos, i, n, r);
+  tile[local] = lj_staged(pos, j_load, n, r);
+  for (unsigned c = 0; c < 4; c++) acc_j[4 * local + c] = 0u;
+  __syncthreads();
+  float4 acc_i = make_float4(0, 0, 0, 0);
+  if (ti == tj) {
+    for (unsigned k = 1; k < LJ_WG; k++) {
+      unsigned m = (local + k) % LJ_WG;
+      if (m > local) {
+        float4 f = lj_pair_force(pi, tile[m], sigma2);
+        add4(acc_i, f);
+        lj_slot_add<J_SUMS>(&acc_j[4 * m], -f.x);
+        lj_slot_add<J_SUMS>(&acc_j[4 * m + 1], -f.y);
+        lj_slot_add<J_SUMS>(&acc_j[4 * m + 2], -f.z);
+      }
+    }
+  } else {
+    for (unsigned k = 0; k < LJ_WG; k++) {
+      unsigned m = (local + k) % LJ_WG;
+      float4 f = lj_pair_force(pi, tile[m], sigma2);
+      add4(acc_i, f);
+      lj_slot_add<J_SUMS>(&acc_j[4 * m], -f.x);
+      lj_slot_add<J_SUMS>(&acc_j[4 * m + 1], -f.y);
+      lj_slot_add<J_SUMS>(&acc_j[4 * m + 2], -f.z);
+    }
+  }
+  __syncthreads();
+  if (i < n) {
+    atomicAdd(&force[i], eps24 * acc_i.x);
+    atomicAdd(&force[i + r], eps24 * acc_i.y);
+    atomicAdd(&force[i + 2 * r], eps24 * acc_i.z);
+  }
+  if (j_load < n) {
+    atomicAdd(&force[j_load], eps24 * __uint_as_float(acc_j[4 * local]));
+    atomicAdd(&force[j_load + r], eps24 * __uint_as_float(acc_j[4 * local + 1]));
+    atomicAdd(&force[j_load + 2 * r], eps24 * __uint_as_float(acc_j[4 * local + 2]));
+  }
+}
+
 // ---- host
 static unsigned lcg_state = 1;
 static float frand() {
@@ -236,6 +357,7 @@ int main(int argc, char** argv) {
   CHECK(cudaMalloc(&counters, 16));
   CHECK(cudaMalloc(&pairs, (size_t)pair_capacity * 8));
   float4 *ca = nullptr, *cb = nullptr;
+  float *lj_force = nullptr, *lj_ref = nullptr;
   Box box = {{0, 0, 0}, {side, side, side}, radius};
   const unsigned B = getenv("BLOCK") ? (unsigned)atoi(getenv("BLOCK")) : 256u;
   const float G = getenv("GRAVITY") ? (float)atof(getenv("GRAVITY")) : 1e-4f;
@@ -286,6 +408,31 @@ int main(int argc, char** argv) {
       else
         collision_v3<AS_WRITTEN><<<grid, WG>>>(pos, n, r, n_tiles, radius, flags, counters, pairs, pair_capacity);
     };
+  } else if (k == "lj-v1" || k == "lj-v2-native" || k == "lj-v2-shared-add" || k == "lj-v2-no-j-sums") {
+    const float sigma2 = 0.42f * 0.42f, eps24 = 24.0f;
+    unsigned n_tiles = (n + LJ_WG - 1) / LJ_WG;
+    CHECK(cudaMalloc(&lj_force, 3 * (size_t)r * 4));
+    CHECK(cudaMalloc(&lj_ref, 3 * (size_t)r * 4));
+    lj_v1<<<n_tiles, LJ_WG>>>(pos, n, r, n_tiles, sigma2, eps24, lj_ref);
+    CHECK(cudaDeviceSynchronize());
+    unit = "pair-interactions";
+    if (k == "lj-v1") {
+      work = (double)n * (n - 1);
+      run = [=] { lj_v1<<<n_tiles, LJ_WG>>>(pos, n, r, n_tiles, sigma2, eps24, lj_force); };
+    } else {
+      // The force buffer is cleared before each call, as the sweep's encoder clears it.
+      unsigned groups = n_tiles * (n_tiles + 1) / 2;
+      dim3 grid(std::min(groups, 65535u), (groups + 65534) / 65535);
+      work = (double)n * (n - 1) / 2;
+      float* f = lj_force;
+      int mode = k == "lj-v2-native" ? CAS_LOOP : k == "lj-v2-shared-add" ? SHARED_ADD : NONE;
+      run = [=] {
+        CHECK(cudaMemsetAsync(f, 0, 3 * (size_t)r * 4));
+        if (mode == CAS_LOOP) lj_v2<CAS_LOOP><<<grid, LJ_WG>>>(pos, n, r, n_tiles, sigma2, eps24, f);
+        else if (mode == SHARED_ADD) lj_v2<SHARED_ADD><<<grid, LJ_WG>>>(pos, n, r, n_tiles, sigma2, eps24, f);
+        else lj_v2<NONE><<<grid, LJ_WG>>>(pos, n, r, n_tiles, sigma2, eps24, f);
+      };
+    }
   } else {
     fprintf(stderr, "unknown kernel %s\n", name);
     return 2;
@@ -323,8 +470,25 @@ int main(int argc, char** argv) {
   double med = t[t.size() / 2];
   unsigned hits = 0;
   CHECK(cudaMemcpy(&hits, counters, 4, cudaMemcpyDeviceToHost));
+  // For the LJ kernels: the largest difference from lj-v1's forces, over lj-v1's largest
+  // force (the transcription's own check; lj-v2-no-j-sums is wrong by design).
+  double vs_v1 = -1;
+  if (lj_force) {
+    std::vector<float> a(3 * (size_t)r), b(3 * (size_t)r);
+    CHECK(cudaMemcpy(a.data(), lj_force, a.size() * 4, cudaMemcpyDeviceToHost));
+    CHECK(cudaMemcpy(b.data(), lj_ref, b.size() * 4, cudaMemcpyDeviceToHost));
+    double dmax = 0, fmax = 0;
+    for (unsigned c = 0; c < 3; c++)
+      for (unsigned i = 0; i < n; i++) {
+        size_t q = c * (size_t)r + i;
+        dmax = std::max(dmax, (double)fabsf(a[q] - b[q]));
+        fmax = std::max(fmax, (double)fabsf(b[q]));
+      }
+    vs_v1 = fmax > 0 ? dmax / fmax : dmax;
+  }
   printf("{\"kernel\": \"%s\", \"block\": %u, \"gravity\": %g, \"n\": %u, \"reps\": %d, \"median_us\": %.3f, \"min_us\": %.3f, "
-         "\"unit\": \"%s\", \"per_s\": %.6e, \"bytes_per_call\": %.0f, \"gb_per_s\": %.3f, \"pairs_found\": %u}\n",
-         name, B, (double)G, n, reps, med, (double)t[0], unit, work / (med * 1e-6), bytes, bytes / (med * 1e-6) / 1e9, hits);
+         "\"unit\": \"%s\", \"per_s\": %.6e, \"bytes_per_call\": %.0f, \"gb_per_s\": %.3f, \"pairs_found\": %u, \"max_diff_vs_lj_v1\": %.3e}\n",
+         name, B, (double)G, n, reps, med, (double)t[0], unit, work / (med * 1e-6), bytes, bytes / (med * 1e-6) / 1e9, hits,
+         vs_v1);
   return 0;
 }
