@@ -38,9 +38,14 @@ step 120 "$BIN" sweep --kernels lj-v1,lj-v2-native --scene gas --atoms 2^16,2^18
 #    to the driver as in the timed runs.
 SECTIONS=(--section SpeedOfLight --section MemoryWorkloadAnalysis --section Occupancy --section WarpStateStats
   --section SchedulerStats --section LaunchStats --section ComputeWorkloadAnalysis --section InstructionStats)
+# The raw page of a second launch holds every metric that the warp-state, instruction and
+# memory-table sections collect: the stall reasons, the executed opcodes, shared-memory atomics.
+RAW=(--section WarpStateStats --section InstructionStats --section MemoryWorkloadAnalysis_Tables --page raw)
 for k in $KERNELS; do
   step 90 ncu --clock-control none --launch-skip 3 --launch-count 1 --kernel-name regex:lj_v "${SECTIONS[@]}" \
-    --csv --log-file "$W/ncu/$DEV-ncu-cuda-$k.csv" "$T" "$k" 65536 3
+    --csv --log-file "$W/ncu/$DEV-lj-ncu-cuda-$k.csv" "$T" "$k" 65536 3
+  step 90 ncu --clock-control none --launch-skip 3 --launch-count 1 --kernel-name regex:lj_v "${RAW[@]}" \
+    --csv --log-file "$W/ncu/$DEV-lj-ncu-raw-$k.csv" "$T" "$k" 65536 3
   pack
 done
 pack
