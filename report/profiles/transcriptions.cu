@@ -204,7 +204,9 @@ __global__ void __launch_bounds__(WG) collision_v3(const float* pos, unsigned n,
 // ---- Lennard-Jones all pairs as the sweep times them on the gas (shaders/lj_v1.wgsl,
 // lj_v2_common.wgsl, lj_v2_native.wgsl, lj_common.wgsl, common.wgsl's sentinels): WG 128, no
 // cutoff, no energy, walls (no minimum image), sigma 0.42, 24 eps folded in at the store.
-// The WGSL `1.0 / r2` has Vulkan's 2.5-ulp division; __frcp_rn is the nearest CUDA form.
+// The WGSL `1.0 / r2` has Vulkan's 2.5-ulp division: __fdividef, one MUFU.RCP and a multiply.
+// (__frcp_rn, correctly rounded, adds a slow-path call per pair: that made an earlier run of
+// this lj-v1 1.6-1.8x slower than the WGSL kernel, data/profiles/h200-lj-*.)
 #define LJ_WG 128
 #define LJ_FAR 3.0e18f
 __device__ __forceinline__ float4 lj_staged(const float* pos, unsigned j, unsigned n, unsigned r) {
@@ -219,7 +221,7 @@ __device__ __forceinline__ float4 lj_own(const float* pos, unsigned i, unsigned 
 __device__ __forceinline__ float4 lj_pair_force(float4 pi, float4 pj, float sigma2) {
   float dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
   float r2 = dx * dx + dy * dy + dz * dz;
-  float inv = __frcp_rn(r2);
+  float inv = __fdividef(1.0f, r2);
   float s2 = sigma2 * inv, s6 = s2 * s2 * s2;
   float f = s6 * (2.0f * s6 - 1.0f) * inv, e = s6 * (s6 - 1.0f);
   return make_float4(f * dx, f * dy, f * dz, e);
@@ -345,6 +347,19 @@ int main(int argc, char** argv) {
       hpos[c * (size_t)r + i] = radius + frand() * (side - 2 * radius);
       hspeed[c * (size_t)r + i] = (frand() - 0.5f) * 0.02f;
     }
+  if (strncmp(name, "lj-", 3) == 0) {
+    // The sweep's gas (src/scene/generators.rs): a simple-cubic grid of m^3 >= N sites,
+    // spacing h, each atom moved by at most 0.4 (h - 2 radius) per axis, so that no two atoms
+    // overlap and every force is finite (random centres give overlapping pairs and inf).
+    unsigned m = (unsigned)ceil(cbrt((double)n));
+    while ((double)m * m * m < n) m++;
+    float h = side / m, jitter = 0.4f * (h - 2 * radius);
+    for (unsigned i = 0; i < n; i++) {
+      unsigned idx[3] = {i % m, (i / m) % m, i / (m * m)};
+      for (unsigned c = 0; c < 3; c++)
+        hpos[c * (size_t)r + i] = ((float)idx[c] + 0.5f) * h + (2 * frand() - 1) * jitter;
+    }
+  }
   float *pos, *speed;
   CHECK(cudaMalloc(&pos, hpos.size() * 4));
   CHECK(cudaMalloc(&speed, hspeed.size() * 4));
@@ -478,17 +493,23 @@ int main(int argc, char** argv) {
     CHECK(cudaMemcpy(a.data(), lj_force, a.size() * 4, cudaMemcpyDeviceToHost));
     CHECK(cudaMemcpy(b.data(), lj_ref, b.size() * 4, cudaMemcpyDeviceToHost));
     double dmax = 0, fmax = 0;
+    bool finite = true;
     for (unsigned c = 0; c < 3; c++)
       for (unsigned i = 0; i < n; i++) {
         size_t q = c * (size_t)r + i;
+        finite = finite && std::isfinite(a[q]) && std::isfinite(b[q]);
         dmax = std::max(dmax, (double)fabsf(a[q] - b[q]));
         fmax = std::max(fmax, (double)fabsf(b[q]));
       }
-    vs_v1 = fmax > 0 ? dmax / fmax : dmax;
+    // A non-finite force makes the comparison meaningless: say so (NaN) rather than 0.
+    vs_v1 = !finite ? NAN : fmax > 0 ? dmax / fmax : dmax;
   }
+  // JSON has no NaN: null where there is no comparison or it is not finite.
+  char vs_v1_text[32] = "null";
+  if (vs_v1 >= 0) snprintf(vs_v1_text, sizeof vs_v1_text, "%.3e", vs_v1);
   printf("{\"kernel\": \"%s\", \"block\": %u, \"gravity\": %g, \"n\": %u, \"reps\": %d, \"median_us\": %.3f, \"min_us\": %.3f, "
-         "\"unit\": \"%s\", \"per_s\": %.6e, \"bytes_per_call\": %.0f, \"gb_per_s\": %.3f, \"pairs_found\": %u, \"max_diff_vs_lj_v1\": %.3e}\n",
-         name, B, (double)G, n, reps, med, (double)t[0], unit, work / (med * 1e-6), bytes, bytes / (med * 1e-6) / 1e9, hits,
-         vs_v1);
+         "\"unit\": \"%s\", \"per_s\": %.6e, \"bytes_per_call\": %.0f, \"gb_per_s\": %.3f, \"pairs_found\": %u, \"max_diff_vs_lj_v1\": %s}\n",
+         name, strncmp(name, "lj-", 3) == 0 ? (unsigned)LJ_WG : B, (double)G, n, reps, med, (double)t[0], unit, work / (med * 1e-6), bytes, bytes / (med * 1e-6) / 1e9, hits,
+         vs_v1_text);
   return 0;
 }
