@@ -336,7 +336,7 @@ fn lj_v2(lines: &mut Vec<Line>, report: &Report) {
                 ),
                 verdict: match c.verdict {
                     Verdict::Faster => "met: v2 is faster".into(),
-                    _ => "v2 is not faster: see the LJ section for why".into(),
+                    _ => "v2 is not faster: the LJ section, and the counters page's lj-v2 rows, say why".into(),
                 },
             });
         }

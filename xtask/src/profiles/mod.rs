@@ -9,6 +9,8 @@
 //! profiled launch), `profiles/{dev}-cuda-times.jsonl` (one line per timed transcription) and
 //! `profiles/{dev}-*-beside-cuda.json` (the sweeps of the same call).
 
+mod lj;
+
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -88,16 +90,106 @@ impl Launch {
     }
 }
 
+/// One launch of ncu's raw page (`--page raw --csv`): a header of metric names, a row of units
+/// and a row of values, one column per metric.
+pub struct RawLaunch {
+    metrics: Vec<(String, f64)>,
+}
+
+impl RawLaunch {
+    pub fn parse(text: &str) -> Option<RawLaunch> {
+        let mut lines = text.lines().filter(|l| l.starts_with('"'));
+        let header = csv_fields(lines.next()?);
+        let _units = lines.next()?;
+        let values = csv_fields(lines.next()?);
+        let metrics: Vec<(String, f64)> = header
+            .into_iter()
+            .zip(values)
+            .filter_map(|(h, v)| Some((h, v.replace(',', "").parse::<f64>().ok()?)))
+            .collect();
+        (!metrics.is_empty()).then_some(RawLaunch { metrics })
+    }
+
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+    }
+
+    /// (cycles between a warp's instructions, its stalls), for the page's wait table.
+    fn clone_stalls(&self) -> (f64, Vec<(String, f64)>) {
+        let between = self
+            .get("smsp__average_warp_latency_per_inst_issued.ratio")
+            .unwrap_or(f64::NAN);
+        (between, self.stalls())
+    }
+
+    /// The cycles a warp spends, on average per issued instruction, in each stall reason
+    /// (`smsp__average_warps_issue_stalled_{reason}_per_issue_active.ratio`), largest first;
+    /// `selected` (the cycle of the issue itself) is left out.
+    pub fn stalls(&self) -> Vec<(String, f64)> {
+        const PREFIX: &str = "smsp__average_warps_issue_stalled_";
+        const SUFFIX: &str = "_per_issue_active.ratio";
+        let mut v: Vec<(String, f64)> = self
+            .metrics
+            .iter()
+            .filter_map(|(n, x)| {
+                let reason = n.strip_prefix(PREFIX)?.strip_suffix(SUFFIX)?;
+                (reason != "selected" && *x > 0.0).then(|| (reason.to_string(), *x))
+            })
+            .collect();
+        v.sort_by(|a, b| b.1.total_cmp(&a.1));
+        v
+    }
+}
+
+/// What a stall reason waits on, in words.
+fn stall_meaning(reason: &str) -> &'static str {
+    match reason {
+        "short_scoreboard" => "the result of a shared-memory (MIO) operation",
+        "long_scoreboard" => "a global or local memory load",
+        "barrier" => "a workgroup barrier",
+        "wait" => "a fixed-latency dependency",
+        "mio_throttle" => "room in the MIO (shared memory) queue",
+        "lg_throttle" => "room in the global-memory queue",
+        "math_pipe_throttle" => "a busy math pipe",
+        "branch_resolving" => "a branch target",
+        "not_selected" => "nothing: eligible, another warp issued",
+        "membar" => "a memory barrier",
+        "no_instruction" => "an instruction fetch",
+        _ => "another cause",
+    }
+}
+
+/// A stall reason that takes more than this share of the cycles between a warp's instructions
+/// names what binds a launch that is not issue-bound.
+const STALL_BOUND_SHARE: f64 = 0.5;
+
 /// What binds a launch, from its counters: instruction issue, DRAM bandwidth, or (neither near
 /// its peak) the latency of too few loads in flight.
-pub fn binding_limit(l: &Launch) -> String {
+/// With the raw page, a stall reason that takes most of the cycles between a warp's
+/// instructions names the limit of a launch that is neither issue- nor DRAM-bound.
+pub fn binding_limit(l: &Launch, raw: Option<&RawLaunch>) -> String {
     let issue = l.get("Issue Slots Busy").unwrap_or(f64::NAN);
     let dram = l.get("DRAM Throughput").unwrap_or(f64::NAN);
     let eligible = l.get("Eligible Warps Per Scheduler").unwrap_or(f64::NAN);
+    let between = raw.and_then(|r| r.get("smsp__average_warp_latency_per_inst_issued.ratio"));
+    let top = raw.and_then(|r| r.stalls().into_iter().next());
+    let stall_bound = match (between, top) {
+        (Some(b), Some((reason, c))) if c > STALL_BOUND_SHARE * b => Some((b, reason, c)),
+        _ => None,
+    };
     if issue >= ISSUE_BOUND_PCT {
         format!("instruction issue ({issue:.0}% of issue slots busy)")
     } else if dram >= DRAM_BOUND_PCT {
         format!("DRAM bandwidth ({dram:.0}% of peak)")
+    } else if let Some((between, reason, cycles)) = stall_bound {
+        format!(
+            "waiting on {}: {reason} stalls take {cycles:.1} of the {between:.1} cycles between \
+             a warp's instructions (issue at {issue:.0}%)",
+            stall_meaning(&reason)
+        )
     } else {
         format!(
             "memory latency: DRAM at {dram:.0}% of peak and issue at {issue:.0}%, with \
@@ -133,7 +225,9 @@ fn cuda_times(path: &Path) -> Result<Vec<CudaTime>> {
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
     {
-        let v: Value = serde_json::from_str(line)
+        // Before 7c81d44 the transcriptions printed a NaN check as `-nan`, which JSON lacks.
+        let line = line.replace(": -nan", ": null").replace(": nan", ": null");
+        let v: Value = serde_json::from_str(&line)
             .with_context(|| format!("{} line {}", path.display(), i + 1))?;
         let median_us = v["median_us"].as_f64().unwrap_or(f64::NAN);
         out.push(CudaTime {
@@ -219,6 +313,52 @@ fn sorted_files(dir: &Path, keep: impl Fn(&str) -> bool) -> Vec<(String, std::pa
     v
 }
 
+/// WGSL / CUDA time within 1 ± this: the transcription's counters stand for the WGSL kernel.
+const AGREE: f64 = 0.15;
+
+/// Shared-memory atomics of a launch: (instructions per work unit, counted per thread; the
+/// share of their wavefronts that were bank conflicts), where it ran any.
+fn shared_atomics(raw: &RawLaunch, work: f64) -> Option<(f64, f64)> {
+    let inst = raw.get("smsp__inst_executed_op_shared_atom.sum")?;
+    let waves = raw.get("l1tex__data_pipe_lsu_wavefronts_mem_shared_op_atom.sum")?;
+    let conflicts = raw.get("l1tex__data_bank_conflicts_pipe_lsu_mem_shared_op_atom.sum")?;
+    (inst > 0.0 && waves > 0.0).then(|| (inst * 32.0 / work, conflicts / waves))
+}
+
+type Waits<'a> = Vec<(&'a CudaTime, (f64, Vec<(String, f64)>), Option<(f64, f64)>)>;
+
+/// The table of where the profiled warps wait, for the launches with a raw page.
+fn write_waits(s: &mut String, waits: &Waits<'_>) {
+    if waits.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\nWhere the warps wait (the raw page of a second profiled launch): the cycles between \
+         a warp's instructions, and the stall reasons that fill them (cycles per instruction).\n\n\
+         | kernel | N | cycles between instructions | largest stalls | shared-memory atomics per {} | bank conflicts among their wavefronts |\n\
+         | --- | --- | --- | --- | --- | --- |",
+        waits.first().map_or("unit".into(), |(r, _, _)| unit_one(&r.unit))
+    );
+    for (r, (between, stalls), atomics) in waits {
+        let top: Vec<String> = stalls
+            .iter()
+            .take(3)
+            .map(|(reason, c)| format!("{reason} {c:.1}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.1} | {} | {} | {} |",
+            cell(&r.kernel),
+            fmt_n(r.n),
+            between,
+            top.join(", "),
+            atomics.map_or("0".into(), |(a, _)| fmt_sig(a, 3)),
+            atomics.map_or("—".into(), |(_, c)| format!("{:.0}%", 100.0 * c)),
+        );
+    }
+}
+
 /// The page, or None where the data holds no transcription profile.
 pub fn page(data_dir: &Path) -> Result<Option<String>> {
     let ncu_dir = data_dir.join("ncu");
@@ -236,16 +376,17 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
          therefore transcribed to CUDA line by line, with the same data layout, thread shape \
          and memory operations (`report/profiles/transcriptions.cu`), and profiled with \
          `ncu --clock-control none` (one launch, after 3 warm-up calls). \
-         `report/recipes/h100-profiles.sh` times each transcription with CUDA events after \
-         0.2 s of warm-up and, in the same device call, its WGSL original with \
-         `atoms-bench sweep`: the counters speak for the WGSL kernel where the two times \
-         agree. *Instructions per unit* are the executed SASS instructions of the profiled \
+         `report/recipes/h100-profiles.sh` (and `h100-lj-profiles.sh` for Lennard-Jones) times \
+         each transcription with CUDA events after 0.2 s of warm-up and, in the same device \
+         call, its WGSL original with `atoms-bench sweep`: the counters speak for the WGSL \
+         kernel where the two times agree (WGSL / CUDA within 1 ± 0.15; a row outside says \
+         so). *Instructions per unit* are the executed SASS instructions of the profiled \
          launch times 32 lanes, per pair test or atom step. *What binds*: issue slots busy \
          ≥ 80% is instruction issue; else DRAM throughput ≥ 60% of peak is bandwidth; else \
          the latency of too few loads in flight. Rows marked *CUDA only* are the changes the \
-         counters suggest (gravity-x4, update-position-atom-loads-first) or a variant of the \
-         compiled loop (collision-v3-unrolled: nvcc free to unroll), measured beside the \
-         original. The WGSL times of large per-atom points vary between sweeps on the same \
+         counters suggest (gravity-x4, update-position-atom-loads-first), a variant of the \
+         compiled loop (collision-v3-unrolled: nvcc free to unroll), or variants that split a \
+         kernel's cost (lj-v2-no-j-sums, lj-v2-shared-add), measured beside the original. The WGSL times of large per-atom points vary between sweeps on the same \
          card and build, by more than the noise inside a point: \
          [`data/probes/README.md`](data/probes/README.md) has those runs.\n\n",
     );
@@ -284,6 +425,7 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
             cell(&device)
         );
         let names: Vec<&str> = rows.iter().map(|r| r.kernel.as_str()).collect();
+        let mut waits = Vec::new();
         // ncu profiled the smallest N of each kernel that was timed.
         for r in &rows {
             let smallest = rows
@@ -299,6 +441,16 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
             } else {
                 None
             };
+            let raw = if smallest {
+                std::fs::read_to_string(ncu_dir.join(format!("{dev}-ncu-raw-{}.csv", r.kernel)))
+                    .ok()
+                    .and_then(|t| RawLaunch::parse(&t))
+            } else {
+                None
+            };
+            if let Some(raw) = &raw {
+                waits.push((r, raw.clone_stalls(), shared_atomics(raw, r.work)));
+            }
             let wgsl = wgsl_median(&sweeps, dev, &names, &r.kernel, r.n);
             let pct = |m: &str| {
                 ncu.as_ref()
@@ -316,6 +468,16 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
                     )
                 });
             let cuda_only = wgsl.is_none();
+            let ratio = wgsl.map(|m| m / (r.median_us * 1e3));
+            let disagree = ratio.is_some_and(|x| (x - 1.0).abs() > AGREE);
+            let limit = ncu.as_ref().map_or("—".into(), |l| {
+                let limit = binding_limit(l, raw.as_ref());
+                if disagree {
+                    format!("{limit}; the times disagree, so this is the transcription's limit, not the WGSL kernel's")
+                } else {
+                    limit
+                }
+            });
             let _ = writeln!(
                 s,
                 "| {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -324,13 +486,20 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
                 fmt_n(r.n),
                 fmt_time_ns(r.median_us * 1e3),
                 wgsl.map_or("—".into(), fmt_time_ns),
-                wgsl.map_or("—".into(), |m| format!("{:.2}", m / (r.median_us * 1e3))),
+                ratio.map_or("—".into(), |x| format!("{x:.2}")),
                 pct("DRAM Throughput"),
                 pct("Issue Slots Busy"),
                 pct("Achieved Occupancy"),
                 per_unit,
-                ncu.as_ref().map_or("—".into(), binding_limit),
+                cell(&limit),
             );
+        }
+        write_waits(&mut s, &waits);
+        let sass =
+            std::fs::read_to_string(prof_dir.join(format!("{dev}-transcriptions.sass"))).ok();
+        let wgsl = |k: &str, n| wgsl_median(&sweeps, dev, &names, k, n);
+        if let Some(p) = lj::why_v2_loses(&rows, &waits, wgsl, sass.as_deref()) {
+            let _ = write!(s, "\n{p}");
         }
         let files: Vec<&str> = sweeps.iter().map(|(n, _)| n.as_str()).collect();
         let _ = writeln!(
@@ -364,21 +533,55 @@ mod tests {
         assert_eq!(l.get("Duration"), Some(47616.0));
         assert_eq!(l.get("DRAM Throughput"), Some(46.93));
         assert!(
-            binding_limit(&l).starts_with("memory latency"),
+            binding_limit(&l, None).starts_with("memory latency"),
             "{}",
-            binding_limit(&l)
+            binding_limit(&l, None)
         );
     }
 
     #[test]
     fn the_limit_follows_issue_then_dram() {
         let issue = CSV.replace("\"19.01\"", "\"98.2\"");
-        assert!(binding_limit(&Launch::parse(&issue).unwrap()).starts_with("instruction issue"));
+        assert!(
+            binding_limit(&Launch::parse(&issue).unwrap(), None).starts_with("instruction issue")
+        );
         let dram = CSV.replace("\"46.93\"", "\"74.8\"");
-        assert!(binding_limit(&Launch::parse(&dram).unwrap()).starts_with("DRAM bandwidth"));
+        assert!(binding_limit(&Launch::parse(&dram).unwrap(), None).starts_with("DRAM bandwidth"));
         assert!(Launch::parse("no csv here").is_none());
         assert_eq!(unit_one("pair-tests"), "pair test");
         assert_eq!(unit_one("vec4-copies"), "vec4 copy");
+    }
+
+    const RAW: &str = "==PROF== Connected\n\
+        \"ID\",\"Kernel Name\",\"smsp__average_warp_latency_per_inst_issued.ratio\",\
+        \"smsp__average_warps_issue_stalled_selected_per_issue_active.ratio\",\
+        \"smsp__average_warps_issue_stalled_short_scoreboard_per_issue_active.ratio\",\
+        \"smsp__average_warps_issue_stalled_wait_per_issue_active.ratio\",\
+        \"smsp__inst_executed_op_shared_atom.sum\",\
+        \"l1tex__data_pipe_lsu_wavefronts_mem_shared_op_atom.sum\",\
+        \"l1tex__data_bank_conflicts_pipe_lsu_mem_shared_op_atom.sum\"\n\
+        \"\",\"\",\"\",\"\",\"\",\"\",\"inst\",\"\",\"\"\n\
+        \"0\",\"lj_v2\",\"40.11\",\"1.00\",\"32.44\",\"2.29\",\"201,769,696\",\"1,000\",\"390\"\n";
+
+    #[test]
+    fn the_raw_page_names_the_stall_that_binds() {
+        let raw = RawLaunch::parse(RAW).unwrap();
+        let stalls = raw.stalls();
+        assert_eq!(stalls[0].0, "short_scoreboard");
+        assert!(stalls.iter().all(|(r, _)| r != "selected"), "{stalls:?}");
+        let (per_unit, conflicts) = shared_atomics(&raw, 201_769_696.0 * 32.0 / 3.0).unwrap();
+        assert!((per_unit - 3.0).abs() < 1e-9 && (conflicts - 0.39).abs() < 1e-9);
+        // Neither issue- nor DRAM-bound: the stall that takes most cycles binds.
+        let l = Launch::parse(CSV).unwrap();
+        let limit = binding_limit(&l, Some(&raw));
+        assert!(
+            limit.starts_with("waiting on the result of a shared-memory"),
+            "{limit}"
+        );
+        // A stall under half the cycles names nothing: the latency reading stays.
+        let spread = RAW.replace("\"32.44\"", "\"12.0\"");
+        let limit = binding_limit(&l, RawLaunch::parse(&spread).as_ref());
+        assert!(limit.starts_with("memory latency"), "{limit}");
     }
 
     fn sweep(kernel: &str, median_ns: f64) -> Value {
