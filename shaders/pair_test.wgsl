@@ -25,7 +25,9 @@ fn push_contact(a: u32, partner: u32) {
 // Whether hits also fill the per-atom contact lists, which only the elastic responses read.
 // Off for detection alone and for freeze: the extra atomics in the hit path cost about 2x on
 // lavapipe (collision-v3, N = 2048: 7-12 ms without, 21 ms with), even though hits are rare.
-override RECORD_CONTACTS: bool = true;
+// Every pipeline sets it from its options; the default is the safe one for a state whose
+// contact lists are a stub.
+override RECORD_CONTACTS: bool = false;
 
 // Whether hits skip the pair list and its counter, which only a check or a study reads: a run
 // sets it, since every hit would otherwise take an atomic on the one counter word.

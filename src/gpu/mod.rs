@@ -2,8 +2,10 @@
 
 mod context;
 pub mod shader;
+mod soa;
 pub mod stamps;
 mod state;
 
 pub use context::*;
+pub use soa::*;
 pub use state::*;

@@ -178,9 +178,10 @@ impl GridPipelines {
     /// Collision detection through the grid, writing exactly what collision-v1/v2/v3 write
     /// with contact lists on: `record_hit(i, j)` for every pair i < j closer than 2 radii
     /// (flags, contact lists, pair list, counters), so the freeze and elastic responses run
-    /// unchanged after it. The caller
-    /// clears counters and flags first (`GpuState::encode_clear_detection`) and has uploaded
-    /// `state.params`. The grid's range must be at least 2 · params.radius.
+    /// unchanged after it; the state must have contact lists (`StateDesc::contact_lists`),
+    /// or the call is refused. The caller clears counters and flags first
+    /// (`GpuState::encode_clear_detection`) and has uploaded `state.params`. The grid's range
+    /// must be at least 2 · params.radius.
     pub fn encode_collision(
         &mut self,
         ctx: &GpuContext,

@@ -493,6 +493,16 @@ fn a_grid_narrower_than_the_collision_range_is_refused() {
         .expect("refused")
         .to_string();
     assert!(err.contains("extent"), "{err}");
+    // A state made without contact lists cannot record contacts through the grid.
+    let soa = SoaState::from_aos(&[[1.0; 3], [1.3, 1.0, 1.0]], &[[0.0; 3]; 2]);
+    let plain = atoms_bench::gpu::StateDesc::plain([0.0; 3], [4.0; 3], ATOM_RADIUS, 64);
+    let bare = GpuState::new(ctx, &soa, &plain).unwrap();
+    let grid = GridState::new(ctx, &bare, 0.4, [0.0; 3], [4.0; 3], false).unwrap();
+    let err = gp
+        .encode_collision(ctx, &mut enc, &bare, &grid, None)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("contact lists"), "{err}");
 }
 
 // ---- elastic response on top of the grid ----

@@ -10,6 +10,10 @@
 //! `profiles/{dev}-*-beside-cuda.json` (the sweeps of the same call).
 
 mod lj;
+mod raw;
+
+pub use raw::RawLaunch;
+use raw::{stall_meaning, STALL_BOUND_SHARE};
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -90,82 +94,6 @@ impl Launch {
     }
 }
 
-/// One launch of ncu's raw page (`--page raw --csv`): a header of metric names, a row of units
-/// and a row of values, one column per metric.
-pub struct RawLaunch {
-    metrics: Vec<(String, f64)>,
-}
-
-impl RawLaunch {
-    pub fn parse(text: &str) -> Option<RawLaunch> {
-        let mut lines = text.lines().filter(|l| l.starts_with('"'));
-        let header = csv_fields(lines.next()?);
-        let _units = lines.next()?;
-        let values = csv_fields(lines.next()?);
-        let metrics: Vec<(String, f64)> = header
-            .into_iter()
-            .zip(values)
-            .filter_map(|(h, v)| Some((h, v.replace(',', "").parse::<f64>().ok()?)))
-            .collect();
-        (!metrics.is_empty()).then_some(RawLaunch { metrics })
-    }
-
-    pub fn get(&self, name: &str) -> Option<f64> {
-        self.metrics
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| *v)
-    }
-
-    /// (cycles between a warp's instructions, its stalls), for the page's wait table.
-    fn clone_stalls(&self) -> (f64, Vec<(String, f64)>) {
-        let between = self
-            .get("smsp__average_warp_latency_per_inst_issued.ratio")
-            .unwrap_or(f64::NAN);
-        (between, self.stalls())
-    }
-
-    /// The cycles a warp spends, on average per issued instruction, in each stall reason
-    /// (`smsp__average_warps_issue_stalled_{reason}_per_issue_active.ratio`), largest first;
-    /// `selected` (the cycle of the issue itself) is left out.
-    pub fn stalls(&self) -> Vec<(String, f64)> {
-        const PREFIX: &str = "smsp__average_warps_issue_stalled_";
-        const SUFFIX: &str = "_per_issue_active.ratio";
-        let mut v: Vec<(String, f64)> = self
-            .metrics
-            .iter()
-            .filter_map(|(n, x)| {
-                let reason = n.strip_prefix(PREFIX)?.strip_suffix(SUFFIX)?;
-                (reason != "selected" && *x > 0.0).then(|| (reason.to_string(), *x))
-            })
-            .collect();
-        v.sort_by(|a, b| b.1.total_cmp(&a.1));
-        v
-    }
-}
-
-/// What a stall reason waits on, in words.
-fn stall_meaning(reason: &str) -> &'static str {
-    match reason {
-        "short_scoreboard" => "the result of a shared-memory (MIO) operation",
-        "long_scoreboard" => "a global or local memory load",
-        "barrier" => "a workgroup barrier",
-        "wait" => "a fixed-latency dependency",
-        "mio_throttle" => "room in the MIO (shared memory) queue",
-        "lg_throttle" => "room in the global-memory queue",
-        "math_pipe_throttle" => "a busy math pipe",
-        "branch_resolving" => "a branch target",
-        "not_selected" => "nothing: eligible, another warp issued",
-        "membar" => "a memory barrier",
-        "no_instruction" => "an instruction fetch",
-        _ => "another cause",
-    }
-}
-
-/// A stall reason that takes more than this share of the cycles between a warp's instructions
-/// names what binds a launch that is not issue-bound.
-const STALL_BOUND_SHARE: f64 = 0.5;
-
 /// What binds a launch, from its counters: instruction issue, DRAM bandwidth, or (neither near
 /// its peak) the latency of too few loads in flight.
 /// With the raw page, a stall reason that takes most of the cycles between a warp's
@@ -176,7 +104,7 @@ pub fn binding_limit(l: &Launch, raw: Option<&RawLaunch>) -> String {
     let eligible = l.get("Eligible Warps Per Scheduler").unwrap_or(f64::NAN);
     let between = raw.and_then(|r| r.get("smsp__average_warp_latency_per_inst_issued.ratio"));
     let top = raw.and_then(|r| r.stalls().into_iter().next());
-    let stall_bound = match (between, top) {
+    let stall_bound = match (between, top.clone()) {
         (Some(b), Some((reason, c))) if c > STALL_BOUND_SHARE * b => Some((b, reason, c)),
         _ => None,
     };
@@ -189,6 +117,21 @@ pub fn binding_limit(l: &Launch, raw: Option<&RawLaunch>) -> String {
             "waiting on {}: {reason} stalls take {cycles:.1} of the {between:.1} cycles between \
              a warp's instructions (issue at {issue:.0}%)",
             stall_meaning(&reason)
+        )
+    } else if let (Some(between), Some((reason, cycles)), false) = (
+        between,
+        top.clone(),
+        top.as_ref().is_some_and(|(r, _)| r == "long_scoreboard"),
+    ) {
+        // The raw page shows no stall that dominates and no wait on loads: too few warps to
+        // hide ordinary latencies.
+        let occupancy = l
+            .get("Achieved Occupancy")
+            .map_or(String::new(), |o| format!(" at {o:.0}% occupancy"));
+        format!(
+            "latency with too few warps to hide it: issue at {issue:.0}%, {eligible:.2} eligible \
+             warps per scheduler{occupancy}, and no stall over half of the {between:.1} cycles \
+             between a warp's instructions (the largest, {reason}, {cycles:.1})"
         )
     } else {
         format!(
@@ -208,6 +151,7 @@ fn unit_one(unit: &str) -> String {
 }
 
 /// One timed transcription (a line of `*-cuda-times.jsonl`).
+#[derive(Clone)]
 struct CudaTime {
     kernel: String,
     n: u64,
@@ -215,6 +159,9 @@ struct CudaTime {
     /// Work of one call (pair tests or atom steps), from the rate and the median.
     work: f64,
     unit: String,
+    /// For the LJ transcriptions: the largest force difference from lj-v1's, over lj-v1's
+    /// largest force (None where not written, or not finite).
+    vs_v1: Option<f64>,
 }
 
 fn cuda_times(path: &Path) -> Result<Vec<CudaTime>> {
@@ -236,6 +183,7 @@ fn cuda_times(path: &Path) -> Result<Vec<CudaTime>> {
             median_us,
             work: v["per_s"].as_f64().unwrap_or(f64::NAN) * median_us * 1e-6,
             unit: v["unit"].as_str().unwrap_or("?").to_string(),
+            vs_v1: v["max_diff_vs_lj_v1"].as_f64(),
         });
     }
     Ok(out)
@@ -318,14 +266,19 @@ const AGREE: f64 = 0.15;
 
 /// Shared-memory atomics of a launch: (instructions per work unit, counted per thread; the
 /// share of their wavefronts that were bank conflicts), where it ran any.
-fn shared_atomics(raw: &RawLaunch, work: f64) -> Option<(f64, f64)> {
+/// None where the page lacks the metrics; a conflict share of None where there were none.
+fn shared_atomics(raw: &RawLaunch, work: f64) -> Option<(f64, Option<f64>)> {
     let inst = raw.get("smsp__inst_executed_op_shared_atom.sum")?;
     let waves = raw.get("l1tex__data_pipe_lsu_wavefronts_mem_shared_op_atom.sum")?;
     let conflicts = raw.get("l1tex__data_bank_conflicts_pipe_lsu_mem_shared_op_atom.sum")?;
-    (inst > 0.0 && waves > 0.0).then(|| (inst * 32.0 / work, conflicts / waves))
+    Some((inst * 32.0 / work, (waves > 0.0).then(|| conflicts / waves)))
 }
 
-type Waits<'a> = Vec<(&'a CudaTime, (f64, Vec<(String, f64)>), Option<(f64, f64)>)>;
+type Waits<'a> = Vec<(
+    &'a CudaTime,
+    (f64, Vec<(String, f64)>),
+    Option<(f64, Option<f64>)>,
+)>;
 
 /// The table of where the profiled warps wait, for the launches with a raw page.
 fn write_waits(s: &mut String, waits: &Waits<'_>) {
@@ -353,8 +306,10 @@ fn write_waits(s: &mut String, waits: &Waits<'_>) {
             fmt_n(r.n),
             between,
             top.join(", "),
-            atomics.map_or("0".into(), |(a, _)| fmt_sig(a, 3)),
-            atomics.map_or("—".into(), |(_, c)| format!("{:.0}%", 100.0 * c)),
+            atomics.map_or("—".into(), |(a, _)| fmt_sig(a, 3)),
+            atomics
+                .and_then(|(_, c)| c)
+                .map_or("—".into(), |c| format!("{:.0}%", 100.0 * c)),
         );
     }
 }
@@ -381,9 +336,11 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
          call, its WGSL original with `atoms-bench sweep`: the counters speak for the WGSL \
          kernel where the two times agree (WGSL / CUDA within 1 ± 0.15; a row outside says \
          so). *Instructions per unit* are the executed SASS instructions of the profiled \
-         launch times 32 lanes, per pair test or atom step. *What binds*: issue slots busy \
-         ≥ 80% is instruction issue; else DRAM throughput ≥ 60% of peak is bandwidth; else \
-         the latency of too few loads in flight. Rows marked *CUDA only* are the changes the \
+         launch times 32 lanes, per pair test, pair interaction or atom step. *What binds*: issue slots busy \
+         ≥ 80% is instruction issue; else DRAM throughput ≥ 60% of peak is bandwidth; else, \
+         where the raw page was read, a stall reason over half of the cycles between a \
+         warp's instructions, or (none such, and loads not the largest) too few warps to \
+         hide latency; else the latency of too few loads in flight. Rows marked *CUDA only* are the changes the \
          counters suggest (gravity-x4, update-position-atom-loads-first), a variant of the \
          compiled loop (collision-v3-unrolled: nvcc free to unroll), or variants that split a \
          kernel's cost (lj-v2-no-j-sums, lj-v2-shared-add), measured beside the original. The WGSL times of large per-atom points vary between sweeps on the same \
@@ -570,7 +527,7 @@ mod tests {
         assert_eq!(stalls[0].0, "short_scoreboard");
         assert!(stalls.iter().all(|(r, _)| r != "selected"), "{stalls:?}");
         let (per_unit, conflicts) = shared_atomics(&raw, 201_769_696.0 * 32.0 / 3.0).unwrap();
-        assert!((per_unit - 3.0).abs() < 1e-9 && (conflicts - 0.39).abs() < 1e-9);
+        assert!((per_unit - 3.0).abs() < 1e-9 && (conflicts.unwrap() - 0.39).abs() < 1e-9);
         // Neither issue- nor DRAM-bound: the stall that takes most cycles binds.
         let l = Launch::parse(CSV).unwrap();
         let limit = binding_limit(&l, Some(&raw));
@@ -578,9 +535,13 @@ mod tests {
             limit.starts_with("waiting on the result of a shared-memory"),
             "{limit}"
         );
-        // A stall under half the cycles names nothing: the latency reading stays.
+        // No stall over half the cycles: too few warps to hide ordinary latencies.
         let spread = RAW.replace("\"32.44\"", "\"12.0\"");
         let limit = binding_limit(&l, RawLaunch::parse(&spread).as_ref());
+        assert!(limit.starts_with("latency with too few warps"), "{limit}");
+        // Unless the largest is a wait on loads: then the loads in flight are too few.
+        let loads = spread.replace("short_scoreboard", "long_scoreboard");
+        let limit = binding_limit(&l, RawLaunch::parse(&loads).as_ref());
         assert!(limit.starts_with("memory latency"), "{limit}");
     }
 
