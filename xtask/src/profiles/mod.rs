@@ -391,20 +391,15 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
                 .map(|o| o.n)
                 .min()
                 == Some(r.n);
-            let ncu = if smallest {
-                std::fs::read_to_string(ncu_dir.join(format!("{dev}-ncu-cuda-{}.csv", r.kernel)))
-                    .ok()
-                    .and_then(|t| Launch::parse(&t))
-            } else {
-                None
+            // The profiled launch's files: ncu's details page, and its raw page.
+            let read = |page: &str| {
+                let file = ncu_dir.join(format!("{dev}-ncu-{page}-{}.csv", r.kernel));
+                smallest
+                    .then(|| std::fs::read_to_string(file).ok())
+                    .flatten()
             };
-            let raw = if smallest {
-                std::fs::read_to_string(ncu_dir.join(format!("{dev}-ncu-raw-{}.csv", r.kernel)))
-                    .ok()
-                    .and_then(|t| RawLaunch::parse(&t))
-            } else {
-                None
-            };
+            let ncu = read("cuda").and_then(|t| Launch::parse(&t));
+            let raw = read("raw").and_then(|t| RawLaunch::parse(&t));
             if let Some(raw) = &raw {
                 waits.push((r, raw.clone_stalls(), shared_atomics(raw, r.work)));
             }
