@@ -335,14 +335,6 @@ impl Pipelines {
         key: PipelineKey,
         timestamps: Option<PassTimestamps<'_>>,
     ) -> Result<(), GpuError> {
-        if key.needs_contact_lists() && !state.atoms.contact_lists {
-            return Err(GpuError::Kernel {
-                kernel: key.kernel.name().to_string(),
-                message: "needs the per-atom contact lists, but the state was made without them \
-                    (StateDesc::contact_lists)"
-                    .into(),
-            });
-        }
         if key.kernel.is_grid() {
             let search = match key.kernel {
                 KernelId::CollisionGrid => crate::grid::GridSearch::Collision(key.options),
@@ -357,6 +349,15 @@ impl Pipelines {
             let options = key.options & !crate::gpu::shader::options::CUTOFF;
             let (pipelines, atoms, list) = self.verlet_for(ctx, state, key)?;
             return pipelines.encode(ctx, encoder, atoms, list, options, timestamps);
+        }
+        // (The grid refuses contacts without lists in its own check_search.)
+        if key.needs_contact_lists() && !state.atoms.contact_lists {
+            return Err(GpuError::Kernel {
+                kernel: key.kernel.name().to_string(),
+                message: "needs the per-atom contact lists, but the state was made without them \
+                    (StateDesc::contact_lists)"
+                    .into(),
+            });
         }
         let groups = key.kernel.workgroups(
             state.n_atoms,

@@ -121,7 +121,7 @@ pub fn plan_with(
     Ok(k)
 }
 
-pub(super) fn needs_mesh(kernels: &[KernelId]) -> bool {
+pub fn needs_mesh(kernels: &[KernelId]) -> bool {
     kernels
         .iter()
         .any(|k| matches!(k, KernelId::MoveVertices | KernelId::Eating))

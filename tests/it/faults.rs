@@ -22,6 +22,13 @@ fn dir(tag: &str) -> PathBuf {
     d
 }
 
+/// The largest storage binding the adapter allows, in bytes.
+fn binding_limit(ctx: &atoms_bench::gpu::GpuContext) -> u64 {
+    ctx.caps
+        .max_storage_buffer_binding_size
+        .min(ctx.caps.max_buffer_size)
+}
+
 fn text(o: &Output) -> String {
     format!(
         "{}{}",
@@ -229,10 +236,7 @@ fn a_run_that_blows_up_is_unstable_untimed_and_names_its_step() {
 #[test]
 fn a_size_beyond_the_adapters_limits_is_refused_before_anything_runs() {
     let Some(ctx) = crate::gpu() else { return };
-    let limit = ctx
-        .caps
-        .max_storage_buffer_binding_size
-        .min(ctx.caps.max_buffer_size);
+    let limit = binding_limit(ctx);
     // The smallest power of two whose positions (3 x 4 bytes an atom) exceed the binding.
     let e = (limit / 12 + 1)
         .next_power_of_two()
@@ -307,10 +311,7 @@ fn check_passes_the_liquid_and_catches_a_wrong_force_kernel() {
 #[test]
 fn only_elastic_states_need_room_for_contact_lists() {
     let Some(ctx) = crate::gpu() else { return };
-    let limit = ctx
-        .caps
-        .max_storage_buffer_binding_size
-        .min(ctx.caps.max_buffer_size);
+    let limit = binding_limit(ctx);
     let capacity = atoms_bench::gpu::CONTACT_CAPACITY as u64;
     // The smallest power of two whose contact lists exceed the binding; its positions fit.
     let e = (limit / (4 * capacity) + 1)

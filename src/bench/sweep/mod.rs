@@ -88,9 +88,9 @@ impl PointSpec {
         ) || self.kernel.reads_contact_lists()
     }
 
-    /// Whether its state needs the sphere mesh (the vertex kernels).
+    /// Whether its state needs the sphere mesh (the vertex kernels), by the plans' rule.
     pub fn needs_mesh(&self) -> bool {
-        matches!(self.kernel, KernelId::MoveVertices | KernelId::Eating)
+        crate::sim::needs_mesh(&[self.kernel])
     }
 
     pub fn family(&self) -> Family {
