@@ -16,24 +16,38 @@ pub enum Fault {
     LoseDeviceAfter(usize),
 }
 
-/// The injected fault, if any (announced once per process).
+/// The fault named by a value of `ATOMS_BENCH_FAULT`, or why the value names none.
+pub fn parse(v: &str) -> Result<Fault, String> {
+    match v.split_once('=') {
+        None if v == "lj-epsilon" => Ok(Fault::LjEpsilon),
+        Some(("lose-device-after", k)) => k.parse().map(Fault::LoseDeviceAfter).map_err(|_| {
+            format!("{ENV}={v}: lose-device-after takes a point count, e.g. lose-device-after=2")
+        }),
+        _ => Err(format!(
+            "{ENV}={v} is not a known fault (lj-epsilon, lose-device-after=K); unset it for a normal run"
+        )),
+    }
+}
+
+/// Refuses a value of `ATOMS_BENCH_FAULT` that names no fault, before any work starts (a typo
+/// must not pass for a run with the fault injected).
+pub fn check_env() -> Result<(), String> {
+    match std::env::var(ENV) {
+        Ok(v) => parse(&v).map(|_| ()),
+        Err(_) => Ok(()),
+    }
+}
+
+/// The injected fault, if any (announced once per process; `check_env` has refused unknown
+/// values).
 pub fn active() -> Option<Fault> {
     use std::sync::OnceLock;
     static FAULT: OnceLock<Option<Fault>> = OnceLock::new();
     *FAULT.get_or_init(|| {
         let v = std::env::var(ENV).ok()?;
-        let fault = match v.split_once('=') {
-            None if v == "lj-epsilon" => Some(Fault::LjEpsilon),
-            Some(("lose-device-after", k)) => k.parse().ok().map(Fault::LoseDeviceAfter),
-            _ => None,
-        };
-        match fault {
-            Some(f) => eprintln!("note: {ENV}={v}: injecting the fault {f:?} on purpose"),
-            None => eprintln!(
-                "note: {ENV}={v} is not a known fault (lj-epsilon, lose-device-after=K); none injected"
-            ),
-        }
-        fault
+        let fault = parse(&v).ok()?;
+        eprintln!("note: {ENV}={v}: injecting the fault {fault:?} on purpose");
+        Some(fault)
     })
 }
 

@@ -44,6 +44,24 @@ pub fn prepare_output(flag: &str, path: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// Makes sure `dir` can take output files before any work starts: it is created, and a path that
+/// is a file, or a folder that cannot be created or written, is refused with a message naming
+/// the flag.
+pub fn prepare_output_dir(flag: &str, dir: &Path) -> Result<(), String> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(format!(
+            "{flag} {}: is not a folder; give a folder for the frames",
+            dir.display()
+        ));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("{flag} {}: cannot create the folder: {e}", dir.display()))?;
+    let probe = dir.join(".atoms-bench-write-probe");
+    std::fs::write(&probe, b"")
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| format!("{flag} {}: cannot write in the folder: {e}", dir.display()))
+}
+
 /// An exclusive claim on an output file while one process writes it: an advisory lock
 /// (`flock`) on `F.lock` beside it, which also holds the owner's process id for messages. A
 /// second writer is refused; the kernel releases the lock when its process ends, however it

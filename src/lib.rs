@@ -15,6 +15,7 @@ pub mod mesh;
 pub mod render;
 pub mod scene;
 pub mod sim;
+pub mod suite;
 pub mod vec3;
 
 /// The wgpu version this build links (recorded in every result file).

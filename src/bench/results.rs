@@ -40,6 +40,10 @@ fn default_kind() -> String {
     "sweep".into()
 }
 
+fn run_kind() -> String {
+    "run".into()
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Tool {
     pub name: String,
@@ -241,10 +245,19 @@ pub struct Correctness {
     pub detail: Option<String>,
 }
 
-/// A whole-run document (`atoms-bench run --json`): no `schema_version` and no `kind`; the
-/// report reads it from `report/data/runs/`.
+/// A whole-run document (`atoms-bench run --json`); the report reads it from
+/// `report/data/runs/`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunDocument {
+    /// [`SCHEMA_VERSION`]; 0 in documents from before the field.
+    #[serde(default)]
+    pub schema_version: u32,
+    /// `run`.
+    #[serde(default = "run_kind")]
+    pub kind: String,
+    /// When the document was written; absent in documents from before the field.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub created_utc: Option<String>,
     pub tool: Tool,
     pub host: Host,
     pub command_line: Vec<String>,
@@ -257,8 +270,17 @@ pub struct RunDocument {
     pub steps: u32,
     pub status: Status,
     pub unstable_at_step: Option<u32>,
+    /// Whether the fused lj-verlet steps ran as resident dispatches, and why (`run --resident`);
+    /// absent where the plan is not fused lj-verlet's and in documents from before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resident: Option<String>,
     /// Wall time of the steps (see `wall_s_means`); `None` when readbacks were added.
     pub wall_s: Option<f64>,
+    /// The host's part of `wall_s`: from encoding the first batch of steps until the last batch
+    /// is submitted. Near `wall_s`, the GPU waited for the host; well below it, the host ran
+    /// ahead. Absent where `wall_s` is null and in documents from before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub host_s: Option<f64>,
     pub wall_s_means: String,
     pub wall_total_s: f64,
     pub atom_steps_per_s: Option<f64>,
@@ -330,6 +352,10 @@ pub enum ResultsError {
         column: usize,
         message: String,
     },
+    #[error(
+        "{path}: a {kind} document, where a sweep document (`atoms-bench sweep --out`) is needed"
+    )]
+    Kind { path: PathBuf, kind: String },
     #[error("{path}: schema version {found}, this build reads version {SCHEMA_VERSION}")]
     Version { path: PathBuf, found: u32 },
     #[error("{path}: point {point}: {field} = {value}: a duration must be finite and >= 0")]
@@ -352,6 +378,26 @@ impl Document {
 
     /// Reads a document from its text; `path` names it in the errors.
     pub fn parse(path: &Path, text: &str) -> Result<Document, ResultsError> {
+        // A run or study document is named as such, not reported as a sweep missing fields.
+        #[derive(Deserialize)]
+        struct Kind {
+            #[serde(default)]
+            kind: Option<String>,
+            #[serde(default)]
+            wall_s_means: Option<String>,
+        }
+        if let Ok(k) = serde_json::from_str::<Kind>(text) {
+            let kind = k
+                .kind
+                .or(k.wall_s_means.map(|_| "run".to_string()))
+                .unwrap_or_else(default_kind);
+            if kind != "sweep" {
+                return Err(ResultsError::Kind {
+                    path: path.into(),
+                    kind,
+                });
+            }
+        }
         let doc: Document = serde_json::from_str(text).map_err(|e| ResultsError::Parse {
             path: path.into(),
             line: e.line(),

@@ -6,6 +6,7 @@ mod list;
 mod render;
 mod run;
 mod study;
+mod suite;
 mod sweep;
 mod table;
 
@@ -34,6 +35,9 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Render one frame of a scene after some steps into a PNG.
     Render(render::RenderArgs),
+    /// Measure every family of the report on this adapter, into one folder of one build
+    /// (resumable, sized to a time budget).
+    Suite(suite::SuiteArgs),
     /// Run a stability study (singularity, tunnelling, clusters, sticking, all of those four,
     /// lj-stability, lj-attraction); write JSON.
     Study(study::StudyArgs),
@@ -92,6 +96,7 @@ fn quiet_display_probe() {
 
 pub fn main() -> anyhow::Result<i32> {
     let cli = Cli::parse();
+    crate::fault::check_env().map_err(InputError)?;
     quiet_display_probe();
     match cli.command {
         Command::List => list::list(),
@@ -99,6 +104,7 @@ pub fn main() -> anyhow::Result<i32> {
         Command::Sweep(args) => sweep::sweep(args),
         Command::Compare(args) => compare::compare(args),
         Command::Study(args) => study::study(args),
+        Command::Suite(args) => suite::suite(args),
         Command::Render(args) => render::render(args),
     }
 }

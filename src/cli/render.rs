@@ -136,8 +136,21 @@ pub struct RenderArgs {
     pub frame: FrameArgs,
 }
 
+/// Refuses an output path whose extension is not `.png`: the frames are PNG data, and a file
+/// named `x.jpg` holding PNG bytes would mislead every program that opens it.
+pub fn require_png(flag: &str, path: &Path) -> Result<(), InputError> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("png") => Ok(()),
+        _ => Err(InputError(format!(
+            "{flag} {}: frames are written as PNG; give a path ending in .png",
+            path.display()
+        ))),
+    }
+}
+
 pub fn render(args: RenderArgs) -> anyhow::Result<i32> {
     crate::io::prepare_output("--out", &args.out).map_err(super::InputError)?;
+    require_png("--out", &args.out)?;
     let mut scene = scene::load(&args.scene, args.seed)?;
     if let Some(r) = args.response {
         let mut p = scene.physics;
@@ -213,9 +226,22 @@ pub fn run_with_frames(
         }
         sim.run(every.min(end - sim.step))?;
     }
+    // On stderr, which `run --json -` keeps free of the document.
+    if let Some(d) = dir {
+        eprintln!(
+            "wrote      {} frames into {} (frame_STEP.png)",
+            count,
+            d.display()
+        );
+    }
     if let Some(p) = preview {
         render::write_apng(&frames, PREVIEW_DELAY_MS, p)
             .with_context(|| format!("writing {}", p.display()))?;
+        eprintln!(
+            "wrote      {} ({} frames, animated PNG)",
+            p.display(),
+            frames.len()
+        );
     }
     Ok(())
 }

@@ -1,3 +1,5 @@
+use std::io::Write;
+
 use anyhow::Context;
 use clap::Args;
 
@@ -8,6 +10,14 @@ use crate::gpu::GpuContext;
 use crate::kernels::{parse_kernel_list, KernelId};
 use crate::scene::{self, Response};
 use crate::sim::{self, SimOptions, Simulation, TwinCheck};
+
+/// One line of the run's text to `out`: stdout, or stderr when the JSON goes to stdout.
+macro_rules! say {
+    ($out:expr, $($arg:tt)*) => {
+        // A closed terminal must not fail a run whose results are already written.
+        let _ = writeln!($out, $($arg)*);
+    };
+}
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -50,6 +60,9 @@ pub struct RunArgs {
     /// Workgroup size of every kernel, 1 to 1024 (the adapter's own limit is checked too).
     #[arg(long, default_value_t = 64, value_parser = super::args::workgroup)]
     pub workgroup: u32,
+    /// The runtime checks compiled into the shaders: checked (wgpu's bounds checks and loop
+    /// bounding, the default), bounds-only, or unchecked (trusted modules, for the kernels whose
+    /// indexing the contract tests cover; the others stay checked).
     #[arg(long, default_value = "checked")]
     pub shader_checks: ShaderChecks,
     /// Record the total energy every K steps (0: only at the start and the end); for an LJ
@@ -57,13 +70,21 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 0)]
     pub energy_every: u32,
     /// LJ force kernel: lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas, lj-cell or lj-verlet
-    /// (`--kernels auto` chooses between all pairs and lj-cell instead).
-    #[arg(long, default_value = "lj-v1")]
-    pub lj_kernel: String,
+    /// (`--kernels auto` chooses between all pairs and lj-cell instead) [default: lj-v1]. Only
+    /// for a scene with Lennard-Jones forces.
+    #[arg(long)]
+    pub lj_kernel: Option<String>,
     /// Skin of lj-verlet's neighbour list, in length units: the list holds pairs within
-    /// rc + skin and is rebuilt when an atom has moved more than skin / 2.
-    #[arg(long, default_value_t = crate::grid::verlet::DEFAULT_SKIN, allow_negative_numbers = true, value_parser = super::args::non_negative)]
-    pub verlet_skin: f64,
+    /// rc + skin and is rebuilt when an atom has moved more than skin / 2 [default: 0.3]. Only
+    /// with lj-verlet.
+    #[arg(long, allow_negative_numbers = true, value_parser = super::args::non_negative)]
+    pub verlet_skin: Option<f64>,
+    /// Fused lj-verlet steps as resident dispatches, which run step after step with a barrier
+    /// across the dispatch until a rebuild is due: auto (on a GPU adapter, up to 262,144 atoms,
+    /// with the most workgroups that a probe shows resident together), off, or a workgroup
+    /// count (the probe must pass). The document records what ran and why.
+    #[arg(long, default_value = "auto")]
+    pub resident: crate::sim::Resident,
     /// Run each velocity-Verlet step as the plan's kernels one by one. By default, where the
     /// plan is lj-kick, drift, F, lj-kick (velocity Verlet in a periodic box; walls add border
     /// and run unfused) with F lj-cell or lj-verlet, F also
@@ -104,18 +125,44 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         ("--dump", &args.dump),
         ("--preview", &args.preview),
     ] {
-        if let Some(p) = path {
+        let stdout = path.as_deref() == Some(std::path::Path::new("-"));
+        if stdout && flag != "--json" {
+            return Err(InputError(format!(
+                "{flag} -: {flag} writes a file; only --json writes to stdout (-)"
+            ))
+            .into());
+        }
+        if let Some(p) = path.as_deref().filter(|_| !stdout) {
             crate::io::prepare_output(flag, p).map_err(InputError)?;
         }
+    }
+    if let Some(dir) = &args.frames {
+        crate::io::prepare_output_dir("--frames", dir).map_err(InputError)?;
+    }
+    if let Some(p) = &args.preview {
+        super::render::require_png("--preview", p)?;
     }
     let (ctx, scene, opts, auto_reason) = configure(&args)?;
     let mut simulation = Simulation::new(&ctx, &scene, opts)?;
     let (soa, doc) = execute(&args, &ctx, &scene, &mut simulation, auto_reason)?;
-    print_run(&doc);
-    let failed = doc.check.as_ref().and_then(print_check);
+    // `--json -` sends the document to stdout and the lines for the reader to stderr.
+    let json_to_stdout = args.json.as_deref() == Some(std::path::Path::new("-"));
+    let mut text: Box<dyn Write> = if json_to_stdout {
+        Box::new(std::io::stderr())
+    } else {
+        Box::new(std::io::stdout())
+    };
+    print_run(&mut *text, &doc);
+    let failed = doc.check.as_ref().and_then(|c| print_check(&mut *text, c));
     if let Some(path) = &args.json {
-        crate::io::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
+        let json = serde_json::to_string_pretty(&doc)?;
+        if json_to_stdout {
+            println!("{json}");
+        } else {
+            crate::io::write_atomic(path, json.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+            say!(text, "wrote      {} (the run document)", path.display());
+        }
     }
     if let Some(path) = &args.dump {
         let mut out = scene.clone();
@@ -127,7 +174,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<i32> {
         let sidecar = path.with_extension("toml");
         crate::io::write_atomic(&sidecar, out.physics_toml().as_bytes())
             .with_context(|| format!("writing {}", sidecar.display()))?;
-        println!("dumped     {} (+ {})", path.display(), sidecar.display());
+        say!(
+            text,
+            "wrote      {} (+ {}): the final state as a scene",
+            path.display(),
+            sidecar.display()
+        );
     }
     if let Some(msg) = failed {
         return Err(CheckFailed(msg).into());
@@ -158,9 +210,11 @@ fn configure(
         physics.eating = true;
     }
     scene.set_physics(physics);
-    let named_lj_kernel = KernelId::from_name(&args.lj_kernel)
+    let lj_name = args.lj_kernel.as_deref().unwrap_or(KernelId::LjV1.name());
+    let named_lj_kernel = KernelId::from_name(lj_name)
         .filter(|k| k.is_lj_force())
-        .ok_or_else(|| InputError(format!("--lj-kernel {:?}: expected lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas, lj-cell or lj-verlet", args.lj_kernel)))?;
+        .ok_or_else(|| InputError(format!("--lj-kernel {lj_name:?}: expected lj-v1, lj-v1-x2, lj-v2-native, lj-v2-cas, lj-cell or lj-verlet")))?;
+    refuse_inapplicable(args, &scene, named_lj_kernel)?;
     // Every flag is validated before the device opens: `None` here means `auto`.
     let fixed_detection = match args.kernels.as_deref() {
         None => Some(KernelId::CollisionV3),
@@ -188,13 +242,57 @@ fn configure(
         checks: args.shader_checks,
         lj_kernel,
         contact_scheme: args.contact_scheme,
-        verlet_skin: args.verlet_skin,
+        verlet_skin: args
+            .verlet_skin
+            .unwrap_or(crate::grid::verlet::DEFAULT_SKIN),
         fuse_steps: !args.unfused,
         // Nothing in a run reads the detected pairs.
         pair_list: false,
+        resident: args.resident,
         ..SimOptions::default()
     };
     Ok((ctx, scene, opts, auto_reason))
+}
+
+/// Refuses a flag that would change nothing in this run, rather than ignoring it: an LJ kernel
+/// on a scene without LJ forces (or beside `--kernels auto`, which chooses it), a Verlet skin
+/// without lj-verlet, a detection kernel on a scene without a collision response.
+fn refuse_inapplicable(
+    args: &RunArgs,
+    scene: &scene::Scene,
+    lj_kernel: KernelId,
+) -> Result<(), InputError> {
+    let has_lj = scene.physics.lj.is_some();
+    let auto = args.kernels.as_deref() == Some("auto");
+    if let Some(k) = &args.lj_kernel {
+        if !has_lj {
+            return Err(InputError(format!(
+                "--lj-kernel {k}: the scene {} has no Lennard-Jones forces ([lj] in its physics), so no LJ kernel runs",
+                scene.name
+            )));
+        }
+        if auto {
+            return Err(InputError(format!(
+                "--lj-kernel {k} with --kernels auto: auto chooses the LJ kernel itself; drop one of the two"
+            )));
+        }
+    }
+    if let Some(skin) = args.verlet_skin {
+        if auto || lj_kernel != KernelId::LjVerlet || !has_lj {
+            return Err(InputError(format!(
+                "--verlet-skin {skin}: only lj-verlet keeps a neighbour list; add --lj-kernel lj-verlet on a scene with Lennard-Jones forces"
+            )));
+        }
+    }
+    if let Some(list) = args.kernels.as_deref().filter(|&l| l != "auto") {
+        if scene.physics.response == Response::None {
+            return Err(InputError(format!(
+                "--kernels {list}: the scene {} has no collision response, so no detection kernel runs; set --response (freeze, elastic-rotation, elastic-projection) or drop --kernels",
+                scene.name
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Runs the steps (with the twin check, the energy samples or the frames the flags ask for) and
@@ -277,6 +375,9 @@ fn execute(
         None
     };
     let doc = RunDocument {
+        schema_version: results::SCHEMA_VERSION,
+        kind: "run".into(),
+        created_utc: Some(results::now_utc()),
         tool: results::tool(),
         host: results::host(),
         command_line: std::env::args().collect(),
@@ -297,10 +398,12 @@ fn execute(
             None => results::Status::Ok,
         },
         unstable_at_step: unstable_at,
-        wall_s: step_wall,
+        resident: simulation.resident_note.clone(),
+        wall_s: step_wall.map(|w| w.0),
+        host_s: step_wall.map(|w| w.1),
         wall_s_means: "from encoding the first batch of steps until the GPU is idle after the last, without readback; null when --check, --energy-every or frames add readbacks".into(),
         wall_total_s: wall,
-        atom_steps_per_s: step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w),
+        atom_steps_per_s: step_wall.map(|w| scene.n_atoms() as f64 * args.steps as f64 / w.0),
         steps_per_submit: simulation.opts.steps_per_submit,
         clock_warmup_s: Some(clock_warmup_s),
         fused_step: simulation
@@ -308,7 +411,7 @@ fn execute(
             .filter(|_| simulation.fused_steps > 0)
             .map(|k| k.name().to_string()),
         verlet: verlet.map(|stats| results::RunVerlet {
-            skin: args.verlet_skin,
+            skin: simulation.opts.verlet_skin,
             rebuilds_during_steps: rebuilds.unwrap_or(0),
             stats,
         }),
@@ -321,7 +424,8 @@ fn execute(
 }
 
 /// The steps themselves, with the readbacks the flags ask for: the final state, the twin check
-/// (with --check) and the wall time of the steps (on the path without readbacks only).
+/// (with --check) and, on the path without readbacks only, the wall time of the steps with the
+/// host's part of it (until the last submission).
 #[allow(clippy::type_complexity)]
 fn take_steps(
     args: &RunArgs,
@@ -330,14 +434,30 @@ fn take_steps(
     simulation: &mut Simulation,
     energy_series: &mut Vec<(u32, f64, f64)>,
     thermo: &mut Vec<sim::Thermo>,
-) -> anyhow::Result<(crate::gpu::SoaState, Option<TwinCheck>, Option<f64>)> {
+) -> anyhow::Result<(crate::gpu::SoaState, Option<TwinCheck>, Option<(f64, f64)>)> {
     // From encoding the first batch of steps until the GPU is idle after the last, on the plain
     // path only (the check, the energy samples and the frames add their own readbacks).
     let mut step_wall: Option<f64> = None;
+    let mut host_s: Option<f64> = None;
     let t0 = std::time::Instant::now();
     let mut twin_check = None;
     let soa = if args.check {
-        let (soa, check) = sim::run_checked(ctx, simulation, scene, args.steps)?;
+        let (soa, check) = sim::run_checked_sampling(
+            ctx,
+            simulation,
+            scene,
+            args.steps,
+            args.energy_every,
+            &mut |sim, done| {
+                let (ke, pe) = sim.energy()?;
+                energy_series.push((done, ke, pe));
+                if scene.physics.lj.is_some() {
+                    let soa = sim.state.read_soa(ctx)?;
+                    thermo.extend(crate::sim::thermo(scene, &soa, ke, pe, done));
+                }
+                Ok(())
+            },
+        )?;
         twin_check = Some(check);
         soa
     } else {
@@ -367,6 +487,7 @@ fn take_steps(
             )?;
         } else {
             simulation.run(args.steps)?;
+            host_s = Some(t0.elapsed().as_secs_f64());
             ctx.device
                 .poll(wgpu::PollType::wait_indefinitely())
                 .map_err(|e| {
@@ -376,25 +497,33 @@ fn take_steps(
         }
         simulation.state.read_soa(ctx)?
     };
-    Ok((soa, twin_check, step_wall))
+    Ok((soa, twin_check, step_wall.zip(host_s)))
 }
 
 /// The run's lines for the terminal, from its document.
-fn print_run(doc: &RunDocument) {
+fn print_run(out: &mut dyn Write, doc: &RunDocument) {
     let (scene, summary) = (&doc.scene, &doc.summary);
-    println!(
+    say!(
+        out,
         "scene      {} ({}), N = {}, seed {}",
-        scene.name, scene.origin, scene.n_atoms, scene.seed
+        scene.name,
+        scene.origin,
+        scene.n_atoms,
+        scene.seed
     );
-    println!(
+    say!(
+        out,
         "adapter    {} ({}, {})",
-        doc.adapter.name, doc.adapter.backend, doc.adapter.driver_info
+        doc.adapter.name,
+        doc.adapter.backend,
+        doc.adapter.driver_info
     );
-    println!("kernels    {}", doc.kernels.join(" -> "));
+    say!(out, "kernels    {}", doc.kernels.join(" -> "));
     if let Some(why) = &doc.auto_choice {
-        println!("auto       {why}");
+        say!(out, "auto       {why}");
     }
-    println!(
+    say!(
+        out,
         "steps      {} in {:.3} s wall (including submission and readback{})",
         doc.steps,
         doc.wall_total_s,
@@ -406,7 +535,8 @@ fn print_run(doc: &RunDocument) {
     );
     if let Some(v) = &doc.verlet {
         let (r, st) = (v.rebuilds_during_steps, &v.stats);
-        println!(
+        say!(
+            out,
             "verlet     skin {}: {r} rebuilds in {} steps (one per {:.1} steps; {} builds in all), at most {} neighbours of {} slots, {} atoms in a cell of {} slots",
             v.skin,
             doc.steps,
@@ -418,14 +548,21 @@ fn print_run(doc: &RunDocument) {
             st.cell_capacity
         );
     }
+    if let Some(r) = &doc.resident {
+        say!(out, "resident   {r}");
+    }
     if let Some(k) = &doc.fused_step {
-        println!("fused      {k} also ends each step and starts the next (one pass a step; --unfused runs the plan's kernels)");
+        say!(out, "fused      {k} also ends each step and starts the next (one pass a step; --unfused runs the plan's kernels)");
     }
     if let Some(w) = doc.clock_warmup_s.filter(|&w| w > 0.0) {
-        println!("warm-up    {w:.2} s of calib-fma before the steps (the GPU's loaded clock)");
+        say!(
+            out,
+            "warm-up    {w:.2} s of calib-fma before the steps (the GPU's loaded clock)"
+        );
     }
     if let Some(w) = doc.wall_s {
-        println!(
+        say!(
+            out,
             "throughput {:.3e} atom-steps/s ({} atoms x {} steps in {:.3} s, encoding to GPU idle, {} steps per submission)",
             scene.n_atoms as f64 * doc.steps as f64 / w,
             scene.n_atoms,
@@ -434,13 +571,47 @@ fn print_run(doc: &RunDocument) {
             doc.steps_per_submit
         );
     }
-    println!("checksum   {}", summary.checksum);
-    println!("kinetic E  {:.9e}", summary.kinetic_energy);
-    println!(
-        "momentum   [{:.6e}, {:.6e}, {:.6e}]",
-        summary.momentum[0], summary.momentum[1], summary.momentum[2]
+    if doc.wall_s.is_none() && doc.steps > 0 {
+        let why = if doc.unstable_at_step.is_some() {
+            "the run blew up"
+        } else if doc.check.is_some() {
+            "--check runs one step per submission and reads each back"
+        } else {
+            "--energy-every or the frames read the state back between steps"
+        };
+        say!(
+            out,
+            "throughput not measured: {why}; run without --check, --energy-every, --frames and --preview for a timing"
+        );
+    }
+    if let (Some(w), Some(h)) = (doc.wall_s, doc.host_s) {
+        say!(
+            out,
+            "host       {:.1} us a step to encode and submit ({:.0}% of the wall time: {})",
+            1e6 * h / doc.steps.max(1) as f64,
+            100.0 * h / w,
+            if h > 0.9 * w {
+                "the GPU waited for the host"
+            } else {
+                "the host ran ahead of the GPU"
+            }
+        );
+    }
+    say!(out, "checksum   {}", summary.checksum);
+    say!(
+        out,
+        "kinetic E  {:.9e} (|v|^2 / 2 with unit masses, summed in f64 on the host from the read-back speeds; the energy line's sums are the GPU's)",
+        summary.kinetic_energy
     );
-    println!(
+    say!(
+        out,
+        "momentum   [{:.6e}, {:.6e}, {:.6e}]",
+        summary.momentum[0],
+        summary.momentum[1],
+        summary.momentum[2]
+    );
+    say!(
+        out,
         "bbox       [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]",
         summary.bbox_min[0],
         summary.bbox_min[1],
@@ -451,7 +622,8 @@ fn print_run(doc: &RunDocument) {
     );
     let max_dev = doc.energy.max_relative_deviation;
     if let Some(step) = doc.unstable_at_step {
-        println!(
+        say!(
+            out,
             "UNSTABLE   from step {step}: {} atoms not finite at the end, largest |dE/E| {max_dev:.3e} (limit {}); not timed",
             summary.non_finite,
             crate::sim::thermo::BLOW_UP
@@ -459,7 +631,8 @@ fn print_run(doc: &RunDocument) {
     }
     let series = &doc.energy.series;
     if let (Some(a), Some(b)) = (series.first(), series.last()) {
-        println!(
+        say!(
+            out,
             "energy     kinetic {:.9e} -> {:.9e}, potential {:.9e} -> {:.9e}, total {:.9e} -> {:.9e} (relative drift {:+.3e}, largest |dE/E| over {} samples {max_dev:.3e}; GPU per-workgroup sums added in f64)",
             a.kinetic, b.kinetic, a.potential, b.potential, a.total, b.total,
             doc.energy.relative_drift,
@@ -467,24 +640,35 @@ fn print_run(doc: &RunDocument) {
         );
     }
     if !doc.thermo.is_empty() {
-        println!("thermo     per atom, reduced units (T from 3N-3 degrees of freedom; pressure from the virial, in f64 from the GPU's positions):");
-        println!(
+        say!(out, "thermo     per atom, reduced units (T from 3N-3 degrees of freedom; pressure from the virial, in f64 from the GPU's positions):");
+        say!(
+            out,
             "{:>10} {:>12} {:>12} {:>12} {:>12}",
-            "Step", "Temp", "E_pair", "TotEng", "Press"
+            "Step",
+            "Temp",
+            "E_pair",
+            "TotEng",
+            "Press"
         );
         for t in &doc.thermo {
-            println!(
+            say!(
+                out,
                 "{:>10} {:>12.7} {:>12.7} {:>12.7} {:>12.7}",
-                t.step, t.temp, t.e_pair, t.tot_eng, t.press
+                t.step,
+                t.temp,
+                t.e_pair,
+                t.tot_eng,
+                t.press
             );
         }
     }
 }
 
 /// The twin check's lines; the failure, if the GPU's step deviates beyond the tolerance.
-fn print_check(c: &TwinCheck) -> Option<String> {
+fn print_check(out: &mut dyn Write, c: &TwinCheck) -> Option<String> {
     let mut failed = None;
-    println!(
+    say!(
+            out,
             "check      lockstep (twin restarted from the GPU state every step): max one-step deviation {:.3e} at step {}, tolerance {:.2e} -> {}",
             c.lockstep_max,
             c.lockstep_worst_step,
@@ -492,12 +676,14 @@ fn print_check(c: &TwinCheck) -> Option<String> {
             if c.lockstep_ok { "AGREES" } else { "DISAGREES" }
         );
     if c.lockstep_edge_events > 0 {
-        println!(
+        say!(
+            out,
                 "check      ties: the twin met {} events on a threshold within f32 rounding (a pair on the cutoff, a contact at 2r, a wall band's edge) and evaluated each step both ways; {} atom-steps matched the GPU only the other way, which is a tie, not a failure",
                 c.lockstep_edge_events, c.lockstep_ties
             );
     }
-    println!(
+    say!(
+            out,
             "check      free run (twin on its own from step 0): agrees within {:.2e}/step for {} of {} steps; final max |pos - twin| = {:.3e}{}",
             c.free_tolerance_per_step,
             c.free_agrees_until,

@@ -319,6 +319,14 @@ fn config(args: &SweepArgs) -> anyhow::Result<SweepConfig> {
         .into());
     }
     refuse_unsweepable(&kernels)?;
+    if let Some(size) = crate::scene::size_key(&args.scene).filter(|_| args.atoms != "scene") {
+        return Err(InputError(format!(
+            "--scene {} sets its own size ({size}), and --atoms {} sizes the sweep: drop {size} \
+             from the scene to sweep it at --atoms, or pass --atoms scene to run it at its own size",
+            args.scene, args.atoms
+        ))
+        .into());
+    }
     let atoms = if args.atoms == "scene" {
         Vec::new()
     } else {

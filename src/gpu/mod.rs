@@ -1,5 +1,6 @@
 //! wgpu plumbing: the device context and the state buffers.
 
+pub mod bind;
 mod context;
 pub mod shader;
 mod soa;

@@ -1,6 +1,7 @@
 //! The grid kernels' WGSL, bindings and overrides. Their sources are `ShaderSpec`s and they
 //! compile through `gpu::shader::compile`, as every other kernel does.
 
+use crate::gpu::bind::BindGroupCache;
 use crate::gpu::shader::options;
 use crate::gpu::shader::slot::*;
 use crate::gpu::shader::{shader, ShaderChecks, ShaderSpec};
@@ -30,6 +31,9 @@ pub mod grid_slot {
     pub const NBR: u32 = 31;
     pub const NBR_COUNT: u32 = 32;
     pub const REF_POS: u32 = 33;
+    /// Declared by `shaders/verlet_resident.wgsl`.
+    pub const POS_ALT: u32 = 34;
+    pub const RESIDENT: u32 = 35;
 }
 use grid_slot::*;
 
@@ -56,6 +60,7 @@ pub enum GridKernel {
     VerletSort,
     VerletBuild,
     VerletLj,
+    VerletResident,
 }
 
 /// Everything the host knows about one grid pass: one row of [`GRID_KERNELS`].
@@ -337,6 +342,35 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
             &[PARAMS, POS, FORCE, EPOT, VERLET, NBR, NBR_COUNT],
         )
     },
+    GridKernelFacts {
+        overrides: &[
+            ("PERIODIC", options::PERIODIC),
+            ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
+        ],
+        cutoff: true,
+        verlet: true,
+        // wg_word of uniform_word.
+        workgroup_bytes_fixed: 4,
+        ..pass(
+            GridKernel::VerletResident,
+            "verlet-resident",
+            shader!(
+                "verlet_resident",
+                [
+                    "common",
+                    "lj_common",
+                    "lj_force_plain",
+                    "lj_store",
+                    "grid_common",
+                    "verlet_common"
+                ]
+            ),
+            &[
+                PARAMS, POS, SPEED, FORCE, EPOT, VERLET, CTL, NBR, NBR_COUNT, REF_POS, POS_ALT,
+                RESIDENT,
+            ],
+        )
+    },
 ];
 
 impl GridKernel {
@@ -432,10 +466,12 @@ pub fn compile_with(
 }
 
 /// Records one dispatch of `groups` workgroups (folded into 2-D past the per-dimension limit)
-/// with a bind group holding, for each slot of `kernel.bindings()`, the buffer `resolve` names.
+/// with the bind group of `cache` holding, for each slot of `kernel.bindings()`, the buffer
+/// `resolve` names (made on the first call over those buffers).
 pub fn dispatch<'b>(
     ctx: &GpuContext,
     pass: &mut wgpu::ComputePass<'_>,
+    cache: &BindGroupCache,
     kernel: GridKernel,
     pipeline: &wgpu::ComputePipeline,
     resolve: impl Fn(u32) -> &'b wgpu::Buffer,
@@ -445,20 +481,7 @@ pub fn dispatch<'b>(
     if dims[0] == 0 {
         return Ok(());
     }
-    let layout = pipeline.get_bind_group_layout(0);
-    let entries: Vec<wgpu::BindGroupEntry> = kernel
-        .bindings()
-        .iter()
-        .map(|&binding| wgpu::BindGroupEntry {
-            binding,
-            resource: resolve(binding).as_entire_binding(),
-        })
-        .collect();
-    let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(&format!("atoms:bind:{}", kernel.name())),
-        layout: &layout,
-        entries: &entries,
-    });
+    let bind_group = cache.get(ctx, kernel.name(), pipeline, kernel.bindings(), resolve);
     pass.set_pipeline(pipeline);
     pass.set_bind_group(0, &bind_group, &[]);
     pass.dispatch_workgroups(dims[0], dims[1], dims[2]);

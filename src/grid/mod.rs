@@ -186,6 +186,8 @@ pub struct GridState {
     sorted_index: wgpu::Buffer,
     sorted_pos: wgpu::Buffer,
     scan: ScanPlan,
+    /// The bind groups of its passes (binning, sort, searches).
+    bind_groups: crate::gpu::bind::BindGroupCache,
 }
 
 /// The scan workgroup size on this adapter (SCAN_WG unless the adapter allows fewer threads).
@@ -321,7 +323,13 @@ impl GridState {
             sorted_index: storage("atoms:grid:sorted-index", n.max(1) * 4),
             sorted_pos: storage("atoms:grid:sorted-pos", n.max(1) * 16),
             scan,
+            bind_groups: Default::default(),
         })
+    }
+
+    /// Bind groups made so far for its passes and its scan.
+    pub fn bind_groups_made(&self) -> usize {
+        self.bind_groups.len() + self.scan.bind_groups_made()
     }
 
     /// Whether a call sorts with grid-scatter-scan: a grid of at most

@@ -290,13 +290,22 @@ impl GridPipelines {
                 dispatch(
                     ctx,
                     &mut pass,
+                    &grid.bind_groups,
                     GridKernel::Clear,
                     &self.clear,
                     &resolve,
                     cells,
                 )?;
             }
-            dispatch(ctx, &mut pass, GridKernel::Bin, &self.bin, &resolve, atoms)?;
+            dispatch(
+                ctx,
+                &mut pass,
+                &grid.bind_groups,
+                GridKernel::Bin,
+                &self.bin,
+                &resolve,
+                atoms,
+            )?;
         }
         let mut pass = begin_pass(encoder, Phase::Sort, writes);
         let (scatter, scatter_pipeline) = if small {
@@ -306,9 +315,25 @@ impl GridPipelines {
                 .encode(ctx, &mut pass, &grid.scan, &grid.cell_start)?;
             (GridKernel::Scatter, &self.scatter)
         };
-        dispatch(ctx, &mut pass, scatter, scatter_pipeline, &resolve, atoms)?;
+        dispatch(
+            ctx,
+            &mut pass,
+            &grid.bind_groups,
+            scatter,
+            scatter_pipeline,
+            &resolve,
+            atoms,
+        )?;
         let order = &self.order[usize::from(small) | usize::from(fold) << 1];
-        dispatch(ctx, &mut pass, GridKernel::Order, order, &resolve, atoms)?;
+        dispatch(
+            ctx,
+            &mut pass,
+            &grid.bind_groups,
+            GridKernel::Order,
+            order,
+            &resolve,
+            atoms,
+        )?;
         Ok(())
     }
 
@@ -337,7 +362,15 @@ impl GridPipelines {
         let atoms = (grid.n_atoms as u64).div_ceil(per_group as u64);
         let resolve = grid.resolve(state);
         let mut pass = begin_pass(encoder, Phase::Search, writes);
-        dispatch(ctx, &mut pass, kernel, pipeline, &resolve, atoms)
+        dispatch(
+            ctx,
+            &mut pass,
+            &grid.bind_groups,
+            kernel,
+            pipeline,
+            &resolve,
+            atoms,
+        )
     }
 }
 

@@ -8,6 +8,7 @@
 //! adding the scanned block sums of the level above to its elements. Level lengths shrink by
 //! the block size each time, so a scan of L elements takes 2·ceil(log_B(L)) − 1 dispatches.
 
+use crate::gpu::bind::BindGroupCache;
 use wgpu::util::DeviceExt;
 
 use super::kernels::{compile, dispatch, grid_slot, GridKernel};
@@ -47,6 +48,8 @@ pub struct ScanPlan {
     len: u32,
     block: u32,
     levels: Vec<ScanLevel>,
+    /// The bind groups of its levels over each scanned buffer.
+    bind_groups: BindGroupCache,
 }
 
 impl ScanPlan {
@@ -103,7 +106,17 @@ impl ScanPlan {
             }
             level_len = n_blocks;
         }
-        Ok(Self { len, block, levels })
+        Ok(Self {
+            len,
+            block,
+            levels,
+            bind_groups: BindGroupCache::default(),
+        })
+    }
+
+    /// Bind groups made so far for its levels.
+    pub fn bind_groups_made(&self) -> usize {
+        self.bind_groups.len()
     }
 
     /// Elements scanned.
@@ -202,6 +215,7 @@ impl Scanner {
             dispatch(
                 ctx,
                 pass,
+                &plan.bind_groups,
                 GridKernel::Scan,
                 &self.scan,
                 resolve,
@@ -218,6 +232,7 @@ impl Scanner {
             dispatch(
                 ctx,
                 pass,
+                &plan.bind_groups,
                 GridKernel::ScanAdd,
                 &self.add,
                 resolve,

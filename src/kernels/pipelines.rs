@@ -56,7 +56,7 @@ pub struct DeviceState {
     cells_per_atom: Option<f64>,
     grids: HashMap<GridKey, crate::grid::GridState>,
     verlets: HashMap<GridKey, crate::grid::verlet::VerletList>,
-    bind_groups: HashMap<PipelineKey, wgpu::BindGroup>,
+    bind_groups: crate::gpu::bind::BindGroupCache,
 }
 
 impl DeviceState {
@@ -73,7 +73,7 @@ impl DeviceState {
             cells_per_atom: None,
             grids: HashMap::new(),
             verlets: HashMap::new(),
-            bind_groups: HashMap::new(),
+            bind_groups: Default::default(),
         }
     }
 
@@ -87,6 +87,22 @@ impl DeviceState {
             self.grids.clear();
         }
         self.cells_per_atom = c;
+    }
+
+    /// Bind groups made so far over this state's buffers (its atoms, cell lists, their scans
+    /// and Verlet lists): each is made on a pass's first call, so later calls add none.
+    pub fn bind_groups_made(&self) -> usize {
+        self.bind_groups.len()
+            + self
+                .grids
+                .values()
+                .map(|g| g.bind_groups_made())
+                .sum::<usize>()
+            + self
+                .verlets
+                .values()
+                .map(|v| v.bind_groups_made())
+                .sum::<usize>()
     }
 
     /// The counters of every Verlet list made so far (empty when lj-verlet never ran).
@@ -367,27 +383,14 @@ impl Pipelines {
         );
         let dims = ctx.fold_dispatch(key.kernel.name(), groups)?;
         let pipeline = self.get(ctx, key)?.clone();
-        let DeviceState {
-            atoms: state,
-            bind_groups,
-            ..
-        } = state;
-        let bind_group = bind_groups.entry(key).or_insert_with(|| {
-            let entries: Vec<wgpu::BindGroupEntry> = key
-                .kernel
-                .bindings()
-                .iter()
-                .map(|&b| wgpu::BindGroupEntry {
-                    binding: b,
-                    resource: state.buffer(b).as_entire_binding(),
-                })
-                .collect();
-            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(&format!("atoms:bind:{}", key.kernel.name())),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries,
-            })
-        });
+        let bind_group = state.bind_groups.get(
+            ctx,
+            key.kernel.name(),
+            &pipeline,
+            key.kernel.bindings(),
+            |b| state.atoms.buffer(b),
+        );
+        let state = &state.atoms;
         let timestamp_writes = timestamps.map(|t| wgpu::ComputePassTimestampWrites {
             query_set: t.query_set,
             beginning_of_pass_write_index: t.begin,
@@ -405,7 +408,7 @@ impl Pipelines {
             timestamp_writes,
         });
         pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &*bind_group, &[]);
+        pass.set_bind_group(0, &bind_group, &[]);
         if dims[0] > 0 {
             pass.dispatch_workgroups(dims[0], dims[1], dims[2]);
         }

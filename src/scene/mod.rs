@@ -174,6 +174,31 @@ fn load_builtin(spec: &str, name: &str, seed: u64) -> Result<Scene, SceneError> 
     Ok(scene)
 }
 
+/// Says on stderr, once per file and process, that a `.conf` without its `.toml` runs with the
+/// default physics, and which: copied alone, `bounce.conf` would otherwise lose its collisions
+/// without a word.
+fn announce_default_physics(path: &str, sidecar: &Path, physics: &Physics) {
+    use std::sync::Mutex;
+    static SAID: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let mut said = SAID.lock().unwrap_or_else(|e| e.into_inner());
+    if said.iter().any(|p| p == path) {
+        return;
+    }
+    said.push(path.to_string());
+    let toml: Vec<String> = physics
+        .to_toml()
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| format!("  {l}"))
+        .collect();
+    eprintln!(
+        "note: {path} has no physics sidecar ({} not found), so it runs with the default physics \
+         below; write that file to set them (`run --dump F.conf` writes both):\n{}",
+        sidecar.display(),
+        toml.join("\n")
+    );
+}
+
 /// Loads a `.conf` file and its optional `.toml` sidecar.
 fn load_file(path: &str, seed: u64) -> Result<Scene, SceneError> {
     let read = |p: &str| {
@@ -187,6 +212,8 @@ fn load_file(path: &str, seed: u64) -> Result<Scene, SceneError> {
     if sidecar.is_file() {
         let sidecar = sidecar.to_string_lossy().into_owned();
         scene.set_physics(parse_physics_toml(&read(&sidecar)?, &sidecar)?);
+    } else {
+        announce_default_physics(path, &sidecar, &scene.physics);
     }
     Ok(scene)
 }
@@ -195,6 +222,21 @@ fn load_file(path: &str, seed: u64) -> Result<Scene, SceneError> {
 /// `("gas", 4096)` gives `gas:n=4096`, `("fcc:cells=3,a=2", 500)` gives
 /// `fcc:n=500,a=2`.  The sweep's `--atoms` axis uses it.  Files and builtins
 /// have a fixed size, so they are an error.
+/// The size key (`n` or `cells`) a generator spec sets, if any: `gas:n=12` gives `Some("n=12")`.
+pub fn size_key(spec: &str) -> Option<String> {
+    let (_, params) = spec.split_once(':')?;
+    params
+        .split(',')
+        .map(str::trim)
+        .find(|kv| {
+            matches!(
+                kv.split_once('=').map(|(k, _)| k.trim()),
+                Some("n" | "cells")
+            )
+        })
+        .map(str::to_string)
+}
+
 pub fn with_atom_count(spec: &str, n: usize) -> Result<String, SceneError> {
     let fixed = spec.starts_with("builtin:") || is_path(spec) || builtin::find(spec).is_some();
     if fixed {

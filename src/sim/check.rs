@@ -213,6 +213,20 @@ pub fn run_checked(
     scene: &Scene,
     steps: u32,
 ) -> Result<(SoaState, TwinCheck), SimError> {
+    run_checked_sampling(ctx, sim, scene, steps, 0, &mut |_, _| Ok(()))
+}
+
+/// [`run_checked`], calling `sample` with the simulation and the step count after every
+/// `every` steps (never with 0), once the step's check is done: `run --check --energy-every K`
+/// records its energies there. `sample` must not move the atoms.
+pub fn run_checked_sampling(
+    ctx: &GpuContext,
+    sim: &mut Simulation<'_>,
+    scene: &Scene,
+    steps: u32,
+    every: u32,
+    sample: &mut dyn FnMut(&mut Simulation<'_>, u32) -> Result<(), SimError>,
+) -> Result<(SoaState, TwinCheck), SimError> {
     let kernels = sim.kernels.clone();
     let with_mesh = needs_mesh(&kernels);
     let (_, mut free) = initial_states(scene, with_mesh);
@@ -309,6 +323,14 @@ pub fn run_checked(
             check.free_agrees_until = k;
         }
         check.free_final = fd;
+        if every > 0 && (k + 1) % every == 0 {
+            sample(sim, k + 1)?;
+            // The sample recomputed the forces (the same positions: the same forces, up to the
+            // order of lj-v2's atomics); the next step's first half kick reads these.
+            if has_lj {
+                lock_force = soa_to_aos(&sim.state.read_force(ctx)?, gpu.n_atoms);
+            }
+        }
     }
     check.lockstep_ok = check.lockstep_max <= tol;
     Ok((gpu, check))

@@ -153,10 +153,12 @@ pub fn choose_auto(scene: &Scene, device_type: &str) -> (KernelId, KernelId, Str
         (
             k,
             format!(
-                "N = {n}, density {density:.3}, range {range:.3}: about {cand:.1} grid candidates per atom against {:.0} all-pairs tests, model {:?} ({} device) -> {}",
+                "N = {n}, density {density:.3}, range {range:.3}: about {cand:.1} grid candidates per atom against {:.0} all-pairs tests; the {} model prices a candidate at {} tests and an atom at {}, with the grid from N = {} on -> {}",
                 n as f64 / 2.0,
-                model,
                 device_type,
+                model.candidate_cost,
+                model.atom_cost,
+                model.min_atoms,
                 k.name()
             ),
         )

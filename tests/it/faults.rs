@@ -379,3 +379,29 @@ fn a_state_without_contact_lists_refuses_the_elastic_kernels() {
         );
     }
 }
+
+/// A fault value that names no fault (a typo) is refused with exit 2 before any work, rather
+/// than ignored: a run must never pass for one with the fault injected. Needs no adapter.
+#[test]
+fn an_unknown_fault_value_exits_2_naming_it() {
+    for (value, expect) in [
+        ("lj-epsilom", "is not a known fault"),
+        ("lose-device-after=two", "takes a point count"),
+    ] {
+        let o = bin()
+            .args(["list"])
+            .env(atoms_bench::fault::ENV, value)
+            .output()
+            .unwrap();
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{value}: {t}");
+        assert!(t.contains(value) && t.contains(expect), "{value}: {t}");
+        assert!(!t.contains("adapters"), "{value}: ran before refusing: {t}");
+    }
+    let known = bin()
+        .args(["list"])
+        .env(atoms_bench::fault::ENV, "lj-epsilon")
+        .output()
+        .unwrap();
+    assert_ne!(known.status.code(), Some(2), "{}", text(&known));
+}

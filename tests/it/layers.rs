@@ -9,7 +9,7 @@ use std::path::Path;
 /// The library's modules, lowest first.
 const LIBRARY: &[&str] = &[
     "vec3", "mesh", "fault", "io", "scene", "cpu", "gpu", "grid", "kernels", "render", "sim",
-    "bench", "cli",
+    "bench", "suite", "cli",
 ];
 
 /// The report generator's modules, lowest first; `main` and the tests sit above all.

@@ -9,6 +9,7 @@
 
 mod cells;
 mod lj;
+mod resident;
 mod timing;
 mod verlet;
 

@@ -441,3 +441,39 @@ fn a_verlet_list_without_skin_rebuilds_every_step_and_loses_no_pair() {
         );
     }
 }
+
+/// Every pass's bind group is made on its first call over a state and reused after: later
+/// steps of lj-cell (both sorts: the small grid's scatter-scan and the scan of a larger grid)
+/// and lj-verlet make none.
+#[test]
+fn later_steps_make_no_bind_groups() {
+    let Some(ctx) = gpu() else { return };
+    let _g = gpu_lock();
+    // 2048 atoms: a grid under SCATTER_SCAN_CELLS; 48668 (4 * 23^3): 15^3 cells, scanned.
+    for (spec, k) in [
+        ("lj-liquid:n=2048", KernelId::LjCell),
+        ("lj-liquid:n=48668", KernelId::LjCell),
+        ("lj-liquid:n=2048", KernelId::LjVerlet),
+    ] {
+        let s = scene::load(spec, 3).unwrap();
+        let opts = sim::SimOptions {
+            lj_kernel: k,
+            ..sim::SimOptions::default()
+        };
+        let mut simulation = sim::Simulation::new(ctx, &s, opts).unwrap();
+        simulation.energy().unwrap();
+        simulation.run(3).unwrap();
+        let first = simulation.state.bind_groups_made();
+        simulation.run(3).unwrap();
+        simulation.energy().unwrap();
+        simulation.run(3).unwrap();
+        let later = simulation.state.bind_groups_made();
+        assert!(first >= 3, "{spec} {}: only {first} bind groups", k.name());
+        assert_eq!(
+            later,
+            first,
+            "{spec} {}: {first} bind groups after the first call, {later} after two more",
+            k.name()
+        );
+    }
+}
