@@ -4,18 +4,28 @@ use super::{args, CheckFailed, InputError};
 use crate::bench::compare::{self, Comparison, Verdict};
 use crate::bench::results::Document;
 
+/// The exit codes of `compare`, shown by `--help`.
+const EXIT_CODES: &str = "\
+Exit codes:
+  0  no regression
+  1  a clear slowdown in paired rounds, or a point whose status or correctness check got worse
+     (points on one side only are listed and never fail)
+  2  bad input: an unreadable document, too few rounds, rounds from two machines";
+
 #[derive(Args, Debug)]
+#[command(after_help = EXIT_CODES)]
 pub struct CompareArgs {
     /// The base sweep document, or a comma-separated list of the base side's rounds
-    /// (`a1.json,a2.json,...`): then NEW lists as many rounds, each measured just after its
-    /// base round on the same machine, and the verdicts come from a paired sign test.
+    /// (`a1.json,a2.json,...`): then NEW lists as many rounds, each measured beside its base
+    /// round on the same machine, and the verdicts come from a paired sign test. With one
+    /// document a side the ratios are only indicative (`atoms-bench ab` measures rounds).
     #[arg(value_name = "BASE")]
     pub base: String,
     /// The new sweep document, or the new side's rounds in the same order as BASE's.
     #[arg(value_name = "NEW")]
     pub new: String,
     /// Relative change below which no difference is called a change, whatever the noise
-    /// (a fraction: 0.10 is 10%).
+    /// (a fraction: 0.10 is 10%; rounds only).
     #[arg(long, default_value_t = 0.10, allow_negative_numbers = true, value_parser = args::fraction)]
     pub threshold: f64,
     /// Significance of the paired sign test (rounds only).
@@ -23,7 +33,10 @@ pub struct CompareArgs {
     pub alpha: f64,
 }
 
-fn load_all(list: &str) -> anyhow::Result<Vec<(String, Document)>> {
+/// A document and the path it was read from, for messages.
+pub(super) type Loaded = (String, Document);
+
+fn load_all(list: &str) -> anyhow::Result<Vec<Loaded>> {
     list.split(',')
         .map(|p| {
             let doc = Document::load(std::path::Path::new(p))?;
@@ -35,63 +48,50 @@ fn load_all(list: &str) -> anyhow::Result<Vec<(String, Document)>> {
 pub fn compare(a: CompareArgs) -> anyhow::Result<i32> {
     let base = load_all(&a.base)?;
     let new = load_all(&a.new)?;
-    let c = if base.len() == 1 && new.len() == 1 {
-        let c = compare::compare(&base[0].1, &new[0].1, a.threshold);
-        for (side, (path, d)) in [("base", &base[0]), ("new: ", &new[0])] {
-            println!("{side} {path} on {} ({})", d.adapter.name, d.created_utc);
-        }
-        if base[0].1.host.hostname != new[0].1.host.hostname {
-            println!(
-                "note: the two documents come from different hosts ({} and {}): timings from two \
-                 machines differ for reasons the code does not control; measure both sides in \
-                 paired rounds on one machine (BASE and NEW as lists) for a verdict to trust",
-                base[0].1.host.hostname, new[0].1.host.hostname
-            );
-        }
-        match c.reference_ratio {
-            Some(r) => println!(
-                "reference calib-fma: new/base = {r:.3} (every ratio below is divided by it)"
-            ),
-            None => println!("reference calib-fma missing from one run: raw times are compared"),
-        }
-        c
+    if base.len() == 1 && new.len() == 1 {
+        Ok(one_a_side(&base[0], &new[0]))
     } else {
-        paired(&a, &base, &new)?
-    };
-    println!("| point | new/base | verdict | note |\n| --- | ---: | --- | --- |");
-    for r in &c.rows {
-        println!(
-            "| {} | {} | {:?} | {} |",
-            r.id,
-            r.ratio.map(|x| format!("{x:.3}")).unwrap_or("-".into()),
-            r.verdict,
-            r.note
-        );
+        paired(&base, &new, a.threshold, a.alpha)
     }
-    let count = |f: &dyn Fn(Verdict) -> bool| c.rows.iter().filter(|r| f(r.verdict)).count();
-    let slower = count(&|v| v == Verdict::Slower);
-    let worse = count(&|v| matches!(v, Verdict::Worse | Verdict::Missing));
-    if c.failed() {
-        // Exit 1, as a regression gate: the reason is printed, not raised as an error.
-        eprintln!(
-            "regression: {}",
-            CheckFailed(format!(
-                "{slower} point(s) clearly slower, {worse} point(s) worse or missing"
-            ))
-        );
-        return Ok(1);
-    }
-    println!("no clear regression");
-    Ok(0)
 }
 
-/// Paired rounds: the same count on both sides, each pair from one host and adapter, and
-/// enough of them that the sign test can reach `alpha` at all.
-fn paired(
-    a: &CompareArgs,
-    base: &[(String, Document)],
-    new: &[(String, Document)],
-) -> anyhow::Result<Comparison> {
+/// One document a side: indicative ratios, and exit 1 only on a worse status or check.
+fn one_a_side(base: &Loaded, new: &Loaded) -> i32 {
+    let c = compare::compare(&base.1, &new.1);
+    for (side, (path, d)) in [("base", base), ("new: ", new)] {
+        println!("{side} {path} on {} ({})", d.adapter.name, d.created_utc);
+    }
+    if base.1.host.hostname != new.1.host.hostname {
+        println!(
+            "note: the two documents come from different hosts ({} and {}): timings from two \
+             machines differ for reasons the code does not control",
+            base.1.host.hostname, new.1.host.hostname
+        );
+    }
+    match c.reference_ratio {
+        Some(r) => {
+            println!("reference calib-fma: new/base = {r:.3} (every ratio below is divided by it)")
+        }
+        None => println!("reference calib-fma missing from one run: raw times are compared"),
+    }
+    println!(
+        "indicative only, no verdict of speed: one process a side, so the noise between \
+         processes is unknown. For a verdict: `atoms-bench ab BASE_BIN NEW_BIN -- <sweep args>`, \
+         or `atoms-bench compare A1,..,AK B1,..,BK` on K >= 5 paired rounds"
+    );
+    print_rows(&c);
+    exit_code(&c)
+}
+
+/// Paired rounds, checked to be comparable (as many a side, each pair from one machine,
+/// enough rounds for the sign test to reach `alpha`), then their verdicts printed; returns
+/// the exit code. `ab` calls it on the rounds it measured.
+pub(super) fn paired(
+    base: &[Loaded],
+    new: &[Loaded],
+    threshold: f64,
+    alpha: f64,
+) -> anyhow::Result<i32> {
     if base.len() != new.len() {
         return Err(InputError(format!(
             "compare: BASE lists {} round(s) and NEW {}; paired rounds need as many on each side",
@@ -100,12 +100,11 @@ fn paired(
         ))
         .into());
     }
-    let need = compare::min_rounds(a.alpha);
+    let need = compare::min_rounds(alpha);
     if base.len() < need {
         return Err(InputError(format!(
-            "compare: {} paired rounds cannot reach a sign test's p < {} (the smallest p of R rounds is 2^-R); give at least {need}",
+            "compare: {} paired rounds cannot reach a sign test's p < {alpha} (the smallest p of R rounds is 2^-R); give at least {need}",
             base.len(),
-            a.alpha
         ))
         .into());
     }
@@ -119,16 +118,60 @@ fn paired(
         }
     }
     println!(
-        "{} paired rounds on {} ({}), base then new in each round",
+        "{} paired rounds on {} ({})",
         base.len(),
         base[0].1.adapter.name,
         base[0].1.host.hostname
     );
-    let docs = |v: &[(String, Document)]| v.iter().map(|(_, d)| d.clone()).collect::<Vec<_>>();
-    Ok(compare::compare_rounds(
-        &docs(base),
-        &docs(new),
-        a.threshold,
-        a.alpha,
-    ))
+    let docs = |v: &[Loaded]| v.iter().map(|(_, d)| d.clone()).collect::<Vec<_>>();
+    let c = compare::compare_rounds(&docs(base), &docs(new), threshold, alpha);
+    print_rows(&c);
+    Ok(exit_code(&c))
+}
+
+fn print_rows(c: &Comparison) {
+    println!("| point | new/base | verdict | note |\n| --- | ---: | --- | --- |");
+    for r in &c.rows {
+        println!(
+            "| {} | {} | {} | {} |",
+            r.id,
+            r.ratio.map(|x| format!("{x:.3}")).unwrap_or("-".into()),
+            r.verdict.label(),
+            r.note
+        );
+    }
+    for (v, what) in [
+        (Verdict::OnlyInBase, "only in base (not counted)"),
+        (Verdict::OnlyInNew, "only in new"),
+        (
+            Verdict::StatusChanged,
+            "with a status that changed without getting worse",
+        ),
+    ] {
+        match c.count(v) {
+            0 => {}
+            k => println!("{k} point(s) {what}"),
+        }
+    }
+}
+
+/// 1 on a clear slowdown or a worse status or check, the reason on stderr; 0 otherwise.
+fn exit_code(c: &Comparison) -> i32 {
+    if c.failed() {
+        // Exit 1, as a regression gate: the reason is printed, not raised as an error.
+        eprintln!(
+            "regression: {}",
+            CheckFailed(format!(
+                "{} point(s) clearly slower, {} point(s) whose status or check got worse",
+                c.count(Verdict::Slower),
+                c.count(Verdict::Worse)
+            ))
+        );
+        return 1;
+    }
+    match c.threshold {
+        Some(_) => println!("no clear regression"),
+        None => println!("no status or check got worse"),
+    }
+    0
 }

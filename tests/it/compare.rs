@@ -1,6 +1,7 @@
 //! The regression gate's verdicts (`atoms-bench compare`), on documents made from a committed
 //! sweep with known changes: no timing is measured here, so the verdicts cannot depend on the
-//! speed of the machine that runs the test.
+//! speed of the machine that runs the test. Paired rounds give verdicts of speed; one
+//! document a side gives indicative ratios only, and fails on a worse status or check alone.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -185,6 +186,133 @@ fn paired_rounds_refuse_what_cannot_give_a_verdict() {
     let o = compare(&a, &b);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("different machines"), "{}", text(&o));
+}
+
+/// Writes `doc` as `name` in the test's folder and returns its path.
+fn save(name: &str, doc: &Value) -> String {
+    let p = dir().join(name);
+    std::fs::write(&p, doc.to_string()).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+/// The table row of point `id` in compare's output.
+fn row<'t>(out: &'t str, id: &str) -> &'t str {
+    let start = format!("| {id} |");
+    out.lines()
+        .find(|l| l.starts_with(&start))
+        .unwrap_or_else(|| panic!("no row for {id}: {out}"))
+}
+
+/// Every point's status set to failed where `kernel` matches, as a sweep that lost it writes.
+fn fail(doc: &mut Value, kernel: &str) {
+    for p in doc["points"].as_array_mut().unwrap() {
+        if p["kernel"] == kernel {
+            p["status"] = Value::from("failed");
+            p["reason"] = Value::from("injected by the test");
+        }
+    }
+}
+
+/// Regression test for "Slower +70.4% (noise ±7.0%)" and exit 1 between two sweeps of one
+/// binary: one document a side measures no noise between processes, so collision-v3 twice as
+/// slow is shown as an indicative ratio, not a verdict, and the command that gives one is named.
+#[test]
+fn one_document_a_side_shows_ratios_without_a_verdict() {
+    let base = save("one-base.json", &template());
+    let mut new = template();
+    scale(&mut new, "collision-v3", 2.0);
+    scale(&mut new, "collision-v1", 0.5);
+    let new = save("one-new.json", &new);
+    let o = compare(&base, &new);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(!t.contains("Slower") && !t.contains("Faster"), "{t}");
+    for f in [
+        "indicative",
+        "atoms-bench ab BASE_BIN NEW_BIN",
+        "noise between processes",
+    ] {
+        assert!(t.contains(f), "lacks {f:?}: {t}");
+    }
+    let v3 = row(&t, "collision-v3/gas:n=256,layout=random/wg=64/checked");
+    assert!(v3.contains("| 2.000 | indicative |"), "{v3}");
+}
+
+/// A status or check that got worse fails with one document a side; one that got better is
+/// listed as a change and does not fail.
+#[test]
+fn one_document_a_side_fails_on_a_worse_status_only() {
+    let good = save("status-good.json", &template());
+    let mut bad = template();
+    fail(&mut bad, "collision-v2");
+    let bad = save("status-bad.json", &bad);
+    let o = compare(&good, &bad);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    let v2 = row(&t, "collision-v2/gas:n=256,layout=random/wg=64/checked");
+    assert!(v2.contains("Worse") && v2.contains("ok -> failed"), "{v2}");
+    assert!(!row(&t, "collision-v1/gas:n=256,layout=random/wg=64/checked").contains("Worse"));
+
+    let mut wrong = template();
+    wrong["points"][2]["correctness"]["ok"] = Value::from(false);
+    let id = wrong["points"][2]["id"].as_str().unwrap().to_string();
+    let wrong = save("check-bad.json", &wrong);
+    let o = compare(&good, &wrong);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        row(&text(&o), &id).contains("check ok -> failed"),
+        "{}",
+        text(&o)
+    );
+
+    let o = compare(&bad, &good);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(
+        row(&t, "collision-v2/gas:n=256,layout=random/wg=64/checked").contains("status changed")
+    );
+}
+
+/// A point on one side only is listed as such, in either mode; one only in base (a kernel
+/// dropped from the sweep) does not fail.
+#[test]
+fn points_on_one_side_only_are_listed_and_do_not_fail() {
+    let drop = |doc: &mut Value, kernel: &str| {
+        doc["points"]
+            .as_array_mut()
+            .unwrap()
+            .retain(|p| p["kernel"] != kernel)
+    };
+    let (v1, v3) = (
+        "collision-v1/gas:n=512,layout=random/wg=64/checked",
+        "collision-v3/gas:n=512,layout=random/wg=64/checked",
+    );
+    let mut base = template();
+    drop(&mut base, "collision-v3");
+    let mut new = template();
+    drop(&mut new, "collision-v1");
+    let o = compare(&save("side-base.json", &base), &save("side-new.json", &new));
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(row(&t, v1).contains("only in base"), "{t}");
+    assert!(row(&t, v3).contains("only in new"), "{t}");
+
+    let (a, b) = rounds(
+        "sides",
+        5,
+        |_| 1.0,
+        |_| 1.0,
+        |_, d| {
+            drop(d, "collision-v1");
+            scale(d, "collision-v3", 0.5);
+        },
+    );
+    let o = compare(&a, &b);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(row(&t, v1).contains("only in base"), "{t}");
+    assert!(row(&t, v3).contains("Faster"), "{t}");
+    assert!(t.contains("point(s) only in base (not counted)"), "{t}");
 }
 
 /// A negative or non-finite duration in a document is refused with the point and the field.
