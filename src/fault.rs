@@ -7,6 +7,9 @@
 //!   one): a deliberately wrong force kernel, which `run --check` must fail.
 //! * `lose-device-after=K` — a sweep destroys its device after K points, as a driver reset
 //!   would.
+//! * `slow-collision-v3` — a sweep's timed span runs collision-v3 twice (the same detection
+//!   again, so its results do not change): a kernel made about two times slower, which
+//!   `atoms-bench ab` must find slower, and no other kernel.
 
 pub const ENV: &str = "ATOMS_BENCH_FAULT";
 
@@ -14,6 +17,7 @@ pub const ENV: &str = "ATOMS_BENCH_FAULT";
 pub enum Fault {
     LjEpsilon,
     LoseDeviceAfter(usize),
+    SlowCollisionV3,
 }
 
 /// The injected fault, if any (announced once per process).
@@ -24,13 +28,14 @@ pub fn active() -> Option<Fault> {
         let v = std::env::var(ENV).ok()?;
         let fault = match v.split_once('=') {
             None if v == "lj-epsilon" => Some(Fault::LjEpsilon),
+            None if v == "slow-collision-v3" => Some(Fault::SlowCollisionV3),
             Some(("lose-device-after", k)) => k.parse().ok().map(Fault::LoseDeviceAfter),
             _ => None,
         };
         match fault {
             Some(f) => eprintln!("note: {ENV}={v}: injecting the fault {f:?} on purpose"),
             None => eprintln!(
-                "note: {ENV}={v} is not a known fault (lj-epsilon, lose-device-after=K); none injected"
+                "note: {ENV}={v} is not a known fault (lj-epsilon, lose-device-after=K, slow-collision-v3); none injected"
             ),
         }
         fault
@@ -43,5 +48,15 @@ pub fn lj_epsilon_factor() -> f32 {
         1.001
     } else {
         1.0
+    }
+}
+
+/// How many times a sweep's timed span runs the kernel named `kernel`: twice for collision-v3
+/// under `slow-collision-v3`, once otherwise.
+pub fn timed_repeats(kernel: &str) -> usize {
+    if kernel == "collision-v3" && active() == Some(Fault::SlowCollisionV3) {
+        2
+    } else {
+        1
     }
 }

@@ -138,8 +138,14 @@ fn run_point_inner(
     }
     // Detection then the response passes, timed as one span.
     let plan: Vec<PipelineKey> = std::iter::once(key).chain(response).collect();
+    // The injected slowdown of `ATOMS_BENCH_FAULT=slow-collision-v3` repeats the detection
+    // inside the span; the plan timed kernel by kernel below stays the real one.
+    let repeats = crate::fault::timed_repeats(spec.kernel.name());
+    let timed: Vec<PipelineKey> = std::iter::repeat_n(key, repeats)
+        .chain(plan[1..].iter().copied())
+        .collect();
     let measured = timing::measure(ctx, &cfg.timing, cfg.wall_clock, |enc, ts| {
-        pipelines.encode_plan(ctx, enc, &mut state, &plan, ts)
+        pipelines.encode_plan(ctx, enc, &mut state, &timed, ts)
     })?;
     if let (Some(f), Some(sc)) = (frames, &frame_scene) {
         let what = format!(
