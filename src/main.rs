@@ -1,5 +1,6 @@
 //! The atoms-bench binary: thin glue over the library. Prints the whole error chain once and
-//! exits non-zero: 2 for bad input, 3 for a failed check or regression, 1 for anything else.
+//! exits non-zero: 2 for bad input, 3 for a failed check, 1 for a regression that `compare` or
+//! `ab` finds and for anything else.
 
 fn main() {
     let code = match atoms_bench::cli::main() {

@@ -1,5 +1,6 @@
-//! Command-line interface: `list`, `run`, `sweep`, `compare`.
+//! Command-line interface: `list`, `run`, `sweep`, `compare`, `ab`, `study`, `render`.
 
+mod ab;
 pub mod args;
 mod compare;
 mod list;
@@ -30,8 +31,12 @@ pub enum Command {
     Run(run::RunArgs),
     /// Time kernels over atom counts, workgroup sizes and shader-check modes; write JSON.
     Sweep(sweep::SweepArgs),
-    /// Compare two sweep results; exit 1 on a clear slowdown or worse correctness.
+    /// Compare sweeps: paired rounds give verdicts (exit 1 on a clear slowdown), one document a
+    /// side indicative ratios; exit 1 on a worse status or check.
     Compare(compare::CompareArgs),
+    /// Sweep two binaries in interleaved rounds on this machine and compare the rounds
+    /// (`ab BASE_BIN NEW_BIN -- <sweep args>`); exit 1 on a clear slowdown or a worse check.
+    Ab(ab::AbArgs),
     /// Render one frame of a scene after some steps into a PNG.
     Render(render::RenderArgs),
     /// Run a stability study (singularity, tunnelling, clusters, sticking, all of those four,
@@ -98,6 +103,7 @@ pub fn main() -> anyhow::Result<i32> {
         Command::Run(args) => run::run(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Compare(args) => compare::compare(args),
+        Command::Ab(args) => ab::ab(args),
         Command::Study(args) => study::study(args),
         Command::Render(args) => render::render(args),
     }

@@ -77,7 +77,7 @@ fn missing_output_folders_are_created() {
 /// The help of each flag says what it takes.
 #[test]
 fn every_flag_has_help() {
-    for cmd in ["run", "sweep", "compare", "study", "render"] {
+    for cmd in ["run", "sweep", "compare", "ab", "study", "render"] {
         let o = Command::new(env!("CARGO_BIN_EXE_atoms-bench"))
             .args([cmd, "--help"])
             .output()

@@ -2,6 +2,7 @@
 //! `gpu()`: when no adapter exists they fail, unless ATOMS_BENCH_ALLOW_NO_GPU=1 is set, in
 //! which case they print why and skip.
 
+mod ab;
 mod cli;
 mod collision;
 mod compare;
