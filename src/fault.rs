@@ -7,6 +7,9 @@
 //!   one): a deliberately wrong force kernel, which `run --check` must fail.
 //! * `lose-device-after=K` — a sweep destroys its device after K points, as a driver reset
 //!   would.
+//! * `slow-collision-v3` — a sweep's timed span runs collision-v3 twice (the same detection
+//!   again, so its results do not change): a kernel made about two times slower, which
+//!   `atoms-bench ab` must find slower, and no other kernel.
 
 pub const ENV: &str = "ATOMS_BENCH_FAULT";
 
@@ -14,17 +17,19 @@ pub const ENV: &str = "ATOMS_BENCH_FAULT";
 pub enum Fault {
     LjEpsilon,
     LoseDeviceAfter(usize),
+    SlowCollisionV3,
 }
 
 /// The fault named by a value of `ATOMS_BENCH_FAULT`, or why the value names none.
 pub fn parse(v: &str) -> Result<Fault, String> {
     match v.split_once('=') {
         None if v == "lj-epsilon" => Ok(Fault::LjEpsilon),
+        None if v == "slow-collision-v3" => Ok(Fault::SlowCollisionV3),
         Some(("lose-device-after", k)) => k.parse().map(Fault::LoseDeviceAfter).map_err(|_| {
             format!("{ENV}={v}: lose-device-after takes a point count, e.g. lose-device-after=2")
         }),
         _ => Err(format!(
-            "{ENV}={v} is not a known fault (lj-epsilon, lose-device-after=K); unset it for a normal run"
+            "{ENV}={v} is not a known fault (lj-epsilon, lose-device-after=K, slow-collision-v3); unset it for a normal run"
         )),
     }
 }
@@ -57,5 +62,15 @@ pub fn lj_epsilon_factor() -> f32 {
         1.001
     } else {
         1.0
+    }
+}
+
+/// How many times a sweep's timed span runs the kernel named `kernel`: twice for collision-v3
+/// under `slow-collision-v3`, once otherwise.
+pub fn timed_repeats(kernel: &str) -> usize {
+    if kernel == "collision-v3" && active() == Some(Fault::SlowCollisionV3) {
+        2
+    } else {
+        1
     }
 }
