@@ -111,7 +111,7 @@ fn correctness_ok(p: &Point) -> bool {
 /// Ok above skipped above failed and unstable: a move down is worse.
 fn status_rank(s: Status) -> u8 {
     match s {
-        Status::Ok => 2,
+        Status::Ok | Status::Noisy => 2,
         Status::Skipped => 1,
         Status::Failed | Status::Unstable => 0,
     }
@@ -338,7 +338,7 @@ pub fn compare_rounds(
             .collect();
         if ratios.len() < rounds {
             let status = pairs[0].0.status;
-            let note = if ratios.is_empty() && status != Status::Ok {
+            let note = if ratios.is_empty() && !status.is_timed() {
                 format!("{status} in every round on both sides")
             } else {
                 format!("timed in {} of {rounds} rounds", ratios.len())

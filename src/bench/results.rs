@@ -142,6 +142,8 @@ fn nan_if_null<'de, D: serde::Deserializer<'de>>(de: D) -> Result<f64, D::Error>
 #[serde(rename_all = "kebab-case")]
 pub enum Status {
     Ok,
+    /// Timed, but short of its minimum samples or above its noise target.
+    Noisy,
     Unstable,
     Skipped,
     Failed,
@@ -151,10 +153,18 @@ impl Status {
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Ok => "ok",
+            Status::Noisy => "noisy",
             Status::Unstable => "unstable",
             Status::Skipped => "skipped",
             Status::Failed => "failed",
         }
+    }
+}
+
+impl Status {
+    /// Whether the point holds a valid timing: `ok`, or `noisy` (timed, short of its target).
+    pub fn is_timed(self) -> bool {
+        matches!(self, Status::Ok | Status::Noisy)
     }
 }
 

@@ -254,7 +254,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
             }
             None => point,
         };
-        if point.status != Status::Ok {
+        if !point.status.is_timed() {
             bar.println(format!(
                 "{id}: {:?}: {}",
                 point.status,
@@ -527,7 +527,7 @@ fn predict_from_done(doc: &Document, spec: &PointSpec) -> Option<f64> {
             .filter(|p| {
                 p.id.starts_with(&prefix)
                     && p.id.ends_with(&suffix)
-                    && p.status == Status::Ok
+                    && p.status.is_timed()
                     && p.n_atoms < n
             })
             .max_by_key(|p| p.n_atoms)

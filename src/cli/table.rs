@@ -48,6 +48,7 @@ pub fn markdown_table(doc: &Document) -> String {
             .unwrap_or("-".into());
         let status = match (&p.status, &p.reason) {
             (Status::Ok, _) => "ok".to_string(),
+            (Status::Noisy, _) => "noisy".to_string(),
             (st, Some(r)) => format!("{st:?}: {r}"),
             (st, None) => format!("{st:?}"),
         };

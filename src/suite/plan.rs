@@ -443,7 +443,8 @@ fn cpu_items(b: &mut Builder) {
         "lj-stability",
         "lj-attraction",
     ] {
-        b.study(s, 20.0);
+        // 37 to 62 s each on lavapipe (2 cores): the last items, the first left out.
+        b.study(s, 60.0);
     }
 }
 

@@ -47,6 +47,20 @@ pub enum DataFile {
     Other { file: String, kind: String },
 }
 
+impl DataFile {
+    /// The document's name as the report gives it (relative to its data directory).
+    pub fn name(&self) -> &str {
+        match self {
+            DataFile::Sweep { file, .. }
+            | DataFile::Study { file, .. }
+            | DataFile::Run { file, .. }
+            | DataFile::Scene { file, .. }
+            | DataFile::Peer { file, .. }
+            | DataFile::Other { file, .. } => file,
+        }
+    }
+}
+
 /// Parses one data document; `file` is only used in error messages and the result.
 pub fn parse(file: &str, bytes: &[u8]) -> Result<DataFile> {
     let value: serde_json::Value =

@@ -57,7 +57,7 @@ use anyhow::{bail, Result};
 
 pub use report::generate;
 
-const USAGE: &str = "usage: cargo xtask report [--check] [--data DIR] [--out DIR]\n       cargo xtask reliability [--bin PATH] [--data DIR]";
+const USAGE: &str = "usage: cargo xtask report [--check] [--data DIR] [--series DIR]... [--out DIR]\n       (--series: a device folder of `atoms-bench suite --out DIR`, drawn beside the data)\n       cargo xtask reliability [--bin PATH] [--data DIR]";
 
 /// The workspace's `report/` directory.
 pub fn default_report_dir() -> PathBuf {
@@ -100,9 +100,15 @@ fn run() -> Result<ExitCode> {
     let mut check = false;
     let mut out: Option<PathBuf> = None;
     let mut data_dir: Option<PathBuf> = None;
+    let mut series: Vec<PathBuf> = Vec::new();
     while let Some(a) = args.next() {
         match a.as_str() {
             "--check" => check = true,
+            "--series" => match args.next() {
+                Some(v) if std::path::Path::new(&v).is_dir() => series.push(v.into()),
+                Some(v) => bail!("--series {v}: not a folder (give the --out of `atoms-bench suite`)\n{USAGE}"),
+                None => bail!("--series needs a directory\n{USAGE}"),
+            },
             "--out" => match args.next() {
                 Some(v) => out = Some(v.into()),
                 None => bail!("--out needs a directory\n{USAGE}"),
@@ -121,7 +127,7 @@ fn run() -> Result<ExitCode> {
     let out = out.unwrap_or_else(default_report_dir);
     let data_dir = data_dir.unwrap_or_else(|| out.join("data"));
     if check {
-        let problems = report::check(&data_dir, &out)?;
+        let problems = report::check(&data_dir, &series, &out)?;
         if problems.is_empty() {
             println!(
                 "{} is up to date with {}",
@@ -141,7 +147,7 @@ fn run() -> Result<ExitCode> {
             Ok(ExitCode::from(1))
         }
     } else {
-        let (written, removed) = report::write(&data_dir, &out)?;
+        let (written, removed) = report::write(&data_dir, &series, &out)?;
         println!(
             "report: {} file(s) written, {} stale file(s) removed, in {}",
             written,

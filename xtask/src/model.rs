@@ -5,7 +5,7 @@
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
-use crate::data::{Ceiling, DataFile, KernelId, Point, Status, SweepDoc};
+use crate::data::{Ceiling, DataFile, KernelId, Point, SweepDoc};
 use crate::repeats::Rounds;
 use crate::stats::{self, natural_cmp, positive, slugify, MAD_TO_SIGMA};
 
@@ -237,7 +237,7 @@ impl<'a> Row<'a> {
                 scene_kind,
             },
             n: point.n_atoms,
-            ok: point.status == Status::Ok && median_ns.is_some(),
+            ok: point.status.is_timed() && median_ns.is_some(),
             median_ns,
             spread_ns,
             min_ns,

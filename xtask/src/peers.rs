@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 use anyhow::{bail, Context, Result};
 use serde::Deserialize;
 
-use atoms_bench::bench::results::{Document as SweepDoc, Status};
+use atoms_bench::bench::results::Document as SweepDoc;
 use atoms_bench::kernels::KernelId;
 
 use crate::stats::{cell, fmt_n, fmt_ratio, fmt_sci, fmt_time_ns};
@@ -109,7 +109,7 @@ const ALL_PAIRS: [KernelId; 2] = [KernelId::LjV1, KernelId::LjV1x2];
 fn fastest(doc: &SweepDoc, n: u64) -> Option<(f64, String)> {
     doc.points
         .iter()
-        .filter(|p| p.n_atoms == n && p.status == Status::Ok)
+        .filter(|p| p.n_atoms == n && p.status.is_timed())
         .filter(|p| ALL_PAIRS.iter().any(|k| k.name() == p.kernel))
         .filter_map(|p| {
             let m = p.timing.as_ref()?.median_ns;

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use anyhow::{bail, Result};
 
 use crate::stats;
-use atoms_bench::bench::results::{Document as SweepDoc, Status, Tool};
+use atoms_bench::bench::results::{Document as SweepDoc, Tool};
 
 /// The subdirectory of the data directory that holds the later rounds.
 pub const REPEATS_DIR: &str = "repeats";
@@ -116,7 +116,7 @@ pub fn pool(
     }
     for p in base.points.iter_mut() {
         let Some(t) = p.timing.as_mut() else { continue };
-        if p.status != Status::Ok {
+        if !p.status.is_timed() {
             continue;
         }
         let mut medians = vec![t.median_ns];
@@ -131,7 +131,7 @@ pub fn pool(
             let Some(q) = doc.points.iter().find(|q| q.id == p.id) else {
                 continue;
             };
-            let Some(qt) = q.timing.as_ref().filter(|_| q.status == Status::Ok) else {
+            let Some(qt) = q.timing.as_ref().filter(|_| q.status.is_timed()) else {
                 unsteady = true;
                 break;
             };

@@ -135,7 +135,31 @@ fn plan(report: &Report) -> (FigureIndex, Vec<(String, Plot)>) {
 /// frames in `out_dir/frames/`: `README.md` and `figures/*.svg` + `figures/*.png`, as (path
 /// under `out_dir`, contents), sorted by path.
 pub fn generate(data_dir: &Path, out_dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>)>> {
-    let files = data::load_dir(data_dir)?;
+    generate_with(data_dir, &[], out_dir)
+}
+
+/// [`generate`] with the documents of further device folders (`atoms-bench suite --out DIR`)
+/// read beside the data directory's, each as it lays out its own (a document named as one
+/// already read is an error: two devices must not share a file prefix).
+pub fn generate_with(
+    data_dir: &Path,
+    series: &[PathBuf],
+    out_dir: &Path,
+) -> Result<Vec<(PathBuf, Vec<u8>)>> {
+    let mut files = data::load_dir(data_dir)?;
+    for dir in series {
+        for f in data::load_dir(dir)? {
+            if files.iter().any(|g| g.name() == f.name()) {
+                anyhow::bail!(
+                    "{}: {} is also in {} (each device's documents need their own prefix)",
+                    dir.display(),
+                    f.name(),
+                    data_dir.display()
+                );
+            }
+            files.push(f);
+        }
+    }
     let frames = crate::frames::scan(&out_dir.join(crate::frames::DIR))?;
     let report = Report::build(&files);
     let (index, plots) = plan(&report);
@@ -204,8 +228,8 @@ fn show(path: &Path, out_dir: &Path) -> String {
 }
 
 /// Compares what the data would produce with `out_dir`; returns one line per problem.
-pub fn check(data_dir: &Path, out_dir: &Path) -> Result<Vec<String>> {
-    let files = generate(data_dir, out_dir)?;
+pub fn check(data_dir: &Path, series: &[PathBuf], out_dir: &Path) -> Result<Vec<String>> {
+    let files = generate_with(data_dir, series, out_dir)?;
     let mut problems = Vec::new();
     let produced: BTreeSet<PathBuf> = files.iter().map(|(p, _)| p.clone()).collect();
     for (path, bytes) in &files {
@@ -226,8 +250,8 @@ pub fn check(data_dir: &Path, out_dir: &Path) -> Result<Vec<String>> {
 
 /// Writes the report into `out_dir`, leaving unchanged files untouched and removing figures and
 /// pages that the data no longer produces. Returns the number of files written and removed.
-pub fn write(data_dir: &Path, out_dir: &Path) -> Result<(usize, usize)> {
-    let files = generate(data_dir, out_dir)?;
+pub fn write(data_dir: &Path, series: &[PathBuf], out_dir: &Path) -> Result<(usize, usize)> {
+    let files = generate_with(data_dir, series, out_dir)?;
     let produced: BTreeSet<PathBuf> = files.iter().map(|(p, _)| p.clone()).collect();
     let mut written = 0;
     for (path, bytes) in &files {

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use atoms_bench::kernels::{KernelId, Role};
 
-use crate::data::{DataFile, Point, Status, SweepDoc};
+use crate::data::{DataFile, Point, SweepDoc};
 use crate::stats::{cell, fmt_ci, fmt_n, fmt_pct, fmt_ratio, fmt_time_ns};
 
 /// The assignment's full step, short of Lennard-Jones: detection with the elastic response (its
@@ -46,7 +46,7 @@ impl StepCost<'_> {
 fn median_ns(p: &Point) -> Option<f64> {
     p.timing
         .as_ref()
-        .filter(|_| p.status == Status::Ok)
+        .filter(|_| p.status.is_timed())
         .map(|t| t.median_ns)
 }
 

@@ -326,24 +326,24 @@ fn sample_out() {
     let out = PathBuf::from(out);
     std::fs::create_dir_all(out.join("data")).unwrap();
     write_sample(&out.join("data"));
-    report::write(&out.join("data"), &out).unwrap();
+    report::write(&out.join("data"), &[], &out).unwrap();
 }
 
 #[test]
 fn write_then_check() {
     let tmp = TempDir::new("check");
     write_sample(&tmp.data());
-    assert!(!report::check(&tmp.data(), &tmp.0).unwrap().is_empty());
-    report::write(&tmp.data(), &tmp.0).unwrap();
+    assert!(!report::check(&tmp.data(), &[], &tmp.0).unwrap().is_empty());
+    report::write(&tmp.data(), &[], &tmp.0).unwrap();
     assert_eq!(
-        report::check(&tmp.data(), &tmp.0).unwrap(),
+        report::check(&tmp.data(), &[], &tmp.0).unwrap(),
         Vec::<String>::new()
     );
 
     std::fs::write(tmp.0.join("README.md"), b"edited").unwrap();
     std::fs::write(tmp.0.join("figures/old-figure.svg"), b"<svg/>").unwrap();
     std::fs::remove_file(tmp.0.join("figures/collision-devices.png")).unwrap();
-    let problems = report::check(&tmp.data(), &tmp.0).unwrap();
+    let problems = report::check(&tmp.data(), &[], &tmp.0).unwrap();
     assert_eq!(problems.len(), 3, "{problems:?}");
     let has = |prefix: &str, suffix: &str| {
         problems
@@ -357,9 +357,9 @@ fn write_then_check() {
         "{problems:?}"
     );
 
-    let (_, removed) = report::write(&tmp.data(), &tmp.0).unwrap();
+    let (_, removed) = report::write(&tmp.data(), &[], &tmp.0).unwrap();
     assert_eq!(removed, 1);
-    assert!(report::check(&tmp.data(), &tmp.0).unwrap().is_empty());
+    assert!(report::check(&tmp.data(), &[], &tmp.0).unwrap().is_empty());
 }
 
 #[test]
@@ -369,8 +369,8 @@ fn empty_data_dir() {
     let names: Vec<_> = files.iter().map(|(p, _)| p.file_name().unwrap()).collect();
     assert_eq!(names, ["README.md", "frames.md"]);
     assert!(readme_of(&files).contains("There is no data yet"));
-    report::write(&tmp.data(), &tmp.0).unwrap();
-    assert!(report::check(&tmp.data(), &tmp.0).unwrap().is_empty());
+    report::write(&tmp.data(), &[], &tmp.0).unwrap();
+    assert!(report::check(&tmp.data(), &[], &tmp.0).unwrap().is_empty());
 }
 
 #[test]
@@ -391,7 +391,7 @@ fn malformed_file_is_named() {
 #[test]
 fn report_dir_is_up_to_date() {
     let dir = crate::default_report_dir();
-    let problems = report::check(&dir.join("data"), &dir).unwrap();
+    let problems = report::check(&dir.join("data"), &[], &dir).unwrap();
     assert!(
         problems.is_empty(),
         "report/ is out of date with report/data/ — run `cargo xtask report`:\n  {}",

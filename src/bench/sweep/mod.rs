@@ -14,7 +14,7 @@ pub use point::{failed_point, run_point};
 
 use std::path::PathBuf;
 
-use super::results::{self, Ceiling, Document, Point, Settings, Status};
+use super::results::{self, Ceiling, Document, Point, Settings};
 use super::timing::TimingSettings;
 use crate::gpu::shader::ShaderChecks;
 use crate::gpu::GpuContext;
@@ -234,7 +234,7 @@ pub fn new_document(ctx: &GpuContext, cfg: &SweepConfig) -> Document {
 pub fn update_ceilings(doc: &mut Document) {
     let mut ceilings = std::collections::BTreeMap::new();
     let ceiling = |value: f64, source: String| Ceiling { value, source };
-    for p in doc.points.iter().filter(|p| p.status == Status::Ok) {
+    for p in doc.points.iter().filter(|p| p.status.is_timed()) {
         let Some(w) = &p.work else { continue };
         match p.kernel.as_str() {
             "calib-fma" => {

@@ -337,6 +337,25 @@ fn record(
         bytes_per_call: bytes,
         gb_per_s: bytes.map(|b| b / secs * 1e-9),
     });
+    // A point that stopped short of its samples or its noise target is timed but noisy: the
+    // table and the document say so, rather than `ok`.
+    let t = &cfg.timing;
+    let short = (sum.n as u32) < t.min_samples.min(t.max_samples);
+    let loud = !(sum.rel_noise <= t.target_rel_noise);
+    if point.status == Status::Ok && (short || loud) {
+        point.status = Status::Noisy;
+        point.reason = Some(if short {
+            format!(
+                "{} samples, fewer than --min-samples {} (the point's budget ran out)",
+                sum.n, t.min_samples
+            )
+        } else {
+            format!(
+                "relative noise {:.3} after {} samples, above --target-noise {}",
+                sum.rel_noise, sum.n, t.target_rel_noise
+            )
+        });
+    }
     if let Some(c) = &point.correctness {
         if !c.ok {
             point.status = if c.value.is_some_and(|v| !v.is_finite()) {

@@ -46,7 +46,7 @@ fn sweep_table(s: &mut String, devices: &[Device]) {
         .collect::<Vec<_>>()
         .join(" ");
         let commit = commit_cell(&doc.tool);
-        let ok = doc.points.iter().filter(|p| p.status == Status::Ok).count();
+        let ok = doc.points.iter().filter(|p| p.status.is_timed()).count();
         let mut methods: Vec<&str> = doc
             .points
             .iter()
