@@ -280,10 +280,6 @@ pub struct RunDocument {
     pub steps: u32,
     pub status: Status,
     pub unstable_at_step: Option<u32>,
-    /// Whether the fused lj-verlet steps ran as resident dispatches, and why (`run --resident`);
-    /// absent where the plan is not fused lj-verlet's and in documents from before it.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub resident: Option<String>,
     /// Wall time of the steps (see `wall_s_means`); `None` when readbacks were added.
     pub wall_s: Option<f64>,
     /// The host's part of `wall_s`: from encoding the first batch of steps until the last batch

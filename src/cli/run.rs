@@ -79,12 +79,6 @@ pub struct RunArgs {
     /// with lj-verlet.
     #[arg(long, allow_negative_numbers = true, value_parser = super::args::non_negative)]
     pub verlet_skin: Option<f64>,
-    /// Fused lj-verlet steps as resident dispatches, which run step after step with a barrier
-    /// across the dispatch until a rebuild is due: auto (on a GPU adapter, up to 262,144 atoms,
-    /// with the most workgroups that a probe shows resident together), off, or a workgroup
-    /// count (the probe must pass). The document records what ran and why.
-    #[arg(long, default_value = "auto")]
-    pub resident: crate::sim::Resident,
     /// Run each velocity-Verlet step as the plan's kernels one by one. By default, where the
     /// plan is lj-kick, drift, F, lj-kick (velocity Verlet in a periodic box; walls add border
     /// and run unfused) with F lj-cell or lj-verlet, F also
@@ -248,7 +242,6 @@ fn configure(
         fuse_steps: !args.unfused,
         // Nothing in a run reads the detected pairs.
         pair_list: false,
-        resident: args.resident,
         ..SimOptions::default()
     };
     Ok((ctx, scene, opts, auto_reason))
@@ -398,7 +391,6 @@ fn execute(
             None => results::Status::Ok,
         },
         unstable_at_step: unstable_at,
-        resident: simulation.resident_note.clone(),
         wall_s: step_wall.map(|w| w.0),
         host_s: step_wall.map(|w| w.1),
         wall_s_means: "from encoding the first batch of steps until the GPU is idle after the last, without readback; null when --check, --energy-every or frames add readbacks".into(),
@@ -547,9 +539,6 @@ fn print_run(out: &mut dyn Write, doc: &RunDocument) {
             st.max_cell_atoms,
             st.cell_capacity
         );
-    }
-    if let Some(r) = &doc.resident {
-        say!(out, "resident   {r}");
     }
     if let Some(k) = &doc.fused_step {
         say!(out, "fused      {k} also ends each step and starts the next (one pass a step; --unfused runs the plan's kernels)");

@@ -31,9 +31,6 @@ pub mod grid_slot {
     pub const NBR: u32 = 31;
     pub const NBR_COUNT: u32 = 32;
     pub const REF_POS: u32 = 33;
-    /// Declared by `shaders/verlet_resident.wgsl`.
-    pub const POS_ALT: u32 = 34;
-    pub const RESIDENT: u32 = 35;
 }
 use grid_slot::*;
 
@@ -60,7 +57,6 @@ pub enum GridKernel {
     VerletSort,
     VerletBuild,
     VerletLj,
-    VerletResident,
 }
 
 /// Everything the host knows about one grid pass: one row of [`GRID_KERNELS`].
@@ -340,35 +336,6 @@ pub const GRID_KERNELS: &[GridKernelFacts] = &[
                 ]
             ),
             &[PARAMS, POS, FORCE, EPOT, VERLET, NBR, NBR_COUNT],
-        )
-    },
-    GridKernelFacts {
-        overrides: &[
-            ("PERIODIC", options::PERIODIC),
-            ("ATTRACTION_ONLY", options::ATTRACTION_ONLY),
-        ],
-        cutoff: true,
-        verlet: true,
-        // wg_word of uniform_word.
-        workgroup_bytes_fixed: 4,
-        ..pass(
-            GridKernel::VerletResident,
-            "verlet-resident",
-            shader!(
-                "verlet_resident",
-                [
-                    "common",
-                    "lj_common",
-                    "lj_force_plain",
-                    "lj_store",
-                    "grid_common",
-                    "verlet_common"
-                ]
-            ),
-            &[
-                PARAMS, POS, SPEED, FORCE, EPOT, VERLET, CTL, NBR, NBR_COUNT, REF_POS, POS_ALT,
-                RESIDENT,
-            ],
         )
     },
 ];

@@ -110,9 +110,6 @@ pub struct VerletList {
     nbr: wgpu::Buffer,
     nbr_count: wgpu::Buffer,
     ref_pos: wgpu::Buffer,
-    /// The resident steps' second position buffer and control words (`verlet-resident`).
-    pos_alt: wgpu::Buffer,
-    resident: wgpu::Buffer,
     /// The bind groups of its passes.
     bind_groups: BindGroupCache,
 }
@@ -197,8 +194,6 @@ impl VerletList {
             nbr: storage("atoms:verlet:nbr", n * NBR_CAPACITY as u64 * 4),
             nbr_count: storage("atoms:verlet:nbr-count", n * 4),
             ref_pos: storage("atoms:verlet:ref-pos", n * 16),
-            pos_alt: storage("atoms:verlet:pos-alt", state.pos.size()),
-            resident: storage("atoms:verlet:resident", RES_WORDS as u64 * 4),
             bind_groups: BindGroupCache::default(),
         })
     }
@@ -230,23 +225,6 @@ impl VerletList {
             .collect())
     }
 
-    /// Starts a call of resident steps (`VerletPipelines::encode_resident`) of `steps` steps
-    /// after its first: every counter zeroed, `probe` barriers and no steps when it is nonzero.
-    /// Takes effect at the next submission.
-    pub fn start_resident(&self, ctx: &GpuContext, steps: u32, probe: u32) {
-        let mut words = [0u32; RES_WORDS];
-        words[RES_TARGET] = steps;
-        words[RES_PROBE] = probe;
-        ctx.queue
-            .write_buffer(&self.resident, 0, bytemuck::cast_slice(&words));
-    }
-
-    /// Where the resident steps stand: (steps done, whether a wait gave up).
-    pub fn resident_progress(&self, ctx: &GpuContext) -> Result<(u32, bool), GpuError> {
-        let w = read_buffer::<u32>(ctx, &self.resident, "resident steps' control words")?;
-        Ok((w[RES_DONE], w[RES_TIMEOUT] != 0))
-    }
-
     /// Bind groups made so far for its passes.
     pub fn bind_groups_made(&self) -> usize {
         self.bind_groups.len()
@@ -262,8 +240,6 @@ impl VerletList {
             grid_slot::NBR => &self.nbr,
             grid_slot::NBR_COUNT => &self.nbr_count,
             grid_slot::REF_POS => &self.ref_pos,
-            grid_slot::POS_ALT => &self.pos_alt,
-            grid_slot::RESIDENT => &self.resident,
             _ => state.buffer(slot),
         }
     }
@@ -275,13 +251,6 @@ const OPTIONS: u32 = options::CUTOFF
     | options::ENERGY
     | options::ATTRACTION_ONLY
     | options::KICK_DRIFT;
-
-/// Words of the resident steps' control buffer (`RES_*` in `shaders/verlet_resident.wgsl`).
-const RES_WORDS: usize = 8;
-const RES_DONE: usize = 2;
-const RES_TARGET: usize = 3;
-const RES_TIMEOUT: usize = 5;
-const RES_PROBE: usize = 6;
 
 /// The six passes of one call, in order.
 const PASSES: [GridKernel; 6] = [
@@ -327,7 +296,7 @@ impl VerletPipelines {
                 ),
             });
         }
-        for kernel in PASSES.into_iter().chain([GridKernel::VerletResident]) {
+        for kernel in PASSES {
             let key = (kernel, bits_for(kernel, options));
             if !self.pipelines.contains_key(&key) {
                 let p = compile(ctx, kernel, self.workgroup, self.checks, key.1)?;
@@ -393,73 +362,6 @@ impl VerletPipelines {
                 &resolve,
                 groups,
             )?;
-        }
-        Ok(())
-    }
-
-    /// Records `rounds` rounds of resident steps in one compute pass, each the resident
-    /// dispatch of `groups` workgroups (`shaders/verlet_resident.wgsl`: steps until the call's
-    /// are done or an atom asks for a rebuild) followed by the gated rebuild (verlet-clear,
-    /// -bin, -sort, -build; no work unless the dispatch asked). The state must be the fused
-    /// lj-verlet's before its forces, with a valid list, and the call started with
-    /// [`VerletList::start_resident`]. Every workgroup of a dispatch must be resident at once:
-    /// `groups` is what a probe (a call started with `probe` barriers) passed.
-    #[allow(clippy::too_many_arguments)]
-    pub fn encode_resident(
-        &mut self,
-        ctx: &GpuContext,
-        encoder: &mut wgpu::CommandEncoder,
-        state: &GpuState,
-        list: &VerletList,
-        options: u32,
-        groups: u32,
-        rounds: u32,
-    ) -> Result<(), GpuError> {
-        let options = options & !(options::KICK_DRIFT | options::ENERGY);
-        self.prepare(ctx, options)?;
-        let wg = self.workgroup as u64;
-        let atoms = (list.n_atoms as u64).div_ceil(wg);
-        let cells = (list.n_cells as u64).div_ceil(wg);
-        let resolve = list.resolve(state);
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("atoms:pass:verlet-resident"),
-            timestamp_writes: None,
-        });
-        let rebuild = [
-            GridKernel::VerletClear,
-            GridKernel::VerletBin,
-            GridKernel::VerletSort,
-            GridKernel::VerletBuild,
-        ];
-        for _ in 0..rounds {
-            let kernel = GridKernel::VerletResident;
-            let pipeline = &self.pipelines[&(kernel, bits_for(kernel, options))];
-            dispatch(
-                ctx,
-                &mut pass,
-                &list.bind_groups,
-                kernel,
-                pipeline,
-                &resolve,
-                groups as u64,
-            )?;
-            for kernel in rebuild {
-                let n = if matches!(kernel, GridKernel::VerletClear | GridKernel::VerletSort) {
-                    cells
-                } else {
-                    atoms
-                };
-                let pipeline = &self.pipelines[&(kernel, bits_for(kernel, options))];
-                dispatch(
-                    ctx,
-                    &mut pass,
-                    &list.bind_groups,
-                    kernel,
-                    pipeline,
-                    &resolve,
-                    n,
-                )?;
-            }
         }
         Ok(())
     }

@@ -10,12 +10,10 @@ use crate::scene::{Boundary, Integrator, Physics, Scene, ATOM_RADIUS};
 
 mod check;
 mod plan;
-mod resident;
 pub mod thermo;
 mod twin;
 pub use check::*;
 pub use plan::*;
-pub use resident::Resident;
 pub use thermo::*;
 pub use twin::*;
 
@@ -74,8 +72,6 @@ pub struct SimOptions {
     /// Detection counts and lists its pairs (`GpuState::read_pairs`), as the studies need;
     /// `run`, which never reads them, turns it off (NO_PAIR_LIST).
     pub pair_list: bool,
-    /// Whether fused lj-verlet steps run as resident dispatches (see [`Resident`]).
-    pub resident: Resident,
 }
 
 impl Default for SimOptions {
@@ -92,7 +88,6 @@ impl Default for SimOptions {
             verlet_skin: crate::grid::verlet::DEFAULT_SKIN,
             fuse_steps: true,
             pair_list: true,
-            resident: Resident::Off,
         }
     }
 }
@@ -132,12 +127,6 @@ pub struct Simulation<'a> {
     pub lj_options: u32,
     /// Steps that `run` has taken as one fused pass (see [`Simulation::fused_force`]).
     pub fused_steps: u64,
-    /// The workgroups of the resident steps, once a probe has passed (see [`Resident`]), and
-    /// why they run or do not.
-    pub resident_groups: Option<u32>,
-    pub resident_note: Option<String>,
-    /// Steps per round of the last resident call (rounds to record for the next).
-    resident_interval: f64,
     physics: Physics,
 }
 
@@ -246,9 +235,6 @@ impl<'a> Simulation<'a> {
             step: 0,
             lj_options,
             fused_steps: 0,
-            resident_groups: None,
-            resident_note: None,
-            resident_interval: resident::FIRST_INTERVAL,
             physics: scene.physics,
         };
         // Compile everything up front so that errors surface before the first step.
@@ -265,7 +251,6 @@ impl<'a> Simulation<'a> {
         if scene.physics.lj.is_some() && scene.physics.integrator == Integrator::VelocityVerlet {
             sim.run_kernels(&[sim.opts.lj_kernel])?;
         }
-        sim.choose_resident()?;
         Ok(sim)
     }
 
@@ -383,12 +368,7 @@ impl<'a> Simulation<'a> {
     }
 
     /// The kernels of step `i` of a `run` call of `steps` steps: the plan, or its fused form.
-    pub(crate) fn step_keys(
-        &self,
-        fused: Option<KernelId>,
-        i: u32,
-        steps: u32,
-    ) -> Vec<PipelineKey> {
+    fn step_keys(&self, fused: Option<KernelId>, i: u32, steps: u32) -> Vec<PipelineKey> {
         let Some(f) = fused else {
             return self.kernels.iter().map(|&k| self.key(k)).collect();
         };
@@ -420,9 +400,6 @@ impl<'a> Simulation<'a> {
 
     /// Advances `steps` steps on the GPU.
     pub fn run(&mut self, steps: u32) -> Result<(), SimError> {
-        if let Some(groups) = self.resident_groups.filter(|_| steps >= 2) {
-            return self.run_resident(steps, groups);
-        }
         let needs_step = self.kernels.contains(&KernelId::Eating);
         let batch = if needs_step {
             1

@@ -9,7 +9,6 @@
 
 mod cells;
 mod lj;
-mod resident;
 mod timing;
 mod verlet;
 
