@@ -106,7 +106,9 @@ fn run() -> Result<ExitCode> {
             "--check" => check = true,
             "--series" => match args.next() {
                 Some(v) if std::path::Path::new(&v).is_dir() => series.push(v.into()),
-                Some(v) => bail!("--series {v}: not a folder (give the --out of `atoms-bench suite`)\n{USAGE}"),
+                Some(v) => bail!(
+                    "--series {v}: not a folder (give the --out of `atoms-bench suite`)\n{USAGE}"
+                ),
                 None => bail!("--series needs a directory\n{USAGE}"),
             },
             "--out" => match args.next() {

@@ -341,7 +341,8 @@ fn record(
     // table and the document say so, rather than `ok`.
     let t = &cfg.timing;
     let short = (sum.n as u32) < t.min_samples.min(t.max_samples);
-    let loud = !(sum.rel_noise <= t.target_rel_noise);
+    // A NaN noise (one sample) counts as loud.
+    let loud = sum.rel_noise.is_nan() || sum.rel_noise > t.target_rel_noise;
     if point.status == Status::Ok && (short || loud) {
         point.status = Status::Noisy;
         point.reason = Some(if short {
