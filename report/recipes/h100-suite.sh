@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One device call at one build: the resident steps set against the fused ones, the suite (every
+# One device call at one build: the 10,000-step drift of the shifted liquid, the suite (every
 # family of the report, sized to the card and a budget), and the OpenMM and gamdpy peers of the
 # whole-step liquid beside the suite's runs. Packs OUT/DEV-*.tar.gz after every part, so that a
 # call cut short keeps what finished.
@@ -13,25 +13,17 @@ HERE=$(cd "$(dirname "$0")" && pwd)
 PEERS=$HERE/../peers
 . "$HERE/common.sh"
 W=/tmp/h100-suite
-mkdir -p "$W/resident" "$W/peers" "$W/runs"
+mkdir -p "$W/drift" "$W/peers" "$W/runs"
 pack() { tar -czf "$OUT/$DEV-$1.tar.gz" -C "$W" "$1"; }
 nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm,clocks.mem,power.limit,pstate \
-  --format=csv > "$W/resident/$DEV-nvidia-smi.csv" 2>&1
+  --format=csv > "$W/drift/$DEV-nvidia-smi.csv" 2>&1
 
-# 1. Resident steps against the fused ones, same build, alternating, three processes each.
-for r in 1 2 3; do
-  for n in 4000 32000 131072 262144; do
-    steps=2000; [ $n -ge 131072 ] && steps=1000
-    for mode in auto off; do
-      step 60 "$BIN" run lj-liquid:n=$n --steps $steps --lj-kernel lj-verlet --resident $mode \
-        --json "$W/resident/$DEV-run-liquid-$n-resident-$mode-r$r.json"
-    done
-  done
+# 1. The 10,000-step drift of the shifted liquid (the OpenMM peer's drift run follows), two kernels.
+for k in lj-verlet lj-cell; do
+  step 60 "$BIN" run lj-liquid:n=32000,shift=on --steps 10000 --energy-every 1000 --lj-kernel $k \
+    --json "$W/drift/$DEV-run-liquid-32k-shift-drift-$k.json"
 done
-# The 10,000-step drift of the shifted liquid, resident (the peers' drift runs follow).
-step 60 "$BIN" run lj-liquid:n=32000,shift=on --steps 10000 --energy-every 1000 --lj-kernel lj-verlet \
-  --json "$W/resident/$DEV-run-liquid-32k-shift-drift.json"
-pack resident
+pack drift
 
 # 2. The suite.
 step 400 "$BIN" suite --out "$W/suite" --budget-min "$MIN"
