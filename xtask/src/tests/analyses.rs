@@ -518,14 +518,14 @@ fn assert_figures(files: &[(PathBuf, Vec<u8>)], readme: &str, names: &[String]) 
 fn assert_deterministic_and_checked(tmp: &TempDir, files: &[(PathBuf, Vec<u8>)]) {
     // Deterministic, and the staleness check sees the frames.
     assert!(files == report::generate(&tmp.data(), &tmp.0).unwrap());
-    report::write(&tmp.data(), &tmp.0).unwrap();
-    assert!(report::check(&tmp.data(), &tmp.0).unwrap().is_empty());
+    report::write(&tmp.data(), &[], &tmp.0).unwrap();
+    assert!(report::check(&tmp.data(), &[], &tmp.0).unwrap().is_empty());
     std::fs::write(
         tmp.0.join("frames/h100-huge-step0.png"),
         png_header(8, 8, None),
     )
     .unwrap();
-    let problems = report::check(&tmp.data(), &tmp.0).unwrap();
+    let problems = report::check(&tmp.data(), &[], &tmp.0).unwrap();
     assert_eq!(problems.len(), 1, "{problems:?}");
     assert!(problems[0].starts_with("differs:") && problems[0].ends_with("frames.md"));
 }
@@ -561,5 +561,5 @@ fn analyses_sample_out() {
     let out = std::path::PathBuf::from(out);
     std::fs::create_dir_all(out.join("data")).unwrap();
     write_analyses_sample(&out);
-    report::write(&out.join("data"), &out).unwrap();
+    report::write(&out.join("data"), &[], &out).unwrap();
 }
