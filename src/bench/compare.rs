@@ -121,7 +121,9 @@ fn status_rank(s: Status) -> u8 {
 /// `StatusChanged` when they differ otherwise, None when they agree.
 fn status_change(b: &Point, n: &Point) -> Option<(Verdict, String)> {
     let (cb, cn) = (correctness_ok(b), correctness_ok(n));
-    if b.status == n.status && cb == cn {
+    // ok and noisy are both timings: noise is what the paired rounds weigh, not a status move.
+    let same = b.status == n.status || (b.status.is_timed() && n.status.is_timed());
+    if same && cb == cn {
         return None;
     }
     let worse = status_rank(n.status) < status_rank(b.status) || (cb && !cn);

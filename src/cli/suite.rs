@@ -109,8 +109,14 @@ pub fn suite(args: SuiteArgs) -> anyhow::Result<i32> {
         "suite: interrupted? `atoms-bench suite --out {} --resume` goes on where it stopped",
         args.out.display()
     );
-    let exe = std::env::current_exe()?;
-    let left = driver::run_items(&exe, &args.out, &mut manifest, Instant::now())?;
+    // The items run a copy of this binary, so that a rebuild while the suite runs cannot mix
+    // two builds into one series.
+    let exe = args.out.join("logs").join(".atoms-bench");
+    std::fs::create_dir_all(args.out.join("logs"))?;
+    std::fs::copy(std::env::current_exe()?, &exe)?;
+    let left = driver::run_items(&exe, &args.out, &mut manifest, Instant::now());
+    let _ = std::fs::remove_file(&exe);
+    let left = left?;
     let count = |s: ItemStatus| manifest.items.iter().filter(|r| r.status == s).count();
     println!(
         "suite: {} done, {} check failed, {} failed, {} timed out, {} over budget; manifest {}",

@@ -48,6 +48,9 @@ pub struct ItemRecord {
     /// Its stderr, in `logs/`.
     #[serde(default)]
     pub log: Option<String>,
+    /// Why it did not end `done`, where the exit code does not say.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 /// `suite.json`: one build on one adapter, the budget, and every item.
@@ -119,6 +122,7 @@ pub fn new_manifest(adapter: &AdapterRecord, budget_min: f64) -> Manifest {
                 exit_code: None,
                 wall_s: None,
                 log: None,
+                reason: None,
             })
             .collect(),
     }
@@ -174,8 +178,10 @@ pub fn run_items(
             manifest.save(dir)?;
             continue;
         }
+        let tool = manifest.tool.clone();
+        let adapter_index = manifest.adapter.index;
         let record = &mut manifest.items[i];
-        let command = record.item.command(scale, manifest.adapter.index, dir);
+        let command = record.item.command(scale, adapter_index, dir);
         let out = dir.join(&record.item.out);
         if let Some(parent) = out.parent() {
             std::fs::create_dir_all(parent)?;
@@ -195,6 +201,16 @@ pub fn run_items(
             (false, Some(3)) if out.is_file() => ItemStatus::CheckFailed,
             _ => ItemStatus::Failed,
         };
+        // A series is one build: a document that names another is not this suite's.
+        if out.is_file() {
+            if let Some(other) = foreign_build(&out, &tool) {
+                record.status = ItemStatus::Failed;
+                record.reason = Some(format!(
+                    "written by build {other}, and the suite's is {}",
+                    build_name(&tool)
+                ));
+            }
+        }
         eprintln!(
             "suite [{}/{total}] {}: {} in {:.1} s{}",
             i + 1,
@@ -214,6 +230,14 @@ pub fn run_items(
         .iter()
         .filter(|r| r.status != ItemStatus::Done)
         .count())
+}
+
+/// The build a document names, where it is not `tool`'s (every document records its `tool`).
+fn foreign_build(path: &Path, tool: &Tool) -> Option<String> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let t: Tool = serde_json::from_value(v.get("tool")?.clone()).ok()?;
+    (t.git_commit != tool.git_commit || t.git_dirty != tool.git_dirty).then(|| build_name(&t))
 }
 
 fn build_name(t: &Tool) -> String {

@@ -20,6 +20,7 @@ mod scene;
 mod shaders;
 mod study;
 mod study_lj;
+mod suite;
 mod twins;
 
 use atoms_bench::gpu::{GpuContext, ALLOW_NO_GPU_ENV};

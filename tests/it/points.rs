@@ -34,6 +34,12 @@ fn reduce(p: &Value) -> serde_json::Map<String, Value> {
             m.insert(k.into(), v.clone());
         }
     }
+    // A noisy point is an ok point whose timing stopped short of its target: timings are not
+    // what this test compares (the document predates the status).
+    if m.get("status").and_then(Value::as_str) == Some("noisy") {
+        m.insert("status".into(), "ok".into());
+        m.remove("reason");
+    }
     m
 }
 
