@@ -200,6 +200,9 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
         },
         args.out.display()
     );
+    eprintln!("sweep: interrupted? the same command with --resume measures only what is missing");
+    // Off a terminal the bar draws nothing: a line per finished point instead.
+    let lines = !std::io::IsTerminal::is_terminal(&std::io::stderr());
     let bar = indicatif::ProgressBar::new(specs.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -261,6 +264,20 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
                 point.reason.clone().unwrap_or_default()
             ));
         }
+        if lines {
+            let t = point.timing.as_ref().map_or(String::new(), |t| {
+                format!(
+                    ", median {:.4e} ns over {} samples",
+                    t.median_ns, t.n_samples
+                )
+            });
+            eprintln!(
+                "[{}/{}] {id}: {}{t}",
+                bar.position() + 1,
+                specs.len(),
+                point.status
+            );
+        }
         doc.points.push(point);
         sweep::update_ceilings(&mut doc);
         doc.save(&args.out)
@@ -273,6 +290,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<i32> {
     }
     bar.finish_and_clear();
     println!("{}", super::table::markdown_table(&doc));
+    print!("{}", super::table::conclusions(&doc));
     if let Some(why) = ctx.lost_reason() {
         return Err(anyhow::anyhow!(
             "the device was lost ({why}); the points after it are marked failed in {}; rerun with --resume to measure them",
@@ -472,6 +490,31 @@ fn open_document(
                 d.adapter.backend,
                 ctx.record.name,
                 ctx.record.backend
+            ))
+            .into());
+        }
+        let axes = |line: &[String]| -> Vec<String> {
+            // The command without the program, --resume, and the output it names.
+            let mut out = Vec::new();
+            let mut it = line.iter().skip(1);
+            while let Some(a) = it.next() {
+                match a.as_str() {
+                    "--resume" => {}
+                    "--out" => {
+                        it.next();
+                    }
+                    a if a.starts_with("--out=") => {}
+                    _ => out.push(a.to_string()),
+                }
+            }
+            out
+        };
+        let now: Vec<String> = std::env::args().collect();
+        if axes(&d.command_line) != axes(&now) {
+            return Err(InputError(format!(
+                "--resume: {} was made by `{}`; --resume goes on with the same arguments (other axes would make a document that no command line describes): use those, or another --out",
+                args.out.display(),
+                d.command_line.join(" ")
             ))
             .into());
         }

@@ -414,3 +414,77 @@ fn fused_steps_are_recorded_and_end_where_unfused_ones_do() {
         assert_eq!(docs[0]["summary"], docs[1]["summary"], "{kernel}");
     }
 }
+
+/// A sweep whose stderr is no terminal prints a line per finished point; its table ends with
+/// the fastest kernel per size, each ratio to the family's first, and the adapter's class; and
+/// --resume with other axes is refused rather than merged into the document.
+#[test]
+fn a_sweep_says_what_it_found_and_resumes_only_itself() {
+    if crate::gpu().is_none() {
+        return;
+    }
+    let _g = crate::gpu_lock();
+    let out = std::env::temp_dir().join(format!("atoms-bench-concl-{}.json", std::process::id()));
+    let args = [
+        "sweep",
+        "--kernels",
+        "collision-v1,v3",
+        "--atoms",
+        "256",
+        "--budget-s",
+        "0.05",
+    ];
+    let o = bin().args(args).arg("--out").arg(&out).output().unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("[1/3]") && stderr.contains("[3/3]"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("--resume"), "{stderr}");
+    assert!(
+        stdout.contains("N = 256")
+            && stdout.contains("fastest collision-v")
+            && stdout.contains("v3/v1"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains(" is a ") && stdout.contains("One process"),
+        "{stdout}"
+    );
+    let other = bin()
+        .args([
+            "sweep",
+            "--kernels",
+            "collision-v1,v3",
+            "--atoms",
+            "512",
+            "--budget-s",
+            "0.05",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .arg("--resume")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&other.stderr);
+    assert_eq!(other.status.code(), Some(2), "{err}");
+    assert!(err.contains("same arguments"), "{err}");
+    let same = bin()
+        .args(args)
+        .arg("--out")
+        .arg(&out)
+        .arg("--resume")
+        .output()
+        .unwrap();
+    assert_eq!(
+        same.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&same.stderr)
+    );
+    let _ = std::fs::remove_file(&out);
+}
