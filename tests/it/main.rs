@@ -17,6 +17,7 @@ mod points;
 mod render;
 mod roundtrip;
 mod scene;
+mod schema;
 mod shaders;
 mod study;
 mod study_lj;
