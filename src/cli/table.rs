@@ -60,6 +60,9 @@ pub fn markdown_table(doc: &Document) -> String {
             p.kernel, p.n_atoms, p.workgroup, p.shader_checks, med, mad, n, thr, corr, status
         ));
     }
+    if doc.points.iter().any(|p| p.family == Family::Calibration) {
+        s.push_str("\nThe calib-* rows are no kernels of the assignment: a sweep times them to measure this device's FMA rate (calib-fma; its N is its thread count) and copy bandwidth (calib-copy), the rates the report sets the kernels against.\n");
+    }
     s
 }
 

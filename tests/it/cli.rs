@@ -488,3 +488,74 @@ fn a_sweep_says_what_it_found_and_resumes_only_itself() {
     );
     let _ = std::fs::remove_file(&out);
 }
+
+/// Options that used to drop each other now work together, and every output is announced:
+/// `--check` with `--energy-every` samples the energies, a run without a timing says why,
+/// `--json -` writes the document to stdout (the text to stderr), a written file gets a line,
+/// and a `.conf` without its `.toml` names the physics it runs with.
+#[test]
+fn run_options_work_together_and_say_what_they_wrote() {
+    if crate::gpu().is_none() {
+        return;
+    }
+    let _g = crate::gpu_lock();
+    let o = bin()
+        .args([
+            "run",
+            "lj-liquid:n=500",
+            "--steps",
+            "6",
+            "--check",
+            "--energy-every",
+            "3",
+        ])
+        .args(["--json", "-"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let doc: serde_json::Value =
+        serde_json::from_slice(&o.stdout).expect("stdout is the document alone");
+    let steps: Vec<u64> = doc["energy"]["series"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["step"].as_u64().unwrap())
+        .collect();
+    assert_eq!(steps, vec![0, 3, 6], "energy samples with --check");
+    assert!(doc["check"]["lockstep_ok"].as_bool().unwrap());
+    assert!(
+        err.contains("throughput not measured") && err.contains("--check"),
+        "{err}"
+    );
+    assert_eq!(doc["kind"], "run");
+    assert!(doc["created_utc"].is_string() && doc["schema_version"] == 1);
+
+    let dir = std::env::temp_dir().join(format!("atoms-bench-alone-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let conf = dir.join("bounce.conf");
+    std::fs::copy(
+        format!("{}/scenarios/bounce.conf", env!("CARGO_MANIFEST_DIR")),
+        &conf,
+    )
+    .unwrap();
+    let json = dir.join("run.json");
+    let o = bin()
+        .arg("run")
+        .arg(&conf)
+        .args(["--steps", "2", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("no physics sidecar") && err.contains("response = \"none\""),
+        "{err}"
+    );
+    assert!(out.contains("wrote") && out.contains("run.json"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
