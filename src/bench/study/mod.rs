@@ -324,8 +324,18 @@ impl StudyDocument {
             } else {
                 series.points.iter().collect()
             };
+            // Column headers, and whole numbers (steps, counts) printed as such.
+            let w = series.x_label.len().max(12);
+            let _ = writeln!(s, "    {:>w$}  {:>12}", series.x_label, series.y_label);
+            let cell = |v: f64| {
+                if v.fract() == 0.0 && v.abs() < 1e9 {
+                    format!("{v:.0}")
+                } else {
+                    format!("{v:.4e}")
+                }
+            };
             for p in shown {
-                let _ = writeln!(s, "    {:>12.4e}  {:>12.4e}", p.0, p.1);
+                let _ = writeln!(s, "    {:>w$}  {:>12}", cell(p.0), cell(p.1));
             }
         }
         for n in &self.notes {
