@@ -58,32 +58,20 @@ fn pair_force(pi: vec4<f32>, pj: vec4<f32>) -> vec4<f32> {
     return vec4<f32>(fe.x * d, fe.y);
 }
 
-// The fused velocity-Verlet step of atom i from position x (run's KICK_DRIFT): two half kicks
-// with the force f (24 eps folded in, what the force buffer holds), stored, then the drift,
-// wrapped when PERIODIC, returned. The arithmetic of lj-kick, lj-kick and drift, so that a
-// fused run ends where the plan does.
-fn kicked_drift(i: u32, f: vec3<f32>, x: vec3<f32>) -> vec3<f32> {
+// The fused velocity-Verlet step of atom i (run's KICK_DRIFT): two half kicks with the force f
+// (24 eps folded in, what the force buffer holds), then the drift, wrapped when PERIODIC. The
+// arithmetic of lj-kick, lj-kick and drift, so that a fused run ends where the plan does.
+fn kick_kick_drift(i: u32, f: vec3<f32>) {
     let r = params.round_n;
-    var out: vec3<f32>;
     for (var c = 0u; c < 3u; c++) {
         let k = i + c * r;
         var v = speed[k] + f[c] * params.kick;
         v = v + f[c] * params.kick;
         speed[k] = v;
-        var p = x[c] + v * params.dt;
+        var p = pos[k] + v * params.dt;
         if (PERIODIC) {
             p = wrap_into_box(p, c);
         }
-        out[c] = p;
+        pos[k] = p;
     }
-    return out;
-}
-
-// kicked_drift of atom i in place.
-fn kick_kick_drift(i: u32, f: vec3<f32>) {
-    let r = params.round_n;
-    let p = kicked_drift(i, f, load_pos(i));
-    pos[i] = p.x;
-    pos[i + r] = p.y;
-    pos[i + 2u * r] = p.z;
 }
