@@ -114,9 +114,9 @@ pub fn suite(args: SuiteArgs) -> anyhow::Result<i32> {
     let exe = args.out.join("logs").join(".atoms-bench");
     std::fs::create_dir_all(args.out.join("logs"))?;
     std::fs::copy(std::env::current_exe()?, &exe)?;
-    let left = driver::run_items(&exe, &args.out, &mut manifest, Instant::now());
+    let ran = driver::run_items(&exe, &args.out, &mut manifest, Instant::now());
     let _ = std::fs::remove_file(&exe);
-    let left = left?;
+    ran?;
     let count = |s: ItemStatus| manifest.items.iter().filter(|r| r.status == s).count();
     println!(
         "suite: {} done, {} check failed, {} failed, {} timed out, {} over budget; manifest {}",
@@ -133,7 +133,6 @@ pub fn suite(args: SuiteArgs) -> anyhow::Result<i32> {
     } else if count(ItemStatus::CheckFailed) > 0 {
         3
     } else {
-        let _ = left;
         0
     })
 }

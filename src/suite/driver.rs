@@ -151,13 +151,13 @@ pub fn resume_conflict(old: &Manifest, adapter: &AdapterRecord) -> Option<String
 /// Runs every pending item of `manifest` in order, each as a process of `exe`, saving the
 /// manifest after each; an item whose start would overrun the budget (wall time since
 /// `started` plus its estimate) is marked over budget instead. Prints one line per item to
-/// stderr. Returns the manifest's items that did not end `Done`.
+/// stderr.
 pub fn run_items(
     exe: &Path,
     dir: &Path,
     manifest: &mut Manifest,
     started: Instant,
-) -> std::io::Result<usize> {
+) -> std::io::Result<()> {
     let budget = Duration::from_secs_f64(manifest.budget_min * 60.0);
     let total = manifest.items.len();
     std::fs::create_dir_all(dir.join("logs"))?;
@@ -225,11 +225,7 @@ pub fn run_items(
         );
         manifest.save(dir)?;
     }
-    Ok(manifest
-        .items
-        .iter()
-        .filter(|r| r.status != ItemStatus::Done)
-        .count())
+    Ok(())
 }
 
 /// The build a document names, where it is not `tool`'s (every document records its `tool`).

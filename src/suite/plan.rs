@@ -177,6 +177,16 @@ pub fn items(profile: Profile, dev: &str) -> Vec<Item> {
     b.items
 }
 
+/// The stability studies, as `atoms-bench study` names them.
+const STUDIES: [&str; 6] = [
+    "singularity",
+    "tunnelling",
+    "sticking",
+    "clusters",
+    "lj-stability",
+    "lj-attraction",
+];
+
 fn gpu_items(b: &mut Builder) {
     // 1. The liquid's whole steps at the sizes, each kernel at its default build.
     for (n, tag, steps) in [
@@ -315,14 +325,7 @@ fn gpu_items(b: &mut Builder) {
         10.0,
     );
     // 7. The stability studies.
-    for s in [
-        "singularity",
-        "tunnelling",
-        "sticking",
-        "clusters",
-        "lj-stability",
-        "lj-attraction",
-    ] {
+    for s in STUDIES {
         b.study(s, 10.0);
     }
 }
@@ -434,16 +437,9 @@ fn cpu_items(b: &mut Builder) {
         0.4,
         40.0,
     );
-    // 7. The stability studies.
-    for s in [
-        "singularity",
-        "tunnelling",
-        "sticking",
-        "clusters",
-        "lj-stability",
-        "lj-attraction",
-    ] {
-        // 37 to 62 s each on lavapipe (2 cores): the last items, the first left out.
+    // 7. The stability studies: 37 to 62 s each on lavapipe (2 cores, a 5-minute suite run
+    // in this session, whose manifest was not kept), the last items and the first left out.
+    for s in STUDIES {
         b.study(s, 60.0);
     }
 }
