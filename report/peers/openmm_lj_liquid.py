@@ -38,9 +38,10 @@ import subprocess
 import sys
 import time
 
-from peer_common import atom_count, beside, finite, host_name
+from peer_common import (IN_LJ_DENSITY, IN_LJ_T0, atom_count, beside, fcc, finite, host_name,
+                         parse_size, velocities)
 
-DENSITY, T0, DT, R_CUT, SKIN, SEED = 0.8442, 1.44, 0.005, 2.5, 0.3, 87287
+DENSITY, T0, DT, R_CUT, SKIN, SEED = IN_LJ_DENSITY, IN_LJ_T0, 0.005, 2.5, 0.3, 87287
 MIN_CALLS, BUDGET_S = 3, 5.0
 GPU_PLATFORMS = ("CUDA", "OpenCL", "HIP")
 
@@ -67,30 +68,6 @@ def preload_cuda_libraries():
                 except OSError:
                     continue
     return loaded
-
-
-def parse_size(text):
-    n = atom_count(text)
-    k = max(1, round((n / 4) ** (1 / 3)))
-    return k, 4 * k ** 3
-
-
-def fcc(k):
-    """LAMMPS `lattice fcc 0.8442` + `region box block 0 k 0 k 0 k`: 4 k^3 sites (float64) and the side."""
-    import numpy as np
-    a = (4 / DENSITY) ** (1 / 3)
-    cells = np.stack(np.meshgrid(*[np.arange(k)] * 3, indexing="ij"), -1).reshape(-1, 1, 3)
-    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    return ((cells + basis) * a).reshape(-1, 3), k * a
-
-
-def velocities(n, seed):
-    """Gaussian, zero total momentum, T = sum(v^2) / (3 (N - 1)) = T0 exactly (m = 1), float64."""
-    import numpy as np
-    v = np.random.default_rng(seed).standard_normal((n, 3))
-    for _ in range(2):  # the second pass takes off what rounding left of the first mean
-        v -= v.mean(axis=0)
-    return v * np.sqrt(T0 / ((v * v).sum() / (3 * (n - 1))))
 
 
 def cpu_name():
