@@ -1,4 +1,4 @@
-//! Probe of the per-point spread on large states (report/data/probes/README.md): are the slow
+//! Probe of the per-point spread on large states (report/archive/probes/README.md): are the slow
 //! points a property of a set of buffers (where the driver placed them) or of the moment (a
 //! state of the whole GPU)? K states of the same scene live side by side and one kernel is
 //! timed on each in turn, for several rounds; then all are dropped and K fresh ones allocated,

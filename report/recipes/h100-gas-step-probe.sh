@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Why the 4M gas's whole step costs what a random gas does (report/data/probes/README.md): the
+# Why the 4M gas's whole step costs what a random gas does (report/archive/probes/README.md): the
 # run's end state is swept as collision-grid in the run's index order and renumbered by cell
 # (renumber_by_cell.py). The same cost in both says the pairs that freezing keeps in contact
 # bind; a much cheaper renumbered state says the lost index order does. The run's start (the

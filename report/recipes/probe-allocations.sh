@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Probe of the per-point spread (data/probes/README.md): the same kernel at N = 2^24 in one
+# Probe of the per-point spread (report/archive/probes/README.md): the same kernel at N = 2^24 in one
 # process, each point with its own fresh buffers (workgroup sizes 64..512 make them separate
 # points), in two processes; border and update-position, the two kernels that spread most.
 #   bash report/recipes/probe-allocations.sh BIN OUT

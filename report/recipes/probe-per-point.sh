@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Probe of the per-point 2.5-3x slowdowns of large per-atom points (data/probes/README.md):
+# Probe of the per-point 2.5-3x slowdowns of large per-atom points (report/archive/probes/README.md):
 # is the card busy with other work while this session is idle, and how do separate processes
 # of the same sweep spread?
 #   bash report/recipes/probe-per-point.sh BIN OUT

@@ -1,5 +1,5 @@
-"""The tables of report/data/probes/README.md's section on the session-32 H100 calls, from the
-documents of report/data/probes/h100-session32-*/ (medians over processes, ranges in brackets):
+"""The tables of report/archive/probes/README.md's section on the session-32 H100 calls, from the
+documents of report/archive/probes/h100-session32-*/ (medians over processes, ranges in brackets):
     python3 report/recipes/session32-tables.py"""
 import collections
 import glob
@@ -7,7 +7,7 @@ import json
 import os
 import statistics
 
-ROOT = os.path.join(os.path.dirname(__file__), "..", "data", "probes")
+ROOT = os.path.join(os.path.dirname(__file__), "..", "archive", "probes")
 
 
 def load(pattern):

@@ -23,7 +23,7 @@ pub struct TimingSettings {
     /// [`SETTLE_GAIN`] for this long (0: no such rule; documents from before it read as 0).
     /// The clock of an NVIDIA H100 or H200 steps up from idle about every 200 ms under load,
     /// and a point sampled before the last step ran 2-3x slow, kernel and launch gap alike
-    /// (report/data/probes/README.md); a fixed warm-up of 0.2 s caught some points mid-ramp.
+    /// (report/archive/probes/README.md); a fixed warm-up of 0.2 s caught some points mid-ramp.
     #[serde(default)]
     pub warmup_settle_s: f64,
     pub min_samples: u32,
@@ -353,7 +353,7 @@ where
     // The first batch is sized from the warm-up's wall time per call, an upper bound. A batch
     // ramp (4, 8, 16, ... calls; 4ed5f5e) made many small readbacks whose fixed costs the
     // points that stop early counted as overhead (the H200's gravity at 2^24: 0.39 -> 0.76,
-    // data/probes/README.md); submissions of SUBMIT_CALLS keep batches large without the GPU
+    // report/archive/probes/README.md); submissions of SUBMIT_CALLS keep batches large without the GPU
     // idling while the host records the first one.
     let mut batch = batch_for(per_call_s);
     let mut cur = 0;

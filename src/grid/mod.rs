@@ -70,7 +70,7 @@ pub const MAX_CELLS_PER_ATOM: f64 = 8.0;
 
 /// The most cells per atom of the cell lists on a GPU adapter. On an H200 the 4M gas's
 /// collision-grid took 1.55 ms a call at 1 cell per atom, 1.67 ms at 2, 2.02 ms at 4 and
-/// 2.57 ms at 8 (`report/data/probes/h200-grid-gas-4m-cells-*.json`, `sweep --cells-per-atom`):
+/// 2.57 ms at 8 (`report/archive/probes/h200-grid-gas-4m-cells-*.json`, `sweep --cells-per-atom`):
 /// clearing and scanning 8 cells an atom cost more there than testing the 27 candidates an atom
 /// that 1 cell gives. A CPU adapter keeps [`MAX_CELLS_PER_ATOM`], measured on lavapipe.
 pub const GPU_CELLS_PER_ATOM: f64 = 1.0;

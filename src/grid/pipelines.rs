@@ -30,7 +30,7 @@ pub const LJ_SPLITS: [u32; 3] = [1, 3, 9];
 /// About the threads an H100 or H200 keeps resident (132 SMs of 2048): below it, grid-lj's
 /// search shares each atom among 3 or 9 threads. With one thread an atom, lj-cell took 180 µs
 /// a call on the 32k liquid and 188 µs on 4000 atoms, against 1.02 ms for 2^20 atoms, on an
-/// H200 (report/data/probes/h200-lj-cell-one-thread-an-atom.json and
+/// H200 (report/archive/probes/h200-lj-cell-one-thread-an-atom.json and
 /// report/data/h200-grid-liquid.json): each thread's 356 candidates are one long chain of
 /// dependent loads. Split, the same calls took 89 and 61 µs.
 pub const FILL_THREADS: u64 = 1 << 18;

@@ -384,7 +384,7 @@ fn calibration_state(
     // Up to 1 GiB a buffer: at the former 64 MiB cap calib-copy took 37 µs on an H200, whose
     // ramp-up and drain then held it to 3.63 TB/s, below the 4.18 TB/s that
     // update-position-atom reached in the same sweep
-    // (report/data/probes/h200-per-atom-eb702fc-r1.json).
+    // (report/archive/probes/h200-per-atom-eb702fc-r1.json).
     let caps = &ctx.caps;
     let max_threads = (caps
         .max_storage_buffer_binding_size

@@ -345,7 +345,7 @@ pub fn page(data_dir: &Path) -> Result<Option<String>> {
          compiled loop (collision-v3-unrolled: nvcc free to unroll), or variants that split a \
          kernel's cost (lj-v2-no-j-sums, lj-v2-shared-add), measured beside the original. The WGSL times of large per-atom points vary between sweeps on the same \
          card and build, by more than the noise inside a point: \
-         [`data/probes/README.md`](data/probes/README.md) has those runs.\n\n",
+         [`archive/probes/README.md`](archive/probes/README.md) has those runs.\n\n",
     );
     for (name, path) in &times {
         let dev = name.trim_end_matches("-cuda-times.jsonl");
